@@ -1,0 +1,5 @@
+find_package(benchmark QUIET)
+if(NOT benchmark_FOUND)
+  message(STATUS "gestalt: Google Benchmark not found, benchmarks skipped")
+  return()
+endif()

@@ -1,0 +1,12 @@
+# libFuzzer targets; configure with CMAKE_CXX_COMPILER=clang++ and GESTALT_BUILD_FUZZERS=ON.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "GESTALT_BUILD_FUZZERS needs clang++ (libFuzzer)")
+endif()
+add_executable(fuzz_pcd fuzz_pcd.cpp)
+target_link_libraries(fuzz_pcd PRIVATE gestalt)
+target_compile_options(fuzz_pcd PRIVATE -fsanitize=fuzzer,address,undefined -g)
+target_link_options(fuzz_pcd PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# The seed corpus is generated (no data files are committed): every encoding, small clouds.
+add_executable(fuzz_pcd_seeds make_pcd_seeds.cpp)
+target_link_libraries(fuzz_pcd_seeds PRIVATE gestalt)

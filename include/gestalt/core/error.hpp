@@ -1,0 +1,43 @@
+#pragma once
+/// \file error.hpp
+/// The exceptions gestalt throws. Every message names what was wrong (file, field or parameter)
+/// and what was expected; the library never prints to stderr.
+#include <stdexcept>
+#include <string>
+
+namespace gestalt {
+
+/// Base of every exception thrown by gestalt for misuse or bad input.
+class Error : public std::runtime_error {
+public:
+  explicit Error(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// Malformed, truncated or unsupported file contents, or a file that cannot be opened.
+class IoError : public Error {
+public:
+  IoError(const std::string& file, const std::string& problem)
+      : Error(file + ": " + problem), file_(file) {}
+  /// The file the problem was found in.
+  const std::string& file() const noexcept { return file_; }
+
+private:
+  std::string file_;
+};
+
+/// A parameter or argument outside its documented domain.
+class InvalidArgument : public Error {
+public:
+  explicit InvalidArgument(const std::string& what) : Error(what) {}
+};
+
+namespace detail {
+/// Throws InvalidArgument(what) unless cond holds.
+inline void require(bool cond, const char* what) {
+  if (!cond) throw InvalidArgument(what);
+}
+inline void require(bool cond, const std::string& what) {
+  if (!cond) throw InvalidArgument(what);
+}
+}  // namespace detail
+}  // namespace gestalt

@@ -1,0 +1,58 @@
+#pragma once
+/// \file image.hpp
+/// A minimal owning 2D image, row-major, used for label images, masks and scalar maps.
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "gestalt/core/error.hpp"
+
+namespace gestalt {
+
+/// Owning row-major image of T with width × height pixels. Pixel (u, v) is column u, row v.
+template <class T>
+class Image {
+public:
+  using value_type = T;
+  Image() = default;
+  Image(int width, int height, T fill = T{}) { resize(width, height, fill); }
+
+  /// Resizes and fills; reuses the allocation when the pixel count does not grow.
+  void resize(int width, int height, T fill = T{}) {
+    detail::require(width >= 0 && height >= 0, "Image::resize: width and height must be >= 0");
+    width_ = width;
+    height_ = height;
+    data_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), fill);
+  }
+  void fill(T value) { std::fill(data_.begin(), data_.end(), value); }
+
+  int width() const noexcept { return width_; }
+  int height() const noexcept { return height_; }
+  std::size_t size() const noexcept { return data_.size(); }
+  bool empty() const noexcept { return data_.empty(); }
+
+  T& operator()(int u, int v) noexcept { return data_[index(u, v)]; }
+  const T& operator()(int u, int v) const noexcept { return data_[index(u, v)]; }
+  T& operator[](std::size_t i) noexcept { return data_[i]; }
+  const T& operator[](std::size_t i) const noexcept { return data_[i]; }
+  std::size_t index(int u, int v) const noexcept {
+    return static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u);
+  }
+  bool contains(int u, int v) const noexcept { return u >= 0 && v >= 0 && u < width_ && v < height_; }
+
+  T* data() noexcept { return data_.data(); }
+  const T* data() const noexcept { return data_.data(); }
+  std::vector<T>& storage() noexcept { return data_; }
+  const std::vector<T>& storage() const noexcept { return data_; }
+
+private:
+  int width_ = 0;
+  int height_ = 0;
+  std::vector<T> data_;
+};
+
+/// Label image: 0 means "no label" unless a stage documents otherwise.
+using LabelImage = Image<std::uint32_t>;
+
+}  // namespace gestalt

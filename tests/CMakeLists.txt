@@ -1,0 +1,52 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# Where the shared datasets live (../shared/data next to the checkout); tests that need them
+# skip with a message when the folder is absent. GESTALT_DATA overrides at run time.
+set(GESTALT_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder holding mOSD/, pcl-samples/, tum-sample/")
+
+add_library(gestalt_catch_main OBJECT catch_main.cpp)
+target_link_libraries(gestalt_catch_main PUBLIC Catch2::Catch2)
+
+set(GESTALT_TEST_SOURCES
+  core/test_frame.cpp
+  core/test_intrinsics.cpp
+  io/test_lzf.cpp
+  io/test_pcd.cpp
+  io/test_png.cpp
+  synth/test_scene.cpp
+)
+set(GESTALT_EXTRA_TEST_SOURCES "" CACHE INTERNAL "")
+file(GLOB_RECURSE _more CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+foreach(f ${_more})
+  file(RELATIVE_PATH r ${CMAKE_CURRENT_SOURCE_DIR} ${f})
+  if(NOT r IN_LIST GESTALT_TEST_SOURCES)
+    if(r MATCHES "^opencv/" AND NOT GESTALT_HAVE_OPENCV)
+      continue()
+    endif()
+    list(APPEND GESTALT_TEST_SOURCES ${r})
+  endif()
+endforeach()
+
+add_executable(gestalt_tests ${GESTALT_TEST_SOURCES} $<TARGET_OBJECTS:gestalt_catch_main>)
+target_link_libraries(gestalt_tests PRIVATE gestalt gestalt_warnings Catch2::Catch2)
+target_include_directories(gestalt_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(gestalt_tests PRIVATE GESTALT_TEST_DATA_DIR="${GESTALT_TEST_DATA_DIR}"
+  GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GESTALT_CLI="$<TARGET_FILE:gestalt_cli>")
+if(GESTALT_HAVE_OPENCV)
+  target_link_libraries(gestalt_tests PRIVATE gestalt_opencv)
+endif()
+catch_discover_tests(gestalt_tests)
+
+# Misuse of a policy must fail to compile (the static_assert names the missing member).
+file(GLOB _compile_fail CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp)
+foreach(src ${_compile_fail})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(compile_fail_${name} EXCLUDE_FROM_ALL ${src})
+  target_link_libraries(compile_fail_${name} PRIVATE gestalt)
+  add_test(NAME compile_fail.${name}
+    COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target compile_fail_${name} --config $<CONFIG>)
+  file(STRINGS ${src} _expect REGEX "^// expect: ")
+  string(REPLACE "// expect: " "" _expect "${_expect}")
+  set_tests_properties(compile_fail.${name} PROPERTIES WILL_FAIL OFF PASS_REGULAR_EXPRESSION "${_expect}")
+endforeach()

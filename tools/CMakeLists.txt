@@ -1,0 +1,7 @@
+add_executable(gestalt_cli cli/main.cpp)
+set_target_properties(gestalt_cli PROPERTIES OUTPUT_NAME gestalt)
+target_link_libraries(gestalt_cli PRIVATE gestalt gestalt_warnings)
+if(GESTALT_HAVE_OPENCV)
+  target_link_libraries(gestalt_cli PRIVATE gestalt_opencv)
+endif()
+install(TARGETS gestalt_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Installs dependencies, builds and runs every test configuration gestalt promises:
+#   1. main build (OpenCV adapters on, warnings as errors) + the whole test suite
+#   2. Eigen-only build (OpenCV OFF) + its tests: the core needs nothing else
+#   3. AddressSanitizer + UndefinedBehaviorSanitizer build + the whole test suite
+#   4. install, then a consumer project built with find_package(gestalt CONFIG)
+#   5. a short libFuzzer run of the PCD parser (when clang++ is present)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+jobs=${GESTALT_JOBS:-2}
+[ "${GESTALT_SKIP_DEPS:-0}" = 1 ] || bash tools/deps.sh
+B=${GESTALT_BUILD_ROOT:-$root/build-ci}
+mkdir -p "$B"
+
+step() { echo; echo "=== $* ==="; }
+
+step "1/5 main build (Release, OpenCV AUTO, -Werror)"
+cmake -S . -B "$B/main" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WARNINGS_AS_ERRORS=ON -DCMAKE_INSTALL_PREFIX="$B/prefix" >"$B/main.configure.log"
+cmake --build "$B/main" -j"$jobs"
+(cd "$B/main" && ctest -j"$jobs" --output-on-failure)
+
+step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF)"
+cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
+  -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/eigen.configure.log"
+cmake --build "$B/eigen" -j"$jobs"
+if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
+(cd "$B/eigen" && ctest -j"$jobs" --output-on-failure)
+
+step "3/5 sanitizer build (-fsanitize=address,undefined)"
+cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/asan.configure.log"
+cmake --build "$B/asan" -j"$jobs"
+(cd "$B/asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$jobs" --output-on-failure)
+
+step "4/5 install + find_package(gestalt CONFIG) consumer"
+cmake --install "$B/main" >/dev/null
+cmake -S tests/consumer -B "$B/consumer" -DCMAKE_PREFIX_PATH="$B/prefix" >"$B/consumer.configure.log"
+cmake --build "$B/consumer" -j"$jobs"
+"$B/consumer/consumer"
+
+step "5/5 PCD parser fuzz smoke run"
+if command -v clang++ >/dev/null; then
+  cmake -S . -B "$B/fuzz" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DGESTALT_BUILD_FUZZERS=ON \
+    -DGESTALT_BUILD_TESTS=OFF -DGESTALT_BUILD_TOOLS=OFF -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
+    -DGESTALT_WITH_OPENCV=OFF >"$B/fuzz.configure.log"
+  cmake --build "$B/fuzz" -j"$jobs" --target fuzz_pcd fuzz_pcd_seeds
+  rm -rf "$B/fuzz/corpus" && mkdir -p "$B/fuzz/corpus"
+  "$B/fuzz/fuzz/fuzz_pcd_seeds" "$B/fuzz/corpus"
+  "$B/fuzz/fuzz/fuzz_pcd" -max_total_time="${GESTALT_FUZZ_SECONDS:-20}" -max_len=65536 -rss_limit_mb=2048 \
+    "$B/fuzz/corpus" 2>"$B/fuzz/fuzz.log" || { tail -40 "$B/fuzz/fuzz.log"; exit 1; }
+  tail -2 "$B/fuzz/fuzz.log"
+else
+  echo "clang++ not found: fuzz smoke run skipped"
+fi
+
+step "all configurations passed"
+(cd "$B/main" && ctest -N | tail -1)
