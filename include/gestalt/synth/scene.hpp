@@ -198,6 +198,7 @@ struct SynthParams {
   int max_objects = 4;
   double textured_share = 0.5;  ///< probability that an object (and the table) is textured
   double noise_scale = 1.0;     ///< multiplies the axial noise σ(z) = 0.0012 + 0.0019 (z − 0.4)² m
+  int noise_radius = 2;         ///< noise correlation: box filter radius in pixels (0 = white noise)
   bool quantize = true;         ///< Kinect disparity quantization (1/8 px, baseline 7.5 cm)
   bool holes = true;            ///< NaN shadows on the far side of depth discontinuities
   int hole_width = 2;           ///< shadow width in pixels
@@ -413,11 +414,35 @@ inline LabeledFrame render_synth_scene(const SynthScene& s, std::uint64_t seed, 
         if (std::isnan(b) || b - a > 0.02 * a)
           for (int k = 0; k < p.hole_width && u + k < W; ++k) hole[i + std::size_t(k)] = 1;
       }
+  // Kinect depth comes from block matching over a window, so its noise is spatially correlated:
+  // white noise box-filtered over (2·noise_radius + 1)² pixels, rescaled to unit variance.
+  std::vector<double> noise(depth.size(), 0.0);
+  if (p.noise_scale > 0) {
+    // White noise on a grid padded by r on every side, so every pixel averages exactly
+    // (2r + 1)² independent samples and has unit variance.
+    const int r = std::max(0, p.noise_radius);
+    const std::size_t PW = std::size_t(W + 2 * r), PH = std::size_t(H + 2 * r);
+    std::vector<double> white(PW * PH), tmp(PW * std::size_t(H));
+    for (double& w : white) w = rng.normal();
+    for (int v = 0; v < H; ++v)
+      for (std::size_t c = 0; c < PW; ++c) {
+        double acc = 0;
+        for (int k = 0; k <= 2 * r; ++k) acc += white[std::size_t(v + k) * PW + c];
+        tmp[std::size_t(v) * PW + c] = acc;
+      }
+    const double norm = 1.0 / double(2 * r + 1);
+    for (int v = 0; v < H; ++v)
+      for (int u = 0; u < W; ++u) {
+        double acc = 0;
+        for (int k = 0; k <= 2 * r; ++k) acc += tmp[std::size_t(v) * PW + std::size_t(u + k)];
+        noise[std::size_t(v) * std::size_t(W) + std::size_t(u)] = acc * norm;
+      }
+  }
   float* xyz = out.frame.points_data();
   for (std::size_t i = 0; i < depth.size(); ++i) {
     if (std::isnan(depth[i]) || hole[i]) continue;
     double z = depth[i];
-    z += p.noise_scale * kinect_sigma(z) * rng.normal();
+    z += p.noise_scale * kinect_sigma(z) * noise[i];
     if (p.quantize) z = kinect_quantize(z, p.intrinsics.fx);
     const int u = int(i % std::size_t(W)), v = int(i / std::size_t(W));
     const Eigen::Vector3d q = p.intrinsics.back_project(u, v, z);

@@ -1,0 +1,39 @@
+#pragma once
+/// \file normal_map.hpp
+/// Per-pixel surface normals and curvature of an organized frame: the output of the signal level's
+/// normal estimation, input of the normals clustering.
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace gestalt {
+
+/// Unit normals (camera frame, oriented towards the camera), curvature λ0 / (λ0 + λ1 + λ2) in
+/// [0, 1/3], and validity per pixel, row-major. Buffers are reused across frames.
+struct NormalMap {
+  int width = 0;
+  int height = 0;
+  std::vector<Eigen::Vector3f> normals;
+  std::vector<float> curvature;
+  std::vector<std::uint8_t> valid;
+
+  std::size_t size() const { return std::size_t(width) * std::size_t(height); }
+  void resize(int w, int h) {
+    width = w;
+    height = h;
+    normals.resize(size());
+    curvature.resize(size());
+    valid.resize(size());
+  }
+  std::size_t valid_count() const {
+    std::size_t n = 0;
+    for (auto v : valid) n += v;
+    return n;
+  }
+
+  /// Scratch planes (x, y, z with NaN for invalid) reused by the estimator; not part of the result.
+  std::vector<float> scratch_x, scratch_y, scratch_z;
+};
+
+}  // namespace gestalt

@@ -1,0 +1,74 @@
+#pragma once
+/// \file patch_map.hpp
+/// The result of pre-segmentation: every valid pixel belongs to one patch; per patch its pixels,
+/// centroid, mean normal and least-squares plane; and the 2D/3D adjacency between patches.
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gestalt/core/image.hpp"
+
+namespace gestalt {
+
+/// One patch of a PatchMap. Its pixels are PatchMap::pixels[first, first + count).
+struct Patch {
+  std::uint32_t first = 0;
+  std::uint32_t count = 0;
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();     ///< mean point (metres)
+  Eigen::Vector3f mean_normal = Eigen::Vector3f::Zero();  ///< normalised mean of pixel normals (zero if none valid)
+  /// Total-least-squares plane (n, d) with n·p + d = 0, |n| = 1, n towards the camera.
+  Eigen::Vector4f plane = Eigen::Vector4f::Zero();
+  float plane_rms = 0;      ///< RMS point-to-plane distance (metres)
+  float curvature = 0;      ///< λ0 / (λ0 + λ1 + λ2) of the patch's point covariance
+  bool unknown = false;     ///< made of leftover pixels that no planar patch took
+  int u_min = 0, v_min = 0, u_max = -1, v_max = -1;  ///< pixel bounding box (inclusive)
+};
+
+/// Adjacency of two patches a < b: border_2d counts 4-neighbour pixel pairs across their border,
+/// border_3d those of them whose points are closer than the 3D neighbour distance (0.007·z).
+struct PatchAdjacency {
+  std::int32_t a = 0, b = 0;
+  std::uint32_t border_2d = 0;
+  std::uint32_t border_3d = 0;
+  bool neighbors_3d() const { return border_3d > 0; }
+};
+
+/// Pre-segmentation of one frame. labels holds the patch index per pixel, -1 for pixels in no
+/// patch (invalid depth). Buffers are reused across frames.
+struct PatchMap {
+  Image<std::int32_t> labels;
+  std::vector<Patch> patches;
+  std::vector<std::uint32_t> pixels;       ///< pixel indices grouped by patch
+  std::vector<PatchAdjacency> adjacency;   ///< sorted by (a, b), one entry per 2D-neighbouring pair
+
+  std::size_t size() const { return patches.size(); }
+  /// The pixel indices of patch k.
+  const std::uint32_t* begin(std::size_t k) const { return pixels.data() + patches[k].first; }
+  const std::uint32_t* end(std::size_t k) const { return pixels.data() + patches[k].first + patches[k].count; }
+  /// The adjacency entry of patches a and b, or nullptr when they do not touch in the image.
+  const PatchAdjacency* find_adjacency(int a, int b) const {
+    if (a > b) std::swap(a, b);
+    std::size_t lo = 0, hi = adjacency.size();
+    while (lo < hi) {
+      const std::size_t mid = (lo + hi) / 2;
+      const auto& e = adjacency[mid];
+      if (e.a < a || (e.a == a && e.b < b)) lo = mid + 1;
+      else hi = mid;
+    }
+    return (lo < adjacency.size() && adjacency[lo].a == a && adjacency[lo].b == b) ? &adjacency[lo] : nullptr;
+  }
+
+  /// Scratch reused by clusterers; not part of the result.
+  struct Scratch {
+    std::vector<std::uint32_t> order, queue, bucket_start;
+    std::vector<float> cos_lut;
+    std::vector<std::uint64_t> pair_keys;
+    std::vector<std::uint32_t> counts;
+    std::vector<std::uint8_t> unknown;
+    std::vector<std::int32_t> remap;
+  } scratch;
+};
+
+}  // namespace gestalt

@@ -1,0 +1,69 @@
+#pragma once
+/// \file depth_edge_clusterer.hpp
+/// A second, deliberately simple Clusterer: connected components of 4-neighbours that are
+/// 3D-close (‖p − q‖ < close_factor·z) and whose normals differ by less than max_angle. It has no
+/// running model, so it chains slowly curving surfaces into one patch; it exists to prove the
+/// Clusterer seam and as a fast baseline.
+#include <cmath>
+#include <vector>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/signal/normals_clustering.hpp"
+#include "gestalt/signal/patch_stats.hpp"
+
+namespace gestalt {
+
+struct DepthEdgeClusterer {
+  struct Params {
+    double close_factor = 0.01;  ///< neighbours closer than close_factor·z (metres) are connected
+    double max_angle = 0.35;     ///< and their normals differ by less than this (radians)
+    int min_patch_size = 50;     ///< smaller components are kept but flagged unknown
+    double neighbor_3d_factor = 0.007;
+  };
+  Params params;
+
+  void cluster(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm) const {
+    detail::require(params.close_factor > 0 && params.max_angle > 0, "DepthEdgeClusterer::Params: close_factor and max_angle must be > 0");
+    detail::require(nm.width == f.width() && nm.height == f.height(), "DepthEdgeClusterer::cluster: normal map and frame differ in size");
+    const int W = f.width(), H = f.height();
+    const std::size_t n = f.size();
+    pm.labels.resize(W, H, -1);
+    auto& queue = pm.scratch.queue;
+    queue.resize(n);
+    auto& unknown = pm.scratch.unknown;
+    unknown.clear();
+    const float cos_max = float(std::cos(params.max_angle));
+    const float cf = float(params.close_factor);
+    std::int32_t next = 0;
+    auto connected = [&](std::size_t i, std::size_t j) {
+      if (!f.valid(j)) return false;
+      const auto p = f.point(i), q = f.point(j);
+      const float d = cf * std::min(p.z(), q.z());
+      if ((p - q).squaredNorm() >= d * d) return false;
+      if (nm.valid[i] && nm.valid[j]) return nm.normals[i].dot(nm.normals[j]) > cos_max;
+      return true;  // pixels without a normal join by proximity alone
+    };
+    for (std::size_t s = 0; s < n; ++s) {
+      if (!f.valid(s) || pm.labels[s] >= 0) continue;
+      std::size_t head = 0, tail = 0;
+      queue[tail++] = std::uint32_t(s);
+      pm.labels[s] = next;
+      while (head < tail) {
+        const std::uint32_t i = queue[head++];
+        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+        const std::uint32_t nb[4] = {i - 1, i + 1, i - std::uint32_t(W), i + std::uint32_t(W)};
+        const bool ok[4] = {u > 0, u + 1 < W, v > 0, v + 1 < H};
+        for (int q = 0; q < 4; ++q)
+          if (ok[q] && pm.labels[nb[q]] < 0 && connected(i, nb[q])) {
+            pm.labels[nb[q]] = next;
+            queue[tail++] = nb[q];
+          }
+      }
+      unknown.push_back(tail < std::size_t(params.min_patch_size) ? 1 : 0);
+      ++next;
+    }
+    finalize_patch_map(f, nm, pm, std::size_t(next), unknown, params.neighbor_3d_factor);
+  }
+};
+
+}  // namespace gestalt

@@ -1,0 +1,199 @@
+#pragma once
+/// \file normals.hpp
+/// Depth-adaptive surface normals on an organized frame (Richtsfeld's thesis §4.5.1).
+///
+/// For every valid pixel p the kernel radius kr(z) is 3 px for z < 2.0 m, 4 for 2.0–2.5, 5 for
+/// 2.5–3.0, 6 for 3.0–3.5 and 7 beyond. A neighbour q in the (2kr+1)² window counts only when
+/// ‖p − q‖ < κ·r·z_q, with r = max(|Δu|, |Δv|) its ring index and κ = 0.005125. The normal is the
+/// eigenvector of the smallest eigenvalue of the inliers' covariance (closed form), oriented
+/// towards the camera; curvature = λ0 / (λ0 + λ1 + λ2). Fewer than 4 inliers (p included) → invalid.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/normal_map.hpp"
+#include "gestalt/signal/detail/eigen3.hpp"
+
+// 32-byte vector-extension types are only passed between inline functions of this file, so the
+// ABI note GCC gives for them without AVX does not concern users.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+
+namespace gestalt {
+
+/// Normal estimator with the depth-adaptive kernel and inlier distance of §4.5.1.
+struct DepthAdaptiveNormals {
+  struct Params {
+    double kappa = 0.005125;  ///< inlier distance factor: ‖p − q‖ < κ·r·z_q (metres per pixel ring per metre)
+    /// Depth limits (metres) above which the kernel radius grows by one pixel, from 3 px.
+    std::array<float, 4> radius_steps{2.0f, 2.5f, 3.0f, 3.5f};
+    int base_radius = 3;  ///< kernel radius below radius_steps[0]
+    int min_inliers = 4;  ///< fewer inliers (centre included) → invalid normal
+    int threads = 1;      ///< worker threads; 0 = hardware concurrency. Output is bit-identical for any value.
+  };
+  Params params;
+
+  /// Kernel radius in pixels for a point at depth z (metres).
+  int radius_for_depth(float z) const noexcept {
+    int r = params.base_radius;
+    for (float s : params.radius_steps) r += z >= s ? 1 : 0;
+    return r;
+  }
+
+  /// Computes normals of every valid pixel of f into out (buffers reused across calls).
+  void compute(const RgbdFrame& f, NormalMap& out) const {
+    detail::require(params.kappa > 0 && std::isfinite(params.kappa), "DepthAdaptiveNormals::Params::kappa must be finite and > 0");
+    detail::require(params.base_radius >= 1 && params.base_radius <= 16, "DepthAdaptiveNormals::Params::base_radius must be in [1, 16]");
+    detail::require(params.min_inliers >= 3, "DepthAdaptiveNormals::Params::min_inliers must be >= 3");
+    detail::require(params.threads >= 0, "DepthAdaptiveNormals::Params::threads must be >= 0");
+    const int W = f.width(), H = f.height();
+    out.resize(W, H);
+    const int P = max_radius();
+    const std::size_t PW = padded_width(W);
+    const std::size_t pn = PW * std::size_t(H + 2 * P);
+    // Padded struct-of-arrays planes. Invalid points and the border become a far sentinel: every
+    // distance test between a valid centre and them fails, and being finite they contribute exact
+    // zeros to the masked sums (no NaN propagation, no bounds checks, no branches).
+    constexpr float kFar = 1e6f;
+    out.scratch_x.assign(pn, kFar);
+    out.scratch_y.assign(pn, kFar);
+    out.scratch_z.assign(pn, kFar);
+    for (int v = 0; v < H; ++v)
+      for (int u = 0; u < W; ++u) {
+        if (!f.valid(u, v)) continue;
+        const float* p = f.point_ptr(u, v);
+        const std::size_t j = std::size_t(v + P) * PW + std::size_t(u + P);
+        out.scratch_x[j] = p[0]; out.scratch_y[j] = p[1]; out.scratch_z[j] = p[2];
+      }
+    int threads = params.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : params.threads;
+    threads = std::max(1, std::min(threads, H / 8 + 1));
+    if (threads == 1) {
+      rows(f, out, 0, H);
+    } else {
+      std::vector<std::thread> pool;
+      pool.reserve(std::size_t(threads));
+      for (int t = 0; t < threads; ++t)
+        pool.emplace_back([&, t] { rows(f, out, H * t / threads, H * (t + 1) / threads); });
+      for (auto& th : pool) th.join();
+    }
+  }
+
+  /// Largest kernel radius these parameters can use (pixels).
+  int max_radius() const noexcept { return params.base_radius + int(params.radius_steps.size()); }
+
+private:
+  // Eight centres of one row at a time, vectorised with GCC/Clang vector extensions (SSE2 pairs
+  // by default, AVX when the user's flags allow it): for each window offset the eight neighbours
+  // are contiguous in memory, the inlier test becomes a lane mask, and the ten moment sums stay in
+  // registers. Each centre keeps the semantics of its own kernel radius through r <= kr(u).
+  using v8f = float __attribute__((vector_size(32)));
+  using v8i = int __attribute__((vector_size(32)));
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(GESTALT_NO_TARGET_CLONES)
+  // Runtime dispatch to AVX2 where the CPU has it (no FMA, so results are bit-identical to the
+  // SSE2 path); users' compile flags are untouched.
+  __attribute__((target_clones("avx2", "default")))
+#endif
+  void rows(const RgbdFrame& f, NormalMap& out, int v0, int v1) const {
+    const int W = f.width();
+    const int P = max_radius();
+    const std::size_t PW = padded_width(W);
+    const float kappa = float(params.kappa);
+    const float* X = out.scratch_x.data();
+    const float* Y = out.scratch_y.data();
+    const float* Z = out.scratch_z.data();
+    alignas(32) float krf[8];
+    v8f zero;
+    std::memset(&zero, 0, sizeof zero);
+    const v8f one = zero + 1.0f;
+    for (int v = v0; v < v1; ++v) {
+      const std::size_t crow = std::size_t(v + P) * PW + std::size_t(P);
+      for (int u0 = 0; u0 < W; u0 += 8) {
+        int R = 0;
+        for (int k = 0; k < 8; ++k) {
+          const int u = u0 + k;
+          const int kr = (u < W && f.valid(u, v)) ? radius_for_depth(Z[crow + std::size_t(u)]) : 0;
+          krf[k] = float(kr);
+          R = std::max(R, kr);
+        }
+        if (R == 0) {
+          for (int u = u0; u < std::min(W, u0 + 8); ++u) mark_invalid(out, std::size_t(v) * std::size_t(W) + std::size_t(u));
+          continue;
+        }
+        v8f kv, cx, cy, cz;
+        std::memcpy(&kv, krf, sizeof kv);
+        std::memcpy(&cx, X + crow + std::size_t(u0), sizeof cx);
+        std::memcpy(&cy, Y + crow + std::size_t(u0), sizeof cy);
+        std::memcpy(&cz, Z + crow + std::size_t(u0), sizeof cz);
+        v8f cnt = zero, sx = zero, sy = zero, sz = zero, sxx = zero, sxy = zero, sxz = zero, syy = zero, syz = zero, szz = zero;
+        for (int dv = -R; dv <= R; ++dv) {
+          const std::size_t qrow = std::size_t(v + dv + P) * PW + std::size_t(P) + std::size_t(u0);
+          const int adv = dv < 0 ? -dv : dv;
+          for (int du = -R; du <= R; ++du) {
+            if (du == 0 && dv == 0) continue;  // the centre is added once, below
+            const int adu = du < 0 ? -du : du;
+            const float r = float(adu > adv ? adu : adv);
+            const std::size_t q = std::size_t(std::ptrdiff_t(qrow) + du);
+            v8f qx, qy, qz;
+            std::memcpy(&qx, X + q, sizeof qx);
+            std::memcpy(&qy, Y + q, sizeof qy);
+            std::memcpy(&qz, Z + q, sizeof qz);
+            const v8f dx = qx - cx, dy = qy - cy, dz = qz - cz;
+            const v8f d2 = dx * dx + dy * dy + dz * dz;
+            const v8f t = (kappa * r) * qz;
+            const v8i in = (d2 < t * t) & (kv >= r);
+            const v8f m = (v8f)((v8i)one & in);
+            const v8f mx = m * dx, my = m * dy, mz = m * dz;
+            cnt += m;
+            sx += mx; sy += my; sz += mz;
+            sxx += mx * dx; sxy += mx * dy; sxz += mx * dz;
+            syy += my * dy; syz += my * dz; szz += mz * dz;
+          }
+        }
+        for (int k = 0; k < 8 && u0 + k < W; ++k) {
+          const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u0 + k);
+          const float c = cnt[k] + 1.0f;  // centre included
+          if (krf[k] == 0 || c < float(params.min_inliers)) {
+            mark_invalid(out, i);
+            continue;
+          }
+          const double inv = 1.0 / double(c);
+          const double mx = sx[k] * inv, my = sy[k] * inv, mz = sz[k] * inv;
+          double l0, trace;
+          Eigen::Vector3d nv;
+          if (!detail::smallest_eigen_sym3(sxx[k] * inv - mx * mx, sxy[k] * inv - mx * my, sxz[k] * inv - mx * mz,
+                                           syy[k] * inv - my * my, syz[k] * inv - my * mz, szz[k] * inv - mz * mz, l0, nv, trace)) {
+            mark_invalid(out, i);
+            continue;
+          }
+          if (nv.x() * cx[k] + nv.y() * cy[k] + nv.z() * cz[k] > 0) nv = -nv;  // towards the camera at the origin
+          out.normals[i] = nv.cast<float>();
+          out.curvature[i] = float(std::min(l0 / trace, 1.0 / 3.0));
+          out.valid[i] = 1;
+        }
+      }
+    }
+  }
+  /// Row length of the padded planes: P sentinel columns left, P + 8 right (the last block of
+  /// eight centres may run past the image).
+  std::size_t padded_width(int W) const noexcept { return std::size_t(W + 2 * max_radius() + 8); }
+  static void mark_invalid(NormalMap& out, std::size_t i) {
+    out.valid[i] = 0;
+    out.curvature[i] = 0;
+    out.normals[i].setZero();
+  }
+};
+
+}  // namespace gestalt
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif

@@ -1,0 +1,246 @@
+#pragma once
+/// \file normals_clustering.hpp
+/// Greedy clustering of normals into planar patches (§4.5.2) and the Clusterer policy.
+///
+/// Seeds are taken in order of increasing curvature; a patch grows over 4-neighbours whose normal
+/// is within γ(z) = ε_c + ε_g·z of the patch's running mean normal and whose point lies within
+/// d(z) = max(floor, ω_c + ω_g·z) of the plane through the running mean point. Patches smaller than
+/// min_patch_size release their pixels; leftover pixels form "unknown" patches (or join the
+/// neighbouring patch when tiny); a clean-up hands thin, line-like pixels to the neighbour patch.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/normal_map.hpp"
+#include "gestalt/core/patch_map.hpp"
+#include "gestalt/signal/patch_stats.hpp"
+
+namespace gestalt {
+
+/// The Clusterer policy: a type with a nested Params, a member `params`, and
+///   void cluster(const RgbdFrame&, const NormalMap&, PatchMap& out) const;
+/// that labels every valid pixel of the frame with a patch and fills out completely (use
+/// finalize_patch_map). It must be const and keep all per-frame state in out.
+template <class C, class = void>
+struct has_cluster_member : std::false_type {};
+template <class C>
+struct has_cluster_member<C, std::void_t<decltype(std::declval<const C&>().cluster(
+                                 std::declval<const RgbdFrame&>(), std::declval<const NormalMap&>(), std::declval<PatchMap&>()))>>
+    : std::true_type {};
+template <class C, class = void>
+struct has_params_member : std::false_type {};
+template <class C>
+struct has_params_member<C, std::void_t<typename C::Params, decltype(std::declval<C&>().params)>> : std::true_type {};
+
+/// static_asserts, with plain messages, that C models the Clusterer policy.
+template <class C>
+constexpr bool check_clusterer() {
+  static_assert(has_params_member<C>::value, "Clusterer: needs a nested `struct Params` and a member `Params params;`");
+  static_assert(has_cluster_member<C>::value,
+                "Clusterer: needs `void cluster(const RgbdFrame&, const NormalMap&, PatchMap&) const`");
+  return true;
+}
+
+/// Greedy normals clustering into planar patches with depth-linear thresholds (§4.5.2).
+struct NormalsClusterer {
+  struct Params {
+    double angle_offset = 0.58;    ///< ε_c (radians)
+    double angle_gain = 0.1;       ///< ε_g (radians per metre)
+    double dist_offset = -0.004;   ///< ω_c (metres)
+    double dist_gain = 0.015;      ///< ω_g (metres per metre)
+    double dist_floor = 0.002;     ///< d(z) never below this (metres)
+    int min_patch_size = 50;       ///< pixels; smaller grown patches are released
+    int min_unknown_size = 50;     ///< leftover components smaller than this join a neighbour patch
+    int cleanup_passes = 2;        ///< passes of the thin-pixel clean-up (0 = off)
+    double neighbor_3d_factor = 0.007;  ///< 3D adjacency: border points closer than factor·z
+  };
+  Params params;
+
+  /// Angle threshold γ(z) in radians.
+  double angle_threshold(double z) const { return params.angle_offset + params.angle_gain * z; }
+  /// Point-to-plane threshold d(z) in metres.
+  double distance_threshold(double z) const { return std::max(params.dist_floor, params.dist_offset + params.dist_gain * z); }
+
+  void cluster(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm) const {
+    validate();
+    detail::require(nm.width == f.width() && nm.height == f.height(), "NormalsClusterer::cluster: normal map and frame differ in size");
+    const int W = f.width(), H = f.height();
+    const std::size_t n = f.size();
+    constexpr std::int32_t kFree = -1, kLeft = -2;
+    pm.labels.resize(W, H, kFree);
+    auto& L = pm.labels;
+    auto& sc = pm.scratch;
+    // cos γ(z) in 1 cm depth steps up to 10 m.
+    constexpr int kLut = 1001;
+    sc.cos_lut.resize(kLut);
+    for (int k = 0; k < kLut; ++k) sc.cos_lut[std::size_t(k)] = float(std::cos(std::min(angle_threshold(0.01 * k), 3.14159265)));
+    auto cos_at = [&](float z) { return sc.cos_lut[std::size_t(std::min(kLut - 1, std::max(0, int(z * 100.0f + 0.5f))))]; };
+    // Seeds by increasing curvature: counting sort on 4096 curvature bins, ties by pixel index.
+    constexpr std::uint32_t kBins = 4096;
+    sc.bucket_start.assign(kBins + 1, 0);
+    auto bin_of = [&](std::size_t i) { return std::min(kBins - 1, std::uint32_t(nm.curvature[i] * (3.0f * kBins))); };
+    std::size_t nseeds = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (nm.valid[i]) { ++sc.bucket_start[bin_of(i) + 1]; ++nseeds; }
+    for (std::uint32_t b = 0; b < kBins; ++b) sc.bucket_start[b + 1] += sc.bucket_start[b];
+    sc.order.resize(nseeds);
+    for (std::size_t i = 0; i < n; ++i)
+      if (nm.valid[i]) sc.order[sc.bucket_start[bin_of(i)]++] = std::uint32_t(i);
+    sc.queue.resize(n);
+    std::int32_t next = 0;
+    for (std::uint32_t seed : sc.order) {
+      if (L[seed] != kFree) continue;
+      // Grow one region breadth-first; queue[0, tail) holds its pixels.
+      std::size_t head = 0, tail = 0;
+      sc.queue[tail++] = seed;
+      L[seed] = next;
+      Eigen::Vector3f nsum = nm.normals[seed];
+      float nlen = nsum.norm();
+      Eigen::Vector3f psum = f.point(std::size_t(seed));
+      while (head < tail) {
+        const std::uint32_t i = sc.queue[head++];
+        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+        const std::uint32_t nb[4] = {i - 1, i + 1, i - std::uint32_t(W), i + std::uint32_t(W)};
+        const bool ok[4] = {u > 0, u + 1 < W, v > 0, v + 1 < H};
+        for (int q = 0; q < 4; ++q) {
+          if (!ok[q]) continue;
+          const std::uint32_t j = nb[q];
+          if ((L[j] != kFree && L[j] != kLeft) || !nm.valid[j]) continue;
+          const auto pj = f.point(std::size_t(j));
+          const float z = pj.z();
+          if (nm.normals[j].dot(nsum) <= cos_at(z) * nlen) continue;
+          const Eigen::Vector3f mean_p = psum / float(tail);
+          const float dist = std::abs((pj - mean_p).dot(nsum)) / nlen;
+          if (dist >= float(distance_threshold(z))) continue;
+          L[j] = next;
+          sc.queue[tail++] = j;
+          nsum += nm.normals[j];
+          nlen = nsum.norm();
+          psum += pj;
+        }
+      }
+      if (tail < std::size_t(params.min_patch_size)) {
+        for (std::size_t k = 0; k < tail; ++k) L[sc.queue[k]] = kLeft;
+      } else {
+        ++next;
+      }
+    }
+    std::size_t num = std::size_t(next);
+    std::vector<std::uint8_t>& unknown = unknown_flags_(pm);
+    unknown.assign(num, 0);
+    // Leftover valid pixels (no valid normal, or in a released patch): connected components.
+    for (std::size_t s = 0; s < n; ++s) {
+      if (!f.valid(s) || L[s] >= 0) continue;
+      std::size_t head = 0, tail = 0;
+      const std::int32_t mark = -3 - std::int32_t(0);
+      sc.queue[tail++] = std::uint32_t(s);
+      L[s] = mark;
+      while (head < tail) {
+        const std::uint32_t i = sc.queue[head++];
+        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+        const std::uint32_t nb[4] = {i - 1, i + 1, i - std::uint32_t(W), i + std::uint32_t(W)};
+        const bool ok[4] = {u > 0, u + 1 < W, v > 0, v + 1 < H};
+        for (int q = 0; q < 4; ++q)
+          if (ok[q] && f.valid(std::size_t(nb[q])) && L[nb[q]] < 0 && L[nb[q]] != mark) {
+            L[nb[q]] = mark;
+            sc.queue[tail++] = nb[q];
+          }
+      }
+      std::int32_t target = -1;
+      if (tail < std::size_t(params.min_unknown_size)) {
+        // Join the neighbouring patch with the most contacts (ties: lowest id).
+        std::int32_t best = -1;
+        std::uint32_t best_n = 0;
+        sc.counts.clear();
+        for (std::size_t k = 0; k < tail; ++k) {
+          const std::uint32_t i = sc.queue[k];
+          const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+          const std::uint32_t nb[4] = {i - 1, i + 1, i - std::uint32_t(W), i + std::uint32_t(W)};
+          const bool ok[4] = {u > 0, u + 1 < W, v > 0, v + 1 < H};
+          for (int q = 0; q < 4; ++q)
+            if (ok[q] && L[nb[q]] >= 0) sc.counts.push_back(std::uint32_t(L[nb[q]]));
+        }
+        std::sort(sc.counts.begin(), sc.counts.end());
+        for (std::size_t a = 0; a < sc.counts.size();) {
+          std::size_t b = a;
+          while (b < sc.counts.size() && sc.counts[b] == sc.counts[a]) ++b;
+          if (b - a > best_n) { best_n = std::uint32_t(b - a); best = std::int32_t(sc.counts[a]); }
+          a = b;
+        }
+        target = best;
+      }
+      if (target < 0) {
+        target = std::int32_t(num++);
+        unknown.push_back(1);
+      }
+      for (std::size_t k = 0; k < tail; ++k) L[sc.queue[k]] = target;
+    }
+    // Thin clean-up: a pixel that is one pixel wide horizontally or vertically inside its patch
+    // joins the neighbouring patch most of its 4-neighbours belong to, when that is 3D-close.
+    for (int pass = 0; pass < params.cleanup_passes; ++pass) {
+      std::size_t changed = 0;
+      for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u) {
+          const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
+          const std::int32_t a = L[i];
+          if (a < 0) continue;
+          const std::int32_t l = u > 0 ? L[i - 1] : -1, r = u + 1 < W ? L[i + 1] : -1;
+          const std::int32_t t = v > 0 ? L[i - std::size_t(W)] : -1, b = v + 1 < H ? L[i + std::size_t(W)] : -1;
+          const bool thin = (l != a && r != a) || (t != a && b != a);
+          if (!thin) continue;
+          const std::int32_t cand[4] = {l, r, t, b};
+          std::int32_t best = -1;
+          int best_n = 0;
+          for (int x = 0; x < 4; ++x) {
+            if (cand[x] < 0 || cand[x] == a) continue;
+            int c = 0;
+            for (int y = 0; y < 4; ++y) c += cand[y] == cand[x];
+            if (c > best_n || (c == best_n && cand[x] < best)) { best_n = c; best = cand[x]; }
+          }
+          if (best < 0 || best_n < 2) continue;
+          L[i] = best;
+          ++changed;
+        }
+      if (changed == 0) break;
+    }
+    // Drop ids left empty by the clean-up so patch ids are dense.
+    sc.counts.assign(num, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      if (L[i] >= 0) ++sc.counts[std::size_t(L[i])];
+    std::vector<std::int32_t>& remap = remap_(pm);
+    remap.assign(num, -1);
+    std::size_t dense = 0;
+    for (std::size_t k = 0; k < num; ++k)
+      if (sc.counts[k] > 0) {
+        remap[k] = std::int32_t(dense);
+        unknown[dense] = unknown[k];
+        ++dense;
+      }
+    unknown.resize(dense);
+    for (std::size_t i = 0; i < n; ++i)
+      L[i] = L[i] >= 0 ? remap[std::size_t(L[i])] : -1;
+    finalize_patch_map(f, nm, pm, dense, unknown, params.neighbor_3d_factor);
+  }
+
+  void validate() const {
+    detail::require(std::isfinite(params.angle_offset) && params.angle_offset > 0, "NormalsClusterer::Params::angle_offset must be > 0 radians");
+    detail::require(std::isfinite(params.angle_gain) && params.angle_gain >= 0, "NormalsClusterer::Params::angle_gain must be >= 0");
+    detail::require(std::isfinite(params.dist_offset) && std::isfinite(params.dist_gain) && params.dist_gain >= 0,
+                    "NormalsClusterer::Params::dist_offset/dist_gain must be finite, dist_gain >= 0");
+    detail::require(params.dist_floor > 0, "NormalsClusterer::Params::dist_floor must be > 0 metres");
+    detail::require(params.min_patch_size >= 1 && params.min_unknown_size >= 1, "NormalsClusterer::Params: minimum sizes must be >= 1");
+    detail::require(params.cleanup_passes >= 0, "NormalsClusterer::Params::cleanup_passes must be >= 0");
+  }
+
+private:
+  // Per-frame scratch kept in the PatchMap so cluster() stays const and allocation-free in
+  // steady state.
+  static std::vector<std::uint8_t>& unknown_flags_(PatchMap& pm) { return pm.scratch.unknown; }
+  static std::vector<std::int32_t>& remap_(PatchMap& pm) { return pm.scratch.remap; }
+};
+
+}  // namespace gestalt

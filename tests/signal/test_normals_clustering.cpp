@@ -1,0 +1,190 @@
+#include <algorithm>
+#include <numeric>
+#include <set>
+
+#include "gestalt/eval/presegmentation.hpp"
+#include "gestalt/io/pcd.hpp"
+#include "gestalt/signal/depth_edge_clusterer.hpp"
+#include "gestalt/signal/normals.hpp"
+#include "gestalt/signal/normals_clustering.hpp"
+#include "gestalt/synth/scene.hpp"
+#include "test_util.hpp"
+
+using namespace gestalt;
+
+static_assert(check_clusterer<NormalsClusterer>());
+static_assert(check_clusterer<DepthEdgeClusterer>());
+
+namespace {
+void check_patch_map_invariants(const RgbdFrame& f, const PatchMap& pm) {
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < pm.size(); ++k) {
+    const Patch& P = pm.patches[k];
+    REQUIRE(P.count > 0);
+    total += P.count;
+    for (auto it = pm.begin(k); it != pm.end(k); ++it) REQUIRE(pm.labels[*it] == std::int32_t(k));
+    CHECK(std::abs(P.plane.head<3>().norm() - 1.0f) < 1e-4f);
+    CHECK(P.plane.head<3>().dot(P.centroid) + P.plane.w() == Approx(0).margin(1e-5));
+  }
+  CHECK(total == f.valid_count());
+  for (std::size_t i = 0; i < f.size(); ++i) REQUIRE((pm.labels[i] >= 0) == f.valid(i));
+  for (std::size_t e = 0; e < pm.adjacency.size(); ++e) {
+    const auto& a = pm.adjacency[e];
+    CHECK(a.a < a.b);
+    CHECK(a.border_2d >= a.border_3d);
+    CHECK(a.border_2d > 0);
+    CHECK(pm.find_adjacency(a.b, a.a) == &pm.adjacency[e]);
+    if (e > 0) CHECK((pm.adjacency[e - 1].a < a.a || (pm.adjacency[e - 1].a == a.a && pm.adjacency[e - 1].b < a.b)));
+  }
+}
+}  // namespace
+
+TEMPLATE_TEST_CASE("clusterer conformance: complete, consistent patch maps", "[signal][clusterer]", NormalsClusterer, DepthEdgeClusterer) {
+  TestType cl;
+  DepthAdaptiveNormals ne;
+  NormalMap nm;
+  PatchMap pm;
+  for (std::uint64_t seed : {1u, 6u}) {
+    const LabeledFrame lf = synth_frame(seed);
+    ne.compute(lf.frame, nm);
+    cl.cluster(lf.frame, nm, pm);
+    check_patch_map_invariants(lf.frame, pm);
+    CHECK(pm.size() >= 3);
+    // Adjacency really is adjacency: a pair listed touches in the image, and touching pairs are listed.
+    const int W = lf.frame.width();
+    std::size_t pairs = 0;
+    for (std::size_t i = 0; i + 1 < lf.frame.size(); ++i) {
+      const int a = pm.labels[i], b = pm.labels[i + 1];
+      if (int(i % std::size_t(W)) + 1 < W && a >= 0 && b >= 0 && a != b) {
+        REQUIRE(pm.find_adjacency(a, b) != nullptr);
+        ++pairs;
+      }
+    }
+    CHECK(pairs > 0);
+  }
+}
+
+TEMPLATE_TEST_CASE("clusterer conformance: a bare table is one patch", "[signal][clusterer]", NormalsClusterer, DepthEdgeClusterer) {
+  SynthParams p;
+  p.min_objects = p.max_objects = 0;
+  p.holes = false;
+  const LabeledFrame lf = synth_frame(4, p);
+  TestType cl;
+  DepthAdaptiveNormals ne;
+  NormalMap nm;
+  PatchMap pm;
+  ne.compute(lf.frame, nm);
+  cl.cluster(lf.frame, nm, pm);
+  // The running mean normal drifts slowly over a large noisy plane, so a table that spans
+  // 0.5–1 m may split into a few big pieces (near the camera d(z) is tight), never into many.
+  std::vector<std::size_t> sizes;
+  for (const auto& P : pm.patches) sizes.push_back(P.count);
+  std::sort(sizes.rbegin(), sizes.rend());
+  sizes.resize(std::min<std::size_t>(sizes.size(), 4));
+  CHECK(double(std::accumulate(sizes.begin(), sizes.end(), std::size_t(0))) > 0.95 * double(lf.frame.valid_count()));
+  CHECK(double(sizes[0]) > 0.6 * double(lf.frame.valid_count()));
+}
+
+TEMPLATE_TEST_CASE("clusterer conformance: degenerate frames", "[signal][clusterer]", NormalsClusterer, DepthEdgeClusterer) {
+  TestType cl;
+  DepthAdaptiveNormals ne;
+  NormalMap nm;
+  PatchMap pm;
+  SECTION("all NaN: no patches") {
+    const RgbdFrame f = RgbdFrame::allocate(40, 30);
+    ne.compute(f, nm);
+    cl.cluster(f, nm, pm);
+    CHECK(pm.size() == 0);
+    CHECK(pm.adjacency.empty());
+  }
+  SECTION("one valid pixel: one patch") {
+    RgbdFrame f = RgbdFrame::allocate(5, 5);
+    f.set_point(2, 2, {0, 0, 1});
+    f.update_validity();
+    ne.compute(f, nm);
+    cl.cluster(f, nm, pm);
+    REQUIRE(pm.size() == 1);
+    CHECK(pm.patches[0].count == 1);
+  }
+  SECTION("1x1") {
+    RgbdFrame f = RgbdFrame::allocate(1, 1);
+    f.set_point(0, 0, {0, 0, 1});
+    f.update_validity();
+    ne.compute(f, nm);
+    cl.cluster(f, nm, pm);
+    CHECK(pm.size() == 1);
+  }
+  SECTION("normal map of another size is rejected") {
+    const RgbdFrame f = RgbdFrame::allocate(8, 8), g = RgbdFrame::allocate(9, 8);
+    ne.compute(g, nm);
+    CHECK_THROWS_AS(cl.cluster(f, nm, pm), InvalidArgument);
+  }
+}
+
+TEST_CASE("normals clustering: box faces and the table are separate patches", "[signal][clusterer]") {
+  SynthParams p;
+  p.min_objects = p.max_objects = 1;
+  SynthScene s = make_synth_scene(12, p);
+  s.objects[0].kind = SynthObject::Kind::box;
+  s.objects[0].size = {0.08, 0.06, 0.07};
+  s.objects[0].center = {0, 0.03, 0.07};
+  s.objects[0].yaw = 0.5;
+  const LabeledFrame lf = render_synth_scene(s, 12, p);
+  DepthAdaptiveNormals ne;
+  NormalsClusterer cl;
+  NormalMap nm;
+  PatchMap pm;
+  ne.compute(lf.frame, nm);
+  cl.cluster(lf.frame, nm, pm);
+  // Which patches cover most of the box? Its visible faces (top + two sides) must not share one.
+  const auto c = score_presegmentation(pm, lf.labels);
+  CHECK(c.fus() < 0.02);
+  CHECK(c.fos() < 0.02);
+  std::set<int> box_patches;
+  for (std::size_t k = 0; k < pm.size(); ++k) {
+    std::size_t on_box = 0;
+    for (auto it = pm.begin(k); it != pm.end(k); ++it) on_box += lf.labels[*it] >= 20;
+    if (on_box > pm.patches[k].count / 2 && pm.patches[k].count > 200) box_patches.insert(int(k));
+  }
+  CHECK(box_patches.size() >= 2);
+  for (int k : box_patches) CHECK(pm.patches[std::size_t(k)].plane_rms < 0.004f);
+}
+
+TEST_CASE("normals clustering: thresholds are linear in depth with a floor", "[signal][clusterer]") {
+  NormalsClusterer cl;
+  CHECK(cl.angle_threshold(1.0) == Approx(0.68));
+  CHECK(cl.distance_threshold(1.0) == Approx(0.011));
+  CHECK(cl.distance_threshold(0.1) == Approx(cl.params.dist_floor));
+  cl.params.dist_floor = 0;
+  DepthAdaptiveNormals ne;
+  NormalMap nm;
+  PatchMap pm;
+  const RgbdFrame f = RgbdFrame::allocate(4, 4);
+  ne.compute(f, nm);
+  CHECK_THROWS_AS(cl.cluster(f, nm, pm), InvalidArgument);
+}
+
+TEST_CASE("normals clustering: quality on the mOSD learn split", "[signal][clusterer][dataset][slow]") {
+  if (!test::data_dir()) {
+    WARN("skipped: ../shared/data not found");
+    return;
+  }
+  DepthAdaptiveNormals ne;
+  NormalsClusterer cl;
+  NormalMap nm;
+  PatchMap pm;
+  PresegmentationCounts total;
+  for (int k = 0; k < 45; k += 4) {
+    auto path = test::data_file("mOSD/learn/learn" + std::to_string(k) + ".pcd");
+    REQUIRE(path);
+    const LabeledFrame lf = read_pcd_frame(*path);
+    ne.compute(lf.frame, nm);
+    cl.cluster(lf.frame, nm, pm);
+    check_patch_map_invariants(lf.frame, pm);
+    total += score_presegmentation(pm, lf.labels);
+  }
+  // Targets of §4.5.3 on the learn split: F_us <= 2 %, F_os <= 5 %, <= 35 patches per frame.
+  CHECK(total.fus() <= 0.02);
+  CHECK(total.fos() <= 0.05);
+  CHECK(total.patches_per_frame() <= 35);
+}
