@@ -4,6 +4,7 @@
 #include <string>
 
 #include "args.hpp"
+#include "cmd_eval.hpp"
 #include "cmd_info.hpp"
 #include "cmd_synth.hpp"
 
@@ -14,6 +15,7 @@ struct Command {
   const char* summary;
 };
 const Command kCommands[] = {
+    {"eval", gestalt::cli::cmd_eval, "evaluate a stage on labelled mOSD scenes (table + JSON)"},
     {"info", gestalt::cli::cmd_info, "describe a PCD file (fields, encoding, labels, intrinsics)"},
     {"synth", gestalt::cli::cmd_synth, "render a synthetic table-top RGB-D scene with ground truth"},
 };

@@ -118,7 +118,10 @@ public:
   Eigen::Map<const Eigen::Vector3f> point(int u, int v) const noexcept {
     return Eigen::Map<const Eigen::Vector3f>(point_ptr(u, v));
   }
+  /// Point of pixel index i = v·width + u (no division when the frame's rows are contiguous).
   Eigen::Map<const Eigen::Vector3f> point(std::size_t i) const noexcept {
+    if (xyz_row_ == xyz_elem_ * width_)
+      return Eigen::Map<const Eigen::Vector3f>(reinterpret_cast<const float*>(xyz_ + std::ptrdiff_t(i) * xyz_elem_));
     return point(int(i % std::size_t(width_)), int(i / std::size_t(width_)));
   }
   const float* point_ptr(int u, int v) const noexcept {

@@ -68,6 +68,8 @@ struct PatchMap {
     std::vector<std::uint32_t> counts;
     std::vector<std::uint8_t> unknown;
     std::vector<std::int32_t> remap;
+    std::vector<double> sums;
+    std::vector<std::uint32_t> pair_table;
   } scratch;
 };
 

@@ -94,6 +94,7 @@ private:
   // by default, AVX when the user's flags allow it): for each window offset the eight neighbours
   // are contiguous in memory, the inlier test becomes a lane mask, and the ten moment sums stay in
   // registers. Each centre keeps the semantics of its own kernel radius through r <= kr(u).
+  static constexpr int kNewtonSteps = 10;
   using v8f = float __attribute__((vector_size(32)));
   using v8i = int __attribute__((vector_size(32)));
 
@@ -158,25 +159,55 @@ private:
             syy += my * dy; syz += my * dz; szz += mz * dz;
           }
         }
+        // Smallest eigenpair of the eight covariances at once, in float, on the covariance
+        // scaled by its trace: entries are O(1), the scaled λ0 is the curvature itself, and the
+        // characteristic cubic is λ³ − λ² + c1·λ − c0. Newton from 0 climbs monotonically to λ0
+        // (the cubic is increasing and concave there); fixed steps, lane-wise. Convergence is quadratic
+        // for planar neighbourhoods (λ0 ≪ λ1: 2–3 steps) and slows only where λ0 ≈ λ1 (corners).
+        const v8f cnt1 = cnt + 1.0f;  // centre included
+        const v8f inv = one / cnt1;
+        const v8f mx = sx * inv, my = sy * inv, mz = sz * inv;
+        v8f a00 = sxx * inv - mx * mx, a01 = sxy * inv - mx * my, a02 = sxz * inv - mx * mz;
+        v8f a11 = syy * inv - my * my, a12 = syz * inv - my * mz, a22 = szz * inv - mz * mz;
+        const v8f trace = a00 + a11 + a22;
+        const v8f tpos = trace > 0.0f ? trace : one;
+        const v8f invt = one / tpos;
+        a00 *= invt; a01 *= invt; a02 *= invt; a11 *= invt; a12 *= invt; a22 *= invt;
+        const v8f c1 = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
+        const v8f c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+        v8f l = zero;
+        for (int it = 0; it < kNewtonSteps; ++it) {
+          const v8f fl = ((l - 1.0f) * l + c1) * l - c0;
+          const v8f df = (3.0f * l - 2.0f) * l + c1;
+          const v8f dfs = df > 0.0f ? df : one;
+          l = (df > 0.0f && c0 > 0.0f) ? l - fl / dfs : l;
+        }
+        l = l > 0.0f ? l : zero;
+        // Eigenvector: the longest cross product of two rows of A − λ0·I.
+        const v8f b00 = a00 - l, b11 = a11 - l, b22 = a22 - l;
+        const v8f x01x = a01 * a12 - a02 * b11, x01y = a02 * a01 - b00 * a12, x01z = b00 * b11 - a01 * a01;
+        const v8f x02x = a01 * b22 - a02 * a12, x02y = a02 * a02 - b00 * b22, x02z = b00 * a12 - a01 * a02;
+        const v8f x12x = b11 * b22 - a12 * a12, x12y = a12 * a02 - a01 * b22, x12z = a01 * a12 - b11 * a02;
+        const v8f d01 = x01x * x01x + x01y * x01y + x01z * x01z;
+        const v8f d02 = x02x * x02x + x02y * x02y + x02z * x02z;
+        const v8f d12 = x12x * x12x + x12y * x12y + x12z * x12z;
+        const v8i use02 = d02 > d01;
+        v8f nx = use02 ? x02x : x01x, ny = use02 ? x02y : x01y, nz = use02 ? x02z : x01z, dm = use02 ? d02 : d01;
+        const v8i use12 = d12 > dm;
+        nx = use12 ? x12x : nx; ny = use12 ? x12y : ny; nz = use12 ? x12z : nz; dm = use12 ? d12 : dm;
         for (int k = 0; k < 8 && u0 + k < W; ++k) {
           const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u0 + k);
-          const float c = cnt[k] + 1.0f;  // centre included
-          if (krf[k] == 0 || c < float(params.min_inliers)) {
+          // Rows that span no plane (λ0 of multiplicity > 1: collinear or identical points)
+          // leave the normal undefined.
+          if (krf[k] == 0 || cnt1[k] < float(params.min_inliers) || !(trace[k] > 0) || !(dm[k] > 1e-10f)) {
             mark_invalid(out, i);
             continue;
           }
-          const double inv = 1.0 / double(c);
-          const double mx = sx[k] * inv, my = sy[k] * inv, mz = sz[k] * inv;
-          double l0, trace;
-          Eigen::Vector3d nv;
-          if (!detail::smallest_eigen_sym3(sxx[k] * inv - mx * mx, sxy[k] * inv - mx * my, sxz[k] * inv - mx * mz,
-                                           syy[k] * inv - my * my, syz[k] * inv - my * mz, szz[k] * inv - mz * mz, l0, nv, trace)) {
-            mark_invalid(out, i);
-            continue;
-          }
+          Eigen::Vector3f nv(nx[k], ny[k], nz[k]);
+          nv /= std::sqrt(dm[k]);
           if (nv.x() * cx[k] + nv.y() * cy[k] + nv.z() * cz[k] > 0) nv = -nv;  // towards the camera at the origin
-          out.normals[i] = nv.cast<float>();
-          out.curvature[i] = float(std::min(l0 / trace, 1.0 / 3.0));
+          out.normals[i] = nv;
+          out.curvature[i] = std::min(l[k], 1.0f / 3.0f);
           out.valid[i] = 1;
         }
       }

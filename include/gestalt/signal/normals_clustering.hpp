@@ -68,6 +68,7 @@ struct NormalsClusterer {
   void cluster(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm) const {
     validate();
     detail::require(nm.width == f.width() && nm.height == f.height(), "NormalsClusterer::cluster: normal map and frame differ in size");
+    detail::require(f.width() <= 65535 && f.height() <= 65535, "NormalsClusterer::cluster: frames up to 65535 x 65535 pixels");
     const int W = f.width(), H = f.height();
     const std::size_t n = f.size();
     constexpr std::int32_t kFree = -1, kLeft = -2;
@@ -95,16 +96,20 @@ struct NormalsClusterer {
     for (std::uint32_t seed : sc.order) {
       if (L[seed] != kFree) continue;
       // Grow one region breadth-first; queue[0, tail) holds its pixels.
+      // The queue holds packed (u, v) so no pixel index is ever divided by the width.
       std::size_t head = 0, tail = 0;
-      sc.queue[tail++] = seed;
+      sc.queue[tail++] = pack(int(seed % std::uint32_t(W)), int(seed / std::uint32_t(W)));
       L[seed] = next;
       Eigen::Vector3f nsum = nm.normals[seed];
       float nlen = nsum.norm();
       Eigen::Vector3f psum = f.point(std::size_t(seed));
+      const float dist_gain = float(params.dist_gain), dist_offset = float(params.dist_offset), dist_floor = float(params.dist_floor);
       while (head < tail) {
-        const std::uint32_t i = sc.queue[head++];
-        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+        const std::uint32_t pk = sc.queue[head++];
+        const int u = int(pk & 0xffffu), v = int(pk >> 16);
+        const std::uint32_t i = std::uint32_t(v) * std::uint32_t(W) + std::uint32_t(u);
         const std::uint32_t nb[4] = {i - 1, i + 1, i - std::uint32_t(W), i + std::uint32_t(W)};
+        const std::uint32_t npk[4] = {pk - 1, pk + 1, pk - 0x10000u, pk + 0x10000u};
         const bool ok[4] = {u > 0, u + 1 < W, v > 0, v + 1 < H};
         for (int q = 0; q < 4; ++q) {
           if (!ok[q]) continue;
@@ -114,17 +119,17 @@ struct NormalsClusterer {
           const float z = pj.z();
           if (nm.normals[j].dot(nsum) <= cos_at(z) * nlen) continue;
           const Eigen::Vector3f mean_p = psum / float(tail);
-          const float dist = std::abs((pj - mean_p).dot(nsum)) / nlen;
-          if (dist >= float(distance_threshold(z))) continue;
+          const float dist = std::abs((pj - mean_p).dot(nsum));
+          if (dist >= std::max(dist_floor, dist_offset + dist_gain * z) * nlen) continue;
           L[j] = next;
-          sc.queue[tail++] = j;
+          sc.queue[tail++] = npk[q];
           nsum += nm.normals[j];
           nlen = nsum.norm();
           psum += pj;
         }
       }
       if (tail < std::size_t(params.min_patch_size)) {
-        for (std::size_t k = 0; k < tail; ++k) L[sc.queue[k]] = kLeft;
+        for (std::size_t k = 0; k < tail; ++k) L[unpack_index(sc.queue[k], W)] = kLeft;
       } else {
         ++next;
       }
@@ -237,6 +242,8 @@ struct NormalsClusterer {
   }
 
 private:
+  static std::uint32_t pack(int u, int v) { return std::uint32_t(u) | (std::uint32_t(v) << 16); }
+  static std::size_t unpack_index(std::uint32_t pk, int W) { return std::size_t(pk >> 16) * std::size_t(W) + (pk & 0xffffu); }
   // Per-frame scratch kept in the PatchMap so cluster() stays const and allocation-free in
   // steady state.
   static std::vector<std::uint8_t>& unknown_flags_(PatchMap& pm) { return pm.scratch.unknown; }
