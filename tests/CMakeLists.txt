@@ -36,7 +36,20 @@ target_compile_definitions(gestalt_tests PRIVATE GESTALT_TEST_DATA_DIR="${GESTAL
 if(GESTALT_HAVE_OPENCV)
   target_link_libraries(gestalt_tests PRIVATE gestalt_opencv)
 endif()
-catch_discover_tests(gestalt_tests)
+# libsvm is an optional cross-check peer (never used by the library).
+if(NOT GESTALT_WITH_LIBSVM STREQUAL "OFF")
+  find_path(LIBSVM_INCLUDE_DIR libsvm/svm.h)
+  find_library(LIBSVM_LIBRARY svm)
+  if(LIBSVM_INCLUDE_DIR AND LIBSVM_LIBRARY)
+    target_compile_definitions(gestalt_tests PRIVATE GESTALT_TEST_WITH_LIBSVM=1)
+    target_include_directories(gestalt_tests SYSTEM PRIVATE ${LIBSVM_INCLUDE_DIR})
+    target_link_libraries(gestalt_tests PRIVATE ${LIBSVM_LIBRARY})
+    message(STATUS "gestalt: libsvm cross-check tests ON")
+  elseif(GESTALT_WITH_LIBSVM STREQUAL "ON")
+    message(FATAL_ERROR "GESTALT_WITH_LIBSVM=ON but libsvm (libsvm-dev) was not found")
+  endif()
+endif()
+catch_discover_tests(gestalt_tests PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # Misuse of a policy must fail to compile (the static_assert names the missing member).
 file(GLOB _compile_fail CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp)
