@@ -9,7 +9,9 @@
 #include "gestalt/io/pcd.hpp"
 #include "gestalt/signal/normals.hpp"
 #include "gestalt/signal/normals_clustering.hpp"
+#include "gestalt/eval/objects.hpp"
 #include "json.hpp"
+#include "model.hpp"
 #include "progress.hpp"
 #include "timing.hpp"
 
@@ -75,10 +77,83 @@ inline int eval_presegment(const Args& a) {
   return 0;
 }
 
+inline int eval_objects(const Args& a) {
+  DefaultSegmenter seg;
+  load_model(seg, a.get("model"));
+  if (a.has("partition-k")) seg.partitioner.params.k = a.get_double("partition-k");
+  if (a.get("size-measure") == "pixels") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
+  else if (a.get("size-measure") != "patches") throw UsageError("--size-measure must be patches or pixels");
+  const auto files = list_pcd_files(a.get("data"));
+  if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
+  DefaultSegmenter::Workspace ws;
+  ObjectScores total;
+  std::map<std::string, ObjectScores> per_cat;
+  StageTimes times;
+  Progress progress(files.size());
+  Json j;
+  j.begin_object().field("stage", "objects").field("model", a.get("model")).field("partition_k", seg.partitioner.params.k)
+      .field("size_measure", a.get("size-measure"));
+  j.key("per_frame").begin_array();
+  for (const auto& file : files) {
+    const LabeledFrame lf = read_pcd_frame(file);
+    if (lf.labels.empty()) throw IoError(file, "has no label field: evaluation needs ground truth");
+    const ObjectHypotheses& r = seg.segment(lf.frame, ws);
+    const auto& t = ws.timings;
+    times.add_ms("normals", t.normals);
+    times.add_ms("clustering", t.clustering);
+    times.add_ms("surfaces", t.surfaces);
+    times.add_ms("relations", t.relations);
+    times.add_ms("classification", t.classification);
+    times.add_ms("partition", t.partition);
+    times.add_ms("total", t.total);
+    const ObjectScores s = score_objects(r.labels, lf.labels);
+    total += s;
+    per_cat[mosd_category(file)] += s;
+    j.begin_object().field("file", std::filesystem::path(file).filename().string()).field("category", mosd_category(file))
+        .field("precision", s.precision()).field("recall", s.recall()).field("overlap_f", s.overlap_f).field("boundary_f", s.boundary_f)
+        .field("objects_gt", s.objects).field("objects_found", double(r.objects.size())).field("ms_total", t.total).end_object();
+    progress.step(std::filesystem::path(file).filename().string());
+  }
+  j.end_array();
+  auto put = [&](const ObjectScores& s) {
+    j.field("frames", double(s.frames)).field("precision", s.precision()).field("recall", s.recall())
+        .field("overlap_p", s.mean(s.overlap_p)).field("overlap_r", s.mean(s.overlap_r)).field("overlap_f", s.mean(s.overlap_f))
+        .field("boundary_p", s.mean(s.boundary_p)).field("boundary_r", s.mean(s.boundary_r)).field("boundary_f", s.mean(s.boundary_f))
+        .field("objects_f75", s.share_f75());
+  };
+  put(total);
+  j.key("per_category").begin_object();
+  for (const auto& [cat, s] : per_cat) {
+    j.key(cat).begin_object();
+    put(s);
+    j.end_object();
+  }
+  j.end_object();
+  j.key("ms_median").begin_object();
+  for (const auto& st : times.stages()) j.field(st, times.median(st));
+  j.end_object().end_object();
+  std::printf("%-10s %6s %7s %7s %9s %9s %7s\n", "category", "frames", "P %", "R %", "overlapF", "boundF", "F>=.75");
+  auto row = [](const std::string& name, const ObjectScores& s) {
+    std::printf("%-10s %6zu %7.2f %7.2f %9.3f %9.3f %7.3f\n", name.c_str(), s.frames, 100 * s.precision(), 100 * s.recall(), s.mean(s.overlap_f),
+                s.mean(s.boundary_f), s.share_f75());
+  };
+  for (const auto& [cat, s] : per_cat) row(cat, s);
+  row("all", total);
+  std::printf("median ms:");
+  for (const auto& st : times.stages()) std::printf(" %s %.2f", st.c_str(), times.median(st));
+  std::printf("\n");
+  if (a.has("json")) write_text(a.get("json"), j.str());
+  return 0;
+}
+
 inline int cmd_eval(int argc, char** argv) {
   Args a("eval", "Evaluate a stage on a folder of labelled mOSD scenes; prints a table and writes JSON.\n"
-                 "Stages: presegment (normals + clustering: F_os, F_us, patches per frame).");
-  a.option("stage", "NAME", "stage to evaluate", "presegment")
+                 "Stages: presegment (normals + clustering: F_os, F_us, patches per frame);\n"
+                 "objects (the whole segmenter: precision/recall of the seed's metric, overlap and boundary F).");
+  a.option("stage", "NAME", "stage to evaluate: presegment or objects", "objects")
+      .option("model", "DIR", "model folder (stage objects)", default_model_dir())
+      .option("partition-k", "K", "Felzenszwalb-Huttenlocher k (stage objects)")
+      .option("size-measure", "M", "|C| in tau = k/|C|: patches or pixels (stage objects)", "patches")
       .option("data", "DIR", "folder of .pcd scenes with labels (or one file)")
       .option("json", "FILE", "write the report as JSON")
       .option("angle-offset", "RAD", "override the clusterer's epsilon_c")
@@ -87,7 +162,8 @@ inline int cmd_eval(int argc, char** argv) {
   if (!a.has("data")) throw UsageError("--data DIR is required");
   const std::string stage = a.get("stage");
   if (stage == "presegment") return eval_presegment(a);
-  throw UsageError("unknown --stage '" + stage + "' (available: presegment)");
+  if (stage == "objects") return eval_objects(a);
+  throw UsageError("unknown --stage '" + stage + "' (available: presegment, objects)");
 }
 
 }  // namespace gestalt::cli

@@ -6,7 +6,9 @@
 #include "args.hpp"
 #include "cmd_eval.hpp"
 #include "cmd_info.hpp"
+#include "cmd_segment.hpp"
 #include "cmd_synth.hpp"
+#include "cmd_train.hpp"
 
 namespace {
 struct Command {
@@ -17,7 +19,9 @@ struct Command {
 const Command kCommands[] = {
     {"eval", gestalt::cli::cmd_eval, "evaluate a stage on labelled mOSD scenes (table + JSON)"},
     {"info", gestalt::cli::cmd_info, "describe a PCD file (fields, encoding, labels, intrinsics)"},
+    {"segment", gestalt::cli::cmd_segment, "segment a frame into object hypotheses (PNG + JSON)"},
     {"synth", gestalt::cli::cmd_synth, "render a synthetic table-top RGB-D scene with ground truth"},
+    {"train", gestalt::cli::cmd_train, "train the structural grouping SVM on labelled mOSD scenes"},
 };
 
 void usage(std::FILE* out) {

@@ -1,0 +1,256 @@
+#pragma once
+/// \file segmenter.hpp
+/// The segmenter: frame → normals → patches → surfaces → patch graph + relations → P(same) →
+/// partition → object hypotheses, composed at compile time from policy stages.
+///
+///   gestalt::Segmenter<> seg;                       // defaults of every level
+///   seg.clusterer.params.angle_offset = 0.58;       // every stage's Params is a public member
+///   seg.classifier.load("models/structural");       // a trained SvmClassifier
+///   gestalt::Segmenter<>::Workspace ws;             // per thread; reused across frames
+///   const gestalt::ObjectHypotheses& objects = seg.segment(frame, ws);
+///
+/// segment() is const: one Segmenter may serve several threads, each with its own Workspace.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/objects.hpp"
+#include "gestalt/eval/presegmentation.hpp"
+#include "gestalt/learn/classifier.hpp"
+#include "gestalt/partition/partition.hpp"
+#include "gestalt/primitive/plane_model.hpp"
+#include "gestalt/signal/normals.hpp"
+#include "gestalt/signal/normals_clustering.hpp"
+#include "gestalt/structural/features.hpp"
+#include "gestalt/structural/patch_graph.hpp"
+#include "gestalt/structural/relation_set.hpp"
+
+namespace gestalt {
+
+/// Wall-clock milliseconds of each stage of the last segment() call.
+struct StageTimings {
+  double normals = 0, clustering = 0, surfaces = 0, relations = 0, classification = 0, partition = 0, total = 0;
+};
+
+template <class Clusterer = NormalsClusterer, class SurfaceModel = PlaneSurfaceModel, class Relations = StructuralRelations,
+          class Classifier = SvmClassifier, class Partitioner = FelzenszwalbPartitioner>
+class Segmenter {
+  static_assert(check_clusterer<Clusterer>());
+  static_assert(check_surface_model<SurfaceModel>());
+  static_assert(check_classifier<Classifier>());
+  static_assert(check_partitioner<Partitioner>());
+
+public:
+  using RelationVector = typename Relations::Vector;
+
+  struct Params {
+    std::size_t min_object_pixels = 100;  ///< smaller segments are not reported as objects
+    double support_min_share = 0.10;      ///< a planar segment covering this share of valid pixels...
+    double support_max_rms = 0.01;        ///< ...with plane RMS below this (metres) is the support plane
+  };
+
+  DepthAdaptiveNormals normals;
+  Clusterer clusterer;
+  SurfaceModel surface_model;
+  Relations relations;
+  Classifier classifier;
+  Partitioner partitioner;
+  Params params;
+
+  /// Per-thread buffers, reused across frames.
+  struct Workspace {
+    NormalMap normal_map;
+    PatchMap patches;
+    PatchGraph graph;
+    FrameFeatures features;
+    std::vector<RelationVector> edge_features;  ///< relation vectors of graph.edges (3D neighbours only are valid)
+    std::vector<int> edge_index;                ///< edge of graph.edges behind each weighted edge
+    std::vector<WeightedEdge> weighted;
+    std::vector<double> node_pixels;
+    std::vector<int> components;
+    ObjectHypotheses result;
+    StageTimings timings;
+  };
+
+  /// Runs the levels up to the relation features (used by training and by segment()).
+  void compute_relations(const RgbdFrame& f, Workspace& ws) const {
+    using clock = std::chrono::steady_clock;
+    auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    auto t0 = clock::now();
+    normals.compute(f, ws.normal_map);
+    auto t1 = clock::now();
+    clusterer.cluster(f, ws.normal_map, ws.patches);
+    auto t2 = clock::now();
+    surface_model.fit(f, ws.normal_map, ws.patches, ws.result.surfaces);
+    auto t3 = clock::now();
+    ws.graph.build(f, ws.result.surfaces);
+    ws.features.compute(Relations::needs, f, ws.result.surfaces);
+    const RelationContext ctx{f, ws.normal_map, ws.result.surfaces, ws.graph, ws.features};
+    ws.edge_features.resize(ws.graph.edges.size());
+    for (std::size_t k = 0; k < ws.graph.edges.size(); ++k)
+      if (ws.graph.edges[k].neighbors_3d) relations.evaluate(ctx, ws.graph.edges[k], ws.edge_features[k]);
+    auto t4 = clock::now();
+    ws.timings.normals = ms(t0, t1);
+    ws.timings.clustering = ms(t1, t2);
+    ws.timings.surfaces = ms(t2, t3);
+    ws.timings.relations = ms(t3, t4);
+  }
+
+  /// Segments a frame into object hypotheses (the reference returned lives in ws).
+  const ObjectHypotheses& segment(const RgbdFrame& f, Workspace& ws) const {
+    using clock = std::chrono::steady_clock;
+    auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    if (classifier.dim() != Relations::size)
+      throw InvalidArgument("Segmenter: classifier expects " + std::to_string(classifier.dim()) + " features but the RelationSet has " +
+                            std::to_string(Relations::size) + " (model trained for another set of relations?)");
+    auto t0 = clock::now();
+    compute_relations(f, ws);
+    auto t1 = clock::now();
+    const SurfaceSet& S = ws.result.surfaces;
+    ws.weighted.clear();
+    for (std::size_t k = 0; k < ws.graph.edges.size(); ++k) {
+      const auto& e = ws.graph.edges[k];
+      if (!e.neighbors_3d) continue;
+      const double p = classifier.probability(ws.edge_features[k].data(), Relations::size);
+      ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - p, 0.0, 1.0)});
+    }
+    auto t2 = clock::now();
+    ws.node_pixels.resize(S.size());
+    for (std::size_t k = 0; k < S.size(); ++k) ws.node_pixels[k] = S.map.patches[k].count;
+    partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
+    build_objects(f, ws);
+    auto t3 = clock::now();
+    ws.timings.classification = ms(t1, t2);
+    ws.timings.partition = ms(t2, t3);
+    ws.timings.total = ms(t0, t3);
+    return ws.result;
+  }
+
+  /// Convenience overload with a temporary workspace (allocates; prefer the one above per frame).
+  ObjectHypotheses segment(const RgbdFrame& f) const {
+    Workspace ws;
+    return segment(f, ws);
+  }
+
+private:
+  void build_objects(const RgbdFrame& f, Workspace& ws) const {
+    ObjectHypotheses& R = ws.result;
+    const SurfaceSet& S = R.surfaces;
+    const std::size_t nseg = ws.components.empty() ? 0 : std::size_t(*std::max_element(ws.components.begin(), ws.components.end())) + 1;
+    std::vector<double> seg_pixels(nseg, 0.0);
+    for (std::size_t k = 0; k < S.size(); ++k) seg_pixels[std::size_t(ws.components[k])] += S.map.patches[k].count;
+    // Support plane: the segment of the largest surface, if that surface is a wide flat plane.
+    R.has_support = false;
+    R.support_pixels = 0;
+    int support_seg = -1;
+    std::size_t valid = 0;
+    for (const auto& P : S.map.patches) valid += P.count;
+    if (S.size() > 0) {
+      std::size_t big = 0;
+      for (std::size_t k = 1; k < S.size(); ++k)
+        if (S.map.patches[k].count > S.map.patches[big].count) big = k;
+      if (double(S.map.patches[big].count) >= params.support_min_share * double(valid) && S.surfaces[big].kind == Surface::Kind::plane &&
+          S.surfaces[big].rms <= params.support_max_rms) {
+        support_seg = ws.components[big];
+        R.has_support = true;
+        R.support_plane = S.surfaces[big].plane;
+      }
+    }
+    std::vector<int> seg_to_obj(nseg, -1);
+    R.objects.clear();
+    for (std::size_t s = 0; s < nseg; ++s) {
+      if (int(s) == support_seg) {
+        R.support_pixels = std::size_t(seg_pixels[s]);
+        continue;
+      }
+      if (seg_pixels[s] < double(params.min_object_pixels)) continue;
+      seg_to_obj[s] = int(R.objects.size());
+      R.objects.emplace_back();
+    }
+    for (std::size_t k = 0; k < S.size(); ++k) {
+      const int o = seg_to_obj[std::size_t(ws.components[k])];
+      if (o >= 0) R.objects[std::size_t(o)].surfaces.push_back(int(k));
+    }
+    R.labels.resize(f.width(), f.height(), 0);
+    for (std::size_t i = 0; i < R.labels.size(); ++i) {
+      const std::int32_t k = S.map.labels[i];
+      if (k < 0) continue;
+      const int o = seg_to_obj[std::size_t(ws.components[std::size_t(k)])];
+      R.labels[i] = o >= 0 ? std::uint32_t(o + 1) : 0u;
+    }
+    // Centroid and PCA-oriented bounding box per object.
+    for (auto& obj : R.objects) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      std::size_t n = 0;
+      for (int k : obj.surfaces)
+        for (auto it = S.map.begin(std::size_t(k)); it != S.map.end(std::size_t(k)); ++it) {
+          sum += f.point(std::size_t(*it)).cast<double>();
+          ++n;
+        }
+      obj.pixels = n;
+      const Eigen::Vector3d c = sum / double(std::max<std::size_t>(n, 1));
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      for (int k : obj.surfaces)
+        for (auto it = S.map.begin(std::size_t(k)); it != S.map.end(std::size_t(k)); ++it) {
+          const Eigen::Vector3d d = f.point(std::size_t(*it)).cast<double>() - c;
+          C += d * d.transpose();
+        }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+      Eigen::Matrix3d axes = es.eigenvectors();
+      if (axes.determinant() < 0) axes.col(0) = -axes.col(0);
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = Eigen::Vector3d::Constant(-1e30);
+      for (int k : obj.surfaces)
+        for (auto it = S.map.begin(std::size_t(k)); it != S.map.end(std::size_t(k)); ++it) {
+          const Eigen::Vector3d q = axes.transpose() * (f.point(std::size_t(*it)).cast<double>() - c);
+          lo = lo.cwiseMin(q);
+          hi = hi.cwiseMax(q);
+        }
+      obj.centroid = c.cast<float>();
+      obj.box.axes = axes.cast<float>();
+      obj.box.center = (c + axes * ((lo + hi) / 2)).cast<float>();
+      obj.box.half_extents = ((hi - lo) / 2).cast<float>();
+    }
+  }
+};
+
+/// Training pairs of one frame from ground truth (§4.7.4): every surface takes its majority
+/// mOSD object id; a 3D-neighbour pair of surfaces on the same object is positive (1), on two
+/// different objects or on an object and the table negative (0); pairs involving only the table,
+/// or unlabelled surfaces, are skipped. Appends rows to X (as a vector of vectors) and y.
+template <class Seg>
+void append_training_pairs(const Seg& seg, const RgbdFrame& f, const LabelImage& gt, typename Seg::Workspace& ws,
+                           std::vector<typename Seg::RelationVector>& X, std::vector<int>& y) {
+  detail::require(gt.width() == f.width() && gt.height() == f.height(), "append_training_pairs: labels and frame differ in size");
+  seg.compute_relations(f, ws);
+  const SurfaceSet& S = ws.result.surfaces;
+  std::vector<std::uint32_t> owner(S.size(), 0);
+  for (std::size_t k = 0; k < S.size(); ++k) {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> votes;
+    std::uint32_t best = 0, best_n = 0;
+    std::vector<std::uint32_t> count;
+    for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {
+      const std::uint32_t g = gt_object_id(gt[*it]);
+      if (g >= count.size()) count.resize(g + 1, 0);
+      if (++count[g] > best_n) { best_n = count[g]; best = g; }
+    }
+    owner[k] = best;
+  }
+  for (std::size_t k = 0; k < ws.graph.edges.size(); ++k) {
+    const auto& e = ws.graph.edges[k];
+    if (!e.neighbors_3d) continue;
+    const std::uint32_t a = owner[std::size_t(e.a)], b = owner[std::size_t(e.b)];
+    if (a == 0 || b == 0) continue;
+    if (a == 1 && b == 1) continue;
+    X.push_back(ws.edge_features[k]);
+    y.push_back(a == b && a >= 2 ? 1 : 0);
+  }
+}
+
+}  // namespace gestalt

@@ -1,0 +1,124 @@
+#pragma once
+/// \file image_filters.hpp
+/// The image filters the core needs, written on plain buffers: grey conversion, separable
+/// Gaussian blur, Sobel gradients and the Canny edge detector (non-maximum suppression and
+/// hysteresis on the L2 gradient magnitude, as cv::Canny with L2gradient = true).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/image.hpp"
+
+namespace gestalt {
+
+/// Luma 0.299 R + 0.587 G + 0.114 B in [0, 255].
+inline void grey_image(const RgbdFrame& f, Image<float>& out) {
+  out.resize(f.width(), f.height());
+  for (int v = 0; v < f.height(); ++v)
+    for (int u = 0; u < f.width(); ++u) {
+      const Rgb8 c = f.color(u, v);
+      out(u, v) = 0.299f * c.r + 0.587f * c.g + 0.114f * c.b;
+    }
+}
+
+/// Separable Gaussian blur with standard deviation sigma (pixels), kernel radius ceil(3σ),
+/// borders replicated.
+inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigma) {
+  detail::require(sigma > 0 && sigma < 100, "gaussian_blur: sigma must be in (0, 100) pixels");
+  const int r = int(std::ceil(3 * sigma));
+  std::vector<float> k(std::size_t(2 * r + 1));
+  double sum = 0;
+  for (int i = -r; i <= r; ++i) sum += k[std::size_t(i + r)] = float(std::exp(-0.5 * i * i / (sigma * sigma)));
+  for (auto& x : k) x = float(x / sum);
+  const int W = in.width(), H = in.height();
+  Image<float> tmp(W, H);
+  out.resize(W, H);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      float s = 0;
+      for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * in(std::clamp(u + i, 0, W - 1), v);
+      tmp(u, v) = s;
+    }
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      float s = 0;
+      for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * tmp(u, std::clamp(v + i, 0, H - 1));
+      out(u, v) = s;
+    }
+}
+
+/// Canny thresholds on the L2 magnitude of the 3×3 Sobel gradient of a [0, 255] image.
+struct CannyParams {
+  double low = 50;
+  double high = 100;
+  double blur_sigma = 1.0;  ///< Gaussian pre-blur (0 = none)
+};
+
+/// Canny edges of a grey image: out is 1 on edge pixels, 0 elsewhere. The one-pixel border is
+/// never an edge (as in OpenCV).
+inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const CannyParams& p = {}) {
+  detail::require(p.low >= 0 && p.high >= p.low, "CannyParams: need 0 <= low <= high");
+  const int W = grey.width(), H = grey.height();
+  out.resize(W, H, 0);
+  if (W < 3 || H < 3) return;
+  Image<float> blurred;
+  const Image<float>* src = &grey;
+  if (p.blur_sigma > 0) {
+    gaussian_blur(grey, blurred, p.blur_sigma);
+    src = &blurred;
+  }
+  const Image<float>& g = *src;
+  Image<float> mag(W, H, 0.f);
+  Image<std::uint8_t> dir(W, H, 0);
+  for (int v = 1; v < H - 1; ++v)
+    for (int u = 1; u < W - 1; ++u) {
+      const float gx = (g(u + 1, v - 1) + 2 * g(u + 1, v) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u - 1, v) + g(u - 1, v + 1));
+      const float gy = (g(u - 1, v + 1) + 2 * g(u, v + 1) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u, v - 1) + g(u + 1, v - 1));
+      mag(u, v) = std::sqrt(gx * gx + gy * gy);
+      // Sector of the gradient direction: 0 horizontal, 1 diagonal /, 2 vertical, 3 diagonal \ .
+      const float ax = std::abs(gx), ay = std::abs(gy);
+      std::uint8_t d;
+      if (ay <= ax * 0.41421356f) d = 0;
+      else if (ay >= ax * 2.41421356f) d = 2;
+      else d = (gx > 0) == (gy > 0) ? 3 : 1;
+      dir(u, v) = d;
+    }
+  // Non-maximum suppression, then hysteresis from strong pixels over 8-connected weak ones.
+  Image<std::uint8_t> cls(W, H, 0);  // 0 none, 1 weak, 2 strong
+  std::vector<std::size_t> stack;
+  for (int v = 1; v < H - 1; ++v)
+    for (int u = 1; u < W - 1; ++u) {
+      const float m = mag(u, v);
+      if (m <= p.low) continue;
+      float a, b;
+      switch (dir(u, v)) {
+        case 0: a = mag(u - 1, v); b = mag(u + 1, v); break;
+        case 2: a = mag(u, v - 1); b = mag(u, v + 1); break;
+        case 1: a = mag(u - 1, v + 1); b = mag(u + 1, v - 1); break;
+        default: a = mag(u - 1, v - 1); b = mag(u + 1, v + 1); break;
+      }
+      if (m > a && m >= b) {
+        cls(u, v) = m > p.high ? 2 : 1;
+        if (m > p.high) stack.push_back(cls.index(u, v));
+      }
+    }
+  while (!stack.empty()) {
+    const std::size_t i = stack.back();
+    stack.pop_back();
+    if (out[i]) continue;
+    out[i] = 1;
+    const int u = int(i % std::size_t(W)), v = int(i / std::size_t(W));
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du) {
+        const int x = u + du, y = v + dv;
+        if (x < 1 || y < 1 || x >= W - 1 || y >= H - 1) continue;
+        const std::size_t j = cls.index(x, y);
+        if (cls[j] && !out[j]) stack.push_back(j);
+      }
+  }
+}
+
+}  // namespace gestalt

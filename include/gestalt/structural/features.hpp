@@ -1,0 +1,223 @@
+#pragma once
+/// \file features.hpp
+/// Per-frame shared computations for relations: per-surface YUV histograms, Canny texture rate,
+/// Gabor and Fourier descriptors. A relation declares what it needs with `needs` flags; the
+/// RelationSet computes the union once per frame. RelationContext is what every relation sees.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/normal_map.hpp"
+#include "gestalt/core/surface_set.hpp"
+#include "gestalt/signal/image_filters.hpp"
+#include "gestalt/structural/patch_graph.hpp"
+
+namespace gestalt {
+
+namespace features {
+/// Flags of shared per-frame computations a relation may need.
+enum : unsigned { none = 0, yuv_hist = 1u, edges = 2u, gabor = 4u, fourier = 8u };
+}  // namespace features
+
+namespace detail {
+inline std::array<int, 3> yuv_bins(Rgb8 c) {
+  const double r = c.r, g = c.g, b = c.b;
+  const double y = 0.299 * r + 0.587 * g + 0.114 * b;
+  const double u = -0.14713 * r - 0.28886 * g + 0.436 * b + 128.0;
+  const double v = 0.615 * r - 0.51499 * g - 0.10001 * b + 128.0;
+  auto bin = [](double x) { return std::clamp(int(x / 64.0), 0, 3); };
+  return {bin(y), bin(u), bin(v)};
+}
+inline int yuv_bin(Rgb8 c) {
+  const auto b = yuv_bins(c);
+  return b[0] * 16 + b[1] * 4 + b[2];
+}
+/// Bhattacharyya coefficient Σ sqrt(p_i q_i) of two normalised histograms, in [0, 1].
+template <std::size_t N>
+double bhattacharyya(const float* p, const float* q) {
+  double s = 0;
+  for (std::size_t i = 0; i < N; ++i) s += std::sqrt(double(p[i]) * double(q[i]));
+  return std::min(1.0, s);
+}
+}  // namespace detail
+
+/// Shared per-frame features, indexed by surface.
+struct FrameFeatures {
+  static constexpr int kGaborOrientations = 6;
+  static constexpr int kGaborSizes = 5;
+  static constexpr int kGaborDim = 2 * kGaborOrientations * kGaborSizes;  // mean and std per filter
+  static constexpr int kFourierCoefficients = 5, kFourierBins = 8;
+
+  unsigned computed = features::none;
+  std::vector<std::array<float, 64>> yuv;          ///< normalised YUV 4×4×4 histogram per surface
+  Image<float> grey;                               ///< luma [0, 255]
+  Image<std::uint8_t> edge_map;                    ///< Canny edges of grey
+  std::vector<float> texture;                      ///< share of edge pixels per surface, [0, 1]
+  std::vector<std::array<float, kGaborDim>> gabor;  ///< [size][orientation][mean, std] per surface
+  std::vector<std::array<float, kFourierCoefficients * kFourierBins>> fourier;  ///< normalised histograms per surface
+  CannyParams canny_params;
+  int gabor_samples = 48;   ///< pixels per surface at which Gabor responses are taken
+  int fourier_stride = 2;   ///< every n-th pixel of a surface feeds its Fourier histograms
+
+  void compute(unsigned needs, const RgbdFrame& f, const SurfaceSet& s) {
+    computed = needs;
+    const std::size_t n = s.size();
+    if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey);
+    if (needs & features::yuv_hist) {
+      yuv.assign(n, {});
+      for (std::size_t k = 0; k < n; ++k) {
+        auto& h = yuv[k];
+        for (auto it = s.map.begin(k); it != s.map.end(k); ++it) h[std::size_t(detail::yuv_bin(f.color(std::size_t(*it))))] += 1;
+        const float c = float(s.map.patches[k].count);
+        if (c > 0)
+          for (auto& x : h) x /= c;
+      }
+    }
+    if (needs & features::edges) {
+      canny(grey, edge_map, canny_params);
+      texture.assign(n, 0.f);
+      for (std::size_t k = 0; k < n; ++k) {
+        std::size_t e = 0;
+        for (auto it = s.map.begin(k); it != s.map.end(k); ++it) e += edge_map[*it];
+        texture[k] = s.map.patches[k].count ? float(e) / float(s.map.patches[k].count) : 0.f;
+      }
+    }
+    if (needs & features::gabor) compute_gabor(s);
+    if (needs & features::fourier) compute_fourier(s);
+  }
+
+private:
+  // Gabor filters at the kernel sizes 17, 21, 25, 31, 37 px of the full image, applied to a
+  // half-resolution grey image with half-size kernels (9, 11, 13, 15, 19): σ = size / 6,
+  // wavelength λ = size / 3, aspect 0.5, zero mean, unit L1 norm.
+  struct GaborBank {
+    std::array<std::array<std::vector<float>, 6>, 5> k;
+    std::array<int, 5> r;
+    GaborBank() {
+      const int sizes[5] = {9, 11, 13, 15, 19};
+      for (int si = 0; si < 5; ++si) {
+        const int rad = sizes[si] / 2;
+        r[std::size_t(si)] = rad;
+        const double sigma = sizes[si] / 6.0, lambda = sizes[si] / 3.0, gamma = 0.5;
+        for (int o = 0; o < 6; ++o) {
+          const double th = o * 3.14159265358979 / 6;
+          auto& ker = k[std::size_t(si)][std::size_t(o)];
+          ker.resize(std::size_t((2 * rad + 1) * (2 * rad + 1)));
+          double mean = 0;
+          for (int y = -rad; y <= rad; ++y)
+            for (int x = -rad; x <= rad; ++x) {
+              const double xp = x * std::cos(th) + y * std::sin(th), yp = -x * std::sin(th) + y * std::cos(th);
+              const double g = std::exp(-(xp * xp + gamma * gamma * yp * yp) / (2 * sigma * sigma)) * std::cos(2 * 3.14159265358979 * xp / lambda);
+              ker[std::size_t((y + rad) * (2 * rad + 1) + (x + rad))] = float(g);
+              mean += g;
+            }
+          mean /= double(ker.size());
+          double l1 = 0;
+          for (auto& v : ker) l1 += std::abs(v -= float(mean));
+          for (auto& v : ker) v = float(v / l1);
+        }
+      }
+    }
+  };
+
+  void compute_gabor(const SurfaceSet& s) {
+    static const GaborBank bank;
+    const int W = grey.width(), H = grey.height();
+    const int hw = std::max(1, W / 2), hh = std::max(1, H / 2);
+    Image<float> half(hw, hh, 0.f);
+    for (int v = 0; v < hh; ++v)
+      for (int u = 0; u < hw; ++u) {
+        float acc = 0;
+        int cnt = 0;
+        for (int dv = 0; dv < 2; ++dv)
+          for (int du = 0; du < 2; ++du)
+            if (2 * u + du < W && 2 * v + dv < H) { acc += grey(2 * u + du, 2 * v + dv); ++cnt; }
+        half(u, v) = acc / float(std::max(cnt, 1));
+      }
+    gabor.assign(s.size(), {});
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      const std::uint32_t cnt = s.map.patches[k].count;
+      if (cnt == 0) continue;
+      const std::uint32_t step = std::max<std::uint32_t>(1, cnt / std::uint32_t(gabor_samples));
+      std::array<double, kGaborDim / 2> sum{}, sq{};
+      int m = 0;
+      for (std::uint32_t q = 0; q < cnt; q += step) {
+        const std::uint32_t i = s.map.pixels[s.map.patches[k].first + q];
+        const int u = int(i % std::uint32_t(W)) / 2, v = int(i / std::uint32_t(W)) / 2;
+        for (int si = 0; si < 5; ++si) {
+          const int rad = bank.r[std::size_t(si)];
+          for (int o = 0; o < 6; ++o) {
+            const auto& ker = bank.k[std::size_t(si)][std::size_t(o)];
+            double acc = 0;
+            for (int y = -rad; y <= rad; ++y) {
+              const int yy = std::clamp(v + y, 0, hh - 1);
+              const float* row = &half(0, yy);
+              const float* kr = &ker[std::size_t((y + rad) * (2 * rad + 1))];
+              for (int x = -rad; x <= rad; ++x) acc += kr[x + rad] * row[std::clamp(u + x, 0, hw - 1)];
+            }
+            const double resp = std::abs(acc);
+            sum[std::size_t(si * 6 + o)] += resp;
+            sq[std::size_t(si * 6 + o)] += resp * resp;
+          }
+        }
+        ++m;
+      }
+      for (std::size_t j = 0; j < sum.size(); ++j) {
+        const double mean = sum[j] / m, var = std::max(0.0, sq[j] / m - mean * mean);
+        gabor[k][2 * j] = float(mean);
+        gabor[k][2 * j + 1] = float(std::sqrt(var));
+      }
+    }
+  }
+
+  // |DFT| of the 8 grey values on each pixel's 8-neighbour ring, coefficients 0..4, histogrammed
+  // per surface into 8 bins (coefficient 0 over [0, 2040], the others over [0, 255]).
+  void compute_fourier(const SurfaceSet& s) {
+    const int W = grey.width(), H = grey.height();
+    static const int du[8] = {1, 1, 0, -1, -1, -1, 0, 1}, dv[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+    double cs[5][8], sn[5][8];
+    for (int c = 0; c < 5; ++c)
+      for (int t = 0; t < 8; ++t) {
+        cs[c][t] = std::cos(2 * 3.14159265358979 * c * t / 8);
+        sn[c][t] = std::sin(2 * 3.14159265358979 * c * t / 8);
+      }
+    fourier.assign(s.size(), {});
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      auto& h = fourier[k];
+      const std::uint32_t cnt = s.map.patches[k].count;
+      double used = 0;
+      for (std::uint32_t q = 0; q < cnt; q += std::uint32_t(std::max(1, fourier_stride))) {
+        const std::uint32_t i = s.map.pixels[s.map.patches[k].first + q];
+        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+        if (u < 1 || v < 1 || u + 1 >= W || v + 1 >= H) continue;
+        double ring[8];
+        for (int t = 0; t < 8; ++t) ring[t] = grey(u + du[t], v + dv[t]);
+        for (int c = 0; c < 5; ++c) {
+          double re = 0, im = 0;
+          for (int t = 0; t < 8; ++t) { re += ring[t] * cs[c][t]; im -= ring[t] * sn[c][t]; }
+          const double mag = std::sqrt(re * re + im * im);
+          const double range = c == 0 ? 2040.0 : 255.0;
+          const int b = std::clamp(int(mag / range * kFourierBins), 0, kFourierBins - 1);
+          h[std::size_t(c * kFourierBins + b)] += 1;
+        }
+        used += 1;
+      }
+      if (used > 0)
+        for (auto& x : h) x = float(x / used);
+    }
+  }
+};
+
+/// Everything a relation may read for one frame.
+struct RelationContext {
+  const RgbdFrame& frame;
+  const NormalMap& normals;
+  const SurfaceSet& surfaces;
+  const PatchGraph& graph;
+  const FrameFeatures& features;
+};
+
+}  // namespace gestalt

@@ -1,0 +1,76 @@
+#pragma once
+/// \file patch_graph.hpp
+/// The patch graph: one node per surface, one edge per pair of surfaces that touch in the image
+/// (2D neighbours), flagged as 3D neighbours when border points are closer than d_max = 0.007·z,
+/// with the border pixel pairs of every edge. Computed once per frame and shared by all relations.
+#include <algorithm>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/surface_set.hpp"
+
+namespace gestalt {
+
+struct PatchGraph {
+  /// A 2D-neighbouring pair a < b; border pixel pairs [first, first + count) of border_pairs,
+  /// each (pixel of a, pixel of b) 4-neighbours.
+  struct Edge {
+    std::int32_t a = 0, b = 0;
+    bool neighbors_3d = false;
+    std::uint32_t border_2d = 0, border_3d = 0;
+    std::uint32_t first = 0, count = 0;
+  };
+  std::vector<Edge> edges;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> border_pairs;
+  std::size_t nodes = 0;
+
+  /// Builds the graph from a surface set; d_max = neighbor_3d_factor · z.
+  void build(const RgbdFrame& f, const SurfaceSet& s) {
+    const PatchMap& pm = s.map;
+    nodes = pm.size();
+    edges.clear();
+    edges.reserve(pm.adjacency.size());
+    for (const auto& adj : pm.adjacency) {
+      Edge e;
+      e.a = adj.a;
+      e.b = adj.b;
+      e.border_2d = adj.border_2d;
+      e.border_3d = adj.border_3d;
+      e.neighbors_3d = adj.border_3d > 0;
+      edges.push_back(e);
+    }
+    // Border pairs grouped by edge: count, offsets, fill (raster order within an edge).
+    std::vector<std::uint32_t> fill(edges.size(), 0);
+    std::uint32_t total = 0;
+    for (std::size_t k = 0; k < edges.size(); ++k) {
+      edges[k].first = total;
+      total += edges[k].border_2d;
+    }
+    border_pairs.resize(total);
+    const int W = f.width(), H = f.height();
+    for (int v = 0; v < H; ++v)
+      for (int u = 0; u < W; ++u) {
+        const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
+        const std::int32_t a = pm.labels[i];
+        if (a < 0) continue;
+        for (int dir = 0; dir < 2; ++dir) {
+          if (dir == 0 ? u + 1 >= W : v + 1 >= H) continue;
+          const std::size_t j = dir == 0 ? i + 1 : i + std::size_t(W);
+          const std::int32_t b = pm.labels[j];
+          if (b < 0 || b == a) continue;
+          const PatchAdjacency* adj = pm.find_adjacency(a, b);
+          const std::size_t k = std::size_t(adj - pm.adjacency.data());
+          const bool a_first = a < b;
+          border_pairs[edges[k].first + fill[k]++] = a_first ? std::make_pair(std::uint32_t(i), std::uint32_t(j))
+                                                             : std::make_pair(std::uint32_t(j), std::uint32_t(i));
+        }
+      }
+    for (std::size_t k = 0; k < edges.size(); ++k) edges[k].count = fill[k];
+  }
+  const std::pair<std::uint32_t, std::uint32_t>* begin(const Edge& e) const { return border_pairs.data() + e.first; }
+  const std::pair<std::uint32_t, std::uint32_t>* end(const Edge& e) const { return border_pairs.data() + e.first + e.count; }
+};
+
+}  // namespace gestalt

@@ -1,0 +1,220 @@
+#pragma once
+/// \file relations.hpp
+/// The eleven structural relations between neighbouring surfaces (Richtsfeld's thesis §4.7.1,
+/// Eq. 4.11). Each is a small functor:
+///   static constexpr const char* name;      // short name used in model files and reports
+///   static constexpr unsigned needs;        // features:: flags of shared per-frame data
+///   double operator()(const RelationContext&, const PatchGraph::Edge&) const;
+/// Every relation is symmetric in the two surfaces. Value ranges are documented per functor.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Geometry>
+
+#include "gestalt/structural/features.hpp"
+
+namespace gestalt::relations {
+
+/// r_co: colour similarity, Bhattacharyya coefficient of the surfaces' YUV 4×4×4 histograms. [0, 1]
+struct ColorSimilarity {
+  static constexpr const char* name = "r_co";
+  static constexpr unsigned needs = features::yuv_hist;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    return detail::bhattacharyya<64>(c.features.yuv[std::size_t(e.a)].data(), c.features.yuv[std::size_t(e.b)].data());
+  }
+};
+
+/// r_rs: relative size, smaller pixel count over larger. (0, 1]
+struct RelativeSize {
+  static constexpr const char* name = "r_rs";
+  static constexpr unsigned needs = features::none;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    const double a = c.surfaces.map.patches[std::size_t(e.a)].count, b = c.surfaces.map.patches[std::size_t(e.b)].count;
+    return std::min(a, b) / std::max(std::max(a, b), 1.0);
+  }
+};
+
+/// r_tr: difference of texture quantity, |edge-pixel share of a − that of b| (Canny). [0, 1]
+struct TextureRate {
+  static constexpr const char* name = "r_tr";
+  static constexpr unsigned needs = features::edges;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    return std::abs(double(c.features.texture[std::size_t(e.a)]) - double(c.features.texture[std::size_t(e.b)]));
+  }
+};
+
+/// r_ga: Gabor match, the smallest Euclidean distance between the two surfaces' Gabor descriptors
+/// (mean and standard deviation of 6 orientations × 5 sizes) over the 6 cyclic orientation
+/// shifts, so that a rotated texture still matches. [0, ∞), grey levels
+struct GaborMatch {
+  static constexpr const char* name = "r_ga";
+  static constexpr unsigned needs = features::gabor;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    const auto& A = c.features.gabor[std::size_t(e.a)];
+    const auto& B = c.features.gabor[std::size_t(e.b)];
+    double best = std::numeric_limits<double>::infinity();
+    for (int shift = 0; shift < 6; ++shift) {
+      double d = 0;
+      for (int s = 0; s < 5; ++s)
+        for (int o = 0; o < 6; ++o) {
+          const std::size_t ia = std::size_t(2 * (s * 6 + o)), ib = std::size_t(2 * (s * 6 + (o + shift) % 6));
+          const double dm = A[ia] - B[ib], ds = A[ia + 1] - B[ib + 1];
+          d += dm * dm + ds * ds;
+        }
+      best = std::min(best, d);
+    }
+    return std::sqrt(best);
+  }
+};
+
+/// r_fo: Fourier match, mean Bhattacharyya coefficient of the 5 per-coefficient 8-bin histograms
+/// of |DFT| over each pixel's 8-neighbour ring. [0, 1]
+struct FourierMatch {
+  static constexpr const char* name = "r_fo";
+  static constexpr unsigned needs = features::fourier;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    const auto& A = c.features.fourier[std::size_t(e.a)];
+    const auto& B = c.features.fourier[std::size_t(e.b)];
+    double s = 0;
+    for (int k = 0; k < FrameFeatures::kFourierCoefficients; ++k)
+      s += detail::bhattacharyya<FrameFeatures::kFourierBins>(&A[std::size_t(k * FrameFeatures::kFourierBins)], &B[std::size_t(k * FrameFeatures::kFourierBins)]);
+    return s / FrameFeatures::kFourierCoefficients;
+  }
+};
+
+/// r_co3: colour similarity along the border, Bhattacharyya coefficient of the YUV histograms of
+/// the border pixels on either side. [0, 1]
+struct BorderColor {
+  static constexpr const char* name = "r_co3";
+  static constexpr unsigned needs = features::none;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    float ha[64] = {}, hb[64] = {};
+    std::size_t n = 0;
+    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
+      ha[detail::yuv_bin(c.frame.color(std::size_t(it->first)))] += 1;
+      hb[detail::yuv_bin(c.frame.color(std::size_t(it->second)))] += 1;
+      ++n;
+    }
+    if (n == 0) return 0;
+    for (int i = 0; i < 64; ++i) { ha[i] /= float(n); hb[i] /= float(n); }
+    return detail::bhattacharyya<64>(ha, hb);
+  }
+};
+
+namespace detail {
+/// Signed angle (radians) between the normals of two border points, both projected into the plane
+/// through the two points and the camera centre: positive where the surfaces fold away from the
+/// camera (convex), negative where they fold towards it (concave).
+inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_t j, double& angle) {
+  const Eigen::Vector3d pa = c.frame.point(std::size_t(i)).cast<double>(), pb = c.frame.point(std::size_t(j)).cast<double>();
+  auto normal_of = [&](std::uint32_t px, std::int32_t surf) -> Eigen::Vector3d {
+    if (c.normals.valid.size() > px && c.normals.valid[px]) return c.normals.normals[px].cast<double>();
+    return c.surfaces.surfaces[std::size_t(surf)].plane.head<3>().cast<double>();
+  };
+  const std::int32_t sa = c.surfaces.map.labels[i], sb = c.surfaces.map.labels[j];
+  Eigen::Vector3d na = normal_of(i, sa), nb = normal_of(j, sb);
+  const Eigen::Vector3d m = pa.cross(pb);
+  const double mn = m.norm();
+  if (!(mn > 0)) return false;
+  const Eigen::Vector3d mu = m / mn;
+  na -= na.dot(mu) * mu;
+  nb -= nb.dot(mu) * mu;
+  const double la = na.norm(), lb = nb.norm();
+  if (!(la > 1e-9 && lb > 1e-9)) return false;
+  na /= la;
+  nb /= lb;
+  const double cosang = std::clamp(na.dot(nb), -1.0, 1.0);
+  const double a = std::acos(cosang);
+  // Normals diverging along the border step (nb − na)·(pb − pa) > 0: convex.
+  angle = (nb - na).dot(pb - pa) >= 0 ? a : -a;
+  return true;
+}
+}  // namespace detail
+
+/// r_cu3: mean signed curvature angle across the 3D border (radians, see detail::border_angle),
+/// over border pairs closer than the 3D-neighbour distance. [−π, π]; 0 without a 3D border.
+struct BorderCurvatureMean {
+  static constexpr const char* name = "r_cu3";
+  static constexpr unsigned needs = features::none;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    double s = 0;
+    std::size_t n = 0;
+    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
+      double a;
+      if (is_3d(c, *it) && detail::border_angle(c, it->first, it->second, a)) { s += a; ++n; }
+    }
+    return n ? s / double(n) : 0.0;
+  }
+  static bool is_3d(const RelationContext& c, const std::pair<std::uint32_t, std::uint32_t>& p) {
+    const auto a = c.frame.point(std::size_t(p.first)), b = c.frame.point(std::size_t(p.second));
+    const float d = 0.007f * std::min(a.z(), b.z());
+    return (a - b).squaredNorm() < d * d;
+  }
+};
+
+/// r_cv3: variance of the signed curvature angle across the 3D border (radians²). [0, π²]
+struct BorderCurvatureVariance {
+  static constexpr const char* name = "r_cv3";
+  static constexpr unsigned needs = features::none;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    double s = 0, sq = 0;
+    std::size_t n = 0;
+    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
+      double a;
+      if (BorderCurvatureMean::is_3d(c, *it) && detail::border_angle(c, it->first, it->second, a)) { s += a; sq += a * a; ++n; }
+    }
+    if (n < 2) return 0.0;
+    const double m = s / double(n);
+    return std::max(0.0, sq / double(n) - m * m);
+  }
+};
+
+/// r_di2: mean relative depth step across the 2D border, |z_a − z_b| / min(z_a, z_b). [0, ∞)
+struct BorderDepthMean {
+  static constexpr const char* name = "r_di2";
+  static constexpr unsigned needs = features::none;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    double s = 0;
+    std::size_t n = 0;
+    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
+      s += step(c, *it);
+      ++n;
+    }
+    return n ? s / double(n) : 0.0;
+  }
+  static double step(const RelationContext& c, const std::pair<std::uint32_t, std::uint32_t>& p) {
+    const double za = c.frame.point(std::size_t(p.first)).z(), zb = c.frame.point(std::size_t(p.second)).z();
+    return std::abs(za - zb) / std::min(za, zb);
+  }
+};
+
+/// r_vd2: variance of the relative depth step across the 2D border. [0, ∞)
+struct BorderDepthVariance {
+  static constexpr const char* name = "r_vd2";
+  static constexpr unsigned needs = features::none;
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
+    double s = 0, sq = 0;
+    std::size_t n = 0;
+    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
+      const double d = BorderDepthMean::step(c, *it);
+      s += d;
+      sq += d * d;
+      ++n;
+    }
+    if (n < 2) return 0.0;
+    const double m = s / double(n);
+    return std::max(0.0, sq / double(n) - m * m);
+  }
+};
+
+/// r_3d2: share of the 2D border that is also a 3D border (points closer than 0.007·z). [0, 1]
+struct Border3dRatio {
+  static constexpr const char* name = "r_3d2";
+  static constexpr unsigned needs = features::none;
+  double operator()(const RelationContext&, const PatchGraph::Edge& e) const {
+    return e.border_2d ? double(e.border_3d) / double(e.border_2d) : 0.0;
+  }
+};
+
+}  // namespace gestalt::relations

@@ -1,0 +1,88 @@
+#pragma once
+#include <algorithm>
+#include <cstdio>
+#include <numeric>
+
+#include "args.hpp"
+#include "gestalt/eval/mosd.hpp"
+#include "gestalt/io/pcd.hpp"
+#include "gestalt/learn/analysis.hpp"
+#include "model.hpp"
+#include "progress.hpp"
+
+namespace gestalt::cli {
+
+/// Balanced error of the best single threshold on one feature (either direction).
+inline double stump_ber(const FeatureMatrix& X, const std::vector<int>& y, Eigen::Index k) {
+  std::vector<std::size_t> idx(y.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return X(Eigen::Index(a), k) < X(Eigen::Index(b), k); });
+  double P = 0, N = 0;
+  for (int v : y) (v ? P : N) += 1;
+  double best = 0.5, pos_below = 0, neg_below = 0;
+  for (std::size_t q = 0; q < idx.size(); ++q) {
+    (y[idx[q]] ? pos_below : neg_below) += 1;
+    if (q + 1 < idx.size() && X(Eigen::Index(idx[q + 1]), k) == X(Eigen::Index(idx[q]), k)) continue;
+    // predict 1 above the threshold, or 1 below it
+    const double ber_above = 0.5 * (pos_below / P + (N - neg_below) / N);
+    const double ber_below = 0.5 * ((P - pos_below) / P + neg_below / N);
+    best = std::min({best, ber_above, ber_below});
+  }
+  return best;
+}
+
+inline int cmd_train(int argc, char** argv) {
+  Args a("train", "Train the structural grouping SVM on labelled mOSD scenes and write a model folder.");
+  a.option("data", "DIR", "folder of labelled .pcd scenes (the learn split)")
+      .option("out", "DIR", "model folder to write", "models/structural")
+      .option("C", "X", "SVM C (ignored with --grid)", "1")
+      .option("gamma", "X", "RBF gamma (ignored with --grid; 0 = 1/features)", "0")
+      .flag("grid", "choose C and gamma by 5-fold cross-validated balanced error on the training pairs");
+  if (!a.parse(argc, argv)) return 0;
+  if (!a.has("data")) throw UsageError("--data DIR is required");
+  const auto files = list_pcd_files(a.get("data"));
+  if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
+  DefaultSegmenter seg;
+  DefaultSegmenter::Workspace ws;
+  std::vector<StructuralRelations::Vector> rows;
+  std::vector<int> y;
+  Progress progress(files.size());
+  for (const auto& file : files) {
+    const LabeledFrame lf = read_pcd_frame(file);
+    if (lf.labels.empty()) throw IoError(file, "has no label field: training needs ground truth");
+    append_training_pairs(seg, lf.frame, lf.labels, ws, rows, y);
+    progress.step(std::filesystem::path(file).filename().string());
+  }
+  FeatureMatrix X(Eigen::Index(rows.size()), Eigen::Index(StructuralRelations::size));
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    for (std::size_t k = 0; k < StructuralRelations::size; ++k) X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
+  const std::size_t pos = std::size_t(std::count(y.begin(), y.end(), 1));
+  std::printf("training pairs: %zu (%zu positive, %zu negative) from %zu frames\n", y.size(), pos, y.size() - pos, files.size());
+  const auto fs = feature_fscores(X, y);
+  const auto names = StructuralRelations::names();
+  std::printf("%-8s %10s %10s\n", "relation", "F-score", "BER");
+  for (std::size_t k = 0; k < names.size(); ++k) std::printf("%-8s %10.4f %10.4f\n", names[k].c_str(), fs[k], stump_ber(X, y, Eigen::Index(k)));
+  if (a.has("grid")) {
+    SvmClassifier proto;
+    const auto grid = grid_search_svm(proto, X, y, {0.5, 2, 8, 32, 128}, {0.02, 0.09, 0.3, 1.0}, 5);
+    seg.classifier.params.svm.C = grid.front().C;
+    seg.classifier.params.svm.gamma = grid.front().gamma;
+    std::printf("grid search: best C = %g, gamma = %g, cross-validated BER = %.4f\n", grid.front().C, grid.front().gamma, grid.front().balanced_error);
+  } else {
+    seg.classifier.params.svm.C = a.get_double("C");
+    seg.classifier.params.svm.gamma = a.get_double("gamma");
+  }
+  {
+    SvmClassifier proto = seg.classifier;
+    const auto p = cross_validate(proto, X, y, 5);
+    std::vector<int> pred(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) pred[i] = p[i] >= 0.5;
+    std::printf("5-fold cross-validated BER of the SVM: %.4f\n", balanced_error_rate(y, pred));
+  }
+  seg.classifier.train(X, y);
+  save_model(seg, a.get("out"));
+  std::printf("model: %zu support vectors, written to %s/\n", seg.classifier.model.support_vectors(), a.get("out").c_str());
+  return 0;
+}
+
+}  // namespace gestalt::cli
