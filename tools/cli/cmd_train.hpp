@@ -37,7 +37,8 @@ inline int cmd_train(int argc, char** argv) {
       .option("out", "DIR", "model folder to write", "models/structural")
       .option("C", "X", "SVM C (ignored with --grid)", "1")
       .option("gamma", "X", "RBF gamma (ignored with --grid; 0 = 1/features)", "0")
-      .flag("grid", "choose C and gamma by 5-fold cross-validated balanced error on the training pairs");
+      .flag("grid", "choose C and gamma by 5-fold cross-validated balanced error (folds by frame)")
+      .option("augment", "N", "pre-segment every frame with N clusterer angle thresholds around the default (more, more varied pairs)", "3");
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
   const auto files = list_pcd_files(a.get("data"));
@@ -46,11 +47,21 @@ inline int cmd_train(int argc, char** argv) {
   DefaultSegmenter::Workspace ws;
   std::vector<StructuralRelations::Vector> rows;
   std::vector<int> y;
+  std::vector<int> frame_of;  // cross-validation keeps a frame's pairs in one fold
   Progress progress(files.size());
   for (const auto& file : files) {
     const LabeledFrame lf = read_pcd_frame(file);
     if (lf.labels.empty()) throw IoError(file, "has no label field: training needs ground truth");
-    append_training_pairs(seg, lf.frame, lf.labels, ws, rows, y);
+    const long n_aug = a.get_int("augment");
+    if (n_aug < 1 || n_aug > 9) throw UsageError("--augment must be in [1, 9]");
+    for (long k = 0; k < n_aug; ++k) {
+      // Angle offsets 0.58, 0.48, 0.68, 0.43, 0.73, ...: the default first, then alternating around it.
+      DefaultSegmenter variant = seg;
+      const double step = 0.1 * double((k + 1) / 2) * (k % 2 ? -1 : 1);
+      variant.clusterer.params.angle_offset = seg.clusterer.params.angle_offset + (k == 0 ? 0.0 : step);
+      append_training_pairs(variant, lf.frame, lf.labels, ws, rows, y);
+    }
+    frame_of.resize(y.size(), int(&file - files.data()));
     progress.step(std::filesystem::path(file).filename().string());
   }
   FeatureMatrix X(Eigen::Index(rows.size()), Eigen::Index(StructuralRelations::size));
@@ -64,7 +75,7 @@ inline int cmd_train(int argc, char** argv) {
   for (std::size_t k = 0; k < names.size(); ++k) std::printf("%-8s %10.4f %10.4f\n", names[k].c_str(), fs[k], stump_ber(X, y, Eigen::Index(k)));
   if (a.has("grid")) {
     SvmClassifier proto;
-    const auto grid = grid_search_svm(proto, X, y, {0.5, 2, 8, 32, 128}, {0.02, 0.09, 0.3, 1.0}, 5);
+    const auto grid = grid_search_svm(proto, X, y, {0.5, 2, 8, 32, 128, 512, 2048}, {0.01, 0.03, 0.09, 0.3, 1.0}, 5, frame_of);
     seg.classifier.params.svm.C = grid.front().C;
     seg.classifier.params.svm.gamma = grid.front().gamma;
     std::printf("grid search: best C = %g, gamma = %g, cross-validated BER = %.4f\n", grid.front().C, grid.front().gamma, grid.front().balanced_error);
@@ -74,10 +85,10 @@ inline int cmd_train(int argc, char** argv) {
   }
   {
     SvmClassifier proto = seg.classifier;
-    const auto p = cross_validate(proto, X, y, 5);
+    const auto p = cross_validate(proto, X, y, 5, 1, frame_of);
     std::vector<int> pred(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) pred[i] = p[i] >= 0.5;
-    std::printf("5-fold cross-validated BER of the SVM: %.4f\n", balanced_error_rate(y, pred));
+    std::printf("5-fold cross-validated BER of the SVM (folds by frame): %.4f\n", balanced_error_rate(y, pred));
   }
   seg.classifier.train(X, y);
   save_model(seg, a.get("out"));

@@ -48,36 +48,54 @@ inline double balanced_error_rate(const std::vector<int>& truth, const std::vect
   return 0.5 * ((P > 0 ? fn / P : 0) + (N > 0 ? fp / N : 0));
 }
 
-/// Out-of-fold P(y = 1) of every sample from k-fold cross-validation (seeded folds).
+/// Out-of-fold P(y = 1) of every sample from k-fold cross-validation. Folds are seeded; when
+/// groups is given (one id per sample, e.g. the frame a pair came from), whole groups go to one
+/// fold, so correlated samples never sit on both sides of a split.
 template <class Classifier>
 std::vector<double> cross_validate(const Classifier& proto, const FeatureMatrix& X, const std::vector<int>& y, int folds = 5,
-                                   std::uint64_t seed = 1) {
+                                   std::uint64_t seed = 1, const std::vector<int>& groups = {}) {
   detail::check_training_set(X, y, "cross_validate");
   detail::require(folds >= 2 && std::size_t(folds) <= y.size(), "cross_validate: folds must be in [2, samples]");
+  detail::require(groups.empty() || groups.size() == y.size(), "cross_validate: groups must be empty or one per sample");
   const std::size_t l = y.size(), k = std::size_t(folds);
-  std::vector<std::size_t> perm(l);
-  for (std::size_t i = 0; i < l; ++i) perm[i] = i;
-  detail::seeded_shuffle(perm, seed);
+  std::vector<std::size_t> fold_of(l);
+  if (groups.empty()) {
+    std::vector<std::size_t> perm(l);
+    for (std::size_t i = 0; i < l; ++i) perm[i] = i;
+    detail::seeded_shuffle(perm, seed);
+    for (std::size_t j = 0; j < l; ++j) fold_of[perm[j]] = j * k / l;
+  } else {
+    std::vector<int> ids(groups);
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    std::vector<std::size_t> order(ids.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    detail::seeded_shuffle(order, seed);
+    std::vector<std::size_t> gfold(ids.size());
+    for (std::size_t j = 0; j < order.size(); ++j) gfold[order[j]] = j % k;
+    for (std::size_t i = 0; i < l; ++i)
+      fold_of[i] = gfold[std::size_t(std::lower_bound(ids.begin(), ids.end(), groups[i]) - ids.begin())];
+  }
   std::vector<double> prob(l, 0.5);
   for (std::size_t f = 0; f < k; ++f) {
-    const std::size_t b = f * l / k, e = (f + 1) * l / k;
-    FeatureMatrix Xt(Eigen::Index(l - (e - b)), X.cols());
+    std::vector<std::size_t> train, test;
+    for (std::size_t j = 0; j < l; ++j) (fold_of[j] == f ? test : train).push_back(j);
+    if (test.empty() || train.empty()) continue;
+    FeatureMatrix Xt(Eigen::Index(train.size()), X.cols());
     std::vector<int> yt;
-    Eigen::Index r = 0;
-    for (std::size_t j = 0; j < l; ++j)
-      if (j < b || j >= e) {
-        Xt.row(r++) = X.row(Eigen::Index(perm[j]));
-        yt.push_back(y[perm[j]]);
-      }
-    Classifier c = proto;
+    for (std::size_t r = 0; r < train.size(); ++r) {
+      Xt.row(Eigen::Index(r)) = X.row(Eigen::Index(train[r]));
+      yt.push_back(y[train[r]]);
+    }
     bool both = false;
     for (int v : yt) both |= v != yt[0];
     if (!both) {
-      for (std::size_t j = b; j < e; ++j) prob[perm[j]] = yt[0];
+      for (std::size_t j : test) prob[j] = yt[0];
       continue;
     }
+    Classifier c = proto;
     c.train(Xt, yt);
-    for (std::size_t j = b; j < e; ++j) prob[perm[j]] = c.probability(X.row(Eigen::Index(perm[j])).data(), std::size_t(X.cols()));
+    for (std::size_t j : test) prob[j] = c.probability(X.row(Eigen::Index(j)).data(), std::size_t(X.cols()));
   }
   return prob;
 }
@@ -89,14 +107,15 @@ struct GridResult {
 
 /// Cross-validated balanced error rate of SvmClassifier over the (C, γ) grid; best first.
 inline std::vector<GridResult> grid_search_svm(const SvmClassifier& proto, const FeatureMatrix& X, const std::vector<int>& y,
-                                               const std::vector<double>& Cs, const std::vector<double>& gammas, int folds = 5) {
+                                               const std::vector<double>& Cs, const std::vector<double>& gammas, int folds = 5,
+                                               const std::vector<int>& groups = {}) {
   std::vector<GridResult> out;
   for (double C : Cs)
     for (double g : gammas) {
       SvmClassifier c = proto;
       c.params.svm.C = C;
       c.params.svm.gamma = g;
-      const auto p = cross_validate(c, X, y, folds);
+      const auto p = cross_validate(c, X, y, folds, 1, groups);
       std::vector<int> pred(p.size());
       for (std::size_t i = 0; i < p.size(); ++i) pred[i] = p[i] >= 0.5;
       out.push_back({C, g, balanced_error_rate(y, pred)});

@@ -54,6 +54,8 @@ public:
     std::size_t min_object_pixels = 100;  ///< smaller segments are not reported as objects
     double support_min_share = 0.10;      ///< a planar segment covering this share of valid pixels...
     double support_max_rms = 0.01;        ///< ...with plane RMS below this (metres) is the support plane
+    double support_max_angle = 0.26;      ///< surfaces of the support segment within this angle (radians)...
+    double support_max_distance = 0.02;   ///< ...and distance (metres) of the support plane belong to it
   };
 
   DepthAdaptiveNormals normals;
@@ -163,9 +165,47 @@ private:
         R.support_plane = S.surfaces[big].plane;
       }
     }
-    std::vector<int> seg_to_obj(nseg, -1);
+    // Surfaces of the support segment that do not lie on the support plane are not table: the
+    // partition merged them with it, but a robot wants them as objects. They regroup into
+    // connected components over the edges the classifier deems same-object (P > 0.5).
+    std::size_t nseg_all = nseg;
+    if (support_seg >= 0) {
+      const Eigen::Vector3f n0 = R.support_plane.head<3>();
+      const float cos_max = float(std::cos(params.support_max_angle));
+      std::vector<int> off;  // surfaces of the support segment off the plane
+      for (std::size_t k = 0; k < S.size(); ++k) {
+        if (ws.components[k] != support_seg) continue;
+        const auto& P = S.map.patches[k];
+        const float dist = std::abs(n0.dot(P.centroid) + R.support_plane.w());
+        const bool on_plane = std::abs(S.surfaces[k].plane.head<3>().dot(n0)) >= cos_max && dist <= float(params.support_max_distance);
+        if (!on_plane) off.push_back(int(k));
+      }
+      if (!off.empty()) {
+        std::vector<int> local(S.size(), -1);
+        for (std::size_t q = 0; q < off.size(); ++q) local[std::size_t(off[q])] = int(q);
+        detail::DisjointSets ds(off.size(), std::vector<double>(off.size(), 1.0));
+        for (const auto& e : ws.weighted) {
+          const int a = local[std::size_t(e.a)], b = local[std::size_t(e.b)];
+          if (a < 0 || b < 0 || e.w >= 0.5) continue;
+          const int ra = ds.find(a), rb = ds.find(b);
+          if (ra != rb) ds.unite(ra, rb, e.w);
+        }
+        std::vector<int> comp;
+        ds.dense_labels(comp);
+        const int ncomp = comp.empty() ? 0 : *std::max_element(comp.begin(), comp.end()) + 1;
+        seg_pixels.resize(nseg + std::size_t(ncomp), 0.0);
+        for (std::size_t q = 0; q < off.size(); ++q) {
+          const std::size_t k = std::size_t(off[q]);
+          seg_pixels[std::size_t(support_seg)] -= S.map.patches[k].count;
+          ws.components[k] = int(nseg) + comp[q];
+          seg_pixels[nseg + std::size_t(comp[q])] += S.map.patches[k].count;
+        }
+        nseg_all = nseg + std::size_t(ncomp);
+      }
+    }
+    std::vector<int> seg_to_obj(nseg_all, -1);
     R.objects.clear();
-    for (std::size_t s = 0; s < nseg; ++s) {
+    for (std::size_t s = 0; s < nseg_all; ++s) {
       if (int(s) == support_seg) {
         R.support_pixels = std::size_t(seg_pixels[s]);
         continue;
