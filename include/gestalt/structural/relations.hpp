@@ -103,17 +103,16 @@ struct BorderColor {
 };
 
 namespace detail {
-/// Signed angle (radians) between the normals of two border points, both projected into the plane
-/// through the two points and the camera centre: positive where the surfaces fold away from the
-/// camera (convex), negative where they fold towards it (concave).
+/// Signed angle (radians) between the surface normals at two border points, both projected into
+/// the plane through the two points and the camera centre: positive where the surfaces fold away
+/// from the camera (convex), negative where they fold towards it (concave). The normals are those
+/// of the surface models, not of the pixels: pixel normals at a border are smeared across it by
+/// the estimation kernel.
 inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_t j, double& angle) {
   const Eigen::Vector3d pa = c.frame.point(std::size_t(i)).cast<double>(), pb = c.frame.point(std::size_t(j)).cast<double>();
-  auto normal_of = [&](std::uint32_t px, std::int32_t surf) -> Eigen::Vector3d {
-    if (c.normals.valid.size() > px && c.normals.valid[px]) return c.normals.normals[px].cast<double>();
-    return c.surfaces.surfaces[std::size_t(surf)].plane.head<3>().cast<double>();
-  };
   const std::int32_t sa = c.surfaces.map.labels[i], sb = c.surfaces.map.labels[j];
-  Eigen::Vector3d na = normal_of(i, sa), nb = normal_of(j, sb);
+  Eigen::Vector3d na = c.surfaces.surfaces[std::size_t(sa)].plane.head<3>().cast<double>();
+  Eigen::Vector3d nb = c.surfaces.surfaces[std::size_t(sb)].plane.head<3>().cast<double>();
   const Eigen::Vector3d m = pa.cross(pb);
   const double mn = m.norm();
   if (!(mn > 0)) return false;

@@ -1,0 +1,138 @@
+#include <thread>
+
+#include "gestalt/eval/objects.hpp"
+#include "gestalt/io/pcd.hpp"
+#include "gestalt/pipeline/segmenter.hpp"
+#include "gestalt/synth/scene.hpp"
+#include "test_util.hpp"
+
+using namespace gestalt;
+
+namespace {
+using Seg = Segmenter<>;
+
+/// A segmenter trained on synthetic scenes (seeds 100..129), once per test run.
+const Seg& synthetic_segmenter() {
+  static const Seg seg = [] {
+    Seg s;
+    Seg::Workspace ws;
+    std::vector<StructuralRelations::Vector> rows;
+    std::vector<int> y;
+    for (std::uint64_t seed = 100; seed < 130; ++seed) {
+      const LabeledFrame lf = synth_frame(seed);
+      append_training_pairs(s, lf.frame, lf.labels, ws, rows, y);
+    }
+    FeatureMatrix X(Eigen::Index(rows.size()), Eigen::Index(StructuralRelations::size));
+    for (std::size_t i = 0; i < rows.size(); ++i)
+      for (std::size_t k = 0; k < StructuralRelations::size; ++k) X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
+    s.classifier.params.svm.C = 8;
+    s.classifier.params.svm.gamma = 0.3;
+    s.classifier.train(X, y);
+    return s;
+  }();
+  return seg;
+}
+}  // namespace
+
+TEST_CASE("segmenter: finds the objects of held-out synthetic scenes", "[pipeline][slow]") {
+  const Seg& seg = synthetic_segmenter();
+  Seg::Workspace ws;
+  ObjectScores total;
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+    const LabeledFrame lf = synth_frame(seed);
+    const ObjectHypotheses& r = seg.segment(lf.frame, ws);
+    CHECK(r.has_support);
+    total += score_objects(r.labels, lf.labels);
+    for (const auto& o : r.objects) {
+      CHECK(o.pixels >= seg.params.min_object_pixels);
+      CHECK(o.box.half_extents.maxCoeff() < 0.5f);
+      CHECK(std::abs(o.box.axes.determinant() - 1.0f) < 1e-3f);
+    }
+  }
+  INFO("P " << total.precision() << " R " << total.recall() << " F " << total.mean(total.overlap_f));
+  CHECK(total.precision() > 0.8);
+  CHECK(total.recall() > 0.8);
+}
+
+TEST_CASE("segmenter: const segment() on several threads equals sequential runs", "[pipeline][slow]") {
+  const Seg& seg = synthetic_segmenter();
+  const LabeledFrame a = synth_frame(7), b = synth_frame(8);
+  Seg::Workspace wa, wb;
+  const LabelImage la = seg.segment(a.frame, wa).labels, lb = seg.segment(b.frame, wb).labels;
+  Seg::Workspace ta, tb;
+  LabelImage ra, rb;
+  std::thread t1([&] { ra = seg.segment(a.frame, ta).labels; });
+  std::thread t2([&] { rb = seg.segment(b.frame, tb).labels; });
+  t1.join();
+  t2.join();
+  CHECK(ra.storage() == la.storage());
+  CHECK(rb.storage() == lb.storage());
+  // Reusing a workspace on the same frame: same result, same buffers.
+  const std::uint32_t* before = wa.result.labels.data();
+  const auto* normals_before = wa.normal_map.normals.data();
+  CHECK(seg.segment(a.frame, wa).labels.storage() == la.storage());
+  CHECK(wa.result.labels.data() == before);
+  CHECK(wa.normal_map.normals.data() == normals_before);
+}
+
+TEST_CASE("segmenter: frames without objects give a valid empty result", "[pipeline]") {
+  const Seg& seg = synthetic_segmenter();
+  Seg::Workspace ws;
+  SECTION("no valid points") {
+    const RgbdFrame f = RgbdFrame::allocate(64, 48);
+    const auto& r = seg.segment(f, ws);
+    CHECK(r.empty());
+    CHECK_FALSE(r.has_support);
+  }
+  SECTION("only the table") {
+    SynthParams p;
+    p.min_objects = p.max_objects = 0;
+    const LabeledFrame lf = synth_frame(3, p);
+    const auto& r = seg.segment(lf.frame, ws);
+    CHECK(r.has_support);
+    std::size_t object_pixels = 0;
+    for (const auto& o : r.objects) object_pixels += o.pixels;
+    CHECK(double(object_pixels) < 0.03 * double(lf.frame.valid_count()));
+  }
+  SECTION("one patch") {
+    RgbdFrame f = RgbdFrame::allocate(20, 20);
+    for (int v = 0; v < 20; ++v)
+      for (int u = 0; u < 20; ++u) f.set_point(u, v, {0.002f * float(u - 10), 0.002f * float(v - 10), 1.0f});
+    f.update_validity();
+    const auto& r = seg.segment(f, ws);
+    CHECK(r.surfaces.size() == 1);
+    CHECK(r.objects.size() <= 1);
+  }
+}
+
+TEST_CASE("segmenter: a classifier for another relation set is rejected", "[pipeline]") {
+  Seg seg;
+  FeatureMatrix X(4, 3);
+  X << 0, 0, 0, 1, 1, 1, 0, 1, 0, 1, 0, 1;
+  seg.classifier.params.svm.probability_folds = 2;
+  seg.classifier.train(X, {0, 1, 0, 1});
+  Seg::Workspace ws;
+  CHECK_THROWS_WITH(seg.segment(synth_frame(1).frame, ws), Catch::Contains("classifier expects 3 features") && Catch::Contains("has 11"));
+  Seg untrained;
+  CHECK_THROWS_AS(untrained.segment(synth_frame(1).frame, ws), InvalidArgument);
+}
+
+TEST_CASE("segmenter: the committed model segments mOSD learn scenes", "[pipeline][dataset][slow]") {
+  if (!test::data_dir()) {
+    WARN("skipped: ../shared/data not found");
+    return;
+  }
+  Seg seg;
+  seg.classifier.load(std::string(GESTALT_SOURCE_DIR) + "/models/structural/structural");
+  Seg::Workspace ws;
+  ObjectScores total;
+  for (int k : {0, 5, 18, 27, 36, 41}) {
+    auto path = test::data_file("mOSD/learn/learn" + std::to_string(k) + ".pcd");
+    REQUIRE(path);
+    const LabeledFrame lf = read_pcd_frame(*path);
+    total += score_objects(seg.segment(lf.frame, ws).labels, lf.labels);
+  }
+  INFO("P " << total.precision() << " R " << total.recall());
+  CHECK(total.precision() > 0.9);
+  CHECK(total.recall() > 0.9);
+}
