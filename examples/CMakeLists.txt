@@ -1,1 +1,5 @@
-
+foreach(ex segment_frame custom_relation)
+  add_executable(example_${ex} ${ex}.cpp)
+  target_link_libraries(example_${ex} PRIVATE gestalt gestalt_warnings)
+  target_compile_definitions(example_${ex} PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()

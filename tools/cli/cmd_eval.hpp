@@ -10,6 +10,7 @@
 #include "gestalt/signal/normals.hpp"
 #include "gestalt/signal/normals_clustering.hpp"
 #include "gestalt/eval/objects.hpp"
+#include "gestalt/primitive/mdl_surface_model.hpp"
 #include "json.hpp"
 #include "model.hpp"
 #include "progress.hpp"
@@ -70,6 +71,60 @@ inline int eval_presegment(const Args& a) {
   for (const auto& [cat, c] : per_cat)
     std::printf("%-12s %7zu %8.2f %8.2f %10.1f\n", cat.c_str(), c.frames, 100 * c.fos(), 100 * c.fus(), c.patches_per_frame());
   std::printf("%-12s %7zu %8.2f %8.2f %10.1f\n", "all", total.frames, 100 * total.fos(), 100 * total.fus(), total.patches_per_frame());
+  std::printf("median ms:");
+  for (const auto& s : times.stages()) std::printf(" %s %.2f", s.c_str(), times.median(s));
+  std::printf("\n");
+  if (a.has("json")) write_text(a.get("json"), j.str());
+  return 0;
+}
+
+inline int eval_surfaces(const Args& a) {
+  DepthAdaptiveNormals normals;
+  NormalsClusterer clusterer;
+  MdlSurfaceModel mdl;
+  const auto files = list_pcd_files(a.get("data"));
+  if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
+  NormalMap nm;
+  PatchMap pm;
+  SurfaceSet ss;
+  PresegmentationCounts before, after;
+  std::size_t bsplines = 0, surfaces = 0;
+  StageTimes times;
+  Progress progress(files.size());
+  Json j;
+  j.begin_object().field("stage", "surfaces").key("params").begin_object().field("kappa1", mdl.params.kappa1).field("kappa2", mdl.params.kappa2)
+      .field("normalizer", mdl.params.normalizer).end_object();
+  j.key("per_frame").begin_array();
+  for (const auto& file : files) {
+    const LabeledFrame lf = read_pcd_frame(file);
+    if (lf.labels.empty()) throw IoError(file, "has no label field");
+    times.time("normals", [&] { normals.compute(lf.frame, nm); });
+    times.time("clustering", [&] { clusterer.cluster(lf.frame, nm, pm); });
+    times.time("surfaces", [&] { mdl.fit(lf.frame, nm, pm, ss); });
+    const auto c0 = score_presegmentation(pm, lf.labels);
+    const auto c1 = score_presegmentation(ss.map, lf.labels);
+    before += c0;
+    after += c1;
+    std::size_t nb = 0;
+    for (const auto& s : ss.surfaces) nb += s.kind == Surface::Kind::bspline;
+    bsplines += nb;
+    surfaces += ss.size();
+    j.begin_object().field("file", std::filesystem::path(file).filename().string()).field("patches", double(c0.patches))
+        .field("surfaces", double(ss.size())).field("bsplines", double(nb)).field("fos", c1.fos()).field("fus", c1.fus()).end_object();
+    progress.step(std::filesystem::path(file).filename().string());
+  }
+  j.end_array();
+  const double reduction = before.patches ? 1.0 - double(after.patches) / double(before.patches) : 0.0;
+  j.field("frames", double(after.frames)).field("fos", after.fos()).field("fus", after.fus())
+      .field("patches_per_frame", before.patches_per_frame()).field("surfaces_per_frame", after.patches_per_frame())
+      .field("patch_reduction", reduction).field("bspline_share", surfaces ? double(bsplines) / double(surfaces) : 0.0)
+      .field("fos_presegment", before.fos()).field("fus_presegment", before.fus());
+  j.key("ms_median").begin_object();
+  for (const auto& s : times.stages()) j.field(s, times.median(s));
+  j.end_object().end_object();
+  std::printf("patches/frame %.1f -> surfaces/frame %.1f (%.2f %% fewer), B-spline share %.1f %%\n", before.patches_per_frame(),
+              after.patches_per_frame(), 100 * reduction, surfaces ? 100.0 * double(bsplines) / double(surfaces) : 0.0);
+  std::printf("F_os %.2f %% -> %.2f %%, F_us %.2f %% -> %.2f %%\n", 100 * before.fos(), 100 * after.fos(), 100 * before.fus(), 100 * after.fus());
   std::printf("median ms:");
   for (const auto& s : times.stages()) std::printf(" %s %.2f", s.c_str(), times.median(s));
   std::printf("\n");
@@ -149,8 +204,9 @@ inline int eval_objects(const Args& a) {
 inline int cmd_eval(int argc, char** argv) {
   Args a("eval", "Evaluate a stage on a folder of labelled mOSD scenes; prints a table and writes JSON.\n"
                  "Stages: presegment (normals + clustering: F_os, F_us, patches per frame);\n"
+                 "surfaces (MDL plane/B-spline selection and merging: patch reduction, F_os, F_us);\n"
                  "objects (the whole segmenter: precision/recall of the seed's metric, overlap and boundary F).");
-  a.option("stage", "NAME", "stage to evaluate: presegment or objects", "objects")
+  a.option("stage", "NAME", "stage to evaluate: presegment, surfaces or objects", "objects")
       .option("model", "DIR", "model folder (stage objects)", default_model_dir())
       .option("partition-k", "K", "Felzenszwalb-Huttenlocher k (stage objects)")
       .option("size-measure", "M", "|C| in tau = k/|C|: patches or pixels (stage objects)", "patches")
@@ -163,7 +219,8 @@ inline int cmd_eval(int argc, char** argv) {
   const std::string stage = a.get("stage");
   if (stage == "presegment") return eval_presegment(a);
   if (stage == "objects") return eval_objects(a);
-  throw UsageError("unknown --stage '" + stage + "' (available: presegment, objects)");
+  if (stage == "surfaces") return eval_surfaces(a);
+  throw UsageError("unknown --stage '" + stage + "' (available: presegment, surfaces, objects)");
 }
 
 }  // namespace gestalt::cli

@@ -1,0 +1,65 @@
+// Frame to objects: the whole gestalt segmenter (structural level) per frame, beside PCL's
+// supervoxel + LCCP segmentation on the same frames in the same binary.
+#include <benchmark/benchmark.h>
+
+#include "bench_frames.hpp"
+#include "gestalt/pipeline/segmenter.hpp"
+
+#ifdef GESTALT_BENCH_WITH_PCL
+#include "pcl_lccp.hpp"
+#endif
+
+using namespace gestalt;
+
+namespace {
+void bm_segment(benchmark::State& st, const LabeledFrame* lf) {
+  static const Segmenter<> seg = [] {
+    Segmenter<> s;
+    s.classifier.load(std::string(GESTALT_SOURCE_DIR) + "/models/structural/structural");
+    return s;
+  }();
+  Segmenter<>::Workspace ws;
+  seg.segment(lf->frame, ws);
+  StageTimings sum;
+  for (auto _ : st) {
+    const auto& r = seg.segment(lf->frame, ws);
+    benchmark::DoNotOptimize(r.objects.data());
+    sum.normals += ws.timings.normals;
+    sum.clustering += ws.timings.clustering;
+    sum.relations += ws.timings.relations;
+    sum.classification += ws.timings.classification;
+    sum.partition += ws.timings.partition;
+  }
+  const double n = double(st.iterations());
+  st.counters["normals_ms"] = sum.normals / n;
+  st.counters["cluster_ms"] = sum.clustering / n;
+  st.counters["relations_ms"] = sum.relations / n;
+  st.counters["svm_ms"] = sum.classification / n;
+  st.counters["partition_ms"] = sum.partition / n;
+  st.counters["objects"] = double(ws.result.objects.size());
+}
+
+#ifdef GESTALT_BENCH_WITH_PCL
+void bm_lccp(benchmark::State& st, const LabeledFrame* lf) {
+  bench::LccpPeer peer;
+  for (auto _ : st) {
+    const LabelImage l = peer.segment(lf->frame);
+    benchmark::DoNotOptimize(l.data());
+  }
+}
+#endif
+}  // namespace
+
+int main(int argc, char** argv) {
+  static const auto frames = bench::load_frames();
+  for (const auto& f : frames) {
+    benchmark::RegisterBenchmark(("BM_gestalt_segment/" + f.name).c_str(), bm_segment, &f.frame)->Unit(benchmark::kMillisecond);
+#ifdef GESTALT_BENCH_WITH_PCL
+    benchmark::RegisterBenchmark(("BM_pcl_lccp/" + f.name).c_str(), bm_lccp, &f.frame)->Unit(benchmark::kMillisecond);
+#endif
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,28 @@
+// Segment one RGB-D frame with the committed model and print the object hypotheses.
+//   example_segment_frame [FILE.pcd] [MODEL_PREFIX]
+// Without FILE the embedded synthetic scene is used.
+#include <cstdio>
+#include <string>
+
+#include <gestalt/io/pcd.hpp>
+#include <gestalt/pipeline/segmenter.hpp>
+#include <gestalt/synth/scene.hpp>
+
+int main(int argc, char** argv) try {
+  gestalt::Segmenter<> seg;  // NormalsClusterer, PlaneSurfaceModel, StructuralRelations, SvmClassifier, FelzenszwalbPartitioner
+  seg.classifier.load(argc > 2 ? argv[2] : GESTALT_SOURCE_DIR "/models/structural/structural");
+  const gestalt::LabeledFrame lf = argc > 1 ? gestalt::read_pcd_frame(argv[1]) : gestalt::synth_frame(1);
+
+  gestalt::Segmenter<>::Workspace ws;  // keep one per thread and reuse it for every frame
+  const gestalt::ObjectHypotheses& r = seg.segment(lf.frame, ws);
+  std::printf("%zu objects (support plane %s) in %.1f ms\n", r.objects.size(), r.has_support ? "found" : "none", ws.timings.total);
+  for (std::size_t k = 0; k < r.objects.size(); ++k) {
+    const auto& o = r.objects[k];
+    std::printf("object %zu: %zu px, centroid %.3f %.3f %.3f m, box half extents %.3f %.3f %.3f m\n", k + 1, o.pixels, o.centroid.x(),
+                o.centroid.y(), o.centroid.z(), o.box.half_extents.x(), o.box.half_extents.y(), o.box.half_extents.z());
+  }
+  return 0;
+} catch (const gestalt::Error& e) {
+  std::fprintf(stderr, "error: %s\n", e.what());
+  return 1;
+}

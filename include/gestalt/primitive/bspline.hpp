@@ -1,0 +1,321 @@
+#pragma once
+/// \file bspline.hpp
+/// Tensor-product B-spline surfaces and their least-squares fitting (Richtsfeld's thesis §4.6.2),
+/// written on Eigen. S(ξ, η) = Σ_i Σ_j N_i,d(ξ) N_j,d(η) c_ij on a u × v grid of control points,
+/// clamped uniform knots, (ξ, η) ∈ [0, 1]². Fitting alternates
+///  (a) closest-point parameters (ξ_k, η_k) of every point by Newton's method from the previous
+///      estimate, and
+///  (b) the control points minimising ½ Σ ‖S(ξ_k, η_k) − p_k‖² + w_s ∫∫ ‖S''‖² (thin-plate energy
+///      S_ξξ² + 2 S_ξη² + S_ηη²), a linear least-squares problem,
+/// initialised by PCA of the points.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/core/surface_set.hpp"
+
+namespace gestalt {
+
+namespace detail {
+/// Clamped uniform knot vector of n control points and degree d: d + 1 zeros, uniform interior,
+/// d + 1 ones.
+inline std::vector<double> clamped_knots(int n, int d) {
+  std::vector<double> k(std::size_t(n + d + 1));
+  const int spans = n - d;
+  for (int i = 0; i < n + d + 1; ++i) k[std::size_t(i)] = std::clamp(double(i - d) / spans, 0.0, 1.0);
+  return k;
+}
+
+/// Basis functions N_{span−d..span, d}(x) and their first and second derivatives (The NURBS Book,
+/// algorithm A2.3), written into ders[0..2][0..d]. Returns the span index.
+inline int basis_derivatives(const std::vector<double>& knots, int n, int d, double x, double ders[3][8]) {
+  // Span: largest s with knots[s] <= x < knots[s+1], clamped to the last span at x = 1.
+  // Clamped uniform knots: the span follows from x directly.
+  const int spans = n - d;
+  int s = d + std::min(spans - 1, std::max(0, int(x * spans)));
+  while (s > d && x < knots[std::size_t(s)]) --s;  // guard rounding at span borders
+  while (s < n - 1 && x >= knots[std::size_t(s + 1)]) ++s;
+  double ndu[8][8], left[8], right[8], a[2][8];
+  ndu[0][0] = 1.0;
+  for (int j = 1; j <= d; ++j) {
+    left[j] = x - knots[std::size_t(s + 1 - j)];
+    right[j] = knots[std::size_t(s + j)] - x;
+    double saved = 0.0;
+    for (int r = 0; r < j; ++r) {
+      ndu[j][r] = right[r + 1] + left[j - r];
+      const double temp = ndu[r][j - 1] / ndu[j][r];
+      ndu[r][j] = saved + right[r + 1] * temp;
+      saved = left[j - r] * temp;
+    }
+    ndu[j][j] = saved;
+  }
+  for (int j = 0; j <= d; ++j) ders[0][j] = ndu[j][d];
+  const int nd = std::min(2, d);
+  for (int r = 0; r <= d; ++r) {
+    int s1 = 0, s2 = 1;
+    a[0][0] = 1.0;
+    for (int k = 1; k <= nd; ++k) {
+      double dd = 0.0;
+      const int rk = r - k, pk = d - k;
+      if (r >= k) {
+        a[s2][0] = a[s1][0] / ndu[pk + 1][rk];
+        dd = a[s2][0] * ndu[rk][pk];
+      }
+      const int j1 = rk >= -1 ? 1 : -rk;
+      const int j2 = (r - 1 <= pk) ? k - 1 : d - r;
+      for (int j = j1; j <= j2; ++j) {
+        a[s2][j] = (a[s1][j] - a[s1][j - 1]) / ndu[pk + 1][rk + j];
+        dd += a[s2][j] * ndu[rk + j][pk];
+      }
+      if (r <= pk) {
+        a[s2][k] = -a[s1][k - 1] / ndu[pk + 1][r];
+        dd += a[s2][k] * ndu[r][pk];
+      }
+      ders[k][r] = dd;
+      std::swap(s1, s2);
+    }
+  }
+  double f = d;
+  for (int k = 1; k <= nd; ++k) {
+    for (int j = 0; j <= d; ++j) ders[k][j] *= f;
+    f *= d - k;
+  }
+  for (int k = nd + 1; k <= 2; ++k)
+    for (int j = 0; j <= d; ++j) ders[k][j] = 0;
+  return s;
+}
+}  // namespace detail
+
+/// A fitted B-spline surface with the parameter region its points cover.
+struct BSplineSurface {
+  int degree = 2, nu = 3, nv = 3;
+  std::vector<double> knots_u, knots_v;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> ctrl;  ///< control points, index i + nu·j
+  /// Coverage of the parameter square by the fitted points: kCover × kCover cells.
+  static constexpr int kCover = 16;
+  std::array<std::uint8_t, kCover * kCover> coverage{};
+
+  std::size_t parameters() const { return std::size_t(3 * nu * nv); }
+
+  /// Point and derivatives at (ξ, η) ∈ [0, 1]²; any of the outputs may be null.
+  void evaluate(double s, double t, Eigen::Vector3d* S, Eigen::Vector3d* Su = nullptr, Eigen::Vector3d* Sv = nullptr,
+                Eigen::Vector3d* Suu = nullptr, Eigen::Vector3d* Suv = nullptr, Eigen::Vector3d* Svv = nullptr) const {
+    double bu[3][8], bv[3][8];
+    const int su = detail::basis_derivatives(knots_u, nu, degree, std::clamp(s, 0.0, 1.0), bu);
+    const int sv = detail::basis_derivatives(knots_v, nv, degree, std::clamp(t, 0.0, 1.0), bv);
+    Eigen::Vector3d r[6];
+    for (auto& x : r) x.setZero();
+    for (int b = 0; b <= degree; ++b)
+      for (int a = 0; a <= degree; ++a) {
+        const Eigen::Vector3d c = ctrl.row((su - degree + a) + nu * (sv - degree + b)).transpose();
+        r[0] += bu[0][a] * bv[0][b] * c;
+        r[1] += bu[1][a] * bv[0][b] * c;
+        r[2] += bu[0][a] * bv[1][b] * c;
+        r[3] += bu[2][a] * bv[0][b] * c;
+        r[4] += bu[1][a] * bv[1][b] * c;
+        r[5] += bu[0][a] * bv[2][b] * c;
+      }
+    if (S) *S = r[0];
+    if (Su) *Su = r[1];
+    if (Sv) *Sv = r[2];
+    if (Suu) *Suu = r[3];
+    if (Suv) *Suv = r[4];
+    if (Svv) *Svv = r[5];
+  }
+  Eigen::Vector3d point(double s, double t) const {
+    Eigen::Vector3d p;
+    evaluate(s, t, &p);
+    return p;
+  }
+
+  /// Closest-point parameters of p by Newton's method on ½‖S − p‖², from (s, t); stays in [0, 1]².
+  void closest(const Eigen::Vector3d& p, double& s, double& t, int steps = 4) const {
+    for (int it = 0; it < steps; ++it) {
+      Eigen::Vector3d S, Su, Sv, Suu, Suv, Svv;
+      evaluate(s, t, &S, &Su, &Sv, &Suu, &Suv, &Svv);
+      const Eigen::Vector3d r = S - p;
+      const Eigen::Vector2d g(Su.dot(r), Sv.dot(r));
+      Eigen::Matrix2d H;
+      H << Su.dot(Su) + Suu.dot(r), Su.dot(Sv) + Suv.dot(r), Su.dot(Sv) + Suv.dot(r), Sv.dot(Sv) + Svv.dot(r);
+      Eigen::Vector2d step;
+      if (H.determinant() > 1e-18 && H(0, 0) > 0) step = H.ldlt().solve(g);
+      else {  // fall back to Gauss–Newton when the full Hessian is not positive definite
+        Eigen::Matrix2d J;
+        J << Su.dot(Su), Su.dot(Sv), Su.dot(Sv), Sv.dot(Sv);
+        if (!(J.determinant() > 1e-24)) break;
+        step = J.ldlt().solve(g);
+      }
+      s = std::clamp(s - step.x(), 0.0, 1.0);
+      t = std::clamp(t - step.y(), 0.0, 1.0);
+      if (step.squaredNorm() < 1e-14) break;
+    }
+  }
+  /// True when (ξ, η) lies in a parameter cell that fitted points covered.
+  bool covers(double s, double t) const {
+    const int a = std::clamp(int(s * kCover), 0, kCover - 1), b = std::clamp(int(t * kCover), 0, kCover - 1);
+    return coverage[std::size_t(a + kCover * b)] != 0;
+  }
+};
+
+/// Result of a B-spline fit.
+struct BSplineFit {
+  std::shared_ptr<BSplineSurface> surface;
+  std::vector<double> s, t;  ///< parameters of every input point
+  double rms = 0;            ///< RMS distance of the points to S(ξ_k, η_k) (metres)
+  int iterations = 0;
+};
+
+/// Least-squares B-spline surface fitter (§4.6.2).
+struct BSplineFitter {
+  struct Params {
+    int degree = 2;
+    int nu = 3, nv = 3;          ///< control grid
+    double smoothness = 0.1;     ///< w_s, weight of the thin-plate energy
+    int max_iterations = 10;     ///< alternations of (a) and (b)
+    double tolerance = 1e-6;     ///< stop when the RMS changes less than this (metres)
+    int newton_steps = 1;        ///< Newton steps per point and alternation (warm-started)
+  };
+  Params params;
+
+  /// Fits points (metres). Throws InvalidArgument for fewer points than control points, identical
+  /// or collinear points (no surface is defined), or invalid parameters.
+  BSplineFit fit(const std::vector<Eigen::Vector3d>& pts) const {
+    const Params& P = params;
+    detail::require(P.degree >= 1 && P.degree <= 5, "BSplineFitter::Params::degree must be in [1, 5]");
+    detail::require(P.nu > P.degree && P.nv > P.degree && P.nu <= 32 && P.nv <= 32,
+                    "BSplineFitter::Params: need degree < nu, nv <= 32 control points per direction");
+    detail::require(P.smoothness >= 0, "BSplineFitter::Params::smoothness must be >= 0");
+    const std::size_t N = pts.size(), M = std::size_t(P.nu * P.nv);
+    if (N < M) throw InvalidArgument("BSplineFitter::fit: " + std::to_string(N) + " points for " + std::to_string(M) + " control points");
+    // PCA frame.
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto& p : pts) {
+      detail::require(p.allFinite(), "BSplineFitter::fit: points must be finite");
+      c += p;
+    }
+    c /= double(N);
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    for (const auto& p : pts) C += (p - c) * (p - c).transpose();
+    C /= double(N);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+    const Eigen::Vector3d ev = es.eigenvalues();  // ascending
+    if (!(ev(2) > 1e-16)) throw InvalidArgument("BSplineFitter::fit: points are identical");
+    if (!(ev(1) > 1e-6 * ev(2))) throw InvalidArgument("BSplineFitter::fit: points are collinear");
+    const Eigen::Vector3d e1 = es.eigenvectors().col(2), e2 = es.eigenvectors().col(1);
+    BSplineFit out;
+    auto surf = std::make_shared<BSplineSurface>();
+    surf->degree = P.degree;
+    surf->nu = P.nu;
+    surf->nv = P.nv;
+    surf->knots_u = detail::clamped_knots(P.nu, P.degree);
+    surf->knots_v = detail::clamped_knots(P.nv, P.degree);
+    double lo1 = 1e300, hi1 = -1e300, lo2 = 1e300, hi2 = -1e300;
+    for (const auto& p : pts) {
+      const double a = (p - c).dot(e1), b = (p - c).dot(e2);
+      lo1 = std::min(lo1, a); hi1 = std::max(hi1, a);
+      lo2 = std::min(lo2, b); hi2 = std::max(hi2, b);
+    }
+    out.s.resize(N);
+    out.t.resize(N);
+    for (std::size_t k = 0; k < N; ++k) {
+      out.s[k] = ((pts[k] - c).dot(e1) - lo1) / (hi1 - lo1);
+      out.t[k] = ((pts[k] - c).dot(e2) - lo2) / std::max(hi2 - lo2, 1e-12);
+    }
+    const Eigen::MatrixXd R = regulariser(*surf);
+    // The thin-plate energy is measured in the parameter square; scaling it by the patch extent
+    // (metres) keeps w_s dimensionless with respect to the patch size.
+    double prev = std::numeric_limits<double>::infinity();
+    for (int it = 0; it < std::max(1, P.max_iterations); ++it) {
+      solve_control_points(*surf, pts, out.s, out.t, R);
+      double ss = 0;
+      for (std::size_t k = 0; k < N; ++k) {
+        surf->closest(pts[k], out.s[k], out.t[k], P.newton_steps);
+        ss += (surf->point(out.s[k], out.t[k]) - pts[k]).squaredNorm();
+      }
+      out.rms = std::sqrt(ss / double(N));
+      out.iterations = it + 1;
+      if (std::abs(prev - out.rms) < P.tolerance) break;
+      prev = out.rms;
+    }
+    surf->coverage.fill(0);
+    for (std::size_t k = 0; k < N; ++k) {
+      const int a = std::clamp(int(out.s[k] * BSplineSurface::kCover), 0, BSplineSurface::kCover - 1);
+      const int b = std::clamp(int(out.t[k] * BSplineSurface::kCover), 0, BSplineSurface::kCover - 1);
+      surf->coverage[std::size_t(a + BSplineSurface::kCover * b)] = 1;
+    }
+    out.surface = surf;
+    return out;
+  }
+
+private:
+  // ∫∫ over [0,1]² of Σ (B_ξξ B_ξξ + 2 B_ξη B_ξη + B_ηη B_ηη), by Gauss–Legendre quadrature with
+  // degree + 1 points per knot span in each direction (exact for these piecewise polynomials).
+  Eigen::MatrixXd regulariser(const BSplineSurface& s) const {
+    const int M = s.nu * s.nv, d = s.degree;
+    static const double gx[5][5] = {{0}, {-0.5773502691896258, 0.5773502691896258}, {-0.7745966692414834, 0, 0.7745966692414834},
+                                    {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526},
+                                    {-0.9061798459386640, -0.5384693101056831, 0, 0.5384693101056831, 0.9061798459386640}};
+    static const double gw[5][5] = {{2}, {1, 1}, {0.5555555555555556, 0.8888888888888888, 0.5555555555555556},
+                                    {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538},
+                                    {0.2369268850561891, 0.4786286704993665, 0.5688888888888889, 0.4786286704993665, 0.2369268850561891}};
+    const int q = std::min(d, 4);  // q + 1 points
+    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(M, M);
+    const int su_n = s.nu - d, sv_n = s.nv - d;
+    for (int a = 0; a < su_n; ++a)
+      for (int b = 0; b < sv_n; ++b)
+        for (int i = 0; i <= q; ++i)
+          for (int j = 0; j <= q; ++j) {
+            const double u = (a + 0.5 + 0.5 * gx[q][i]) / su_n, v = (b + 0.5 + 0.5 * gx[q][j]) / sv_n;
+            const double w = gw[q][i] * gw[q][j] * 0.25 / (double(su_n) * sv_n);
+            double du[3][8], dv[3][8];
+            const int spu = detail::basis_derivatives(s.knots_u, s.nu, d, u, du);
+            const int spv = detail::basis_derivatives(s.knots_v, s.nv, d, v, dv);
+            std::vector<std::pair<int, std::array<double, 3>>> nz;
+            for (int y = 0; y <= d; ++y)
+              for (int x = 0; x <= d; ++x)
+                nz.push_back({(spu - d + x) + s.nu * (spv - d + y), {du[2][x] * dv[0][y], du[1][x] * dv[1][y], du[0][x] * dv[2][y]}});
+            for (const auto& [I, A] : nz)
+              for (const auto& [J, B] : nz) R(I, J) += w * (A[0] * B[0] + 2 * A[1] * B[1] + A[2] * B[2]);
+          }
+    return R;
+  }
+
+  void solve_control_points(BSplineSurface& s, const std::vector<Eigen::Vector3d>& pts, const std::vector<double>& ps,
+                            const std::vector<double>& pt, const Eigen::MatrixXd& R) const {
+    const int M = s.nu * s.nv, d = s.degree;
+    Eigen::MatrixXd AtA = Eigen::MatrixXd::Zero(M, M);
+    Eigen::Matrix<double, Eigen::Dynamic, 3> AtP = Eigen::Matrix<double, Eigen::Dynamic, 3>::Zero(M, 3);
+    int idx[64];
+    double val[64];
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      double du[3][8], dv[3][8];
+      const int spu = detail::basis_derivatives(s.knots_u, s.nu, d, ps[k], du);
+      const int spv = detail::basis_derivatives(s.knots_v, s.nv, d, pt[k], dv);
+      int n = 0;
+      for (int y = 0; y <= d; ++y)
+        for (int x = 0; x <= d; ++x) {
+          idx[n] = (spu - d + x) + s.nu * (spv - d + y);
+          val[n] = du[0][x] * dv[0][y];
+          ++n;
+        }
+      for (int a = 0; a < n; ++a) {
+        AtP.row(idx[a]) += val[a] * pts[k].transpose();
+        for (int b = 0; b < n; ++b) AtA(idx[a], idx[b]) += val[a] * val[b];
+      }
+    }
+    // Data term ½‖A C − P‖², smoothness w_s ∫‖S''‖² (factor 2: derivative of w_s CᵀRC).
+    const Eigen::MatrixXd Hm = AtA + 2.0 * params.smoothness * R + 1e-12 * Eigen::MatrixXd::Identity(M, M);
+    s.ctrl = Hm.ldlt().solve(AtP);
+  }
+};
+
+}  // namespace gestalt

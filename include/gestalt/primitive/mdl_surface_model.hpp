@@ -1,0 +1,200 @@
+#pragma once
+/// \file mdl_surface_model.hpp
+/// Minimum Description Length model selection between planes and B-splines, and merging of
+/// neighbouring patches (Richtsfeld's thesis §4.6.3, Eq. 4.9–4.10, Algorithm 1).
+///
+/// Savings of a hypothesis H explaining N points with S_m parameters (3 for a plane, 3 per control
+/// point for a B-spline): S_H = N / A_m − κ1·S_m − (κ2 / A_m)·Σ_k (1 − p(f_k | H)), where
+/// p(f_k | H) = exp(−d_k² / (2 σ(z_k)²)) is a Gaussian error model of the distance d_k of point k
+/// to the model with the Kinect axial noise σ(z) = 0.0012 + 0.0019 (z − 0.4)² m, and A_m is a
+/// normalising point count (`normalizer`; documented choice, see docs/architecture.md).
+/// Per patch a B-spline replaces the plane when its savings are higher; then 3D-neighbouring pairs
+/// are merged best-first while a merged B-spline saves more than the two apart (S_ij > S_i + S_j).
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/normal_map.hpp"
+#include "gestalt/core/patch_map.hpp"
+#include "gestalt/core/surface_set.hpp"
+#include "gestalt/primitive/bspline.hpp"
+#include "gestalt/primitive/plane_model.hpp"
+#include "gestalt/signal/patch_stats.hpp"
+
+namespace gestalt {
+
+struct MdlSurfaceModel {
+  struct Params {
+    double kappa1 = 0.003;        ///< cost per model parameter
+    double kappa2 = 0.9;          ///< weight of the error term
+    double normalizer = 10000;     ///< A_m (points)
+    double sigma_scale = 1.0;     ///< multiplies σ(z) of the error model
+    std::size_t min_points = 200; ///< smaller patches stay planes
+    std::size_t max_fit_points = 600;  ///< points (evenly subsampled) used per B-spline fit
+    bool merge = true;
+    double merge_max_angle = 1.2; ///< candidate pairs: plane normals within this angle (radians)
+    double neighbor_3d_factor = 0.007;
+    BSplineFitter::Params bspline;
+  };
+  Params params;
+
+  /// Savings of a model with `parameters` parameters explaining the points whose distances to it
+  /// are d (metres) at depths z; scaled to `total` points when d is a subsample.
+  double savings(const std::vector<double>& d, const std::vector<double>& z, std::size_t parameters, std::size_t total) const {
+    double err = 0;
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      const double s = params.sigma_scale * (0.0012 + 0.0019 * (z[k] - 0.4) * (z[k] - 0.4));
+      err += 1.0 - std::exp(-d[k] * d[k] / (2 * s * s));
+    }
+    const double scale = d.empty() ? 0.0 : double(total) / double(d.size());
+    return double(total) / params.normalizer - params.kappa1 * double(parameters) - params.kappa2 / params.normalizer * err * scale;
+  }
+
+  void fit(const RgbdFrame& f, const NormalMap& nm, const PatchMap& patches, SurfaceSet& out) const {
+    detail::require(params.normalizer > 0 && params.kappa1 >= 0 && params.kappa2 >= 0, "MdlSurfaceModel::Params: normalizer > 0, kappa >= 0");
+    PlaneSurfaceModel().fit(f, nm, patches, out);
+    const std::size_t n = out.size();
+    std::vector<Candidate> model(n);
+    for (std::size_t k = 0; k < n; ++k) model[k] = best_model(f, out.map, {int(k)});
+    if (params.merge) {
+      // Best-first merging of 3D neighbours; owner[] maps every original patch to its group.
+      std::vector<int> owner(n);
+      for (std::size_t k = 0; k < n; ++k) owner[k] = int(k);
+      std::vector<std::vector<int>> members(n);
+      for (std::size_t k = 0; k < n; ++k) members[k] = {int(k)};
+      struct Pair {
+        int a = -1, b = -1;
+        double gain = 0;
+        Candidate merged;
+      };
+      auto evaluate = [&](int a, int b, Pair& p) {
+        const Eigen::Vector3f na = out.surfaces[std::size_t(a)].plane.head<3>(), nb = out.surfaces[std::size_t(b)].plane.head<3>();
+        if (std::acos(std::clamp(double(na.dot(nb)), -1.0, 1.0)) > params.merge_max_angle) return false;
+        std::vector<int> both = members[std::size_t(a)];
+        both.insert(both.end(), members[std::size_t(b)].begin(), members[std::size_t(b)].end());
+        Candidate c = best_model(f, out.map, both, /*bspline_only=*/true);
+        if (!c.surface) return false;
+        p = {a, b, c.savings - model[std::size_t(a)].savings - model[std::size_t(b)].savings, c};
+        return true;
+      };
+      std::vector<std::pair<int, int>> links;
+      for (const auto& adj : out.map.adjacency)
+        if (adj.border_3d > 0) links.push_back({adj.a, adj.b});
+      // Candidate evaluations are cached until one of the two groups changes.
+      std::map<std::pair<int, int>, std::pair<bool, Pair>> cache;
+      for (int round = 0; round < int(n); ++round) {
+        Pair best{-1, -1, 0.0, {}};
+        for (const auto& [x, y] : links) {
+          int a = owner[std::size_t(x)], b = owner[std::size_t(y)];
+          if (a == b) continue;
+          if (a > b) std::swap(a, b);
+          auto it = cache.find({a, b});
+          if (it == cache.end()) {
+            Pair p;
+            const bool ok = evaluate(a, b, p);
+            it = cache.emplace(std::make_pair(a, b), std::make_pair(ok, p)).first;
+          }
+          if (it->second.first && it->second.second.gain > best.gain) best = it->second.second;
+        }
+        if (best.a < 0) break;
+        for (auto it = cache.begin(); it != cache.end();)
+          it = (it->first.first == best.a || it->first.second == best.a || it->first.first == best.b || it->first.second == best.b) ? cache.erase(it) : std::next(it);
+        for (int m : members[std::size_t(best.b)]) owner[std::size_t(m)] = best.a;
+        members[std::size_t(best.a)].insert(members[std::size_t(best.a)].end(), members[std::size_t(best.b)].begin(), members[std::size_t(best.b)].end());
+        members[std::size_t(best.b)].clear();
+        model[std::size_t(best.a)] = best.merged;
+        // The merged group's plane (for the next candidate filter) is that of its largest member.
+        links.erase(std::remove_if(links.begin(), links.end(), [&](const auto& l) { return owner[std::size_t(l.first)] == owner[std::size_t(l.second)]; }), links.end());
+      }
+      // Relabel to dense groups and rebuild the map.
+      std::vector<int> dense(n, -1);
+      int next = 0;
+      std::vector<Candidate> kept;
+      for (std::size_t k = 0; k < n; ++k)
+        if (!members[k].empty()) {
+          dense[k] = next++;
+          kept.push_back(model[k]);
+        }
+      bool changed = std::size_t(next) != n;
+      if (changed) {
+        for (std::size_t i = 0; i < out.map.labels.size(); ++i)
+          if (out.map.labels[i] >= 0) out.map.labels[i] = dense[std::size_t(owner[std::size_t(out.map.labels[i])])];
+        std::vector<std::uint8_t> unknown(std::size_t(next), 0);
+        finalize_patch_map(f, nm, out.map, std::size_t(next), unknown, params.neighbor_3d_factor);
+        model = kept;
+      }
+    }
+    out.surfaces.resize(out.map.size());
+    for (std::size_t k = 0; k < out.map.size(); ++k) {
+      Surface& s = out.surfaces[k];
+      s = Surface{};
+      s.plane = out.map.patches[k].plane;
+      s.rms = out.map.patches[k].plane_rms;
+      s.mdl_savings = model[k].savings;
+      if (model[k].surface) {
+        s.kind = Surface::Kind::bspline;
+        s.bspline = model[k].surface;
+        s.rms = float(model[k].rms);
+      }
+    }
+  }
+
+private:
+  struct Candidate {
+    double savings = -1e300;
+    std::shared_ptr<const BSplineSurface> surface;  // null: plane
+    double rms = 0;
+  };
+
+  /// Best of plane and B-spline for the union of the given patches (B-spline only if asked).
+  Candidate best_model(const RgbdFrame& f, const PatchMap& pm, const std::vector<int>& group, bool bspline_only = false) const {
+    std::size_t total = 0;
+    for (int k : group) total += pm.patches[std::size_t(k)].count;
+    const std::size_t step = std::max<std::size_t>(1, total / std::max<std::size_t>(params.max_fit_points, 1));
+    std::vector<Eigen::Vector3d> pts;
+    std::size_t q = 0;
+    for (int k : group)
+      for (auto it = pm.begin(std::size_t(k)); it != pm.end(std::size_t(k)); ++it, ++q)
+        if (q % step == 0) pts.push_back(f.point(std::size_t(*it)).cast<double>());
+    std::vector<double> d(pts.size()), z(pts.size());
+    for (std::size_t k = 0; k < pts.size(); ++k) z[k] = pts[k].z();
+    Candidate best;
+    if (!bspline_only || group.size() == 1) {
+      // Plane of the group: total least squares over the sampled points.
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (const auto& p : pts) c += p;
+      c /= double(std::max<std::size_t>(pts.size(), 1));
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      for (const auto& p : pts) C += (p - c) * (p - c).transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+      const Eigen::Vector3d nrm = es.eigenvectors().col(0);
+      for (std::size_t k = 0; k < pts.size(); ++k) d[k] = std::abs(nrm.dot(pts[k] - c));
+      if (!bspline_only) {
+        best.savings = savings(d, z, 3, total);
+        best.rms = std::sqrt(es.eigenvalues()(0) / double(std::max<std::size_t>(pts.size(), 1)));
+      }
+    }
+    if (total < params.min_points || pts.size() < std::size_t(params.bspline.nu * params.bspline.nv)) return best;
+    BSplineFitter fitter;
+    fitter.params = params.bspline;
+    BSplineFit fit;
+    try {
+      fit = fitter.fit(pts);
+    } catch (const InvalidArgument&) {
+      return best;  // degenerate point set: stays a plane
+    }
+    for (std::size_t k = 0; k < pts.size(); ++k) d[k] = (fit.surface->point(fit.s[k], fit.t[k]) - pts[k]).norm();
+    const double sb = savings(d, z, fit.surface->parameters(), total);
+    if (sb > best.savings) {
+      best.savings = sb;
+      best.surface = fit.surface;
+      best.rms = fit.rms;
+    }
+    return best;
+  }
+};
+
+}  // namespace gestalt

@@ -1,0 +1,181 @@
+#include <chrono>
+
+#include "gestalt/primitive/bspline.hpp"
+#include "gestalt/primitive/mdl_surface_model.hpp"
+#include "gestalt/signal/normals.hpp"
+#include "gestalt/synth/scene.hpp"
+#include "test_util.hpp"
+
+using namespace gestalt;
+
+namespace {
+/// Points of an analytic surface seen from the origin, noise N(0, σ) along the viewing ray (the
+/// Kinect's error is axial).
+template <class F>
+std::vector<Eigen::Vector3d> kinect_sample(F&& surface, int n, double sigma, std::uint64_t seed) {
+  detail::Rng r(seed);
+  std::vector<Eigen::Vector3d> pts;
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d p = surface(r.uniform(), r.uniform());
+    pts.push_back(p + sigma * r.normal() * p.normalized());
+  }
+  return pts;
+}
+const double kSigma = 0.0015;
+auto plane = [](double a, double b) { return Eigen::Vector3d(-0.05 + 0.1 * a, -0.05 + 0.1 * b, 0.8 + 0.02 * a); };
+auto cylinder = [](double a, double b) {  // r = 4 cm, axis vertical, front ±60° facing the camera
+  const double t = (a - 0.5) * 2.0 * 1.047;
+  return Eigen::Vector3d(0.04 * std::sin(t), -0.05 + 0.1 * b, 0.8 - 0.04 * std::cos(t));
+};
+auto sphere = [](double a, double b) {  // r = 5 cm, cap within 55° of the view direction
+  const double th = (a - 0.5) * 1.9, ph = (b - 0.5) * 1.9;
+  const Eigen::Vector3d d = Eigen::Vector3d(std::tan(th), std::tan(ph), -1).normalized();
+  return Eigen::Vector3d(Eigen::Vector3d(0, 0, 0.9) + 0.05 * d);
+};
+auto saddle = [](double a, double b) {
+  const double x = -0.03 + 0.06 * a, y = -0.03 + 0.06 * b;
+  return Eigen::Vector3d(x, y, 0.8 + (x * x - y * y) / 0.2);
+};
+template <class F>
+double true_distance_rms(const BSplineFit& fit, const std::vector<Eigen::Vector3d>&, F&& dist) {
+  double s = 0;
+  for (std::size_t k = 0; k < fit.s.size(); ++k) {
+    const double d = dist(fit.surface->point(fit.s[k], fit.t[k]));
+    s += d * d;
+  }
+  return std::sqrt(s / double(fit.s.size()));
+}
+}  // namespace
+
+TEST_CASE("bspline: basis functions form a partition of unity with correct derivatives", "[primitive][bspline]") {
+  const auto knots = detail::clamped_knots(5, 2);
+  for (double x : {0.0, 0.1, 0.33, 0.5, 0.77, 0.999, 1.0}) {
+    double d[3][8], dp[3][8], dm[3][8];
+    detail::basis_derivatives(knots, 5, 2, x, d);
+    double sum = 0, dsum = 0;
+    for (int j = 0; j <= 2; ++j) { sum += d[0][j]; dsum += d[1][j]; }
+    CHECK(sum == Approx(1.0));
+    CHECK(dsum == Approx(0.0).margin(1e-9));
+    // First derivative against central differences inside a span.
+    if (x > 0.01 && x < 0.99 && std::abs(x * 3 - std::round(x * 3)) > 0.02) {
+      const int s0 = detail::basis_derivatives(knots, 5, 2, x + 1e-6, dp);
+      const int s1 = detail::basis_derivatives(knots, 5, 2, x - 1e-6, dm);
+      REQUIRE(s0 == s1);
+      for (int j = 0; j <= 2; ++j) CHECK(d[1][j] == Approx((dp[0][j] - dm[0][j]) / 2e-6).margin(1e-4));
+    }
+  }
+}
+
+TEST_CASE("bspline: fits analytic surfaces to within the noise", "[primitive][bspline]") {
+  BSplineFitter fitter;
+  SECTION("plane") {
+    const auto pts = kinect_sample(plane, 3000, kSigma, 1);
+    const auto fit = fitter.fit(pts);
+    CHECK(fit.rms <= 1.2 * kSigma);
+  }
+  SECTION("cylinder r = 4 cm") {
+    const auto pts = kinect_sample(cylinder, 5000, kSigma, 2);
+    const auto fit = fitter.fit(pts);
+    CHECK(fit.rms <= 1.2 * kSigma);
+    CHECK(true_distance_rms(fit, pts, [](const Eigen::Vector3d& p) { return std::hypot(p.x(), p.z() - 0.8) - 0.04; }) < 1e-3);
+  }
+  SECTION("sphere r = 5 cm") {
+    const auto pts = kinect_sample(sphere, 5000, kSigma, 3);
+    const auto fit = fitter.fit(pts);
+    CHECK(fit.rms <= 1.2 * kSigma);
+    CHECK(true_distance_rms(fit, pts, [](const Eigen::Vector3d& p) { return (p - Eigen::Vector3d(0, 0, 0.9)).norm() - 0.05; }) < 1e-3);
+  }
+  SECTION("saddle") {
+    const auto pts = kinect_sample(saddle, 4000, kSigma, 4);
+    const auto fit = fitter.fit(pts);
+    CHECK(fit.rms <= 1.2 * kSigma);
+  }
+}
+
+TEST_CASE("bspline: degenerate input", "[primitive][bspline]") {
+  BSplineFitter fitter;
+  std::vector<Eigen::Vector3d> few(5, Eigen::Vector3d(0, 0, 1));
+  CHECK_THROWS_WITH(fitter.fit(few), Catch::Contains("5 points for 9 control points"));
+  std::vector<Eigen::Vector3d> same(50, Eigen::Vector3d(0.1, 0.2, 1));
+  CHECK_THROWS_WITH(fitter.fit(same), Catch::Contains("identical"));
+  std::vector<Eigen::Vector3d> line;
+  for (int k = 0; k < 50; ++k) line.push_back({0.001 * k, 0.002 * k, 1.0});
+  CHECK_THROWS_WITH(fitter.fit(line), Catch::Contains("collinear"));
+  line[3].x() = std::nan("");
+  CHECK_THROWS_AS(fitter.fit(line), InvalidArgument);
+  fitter.params.nu = 2;
+  CHECK_THROWS_AS(fitter.fit(kinect_sample(plane, 100, kSigma, 5)), InvalidArgument);
+}
+
+namespace {
+/// A rendered cylinder (r = 4 cm) standing on the table; patches: table, left and right half.
+struct CylinderScene {
+  LabeledFrame lf;
+  NormalMap nm;
+  PatchMap pm;
+  CylinderScene() {
+    SynthParams p;
+    p.min_objects = p.max_objects = 1;
+    SynthScene s = make_synth_scene(31, p);
+    s.objects[0].kind = SynthObject::Kind::cylinder;
+    s.objects[0].size = {0.04, 0.04, 0.08};
+    s.objects[0].center = {0, 0.03, 0.08};
+    lf = render_synth_scene(s, 31, p);
+    DepthAdaptiveNormals().compute(lf.frame, nm);
+    pm.labels.resize(lf.frame.width(), lf.frame.height(), -1);
+    long usum = 0, n = 0;
+    for (std::size_t i = 0; i < lf.labels.size(); ++i)
+      if (lf.labels[i] >= 20) { usum += long(i % 640); ++n; }
+    const long umid = usum / std::max(n, 1L);
+    for (std::size_t i = 0; i < lf.labels.size(); ++i) {
+      if (!lf.frame.valid(i)) continue;
+      pm.labels[i] = lf.labels[i] == 1 ? 0 : (long(i % 640) < umid ? 1 : 2);
+    }
+    finalize_patch_map(lf.frame, nm, pm, 3, {});
+  }
+};
+}  // namespace
+
+TEST_CASE("mdl: planes stay planes, cylinders become B-splines, the table is never merged with them", "[primitive][mdl]") {
+  CylinderScene sc;
+  MdlSurfaceModel mdl;
+  SECTION("model selection without merging") {
+    mdl.params.merge = false;
+    SurfaceSet out;
+    mdl.fit(sc.lf.frame, sc.nm, sc.pm, out);
+    REQUIRE(out.size() == 3);
+    CHECK(out.surfaces[0].kind == Surface::Kind::plane);    // the table
+    CHECK(out.surfaces[1].kind == Surface::Kind::bspline);  // half cylinders
+    CHECK(out.surfaces[2].kind == Surface::Kind::bspline);
+  }
+  SECTION("merging never joins the cylinder and the table it stands on") {
+    SurfaceSet out;
+    mdl.fit(sc.lf.frame, sc.nm, sc.pm, out);
+    REQUIRE(out.size() >= 2);
+    for (std::size_t k = 0; k < out.size(); ++k) {
+      std::size_t table = 0, cyl = 0;
+      for (auto it = out.map.begin(k); it != out.map.end(k); ++it) (sc.lf.labels[*it] >= 20 ? cyl : table) += 1;
+      CHECK(double(std::min(table, cyl)) < 0.02 * double(table + cyl));
+    }
+  }
+}
+
+TEST_CASE("mdl: a plane patch never becomes a B-spline", "[primitive][mdl]") {
+  SynthParams p;
+  p.min_objects = p.max_objects = 0;
+  const LabeledFrame lf = synth_frame(8, p);
+  NormalMap nm;
+  DepthAdaptiveNormals().compute(lf.frame, nm);
+  PatchMap pm;
+  pm.labels.resize(lf.frame.width(), lf.frame.height(), -1);
+  // Cut the table into a 4 × 4 grid of patches.
+  for (int v = 0; v < lf.frame.height(); ++v)
+    for (int u = 0; u < lf.frame.width(); ++u)
+      if (lf.frame.valid(u, v)) pm.labels(u, v) = (u * 4 / lf.frame.width()) + 4 * (v * 4 / lf.frame.height());
+  finalize_patch_map(lf.frame, nm, pm, 16, {});
+  MdlSurfaceModel mdl;
+  mdl.params.merge = false;
+  SurfaceSet out;
+  mdl.fit(lf.frame, nm, pm, out);
+  for (const auto& s : out.surfaces) CHECK(s.kind == Surface::Kind::plane);
+}
