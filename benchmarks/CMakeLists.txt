@@ -54,3 +54,7 @@ if(GESTALT_HAVE_PCL)
   target_include_directories(lccp_eval SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(lccp_eval PRIVATE ${PCL_LIBRARIES})
 endif()
+
+add_executable(bench_primitive bench_primitive.cpp)
+target_link_libraries(bench_primitive PRIVATE gestalt benchmark::benchmark)
+target_compile_definitions(bench_primitive PRIVATE GESTALT_BENCH_DATA_DIR="${GESTALT_BENCH_DATA_DIR}")

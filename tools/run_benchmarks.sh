@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Builds the benchmarks (with the PCL and libsvm peers when installed: apt-get install libpcl-dev
+# libsvm-dev), runs them with JSON output into bench-out/, and regenerates docs/benchmarks.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DGESTALT_BUILD_TESTS=OFF -DGESTALT_BUILD_BENCHMARKS=ON >/dev/null
+cmake --build build-bench -j2 --target bench_signal bench_svm bench_pipeline bench_primitive
+mkdir -p bench-out
+common=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out_format=json)
+build-bench/benchmarks/bench_signal "${common[@]}" --benchmark_out=bench-out/signal.json
+OMP_NUM_THREADS=1 build-bench/benchmarks/bench_svm --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
+  --benchmark_out_format=json --benchmark_out=bench-out/svm.json
+build-bench/benchmarks/bench_pipeline "${common[@]}" --benchmark_out=bench-out/pipeline.json
+build-bench/benchmarks/bench_primitive "${common[@]}" --benchmark_out=bench-out/primitive.json
+python3 tools/bench_report.py docs/benchmarks.md bench-out/signal.json bench-out/svm.json bench-out/pipeline.json bench-out/primitive.json
