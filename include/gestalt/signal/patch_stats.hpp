@@ -12,6 +12,26 @@
 
 namespace gestalt {
 
+/// Calls fn(i, j, a, b) for every 4-neighbour pixel pair (j right of or below i) whose labels a = labels[i] and b = labels[j] are two different patches (both >= 0), in raster
+/// order of i, right neighbour before lower neighbour. The one scan behind all border data.
+template <class Fn>
+void for_each_border_pair(const Image<std::int32_t>& labels, Fn&& fn) {
+  const int W = labels.width(), H = labels.height();
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
+      const std::int32_t a = labels[i];
+      if (a < 0) continue;
+      for (int dir = 0; dir < 2; ++dir) {
+        if (dir == 0 ? u + 1 >= W : v + 1 >= H) continue;
+        const std::size_t j = dir == 0 ? i + 1 : i + std::size_t(W);
+        const std::int32_t b = labels[j];
+        if (b < 0 || b == a) continue;
+        fn(i, j, a, b);
+      }
+    }
+}
+
 /// Fills pm.patches, pm.pixels and pm.adjacency from pm.labels (patch ids 0..num_patches-1, -1
 /// none). unknown[k] marks leftover patches (may be empty). neighbor_3d_factor: border pairs
 /// closer than factor·z count as 3D neighbours (0.007 in §4.7).
@@ -99,29 +119,19 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
   auto& keys = pm.scratch.pair_keys;
   if (dense) table.assign(num_patches * num_patches * 2, 0);
   else keys.clear();
-  for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) {
-      const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
-      const std::int32_t a = pm.labels[i];
-      if (a < 0) continue;
-      for (int dir = 0; dir < 2; ++dir) {
-        if (dir == 0 ? u + 1 >= W : v + 1 >= H) continue;
-        const std::size_t j = dir == 0 ? i + 1 : i + std::size_t(W);
-        const std::int32_t b = pm.labels[j];
-        if (b < 0 || b == a) continue;
-        const auto pa = f.point(i), pb = f.point(j);
-        const float z = std::min(pa.z(), pb.z());
-        const bool close = (pa - pb).squaredNorm() < (f3 * z) * (f3 * z);
-        const std::uint32_t lo = std::uint32_t(std::min(a, b)), hi = std::uint32_t(std::max(a, b));
-        if (dense) {
-          std::uint32_t* e = &table[2 * (std::size_t(lo) * num_patches + hi)];
-          ++e[0];
-          e[1] += close ? 1u : 0u;
-        } else {
-          keys.push_back((std::uint64_t(lo) << 33) | (std::uint64_t(hi) << 1) | (close ? 1u : 0u));
-        }
-      }
+  for_each_border_pair(pm.labels, [&](std::size_t i, std::size_t j, std::int32_t a, std::int32_t b) {
+    const auto pa = f.point(i), pb = f.point(j);
+    const float z = std::min(pa.z(), pb.z());
+    const bool close = (pa - pb).squaredNorm() < (f3 * z) * (f3 * z);
+    const std::uint32_t lo = std::uint32_t(std::min(a, b)), hi = std::uint32_t(std::max(a, b));
+    if (dense) {
+      std::uint32_t* e = &table[2 * (std::size_t(lo) * num_patches + hi)];
+      ++e[0];
+      e[1] += close ? 1u : 0u;
+    } else {
+      keys.push_back((std::uint64_t(lo) << 33) | (std::uint64_t(hi) << 1) | (close ? 1u : 0u));
     }
+  });
   if (dense) {
     for (std::size_t a = 0; a < num_patches; ++a)
       for (std::size_t b = a + 1; b < num_patches; ++b) {

@@ -10,6 +10,7 @@
 
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/surface_set.hpp"
+#include "gestalt/signal/patch_stats.hpp"
 
 namespace gestalt {
 
@@ -27,7 +28,7 @@ struct PatchGraph {
   std::size_t nodes = 0;
 
   /// Builds the graph from a surface set; d_max = neighbor_3d_factor · z.
-  void build(const RgbdFrame& f, const SurfaceSet& s) {
+  void build(const RgbdFrame&, const SurfaceSet& s) {
     const PatchMap& pm = s.map;
     nodes = pm.size();
     edges.clear();
@@ -49,24 +50,11 @@ struct PatchGraph {
       total += edges[k].border_2d;
     }
     border_pairs.resize(total);
-    const int W = f.width(), H = f.height();
-    for (int v = 0; v < H; ++v)
-      for (int u = 0; u < W; ++u) {
-        const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
-        const std::int32_t a = pm.labels[i];
-        if (a < 0) continue;
-        for (int dir = 0; dir < 2; ++dir) {
-          if (dir == 0 ? u + 1 >= W : v + 1 >= H) continue;
-          const std::size_t j = dir == 0 ? i + 1 : i + std::size_t(W);
-          const std::int32_t b = pm.labels[j];
-          if (b < 0 || b == a) continue;
-          const PatchAdjacency* adj = pm.find_adjacency(a, b);
-          const std::size_t k = std::size_t(adj - pm.adjacency.data());
-          const bool a_first = a < b;
-          border_pairs[edges[k].first + fill[k]++] = a_first ? std::make_pair(std::uint32_t(i), std::uint32_t(j))
-                                                             : std::make_pair(std::uint32_t(j), std::uint32_t(i));
-        }
-      }
+    for_each_border_pair(pm.labels, [&](std::size_t i, std::size_t j, std::int32_t a, std::int32_t b) {
+      const std::size_t k = std::size_t(pm.find_adjacency(a, b) - pm.adjacency.data());
+      border_pairs[edges[k].first + fill[k]++] =
+          a < b ? std::make_pair(std::uint32_t(i), std::uint32_t(j)) : std::make_pair(std::uint32_t(j), std::uint32_t(i));
+    });
     for (std::size_t k = 0; k < edges.size(); ++k) edges[k].count = fill[k];
   }
   const std::pair<std::uint32_t, std::uint32_t>* begin(const Edge& e) const { return border_pairs.data() + e.first; }

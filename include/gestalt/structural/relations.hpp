@@ -131,24 +131,45 @@ inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_
 }
 }  // namespace detail
 
+namespace detail {
+/// Mean and variance (population) over the border pixel pairs of e of value(pair, out), counting
+/// the pairs for which it returns true; (0, 0) without any, variance 0 with one.
+template <class Value>
+std::pair<double, double> border_statistics(const RelationContext& c, const PatchGraph::Edge& e, Value&& value) {
+  double s = 0, sq = 0;
+  std::size_t n = 0;
+  for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
+    double x;
+    if (!value(*it, x)) continue;
+    s += x;
+    sq += x * x;
+    ++n;
+  }
+  if (n == 0) return {0.0, 0.0};
+  const double m = s / double(n);
+  return {m, n < 2 ? 0.0 : std::max(0.0, sq / double(n) - m * m)};
+}
+/// Signed curvature angle of a border pair that is a 3D border (closer than 0.007·z).
+inline bool curvature_3d(const RelationContext& c, const std::pair<std::uint32_t, std::uint32_t>& p, double& angle) {
+  const auto a = c.frame.point(std::size_t(p.first)), b = c.frame.point(std::size_t(p.second));
+  const float d = 0.007f * std::min(a.z(), b.z());
+  return (a - b).squaredNorm() < d * d && border_angle(c, p.first, p.second, angle);
+}
+/// Relative depth step |z_a − z_b| / min(z_a, z_b) of a border pair.
+inline bool depth_step(const RelationContext& c, const std::pair<std::uint32_t, std::uint32_t>& p, double& step) {
+  const double za = c.frame.point(std::size_t(p.first)).z(), zb = c.frame.point(std::size_t(p.second)).z();
+  step = std::abs(za - zb) / std::min(za, zb);
+  return true;
+}
+}  // namespace detail
+
 /// r_cu3: mean signed curvature angle across the 3D border (radians, see detail::border_angle),
 /// over border pairs closer than the 3D-neighbour distance. [−π, π]; 0 without a 3D border.
 struct BorderCurvatureMean {
   static constexpr const char* name = "r_cu3";
   static constexpr unsigned needs = features::none;
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
-    double s = 0;
-    std::size_t n = 0;
-    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
-      double a;
-      if (is_3d(c, *it) && detail::border_angle(c, it->first, it->second, a)) { s += a; ++n; }
-    }
-    return n ? s / double(n) : 0.0;
-  }
-  static bool is_3d(const RelationContext& c, const std::pair<std::uint32_t, std::uint32_t>& p) {
-    const auto a = c.frame.point(std::size_t(p.first)), b = c.frame.point(std::size_t(p.second));
-    const float d = 0.007f * std::min(a.z(), b.z());
-    return (a - b).squaredNorm() < d * d;
+    return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::curvature_3d(c, p, x); }).first;
   }
 };
 
@@ -157,15 +178,7 @@ struct BorderCurvatureVariance {
   static constexpr const char* name = "r_cv3";
   static constexpr unsigned needs = features::none;
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
-    double s = 0, sq = 0;
-    std::size_t n = 0;
-    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
-      double a;
-      if (BorderCurvatureMean::is_3d(c, *it) && detail::border_angle(c, it->first, it->second, a)) { s += a; sq += a * a; ++n; }
-    }
-    if (n < 2) return 0.0;
-    const double m = s / double(n);
-    return std::max(0.0, sq / double(n) - m * m);
+    return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::curvature_3d(c, p, x); }).second;
   }
 };
 
@@ -174,17 +187,7 @@ struct BorderDepthMean {
   static constexpr const char* name = "r_di2";
   static constexpr unsigned needs = features::none;
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
-    double s = 0;
-    std::size_t n = 0;
-    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
-      s += step(c, *it);
-      ++n;
-    }
-    return n ? s / double(n) : 0.0;
-  }
-  static double step(const RelationContext& c, const std::pair<std::uint32_t, std::uint32_t>& p) {
-    const double za = c.frame.point(std::size_t(p.first)).z(), zb = c.frame.point(std::size_t(p.second)).z();
-    return std::abs(za - zb) / std::min(za, zb);
+    return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::depth_step(c, p, x); }).first;
   }
 };
 
@@ -193,17 +196,7 @@ struct BorderDepthVariance {
   static constexpr const char* name = "r_vd2";
   static constexpr unsigned needs = features::none;
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
-    double s = 0, sq = 0;
-    std::size_t n = 0;
-    for (auto it = c.graph.begin(e); it != c.graph.end(e); ++it) {
-      const double d = BorderDepthMean::step(c, *it);
-      s += d;
-      sq += d * d;
-      ++n;
-    }
-    if (n < 2) return 0.0;
-    const double m = s / double(n);
-    return std::max(0.0, sq / double(n) - m * m);
+    return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::depth_step(c, p, x); }).second;
   }
 };
 
