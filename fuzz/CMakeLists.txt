@@ -7,6 +7,11 @@ target_link_libraries(fuzz_pcd PRIVATE gestalt)
 target_compile_options(fuzz_pcd PRIVATE -fsanitize=fuzzer,address,undefined -g)
 target_link_options(fuzz_pcd PRIVATE -fsanitize=fuzzer,address,undefined)
 
+add_executable(fuzz_svm_model fuzz_svm_model.cpp)
+target_link_libraries(fuzz_svm_model PRIVATE gestalt)
+target_compile_options(fuzz_svm_model PRIVATE -fsanitize=fuzzer,address,undefined -g)
+target_link_options(fuzz_svm_model PRIVATE -fsanitize=fuzzer,address,undefined)
+
 # The seed corpus is generated (no data files are committed): every encoding, small clouds.
 add_executable(fuzz_pcd_seeds make_pcd_seeds.cpp)
 target_link_libraries(fuzz_pcd_seeds PRIVATE gestalt)

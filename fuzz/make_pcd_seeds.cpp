@@ -1,8 +1,9 @@
-// Writes a small seed corpus for fuzz_pcd into the folder given as argv[1].
+// Writes small seed corpora for fuzz_pcd (seed_*) and fuzz_svm_model (model_*) into argv[1].
 #include <cstdio>
 #include <string>
 
 #include "gestalt/io/pcd.hpp"
+#include "gestalt/learn/svm_io.hpp"
 #include "gestalt/synth/scene.hpp"
 
 int main(int argc, char** argv) {
@@ -32,5 +33,15 @@ int main(int argc, char** argv) {
   u.resize(5, 1);
   gestalt::write_pcd(dir + "/seed_" + std::to_string(k++), u, gestalt::PcdEncoding::ascii);
   gestalt::write_pcd(dir + "/seed_" + std::to_string(k++), u, gestalt::PcdEncoding::binary_compressed);
+  // Model and scale seeds for fuzz_svm_model (written with a "model_" prefix).
+  gestalt::FeatureMatrix X(8, 2);
+  X << 0, 0, 1, 1, 0, 1, 1, 0, 0.2, 0.1, 0.9, 0.8, 0.1, 0.9, 0.8, 0.2;
+  gestalt::SvmParams sp;
+  sp.probability_folds = 2;
+  const auto m = gestalt::train_svm(X, {0, 0, 1, 1, 0, 0, 1, 1}, sp);
+  gestalt::write_svm_model(dir + "/model_0", m);
+  gestalt::FeatureScaler sc;
+  sc.fit(X);
+  gestalt::write_scaler(dir + "/model_1", sc);
   return 0;
 }

@@ -44,12 +44,16 @@ if command -v clang++ >/dev/null; then
   cmake -S . -B "$B/fuzz" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DGESTALT_BUILD_FUZZERS=ON \
     -DGESTALT_BUILD_TESTS=OFF -DGESTALT_BUILD_TOOLS=OFF -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
     -DGESTALT_WITH_OPENCV=OFF >"$B/fuzz.configure.log"
-  cmake --build "$B/fuzz" -j"$jobs" --target fuzz_pcd fuzz_pcd_seeds
-  rm -rf "$B/fuzz/corpus" && mkdir -p "$B/fuzz/corpus"
-  "$B/fuzz/fuzz/fuzz_pcd_seeds" "$B/fuzz/corpus"
-  "$B/fuzz/fuzz/fuzz_pcd" -max_total_time="${GESTALT_FUZZ_SECONDS:-20}" -max_len=65536 -rss_limit_mb=2048 \
-    "$B/fuzz/corpus" 2>"$B/fuzz/fuzz.log" || { tail -40 "$B/fuzz/fuzz.log"; exit 1; }
-  tail -2 "$B/fuzz/fuzz.log"
+  cmake --build "$B/fuzz" -j"$jobs" --target fuzz_pcd fuzz_svm_model fuzz_pcd_seeds
+  rm -rf "$B/fuzz/seeds" "$B/fuzz/corpus_pcd" "$B/fuzz/corpus_model" && mkdir -p "$B/fuzz/seeds" "$B/fuzz/corpus_pcd" "$B/fuzz/corpus_model"
+  "$B/fuzz/fuzz/fuzz_pcd_seeds" "$B/fuzz/seeds"
+  cp "$B"/fuzz/seeds/seed_* "$B/fuzz/corpus_pcd/" && cp "$B"/fuzz/seeds/model_* "$B/fuzz/corpus_model/"
+  for t in pcd svm_model; do
+    corpus=$B/fuzz/corpus_pcd; [ $t = svm_model ] && corpus=$B/fuzz/corpus_model
+    "$B/fuzz/fuzz/fuzz_$t" -max_total_time="${GESTALT_FUZZ_SECONDS:-15}" -max_len=65536 -rss_limit_mb=2048 \
+      "$corpus" 2>"$B/fuzz/fuzz_$t.log" || { tail -40 "$B/fuzz/fuzz_$t.log"; exit 1; }
+    echo "fuzz_$t: $(tail -1 "$B/fuzz/fuzz_$t.log")"
+  done
 else
   echo "clang++ not found: fuzz smoke run skipped"
 fi

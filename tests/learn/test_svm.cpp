@@ -4,6 +4,8 @@
 #include "gestalt/learn/classifier.hpp"
 #include "gestalt/learn/svm.hpp"
 #include "gestalt/learn/svm_io.hpp"
+#include "gestalt/io/pcd.hpp"
+#include "gestalt/pipeline/segmenter.hpp"
 #include "learn/datasets.hpp"
 #include "test_util.hpp"
 
@@ -253,16 +255,52 @@ void train_libsvm(LibsvmRun& r, const test::Data& d, double C, double gamma, boo
 }
 }  // namespace
 
-TEST_CASE("svm agrees with libsvm", "[learn][svm][libsvm]") {
-  struct Case {
-    const char* name;
-    test::Data train, held;
-    double C, gamma;
+namespace {
+struct Case {
+  std::string name;
+  test::Data train, held;
+  double C, gamma;
+};
+
+/// Structural relation features of mOSD learn scenes (scaled to [−1, 1] on the training part).
+bool mosd_relation_case(Case& c) {
+  auto dir = test::data_dir();
+  if (!dir) return false;
+  Segmenter<> seg;
+  Segmenter<>::Workspace ws;
+  auto collect = [&](const std::vector<int>& ids, test::Data& d) {
+    std::vector<StructuralRelations::Vector> rows;
+    for (int k : ids) {
+      const LabeledFrame lf = read_pcd_frame(*dir + "/mOSD/learn/learn" + std::to_string(k) + ".pcd");
+      append_training_pairs(seg, lf.frame, lf.labels, ws, rows, d.y);
+    }
+    d.X.resize(Eigen::Index(rows.size()), Eigen::Index(StructuralRelations::size));
+    for (std::size_t i = 0; i < rows.size(); ++i)
+      for (std::size_t k = 0; k < StructuralRelations::size; ++k) d.X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
   };
+  std::vector<int> train_ids, held_ids;
+  for (int k = 0; k < 45; ++k) (k % 5 == 2 ? held_ids : train_ids).push_back(k);
+  collect(train_ids, c.train);
+  collect(held_ids, c.held);
+  FeatureScaler sc;
+  sc.fit(c.train.X);
+  c.train.X = sc.apply(c.train.X);
+  c.held.X = sc.apply(c.held.X);
+  c.name = "mOSD structural relations";
+  c.C = 2;
+  c.gamma = 1;
+  return true;
+}
+}  // namespace
+
+TEST_CASE("svm agrees with libsvm", "[learn][svm][libsvm][dataset]") {
   std::vector<Case> cases;
   cases.push_back({"rings", test::rings(1500, 21, 1), test::rings(2000, 22, 1), 4, 0.8});
   cases.push_back({"checkerboard", test::checkerboard(1500, 23), test::checkerboard(2000, 24), 2, 1.5});
   cases.push_back({"blobs", test::blobs(1500, 25, 6, 0.2), test::blobs(2000, 26, 6, 0.2), 1, 0.2});
+  Case mosd;
+  if (mosd_relation_case(mosd)) cases.push_back(mosd);
+  else WARN("skipped the mOSD relation-feature case: ../shared/data not found");
   for (auto& c : cases) {
     INFO(c.name);
     SvmParams p;
@@ -290,6 +328,8 @@ TEST_CASE("svm agrees with libsvm", "[learn][svm][libsvm]") {
       same += (od > 0) == (sign * dec > 0);
       worst_prob = std::max(worst_prob, std::abs(ours.probability(c.held.X.row(i).data(), std::size_t(c.held.X.cols())) - p1));
     }
+    UNSCOPED_INFO(c.name << ": support vectors " << ours.support_vectors() << " vs " << nsv << ", worst decision difference " << worst_dec
+                  << ", same labels " << double(same) / double(c.held.X.rows()) << ", worst probability difference " << worst_prob);
     CHECK(worst_dec < 1e-3);
     CHECK(double(same) / double(c.held.X.rows()) >= 0.999);
     CHECK(worst_prob < 0.02);
