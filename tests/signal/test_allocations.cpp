@@ -1,0 +1,58 @@
+// Steady state of the signal level allocates nothing: a counting global operator new (for this
+// test binary) watches a second run on the same frame.
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "gestalt/signal/normals.hpp"
+#include "gestalt/signal/normals_clustering.hpp"
+#include "gestalt/synth/scene.hpp"
+#include "test_util.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace gestalt;
+
+TEST_CASE("signal level: no heap allocation per frame in steady state", "[signal][alloc]") {
+  const LabeledFrame a = synth_frame(3), b = synth_frame(4);
+  DepthAdaptiveNormals ne;
+  NormalsClusterer cl;
+  NormalMap nm;
+  PatchMap pm;
+  // Warm up on both frames so every buffer has reached its largest size.
+  for (int k = 0; k < 2; ++k)
+    for (const auto* f : {&a, &b}) {
+      ne.compute(f->frame, nm);
+      cl.cluster(f->frame, nm, pm);
+    }
+  // The counter sees allocations (a fresh map must allocate)...
+  g_allocations = 0;
+  g_counting = true;
+  {
+    NormalMap fresh;
+    ne.compute(a.frame, fresh);
+  }
+  g_counting = false;
+  REQUIRE(g_allocations.load() > 0);
+  // ...and the reused buffers need none.
+  g_allocations = 0;
+  g_counting = true;
+  ne.compute(a.frame, nm);
+  cl.cluster(a.frame, nm, pm);
+  ne.compute(b.frame, nm);
+  cl.cluster(b.frame, nm, pm);
+  g_counting = false;
+  CHECK(g_allocations.load() == 0);
+  CHECK(pm.size() > 0);
+}
