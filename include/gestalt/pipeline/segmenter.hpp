@@ -272,7 +272,6 @@ void append_training_pairs(const Seg& seg, const RgbdFrame& f, const LabelImage&
   const SurfaceSet& S = ws.result.surfaces;
   std::vector<std::uint32_t> owner(S.size(), 0);
   for (std::size_t k = 0; k < S.size(); ++k) {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> votes;
     std::uint32_t best = 0, best_n = 0;
     std::vector<std::uint32_t> count;
     for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {

@@ -141,7 +141,7 @@ struct NormalsClusterer {
     for (std::size_t s = 0; s < n; ++s) {
       if (!f.valid(s) || L[s] >= 0) continue;
       std::size_t head = 0, tail = 0;
-      const std::int32_t mark = -3 - std::int32_t(0);
+      constexpr std::int32_t mark = -3;  // pixels of the component being collected
       sc.queue[tail++] = std::uint32_t(s);
       L[s] = mark;
       while (head < tail) {
