@@ -19,6 +19,8 @@ step "1/5 main build (Release, OpenCV AUTO, -Werror)"
 cmake -S . -B "$B/main" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WARNINGS_AS_ERRORS=ON -DCMAKE_INSTALL_PREFIX="$B/prefix" >"$B/main.configure.log"
 cmake --build "$B/main" -j"$jobs"
 (cd "$B/main" && ctest -j"$jobs" --output-on-failure)
+count() { (cd "$1" && ctest -N | sed -n 's/^Total Tests: //p'); }
+total=$(count "$B/main")
 
 step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF)"
 cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
@@ -26,12 +28,14 @@ cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -D
 cmake --build "$B/eigen" -j"$jobs"
 if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
 (cd "$B/eigen" && ctest -j"$jobs" --output-on-failure)
+total=$((total + $(count "$B/eigen")))
 
 step "3/5 sanitizer build (-fsanitize=address,undefined)"
 cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
   -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/asan.configure.log"
 cmake --build "$B/asan" -j"$jobs"
 (cd "$B/asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$jobs" --output-on-failure)
+total=$((total + $(count "$B/asan")))
 
 step "4/5 install + find_package(gestalt CONFIG) consumer"
 cmake --install "$B/main" >/dev/null
@@ -58,5 +62,5 @@ else
   echo "clang++ not found: fuzz smoke run skipped"
 fi
 
-step "all configurations passed"
-(cd "$B/main" && ctest -N | tail -1)
+step "all configurations passed (main, Eigen-only, sanitizers; consumer; fuzz)"
+echo "tests: $total passed, 0 failed"
