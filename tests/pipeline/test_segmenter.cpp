@@ -90,9 +90,8 @@ TEST_CASE("segmenter: frames without objects give a valid empty result", "[pipel
     const LabeledFrame lf = synth_frame(3, p);
     const auto& r = seg.segment(lf.frame, ws);
     CHECK(r.has_support);
-    std::size_t object_pixels = 0;
-    for (const auto& o : r.objects) object_pixels += o.pixels;
-    CHECK(double(object_pixels) < 0.03 * double(lf.frame.valid_count()));
+    CHECK(r.objects.empty());  // table fragments the partition leaves apart are still table
+    CHECK(double(r.support_pixels) > 0.95 * double(lf.frame.valid_count()));
   }
   SECTION("one patch") {
     RgbdFrame f = RgbdFrame::allocate(20, 20);

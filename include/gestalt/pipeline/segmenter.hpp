@@ -142,6 +142,15 @@ public:
   }
 
 private:
+  /// Surface k lies on the support plane: normals within support_max_angle, centroid within
+  /// support_max_distance of it.
+  bool on_support_plane(const SurfaceSet& S, std::size_t k, const Eigen::Vector4f& plane) const {
+    const Eigen::Vector3f n0 = plane.head<3>();
+    const float dist = std::abs(n0.dot(S.map.patches[k].centroid) + plane.w());
+    return std::abs(S.surfaces[k].plane.head<3>().dot(n0)) >= float(std::cos(params.support_max_angle)) &&
+           dist <= float(params.support_max_distance);
+  }
+
   void build_objects(const RgbdFrame& f, Workspace& ws) const {
     ObjectHypotheses& R = ws.result;
     const SurfaceSet& S = R.surfaces;
@@ -170,16 +179,9 @@ private:
     // connected components over the edges the classifier deems same-object (P > 0.5).
     std::size_t nseg_all = nseg;
     if (support_seg >= 0) {
-      const Eigen::Vector3f n0 = R.support_plane.head<3>();
-      const float cos_max = float(std::cos(params.support_max_angle));
       std::vector<int> off;  // surfaces of the support segment off the plane
-      for (std::size_t k = 0; k < S.size(); ++k) {
-        if (ws.components[k] != support_seg) continue;
-        const auto& P = S.map.patches[k];
-        const float dist = std::abs(n0.dot(P.centroid) + R.support_plane.w());
-        const bool on_plane = std::abs(S.surfaces[k].plane.head<3>().dot(n0)) >= cos_max && dist <= float(params.support_max_distance);
-        if (!on_plane) off.push_back(int(k));
-      }
+      for (std::size_t k = 0; k < S.size(); ++k)
+        if (ws.components[k] == support_seg && !on_support_plane(S, k, R.support_plane)) off.push_back(int(k));
       if (!off.empty()) {
         std::vector<int> local(S.size(), -1);
         for (std::size_t q = 0; q < off.size(); ++q) local[std::size_t(off[q])] = int(q);
@@ -203,11 +205,20 @@ private:
         nseg_all = nseg + std::size_t(ncomp);
       }
     }
+    // Segments whose every surface lies on the support plane are pieces of the table (small patches
+    // the partition left apart: the classifier never sees table–table pairs in training).
+    std::vector<char> on_support(nseg_all, 0);
+    if (support_seg >= 0) {
+      std::vector<char> off(nseg_all, 0);
+      for (std::size_t k = 0; k < S.size(); ++k)
+        if (!on_support_plane(S, k, R.support_plane)) off[std::size_t(ws.components[k])] = 1;
+      for (std::size_t s = 0; s < nseg_all; ++s) on_support[s] = !off[s];
+    }
     std::vector<int> seg_to_obj(nseg_all, -1);
     R.objects.clear();
     for (std::size_t s = 0; s < nseg_all; ++s) {
-      if (int(s) == support_seg) {
-        R.support_pixels = std::size_t(seg_pixels[s]);
+      if (int(s) == support_seg || on_support[s]) {
+        R.support_pixels += std::size_t(seg_pixels[s]);
         continue;
       }
       if (seg_pixels[s] < double(params.min_object_pixels)) continue;
