@@ -11,6 +11,7 @@
 #include "gestalt/signal/normals_clustering.hpp"
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/primitive/mdl_surface_model.hpp"
+#include "cmd_shapes.hpp"
 #include "json.hpp"
 #include "model.hpp"
 #include "progress.hpp"
@@ -205,22 +206,31 @@ inline int cmd_eval(int argc, char** argv) {
   Args a("eval", "Evaluate a stage on a folder of labelled mOSD scenes; prints a table and writes JSON.\n"
                  "Stages: presegment (normals + clustering: F_os, F_us, patches per frame);\n"
                  "surfaces (MDL plane/B-spline selection and merging: patch reduction, F_os, F_us);\n"
-                 "objects (the whole segmenter: precision/recall of the seed's metric, overlap and boundary F).");
-  a.option("stage", "NAME", "stage to evaluate: presegment, surfaces or objects", "objects")
+                 "objects (the whole segmenter: precision/recall of the seed's metric, overlap and boundary F);\n"
+                 "shapes (2D anytime grouping: detection rate and precision of cuboids, cylinders, cones, spheres\n"
+                 "against the time budget, IoU >= 0.5, class-aware for boxes/stacked (cuboid) and cylindric (cylinder);\n"
+                 "median 3D centroid and size error of lifted cuboids and cylinders).");
+  a.option("stage", "NAME", "stage to evaluate: presegment, surfaces, objects or shapes", "objects")
       .option("model", "DIR", "model folder (stage objects)", default_model_dir())
       .option("partition-k", "K", "Felzenszwalb-Huttenlocher k (stage objects)")
       .option("size-measure", "M", "|C| in tau = k/|C|: patches or pixels (stage objects)", "patches")
       .option("data", "DIR", "folder of .pcd scenes with labels (or one file)")
       .option("json", "FILE", "write the report as JSON")
       .option("angle-offset", "RAD", "override the clusterer's epsilon_c")
-      .option("dist-offset", "M", "override the clusterer's omega_c");
+      .option("dist-offset", "M", "override the clusterer's omega_c")
+      .option("budget-ms", "LIST", "stage shapes: ascending budgets in ms, polled from one anytime run", "50,100,150,200,300,500,1000")
+      .flag("roi-from-gt", "stage shapes: one run per object with attention on its ground-truth box")
+      .option("synth", "N", "stage shapes: evaluate on N synthetic scenes (seeds 1..N; classes known exactly) instead of --data")
+      .option("categories", "LIST", "stage shapes: only these mOSD categories (e.g. boxes,stacked,cylindric)")
+      .option("seed", "N", "stage shapes: random seed of the grouping", "1");
   if (!a.parse(argc, argv)) return 0;
-  if (!a.has("data")) throw UsageError("--data DIR is required");
   const std::string stage = a.get("stage");
+  if (stage == "shapes") return eval_shapes(a);
+  if (!a.has("data")) throw UsageError("--data DIR is required");
   if (stage == "presegment") return eval_presegment(a);
   if (stage == "objects") return eval_objects(a);
   if (stage == "surfaces") return eval_surfaces(a);
-  throw UsageError("unknown --stage '" + stage + "' (available: presegment, surfaces, objects)");
+  throw UsageError("unknown --stage '" + stage + "' (available: presegment, surfaces, objects, shapes)");
 }
 
 }  // namespace gestalt::cli

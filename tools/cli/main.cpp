@@ -7,6 +7,7 @@
 #include "cmd_eval.hpp"
 #include "cmd_info.hpp"
 #include "cmd_segment.hpp"
+#include "cmd_shapes.hpp"
 #include "cmd_synth.hpp"
 #include "cmd_train.hpp"
 
@@ -20,6 +21,7 @@ const Command kCommands[] = {
     {"eval", gestalt::cli::cmd_eval, "evaluate a stage on labelled mOSD scenes (table + JSON)"},
     {"info", gestalt::cli::cmd_info, "describe a PCD file (fields, encoding, labels, intrinsics)"},
     {"segment", gestalt::cli::cmd_segment, "segment a frame into object hypotheses (PNG + JSON)"},
+    {"shapes", gestalt::cli::cmd_shapes, "detect cuboids, cylinders, cones, spheres in an image (anytime 2D grouping)"},
     {"synth", gestalt::cli::cmd_synth, "render a synthetic table-top RGB-D scene with ground truth"},
     {"train", gestalt::cli::cmd_train, "train the structural grouping SVM on labelled mOSD scenes"},
 };

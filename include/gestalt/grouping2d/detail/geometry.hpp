@@ -1,0 +1,93 @@
+#pragma once
+/// \file geometry.hpp
+/// Small 2D polygon helpers for the grouping: convex hull, area, containment, rasterisation.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gestalt/core/image.hpp"
+
+namespace gestalt::grouping2d::detail {
+
+inline double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+/// Convex hull (Andrew's monotone chain), counter-clockwise in a y-up frame; collinear points dropped.
+inline std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  p.erase(std::unique(p.begin(), p.end()), p.end());
+  if (p.size() < 3) return p;
+  std::vector<Eigen::Vector2d> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross2(h[k - 1] - h[k - 2], p[i] - h[k - 2]) <= 1e-9) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross2(h[k - 1] - h[k - 2], p[i] - h[k - 2]) <= 1e-9) --k;
+    h[k++] = p[i];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+/// Signed area (shoelace).
+inline double polygon_area(const std::vector<Eigen::Vector2d>& p) {
+  double a = 0;
+  for (std::size_t i = 0, n = p.size(); i < n; ++i) a += cross2(p[i], p[(i + 1) % n]);
+  return 0.5 * a;
+}
+
+/// Even-odd point containment.
+inline bool point_in_polygon(const std::vector<Eigen::Vector2d>& p, const Eigen::Vector2d& q) {
+  bool in = false;
+  for (std::size_t i = 0, n = p.size(), j = n - 1; i < n; j = i++) {
+    if ((p[i].y() > q.y()) != (p[j].y() > q.y()) &&
+        q.x() < (p[j].x() - p[i].x()) * (q.y() - p[i].y()) / (p[j].y() - p[i].y()) + p[i].x())
+      in = !in;
+  }
+  return in;
+}
+
+/// Fills the polygon into a mask of the given size (pixel centres inside → 1), scanline.
+inline void rasterize_polygon(const std::vector<Eigen::Vector2d>& p, int width, int height, Image<std::uint8_t>& mask) {
+  mask.resize(width, height, 0);
+  if (p.size() < 3) return;
+  double ymin = 1e300, ymax = -1e300;
+  for (const auto& q : p) {
+    ymin = std::min(ymin, q.y());
+    ymax = std::max(ymax, q.y());
+  }
+  const int v0 = std::max(0, int(std::ceil(ymin))), v1 = std::min(height - 1, int(std::floor(ymax)));
+  std::vector<double> xs;
+  for (int v = v0; v <= v1; ++v) {
+    xs.clear();
+    const double y = v;
+    for (std::size_t i = 0, n = p.size(), j = n - 1; i < n; j = i++) {
+      const auto& a = p[j];
+      const auto& b = p[i];
+      if ((a.y() > y) != (b.y() > y)) xs.push_back(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+    }
+    std::sort(xs.begin(), xs.end());
+    for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
+      const int u0 = std::max(0, int(std::ceil(xs[k]))), u1 = std::min(width - 1, int(std::floor(xs[k + 1])));
+      for (int u = u0; u <= u1; ++u) mask(u, v) = 1;
+    }
+  }
+}
+
+/// Intersection of the infinite lines p + s·d and q + t·e; false when (nearly) parallel.
+inline bool intersect_lines(const Eigen::Vector2d& p, const Eigen::Vector2d& d, const Eigen::Vector2d& q, const Eigen::Vector2d& e,
+                            Eigen::Vector2d& x) {
+  const double den = cross2(d, e);
+  if (std::abs(den) < 1e-9) return false;
+  const double s = cross2(q - p, e) / den;
+  x = p + s * d;
+  return true;
+}
+
+}  // namespace gestalt::grouping2d::detail

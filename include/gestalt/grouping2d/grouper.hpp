@@ -1,0 +1,1064 @@
+#pragma once
+/// \file grouper.hpp
+/// The anytime perceptual grouping of Zillich (seed chapter 3): lines and arcs grow search lines
+/// one pixel at a time into a vote image; where two meet, a junction is created (collinearity,
+/// L-, T-, arc and ellipse junctions); each new junction triggers the modules above it — closures,
+/// rectangles, flaps, cuboids, convex arc groups, ellipses, extended ellipses, cylinders, cones,
+/// spheres. The primitive whose search lines grow next is drawn at random with an exponential
+/// distribution over the significance ranking, so significant primitives grow first and far,
+/// and the grouping can be stopped at any moment with the best results so far.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <queue>
+#include <random>
+#include <set>
+#include <tuple>
+#include <vector>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/core/image.hpp"
+#include "gestalt/grouping2d/detail/geometry.hpp"
+#include "gestalt/grouping2d/edge_chains.hpp"
+#include "gestalt/grouping2d/ellipse_fit.hpp"
+#include "gestalt/grouping2d/segments.hpp"
+#include "gestalt/signal/image_filters.hpp"
+
+namespace gestalt::grouping2d {
+
+/// A region of interest in pixels; attention centres on its middle.
+struct Roi {
+  double x = 0, y = 0, width = 0, height = 0;
+  Vec2 centre() const { return {x + width / 2, y + height / 2}; }
+};
+
+/// Parameters of the anytime grouping. The one a user is meant to set is the time (or step)
+/// budget given to run_for / run_steps; the rest are the geometric tolerances of the modules.
+struct GroupingParams {
+  CannyParams canny{30, 80, 1.0};
+  SegmentParams segments{};
+  int min_chain_pixels = 10;
+  int max_width = 1280;                ///< wider images are area-averaged down by an integer factor
+  double rank_share = 0.1;             ///< mean of the exponential rank draw, as a share of the primitives
+  std::uint64_t seed = 1;              ///< random draws are reproducible per seed
+  double collinear_angle = 0.26;       ///< radians; max deviation from opposite directions
+  double collinear_offset = 3;         ///< pixels of lateral offset allowed, plus 10 % of the gap
+  double l_min_angle = 0.35;           ///< radians; lines closer to parallel make no L-junction
+  double parallel_angle = 0.26;        ///< radians; "parallel" for rectangles, cylinders, cuboid arms
+  int max_closure_lines = 14;
+  double min_closure_area = 80;        ///< pixels²
+  double min_closure_coverage = 0.6;   ///< share of a closure's contour explained by lines (not gaps)
+  double corner_tolerance = 0.2;       ///< share of the shorter side for shared edges / predicted corners
+  double arc_junction_angle = 0.8;     ///< radians; max tangent deviation at an arc junction
+  double min_ellipse_support = 0.45;   ///< share of the circumference with edge pixels
+  double min_ellipse_axis = 5;         ///< pixels (semi-minor)
+  double vertex_line_angle = 0.45;     ///< radians; lines at ellipse vertices vs the minor axis
+  double sphere_min_axis_ratio = 0.8;
+  double sphere_min_support = 0.6;
+  std::optional<Roi> attention;        ///< Gaussian attention, sigma = attention_sigma_share × width
+  double attention_sigma_share = 0.25;
+};
+
+/// A junction between two primitives. For line junctions a/b are line indices and ea/eb their
+/// ends (0 or 1); for arc junctions arc indices; for ellipse junctions a is the ellipse, ea the
+/// vertex, b the line and eb its end at the vertex. turn is the turning sign (+1/−1) of going
+/// along a out of end ea and into b at end eb (0 for collinearities).
+struct Junction {
+  enum class Kind { collinearity, l_junction, t_junction, arc_junction, ellipse_junction };
+  Kind kind = Kind::l_junction;
+  int a = -1, ea = 0, b = -1, eb = 0;
+  Vec2 point{0, 0};
+  double gap = 0;  ///< pixels between the primitive ends and the junction point
+  int turn = 0;
+  int side = 0;    ///< ellipse junctions: side of the major axis the line leaves to (+1/−1)
+};
+
+/// A convex closed contour of lines joined by L-junctions and collinearities.
+struct Closure {
+  std::vector<int> lines, entry, junctions;  ///< in order; entry = the end each line is entered at
+  std::vector<Vec2> polygon;                 ///< corner points (convex)
+  double significance = 0;
+};
+
+/// A closure with four L-junction corners and at least one pair of parallel opposite sides.
+struct Rectangle {
+  int closure = -1;
+  std::array<Vec2, 4> corners;
+  std::vector<int> lines;
+  double significance = 0;
+};
+
+/// Two rectangles sharing an edge: side s0 of r0 is side s1 of r1.
+struct Flap {
+  int r0 = -1, r1 = -1, s0 = 0, s1 = 0;
+  double significance = 0;
+};
+
+/// The classes of the shapes returned as results.
+enum class ShapeClass { cuboid, cylinder, cone, sphere };
+
+inline const char* to_string(ShapeClass c) {
+  switch (c) {
+    case ShapeClass::cuboid: return "cuboid";
+    case ShapeClass::cylinder: return "cylinder";
+    case ShapeClass::cone: return "cone";
+    case ShapeClass::sphere: return "sphere";
+  }
+  return "?";
+}
+
+/// A detected basic shape. outline is its convex 2D outline (pixels); corners are
+/// class-specific: cuboid — the outline hexagon; cylinder — ellipse vertices V0, V1 then the far
+/// ends of their side lines; cone — V0, V1, apex; sphere — none. elements are the primitives it
+/// uses (lines ≥ 0, ellipses as −1 − index) for masking.
+struct Shape {
+  ShapeClass cls = ShapeClass::cuboid;
+  std::vector<Vec2> outline;
+  std::vector<Vec2> corners;
+  Ellipse ellipse;  ///< cylinder, cone and sphere
+  double significance = 0;
+  std::vector<int> elements;
+};
+
+/// A snapshot of the grouping: shapes ranked by (attention-weighted) significance, masked so
+/// that no two share a primitive; the closures and rectangles likewise; counts of everything.
+struct GroupingResult {
+  std::vector<Shape> shapes;
+  std::vector<Closure> closures;
+  std::vector<Rectangle> rectangles;
+  std::size_t lines = 0, arcs = 0, ellipses = 0, junctions = 0, steps = 0;
+  bool exhausted = false;  ///< every search line has grown to the image border
+  double scale = 1;        ///< coordinates are in the input image; processing ran at 1/scale
+};
+
+/// Incremental, anytime grouping of one grey image (values in [0, 255]).
+class AnytimeGrouper {
+public:
+  /// A search line: a ray from a primitive's end (tangential) or vertex (normal), grown one pixel
+  /// at a time. owner_kind: 0 line, 1 arc, 2 ellipse.
+  struct SearchLine {
+    int owner = -1;
+    std::uint8_t owner_kind = 0, end = 0, normal = 0;
+    Vec2 origin{0, 0}, dir{1, 0};
+    int length = 0;
+    Eigen::Vector2i last{-1, -1};
+    bool done = false;
+  };
+
+  /// Edges, chains, lines and arcs of the image, ready to run. Throws InvalidArgument on bad
+  /// parameters. An image without structure gives a grouper with nothing to do.
+  explicit AnytimeGrouper(const Image<float>& grey, const GroupingParams& p = {}) : params(p) {
+    validate();
+    Image<float> small;
+    const Image<float>* src = &grey;
+    if (p.max_width > 0 && grey.width() > p.max_width) {
+      const int f = (grey.width() + p.max_width - 1) / p.max_width;
+      downsample(grey, f, small);
+      scale_ = f;
+      src = &small;
+    }
+    W_ = src->width();
+    H_ = src->height();
+    canny(*src, edges_, p.canny);
+    chains_ = link_edge_chains(edges_, p.min_chain_pixels);
+    Segments S = segment_chains(chains_, p.segments);
+    lines_ = std::move(S.lines);
+    arcs_ = std::move(S.arcs);
+    init();
+  }
+
+  /// Groups given lines (e.g. patch contours projected into a width × height image): the same
+  /// search lines, junctions and closures, without edge detection.
+  AnytimeGrouper(std::vector<Line> lines, int width, int height, const GroupingParams& p = {}) : params(p) {
+    validate();
+    gestalt::detail::require(width > 0 && height > 0, "AnytimeGrouper: image width and height must be > 0");
+    W_ = width;
+    H_ = height;
+    for (auto& l : lines) {
+      gestalt::detail::require(l.p[0].allFinite() && l.p[1].allFinite(), "AnytimeGrouper: line end points must be finite");
+      if (l.significance <= 0) l.significance = l.length();
+    }
+    lines_ = std::move(lines);
+    init();
+  }
+
+  GroupingParams params;
+
+  /// Grows up to n search-line steps; returns how many were done (fewer once exhausted).
+  std::size_t run_steps(std::size_t n) {
+    std::size_t k = 0;
+    while (k < n && step()) ++k;
+    return k;
+  }
+
+  /// Grows search lines for ms milliseconds of wall-clock time (or until exhausted).
+  std::size_t run_for(double ms) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto limit = std::chrono::duration<double, std::milli>(std::max(0.0, ms));
+    std::size_t k = 0;
+    for (;;) {
+      for (int i = 0; i < 64; ++i) {
+        if (!step()) return k;
+        ++k;
+      }
+      if (std::chrono::steady_clock::now() - t0 >= limit) return k;
+    }
+  }
+
+  bool exhausted() const { return active_.empty(); }
+  std::size_t steps() const { return steps_; }
+
+  /// The best results so far, ranked and masked (see GroupingResult).
+  GroupingResult results() const {
+    GroupingResult r;
+    r.scale = scale_;
+    r.lines = lines_.size();
+    r.arcs = arcs_.size();
+    r.ellipses = ellipses_.size();
+    r.junctions = junctions_.size();
+    r.steps = steps_;
+    r.exhausted = exhausted();
+    // Shapes: rank by attention-weighted significance, then mask.
+    std::vector<std::pair<double, int>> order;
+    for (int i = 0; i < int(shapes_.size()); ++i) order.emplace_back(-weighted(shapes_[std::size_t(i)].significance, centroid(shapes_[std::size_t(i)].outline)), i);
+    std::sort(order.begin(), order.end());
+    std::set<int> used;
+    for (const auto& [neg, i] : order) {
+      const Shape& s = shapes_[std::size_t(i)];
+      if (std::any_of(s.elements.begin(), s.elements.end(), [&](int e) { return used.count(e) > 0; })) continue;
+      used.insert(s.elements.begin(), s.elements.end());
+      Shape out = s;
+      out.significance = -neg;
+      to_input(out.outline);
+      to_input(out.corners);
+      if (scale_ != 1) {
+        out.ellipse.centre = to_input(out.ellipse.centre);
+        out.ellipse.a *= scale_;
+        out.ellipse.b *= scale_;
+      }
+      r.shapes.push_back(std::move(out));
+    }
+    auto masked = [&](auto& src, auto lines_of, auto& dst) {
+      std::vector<std::pair<double, int>> ord;
+      for (int i = 0; i < int(src.size()); ++i) ord.emplace_back(-src[std::size_t(i)].significance, i);
+      std::sort(ord.begin(), ord.end());
+      std::set<int> taken;
+      for (const auto& [neg, i] : ord) {
+        const auto& c = src[std::size_t(i)];
+        const std::vector<int>& ls = lines_of(c);
+        if (std::any_of(ls.begin(), ls.end(), [&](int l) { return taken.count(root(l)) > 0; })) continue;
+        for (int l : ls) taken.insert(root(l));
+        dst.push_back(c);
+      }
+    };
+    masked(closures_, [](const Closure& c) -> const std::vector<int>& { return c.lines; }, r.closures);
+    masked(rects_, [](const Rectangle& c) -> const std::vector<int>& { return c.lines; }, r.rectangles);
+    for (auto& c : r.closures) to_input(c.polygon);
+    for (auto& c : r.rectangles)
+      for (auto& q : c.corners) q = to_input(q);
+    return r;
+  }
+
+  // Everything found so far (processing-resolution pixels), for overlays and tests.
+  const Image<std::uint8_t>& edges() const { return edges_; }
+  const std::vector<EdgeChain>& chains() const { return chains_; }
+  const std::vector<Line>& lines() const { return lines_; }
+  const std::vector<Arc>& arcs() const { return arcs_; }
+  const std::vector<Ellipse>& ellipses() const { return ellipses_; }
+  const std::vector<Junction>& junctions() const { return junctions_; }
+  const std::vector<Closure>& closures() const { return closures_; }
+  const std::vector<Rectangle>& rectangles() const { return rects_; }
+  const std::vector<Flap>& flaps() const { return flaps_; }
+  const std::vector<SearchLine>& search_lines() const { return sls_; }
+  double scale() const { return scale_; }
+  int width() const { return W_; }
+  int height() const { return H_; }
+
+private:
+  struct Searchable {
+    std::uint8_t kind;  // 0 line, 1 arc, 2 ellipse
+    int index;
+    double sig;
+    std::vector<int> sls;
+  };
+  struct Vote {
+    std::int32_t id;  // >= 0 search line; < 0 body of line (-1 - id)
+    std::int32_t next;
+  };
+
+  void validate() const {
+    const auto& p = params;
+    gestalt::detail::require(p.rank_share > 0 && std::isfinite(p.rank_share), "GroupingParams::rank_share must be > 0");
+    gestalt::detail::require(p.max_width == 0 || p.max_width >= 16, "GroupingParams::max_width must be 0 (no limit) or >= 16");
+    gestalt::detail::require(p.max_closure_lines >= 3, "GroupingParams::max_closure_lines must be >= 3");
+    gestalt::detail::require(p.attention_sigma_share > 0, "GroupingParams::attention_sigma_share must be > 0");
+    if (p.attention)
+      gestalt::detail::require(std::isfinite(p.attention->x) && std::isfinite(p.attention->y) && p.attention->width >= 0 && p.attention->height >= 0,
+                      "GroupingParams::attention: ROI must be finite with width, height >= 0");
+  }
+
+  static void downsample(const Image<float>& in, int f, Image<float>& out) {
+    const int w = in.width() / f, h = in.height() / f;
+    out.resize(std::max(w, 1), std::max(h, 1), 0.f);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        float s = 0;
+        for (int y = 0; y < f; ++y)
+          for (int x = 0; x < f; ++x) s += in(u * f + x, v * f + y);
+        out(u, v) = s / float(f * f);
+      }
+  }
+
+  Vec2 to_input(const Vec2& q) const { return scale_ == 1 ? q : Vec2((q.array() + 0.5) * scale_ - 0.5); }
+  void to_input(std::vector<Vec2>& v) const {
+    for (auto& q : v) q = to_input(q);
+  }
+  static Vec2 centroid(const std::vector<Vec2>& p) {
+    Vec2 c(0, 0);
+    for (const auto& q : p) c += q;
+    return p.empty() ? c : Vec2(c / double(p.size()));
+  }
+  /// Significance times the attention Gaussian (§3.6) at a processing-resolution point.
+  double weighted(double sig, const Vec2& at) const {
+    if (!params.attention) return sig;
+    const Vec2 c = (params.attention->centre().array() + 0.5) / scale_ - 0.5;
+    const double s = params.attention_sigma_share * W_;
+    return sig * std::exp(-(at - c).squaredNorm() / (2 * s * s));
+  }
+  int root(int l) const { return parent_[std::size_t(l)] < 0 ? l : root(parent_[std::size_t(l)]); }
+
+  void init() {
+    head_.resize(W_, H_, -1);
+    rng_.seed(params.seed);
+    parent_.assign(lines_.size(), -1);
+    line_junctions_.assign(lines_.size() * 2, {});
+    for (int i = 0; i < int(lines_.size()); ++i) draw_body(i);
+    for (int i = 0; i < int(lines_.size()); ++i) {
+      const Line& l = lines_[std::size_t(i)];
+      Searchable s{0, i, weighted(l.significance, 0.5 * (l.p[0] + l.p[1])), {}};
+      for (int e = 0; e < 2; ++e) {
+        const Vec2 out = l.outward(e), nrm(-out.y(), out.x());
+        s.sls.push_back(add_sl(i, 0, e, 0, l.p[e], out));
+        s.sls.push_back(add_sl(i, 0, e, 1, l.p[e], nrm));
+        s.sls.push_back(add_sl(i, 0, e, 1, l.p[e], -nrm));
+      }
+      add_searchable(std::move(s));
+    }
+    arc_parent_.resize(arcs_.size());
+    for (int i = 0; i < int(arcs_.size()); ++i) {
+      arc_parent_[std::size_t(i)] = i;
+      const Arc& a = arcs_[std::size_t(i)];
+      Searchable s{1, i, weighted(a.significance, a.point(0.5)), {}};
+      for (int e = 0; e < 2; ++e) s.sls.push_back(add_sl(i, 1, e, 0, a.end_point(e), a.outward(e)));
+      add_searchable(std::move(s));
+    }
+    for (int i = 0; i < int(arcs_.size()); ++i)
+      if (std::abs(arcs_[std::size_t(i)].sweep) >= 0.8 * M_PI) try_ellipse({i});
+  }
+
+  int add_sl(int owner, int kind, int end, int normal, const Vec2& origin, const Vec2& dir) {
+    SearchLine s;
+    s.owner = owner;
+    s.owner_kind = std::uint8_t(kind);
+    s.end = std::uint8_t(end);
+    s.normal = std::uint8_t(normal);
+    s.origin = origin;
+    s.dir = dir;
+    s.last = Eigen::Vector2i(int(std::lround(origin.x())), int(std::lround(origin.y())));
+    sls_.push_back(s);
+    return int(sls_.size()) - 1;
+  }
+
+  void add_searchable(Searchable s) {
+    const double sig = s.sig;
+    searchables_.push_back(std::move(s));
+    const int id = int(searchables_.size()) - 1;
+    auto it = std::lower_bound(active_.begin(), active_.end(), sig,
+                               [&](int a, double v) { return searchables_[std::size_t(a)].sig > v; });
+    active_.insert(it, id);
+  }
+
+  void push_vote(int u, int v, std::int32_t id) {
+    const std::size_t k = head_.index(u, v);
+    votes_.push_back({id, head_[k]});
+    head_[k] = std::int32_t(votes_.size()) - 1;
+  }
+
+  void draw_body(int li) {
+    const Line& l = lines_[std::size_t(li)];
+    const int n = int(std::ceil(l.length())) + 1;
+    Eigen::Vector2i prev(-1, -1);
+    for (int k = 0; k <= n; ++k) {
+      const Vec2 q = l.p[0] + (l.p[1] - l.p[0]) * (double(k) / n);
+      const Eigen::Vector2i px(int(std::lround(q.x())), int(std::lround(q.y())));
+      if (px == prev || !head_.contains(px.x(), px.y())) continue;
+      if (prev.x() >= 0 && px.x() != prev.x() && px.y() != prev.y() && head_.contains(px.x(), prev.y()))
+        push_vote(px.x(), prev.y(), -1 - li);
+      push_vote(px.x(), px.y(), -1 - li);
+      prev = px;
+    }
+  }
+
+  /// One step: draw a primitive by exponential rank, grow each of its search lines one pixel.
+  bool step() {
+    while (!active_.empty()) {
+      const double mean = std::max(1.0, params.rank_share * double(active_.size()));
+      std::exponential_distribution<double> ex(1.0 / mean);
+      std::size_t r = std::size_t(ex(rng_));
+      if (r >= active_.size()) r %= active_.size();
+      const int id = active_[r];
+      bool grew = false;
+      // Index afresh each time: growing may add searchables (ellipses) and reallocate.
+      for (std::size_t q = 0; q < searchables_[std::size_t(id)].sls.size(); ++q) grew |= grow(searchables_[std::size_t(id)].sls[q]);
+      if (grew) {
+        ++steps_;
+        return true;
+      }
+      active_.erase(std::find(active_.begin(), active_.end(), id));
+    }
+    return false;
+  }
+
+  bool grow(int s) {
+    SearchLine& L = sls_[std::size_t(s)];
+    if (L.done) return false;
+    const Vec2 q = L.origin + L.dir * double(L.length + 1);
+    const Eigen::Vector2i px(int(std::lround(q.x())), int(std::lround(q.y())));
+    if (!head_.contains(px.x(), px.y())) {
+      L.done = true;
+      return false;
+    }
+    ++L.length;
+    if (px == L.last) return true;
+    const Eigen::Vector2i prev = L.last;
+    L.last = px;
+    if (px.x() != prev.x() && px.y() != prev.y() && head_.contains(px.x(), prev.y())) visit(s, px.x(), prev.y());  // 4-connected: never slip through a diagonal
+    visit(s, px.x(), px.y());
+    return true;
+  }
+
+  void visit(int s, int u, int v) {
+    for (std::int32_t k = head_(u, v); k >= 0; k = votes_[std::size_t(k)].next) hit(s, votes_[std::size_t(k)].id, Vec2(u, v));
+    push_vote(u, v, s);
+  }
+
+  // ---- junction creation -------------------------------------------------------------------
+
+  void hit(int s, std::int32_t other, const Vec2& at) {
+    const SearchLine A = sls_[std::size_t(s)];
+    if (other < 0) {
+      const int m = -1 - other;
+      if (A.owner_kind == 0 && !A.normal && m != A.owner) t_junction(A.owner, A.end, m, at);
+      if (A.owner_kind == 2) ellipse_junction_body(A, m);
+      return;
+    }
+    const SearchLine B = sls_[std::size_t(other)];
+    if (A.owner_kind == B.owner_kind && A.owner == B.owner) return;
+    if (A.owner_kind == 0 && B.owner_kind == 0) {
+      if (!A.normal && !B.normal) {
+        if (!collinearity(A.owner, A.end, B.owner, B.end)) l_junction(A.owner, A.end, B.owner, B.end);
+      } else if (A.normal != B.normal) {
+        l_junction(A.owner, A.end, B.owner, B.end);
+      }
+    } else if (A.owner_kind == 1 && B.owner_kind == 1) {
+      arc_junction(A.owner, A.end, B.owner, B.end);
+    } else if (A.owner_kind == 2 && B.owner_kind == 0 && !B.normal) {
+      ellipse_junction(A, B.owner, B.end);
+    } else if (B.owner_kind == 2 && A.owner_kind == 0 && !A.normal) {
+      ellipse_junction(B, A.owner, A.end);
+    }
+  }
+
+  bool known(Junction::Kind k, int a, int ea, int b, int eb) {
+    if (std::make_pair(a, ea) > std::make_pair(b, eb) && k != Junction::Kind::ellipse_junction) {
+      std::swap(a, b);
+      std::swap(ea, eb);
+    }
+    return !junction_keys_.insert(std::make_tuple(int(k), a, ea, b, eb)).second;
+  }
+
+  int add_junction(const Junction& j) {
+    junctions_.push_back(j);
+    const int id = int(junctions_.size()) - 1;
+    if (j.kind == Junction::Kind::collinearity || j.kind == Junction::Kind::l_junction) {
+      line_junctions_[std::size_t(2 * j.a + j.ea)].push_back(id);
+      line_junctions_[std::size_t(2 * j.b + j.eb)].push_back(id);
+    }
+    return id;
+  }
+
+  bool collinearity(int l, int el, int m, int em) {
+    const Line& A = lines_[std::size_t(l)];
+    const Line& B = lines_[std::size_t(m)];
+    const Vec2 oa = A.outward(el), ob = B.outward(em);
+    if (oa.dot(ob) > -std::cos(params.collinear_angle)) return false;
+    const Vec2 pa = A.p[el], pb = B.p[em];
+    const double gap = (pb - pa).norm();
+    const double lateral = std::abs(detail::cross2(oa, pb - pa));
+    if (lateral > params.collinear_offset + 0.1 * gap) return false;
+    if ((pb - pa).dot(oa) < -0.5 * params.collinear_offset) return false;  // overlapping, not continuing
+    if (known(Junction::Kind::collinearity, l, el, m, em)) return true;
+    Junction j;
+    j.kind = Junction::Kind::collinearity;
+    j.a = l, j.ea = el, j.b = m, j.eb = em;
+    j.point = 0.5 * (pa + pb);
+    j.gap = gap;
+    const int id = add_junction(j);
+    on_line_junction(id);
+    return true;
+  }
+
+  bool l_junction(int l, int el, int m, int em) {
+    const Line& A = lines_[std::size_t(l)];
+    const Line& B = lines_[std::size_t(m)];
+    const Vec2 oa = A.outward(el), ob = B.outward(em);
+    const double s = std::abs(detail::cross2(oa, ob));
+    if (s < std::sin(params.l_min_angle)) return false;
+    Vec2 x;
+    if (!detail::intersect_lines(A.p[el], oa, B.p[em], ob, x)) return false;
+    const double ta = (x - A.p[el]).dot(oa), tb = (x - B.p[em]).dot(ob);
+    // The corner must lie ahead of both ends (a little overlap allowed).
+    if (ta < -std::max(3.0, 0.2 * A.length()) || tb < -std::max(3.0, 0.2 * B.length())) return false;
+    if (known(Junction::Kind::l_junction, l, el, m, em)) return true;
+    Junction j;
+    j.kind = Junction::Kind::l_junction;
+    j.a = l, j.ea = el, j.b = m, j.eb = em;
+    j.point = x;
+    j.gap = std::abs(ta) + std::abs(tb);
+    j.turn = detail::cross2(oa, -ob) > 0 ? 1 : -1;
+    const int id = add_junction(j);
+    on_line_junction(id);
+    return true;
+  }
+
+  /// A tangential search line of l hit the body of m: a T-junction, replaced by two
+  /// L-junctions with the halves of m and a collinearity between the halves.
+  void t_junction(int l, int el, int m, const Vec2& at) {
+    if (root(l) == root(m)) return;
+    const Line B = lines_[std::size_t(m)];
+    const Line& A = lines_[std::size_t(l)];
+    if (std::abs(detail::cross2(A.direction(), B.direction())) < std::sin(params.l_min_angle)) return;
+    Vec2 x;
+    if (!detail::intersect_lines(A.p[el], A.outward(el), B.p[0], B.direction(), x)) return;
+    const double t = (x - B.p[0]).dot(B.direction());
+    const double len = B.length();
+    if (t < 0.2 * len) {
+      l_junction(l, el, m, 0);
+      return;
+    }
+    if (t > 0.8 * len) {
+      l_junction(l, el, m, 1);
+      return;
+    }
+    if (known(Junction::Kind::t_junction, l, el, m, 0)) return;
+    (void)at;
+    Junction j;
+    j.kind = Junction::Kind::t_junction;
+    j.a = l, j.ea = el, j.b = m, j.eb = -1;
+    j.point = x;
+    j.gap = (x - A.p[el]).norm();
+    add_junction(j);
+    // Halves of m (not drawn; they take part in junctions and closures).
+    Line h0 = B, h1 = B;
+    h0.p[1] = x;
+    h1.p[0] = x;
+    h0.significance = h0.length();
+    h1.significance = h1.length();
+    const int i0 = add_virtual_line(h0, m), i1 = add_virtual_line(h1, m);
+    l_junction(l, el, i0, 1);
+    l_junction(l, el, i1, 0);
+    if (!known(Junction::Kind::collinearity, i0, 1, i1, 0)) {
+      Junction c;
+      c.kind = Junction::Kind::collinearity;
+      c.a = i0, c.ea = 1, c.b = i1, c.eb = 0;
+      c.point = x;
+      c.gap = 0;
+      add_junction(c);
+    }
+  }
+
+  int add_virtual_line(const Line& l, int parent) {
+    lines_.push_back(l);
+    parent_.push_back(parent);
+    line_junctions_.emplace_back();
+    line_junctions_.emplace_back();
+    return int(lines_.size()) - 1;
+  }
+
+  void on_line_junction(int id) {
+    const Junction j = junctions_[std::size_t(id)];
+    if (j.kind == Junction::Kind::l_junction) {
+      find_closure(id, j.turn);
+      for (int f = 0; f < int(flaps_.size()); ++f) cuboid_from_flap_and_l(f, id);
+    } else {
+      find_closure(id, 1);
+      find_closure(id, -1);
+    }
+  }
+
+  // ---- closures (Dijkstra on the line / junction graph, consistent turning) ------------------
+
+  void find_closure(int jid, int sense) {
+    const Junction J = junctions_[std::size_t(jid)];
+    // Path: enter b at eb, ..., end by entering a at 1 - ea; junction J closes it.
+    const int start = 2 * J.b + J.eb, target = 2 * J.a + (1 - J.ea);
+    std::map<int, double> dist;
+    std::map<int, std::pair<int, int>> prev;  // node -> (previous node, junction)
+    std::map<int, int> depth;
+    using Item = std::pair<double, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
+    dist[start] = 0;
+    depth[start] = 1;
+    pq.push({0, start});
+    bool found = false;
+    while (!pq.empty()) {
+      const auto [d, node] = pq.top();
+      pq.pop();
+      if (d > dist[node]) continue;
+      if (node == target) {
+        found = true;
+        break;
+      }
+      if (depth[node] >= params.max_closure_lines) continue;
+      const int line = node / 2, exit_end = 1 - node % 2;
+      for (int k : line_junctions_[std::size_t(2 * line + exit_end)]) {
+        if (k == jid) continue;
+        const Junction& K = junctions_[std::size_t(k)];
+        int next;
+        int turn;
+        if (K.a == line && K.ea == exit_end) {
+          next = 2 * K.b + K.eb;
+          turn = K.turn;
+        } else {
+          next = 2 * K.a + K.ea;
+          turn = -K.turn;
+        }
+        if (turn != 0 && turn != sense) continue;
+        if (next / 2 == J.b && next != start) continue;
+        const double nd = d + K.gap + 1;
+        auto it = dist.find(next);
+        if (it == dist.end() || nd < it->second) {
+          dist[next] = nd;
+          prev[next] = {node, k};
+          depth[next] = depth[node] + 1;
+          pq.push({nd, next});
+        }
+      }
+    }
+    if (!found) return;
+    Closure c;
+    std::vector<int> nodes, juncs;
+    for (int n = target;;) {
+      nodes.push_back(n);
+      if (n == start) break;
+      const auto pr = prev[n];
+      juncs.push_back(pr.second);
+      n = pr.first;
+    }
+    std::reverse(nodes.begin(), nodes.end());
+    std::reverse(juncs.begin(), juncs.end());
+    juncs.push_back(jid);
+    std::set<int> roots;
+    for (int n : nodes) {
+      if (!roots.insert(root(n / 2)).second) return;  // a line used twice
+      c.lines.push_back(n / 2);
+      c.entry.push_back(n % 2);
+    }
+    c.junctions = juncs;
+    // Polygon: L-junction corners; collinearities contribute no corner.
+    double len = 0, gap = 0;
+    for (int l : c.lines) len += lines_[std::size_t(l)].length();
+    for (int k : c.junctions) {
+      const Junction& K = junctions_[std::size_t(k)];
+      gap += K.gap;
+      if (K.kind == Junction::Kind::l_junction) c.polygon.push_back(K.point);
+    }
+    if (c.polygon.size() < 3) return;
+    // Convex and turning once around.
+    const auto& P = c.polygon;
+    int sign = 0;
+    double turning = 0;
+    for (std::size_t i = 0, n = P.size(); i < n; ++i) {
+      const Vec2 e0 = P[(i + 1) % n] - P[i], e1 = P[(i + 2) % n] - P[(i + 1) % n];
+      const double cr = detail::cross2(e0, e1);
+      const int sg = cr > 0 ? 1 : -1;
+      if (sign == 0) sign = sg;
+      if (sg != sign) return;
+      turning += std::atan2(cr, e0.dot(e1));
+    }
+    if (std::abs(std::abs(turning) - 2 * M_PI) > 0.5) return;
+    if (std::abs(detail::polygon_area(P)) < params.min_closure_area) return;
+    if (len / (len + gap) < params.min_closure_coverage) return;
+    std::vector<int> key(c.lines);
+    std::sort(key.begin(), key.end());
+    if (!closure_keys_.insert(key).second) return;
+    c.significance = len * len / (len + gap);
+    closures_.push_back(std::move(c));
+    on_closure(int(closures_.size()) - 1);
+  }
+
+  // ---- rectangles, flaps, cuboids ----------------------------------------------------------
+
+  static double angle_between(const Vec2& a, const Vec2& b) {  // of undirected lines, [0, π/2]
+    const double c = std::abs(a.normalized().dot(b.normalized()));
+    return std::acos(std::min(1.0, c));
+  }
+
+  void on_closure(int ci) {
+    const Closure& c = closures_[std::size_t(ci)];
+    if (c.polygon.size() != 4) return;
+    Rectangle r;
+    r.closure = ci;
+    for (int k = 0; k < 4; ++k) r.corners[std::size_t(k)] = c.polygon[std::size_t(k)];
+    const auto& q = r.corners;
+    const bool par0 = angle_between(q[1] - q[0], q[3] - q[2]) < params.parallel_angle;
+    const bool par1 = angle_between(q[2] - q[1], q[0] - q[3]) < params.parallel_angle;
+    if (!par0 && !par1) return;
+    r.lines = c.lines;
+    r.significance = c.significance;
+    rects_.push_back(r);
+    const int ri = int(rects_.size()) - 1;
+    for (int o = 0; o < ri; ++o) try_flap(ri, o);
+  }
+
+  static Vec2 rcentre(const Rectangle& r) { return 0.25 * (r.corners[0] + r.corners[1] + r.corners[2] + r.corners[3]); }
+  static std::vector<Vec2> rpoly(const Rectangle& r) { return {r.corners.begin(), r.corners.end()}; }
+
+  void try_flap(int a, int b) {
+    const Rectangle& R = rects_[std::size_t(a)];
+    const Rectangle& Q = rects_[std::size_t(b)];
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) {
+        const Vec2 r0 = R.corners[std::size_t(i)], r1 = R.corners[std::size_t((i + 1) % 4)];
+        const Vec2 q0 = Q.corners[std::size_t(j)], q1 = Q.corners[std::size_t((j + 1) % 4)];
+        const double tol = std::max(4.0, params.corner_tolerance * std::min((r1 - r0).norm(), (q1 - q0).norm()));
+        const bool same = ((r0 - q1).norm() < tol && (r1 - q0).norm() < tol) || ((r0 - q0).norm() < tol && (r1 - q1).norm() < tol);
+        if (!same) continue;
+        const Vec2 d = r1 - r0;
+        const double sa = detail::cross2(d, rcentre(R) - r0), sb = detail::cross2(d, rcentre(Q) - r0);
+        if (sa * sb >= 0) continue;  // on the same side: overlapping, not a flap
+        flaps_.push_back({a, b, i, j, R.significance + Q.significance});
+        const int f = int(flaps_.size()) - 1;
+        on_flap(f);
+        return;
+      }
+  }
+
+  void on_flap(int f) {
+    const Flap F = flaps_[std::size_t(f)];
+    // Three faces pairwise sharing edges.
+    for (int g = 0; g < f; ++g) {
+      const Flap& G = flaps_[std::size_t(g)];
+      int other = -1, common = -1;
+      for (int x : {F.r0, F.r1})
+        for (int y : {G.r0, G.r1})
+          if (x == y) common = x;
+      if (common < 0) continue;
+      const int fa = F.r0 == common ? F.r1 : F.r0, ga = G.r0 == common ? G.r1 : G.r0;
+      if (fa == ga) continue;
+      for (int h = 0; h < f; ++h) {
+        const Flap& Hf = flaps_[std::size_t(h)];
+        if ((Hf.r0 == fa && Hf.r1 == ga) || (Hf.r0 == ga && Hf.r1 == fa)) other = h;
+      }
+      if (other < 0) continue;
+      std::vector<Vec2> pts;
+      std::vector<int> el;
+      double sig = 0;
+      for (int r : {common, fa, ga}) {
+        const Rectangle& R = rects_[std::size_t(r)];
+        pts.insert(pts.end(), R.corners.begin(), R.corners.end());
+        for (int l : R.lines) el.push_back(root(l));
+        sig += R.significance;
+      }
+      add_cuboid(pts, el, sig);
+    }
+    for (int j = 0; j < int(junctions_.size()); ++j)
+      if (junctions_[std::size_t(j)].kind == Junction::Kind::l_junction) cuboid_from_flap_and_l(f, j);
+  }
+
+  /// A flap plus an L-junction at the predicted far corner of the third face, its arms parallel
+  /// to the flap edges that leave the shared corner.
+  void cuboid_from_flap_and_l(int f, int jid) {
+    const Flap& F = flaps_[std::size_t(f)];
+    const Junction& J = junctions_[std::size_t(jid)];
+    const Rectangle& R = rects_[std::size_t(F.r0)];
+    const Rectangle& Q = rects_[std::size_t(F.r1)];
+    for (int k = 0; k < 2; ++k) {
+      // Shared corner E (corner s0 + k of R); A its other neighbour on R; B on Q.
+      const int ri = (F.s0 + k) % 4;
+      const Vec2 E = R.corners[std::size_t(ri)];
+      const Vec2 A = R.corners[std::size_t(k == 0 ? (ri + 3) % 4 : (ri + 1) % 4)];
+      int qi = 0;
+      double best = 1e300;
+      for (int c = 0; c < 4; ++c)
+        if ((Q.corners[std::size_t(c)] - E).norm() < best) {
+          best = (Q.corners[std::size_t(c)] - E).norm();
+          qi = c;
+        }
+      const Vec2 qn = Q.corners[std::size_t((qi + 1) % 4)], qp = Q.corners[std::size_t((qi + 3) % 4)];
+      const Vec2 other_shared = R.corners[std::size_t(k == 0 ? (ri + 1) % 4 : (ri + 3) % 4)];
+      const Vec2 B = (qn - other_shared).norm() < (qp - other_shared).norm() ? qp : qn;
+      const Vec2 Fp = A + B - E;
+      const double tol = std::max(5.0, params.corner_tolerance * std::min((A - E).norm(), (B - E).norm()));
+      if ((J.point - Fp).norm() > tol) continue;
+      const Vec2 da = lines_[std::size_t(J.a)].direction(), db = lines_[std::size_t(J.b)].direction();
+      const bool fits = (angle_between(da, B - E) < params.parallel_angle && angle_between(db, A - E) < params.parallel_angle) ||
+                        (angle_between(da, A - E) < params.parallel_angle && angle_between(db, B - E) < params.parallel_angle);
+      if (!fits) continue;
+      const Vec2 face_c = 0.25 * (E + A + B + Fp);
+      if (detail::point_in_polygon(rpoly(R), face_c) || detail::point_in_polygon(rpoly(Q), face_c)) continue;
+      std::vector<Vec2> pts(R.corners.begin(), R.corners.end());
+      pts.insert(pts.end(), Q.corners.begin(), Q.corners.end());
+      pts.push_back(Fp);
+      std::vector<int> el;
+      for (int l : R.lines) el.push_back(root(l));
+      for (int l : Q.lines) el.push_back(root(l));
+      el.push_back(root(J.a));
+      el.push_back(root(J.b));
+      add_cuboid(pts, el, F.significance + lines_[std::size_t(J.a)].length() + lines_[std::size_t(J.b)].length());
+    }
+  }
+
+  void add_cuboid(const std::vector<Vec2>& pts, std::vector<int> el, double sig) {
+    std::sort(el.begin(), el.end());
+    el.erase(std::unique(el.begin(), el.end()), el.end());
+    if (!shape_keys_.insert(std::make_pair(int(ShapeClass::cuboid), el)).second) return;
+    Shape s;
+    s.cls = ShapeClass::cuboid;
+    s.outline = detail::convex_hull(pts);
+    if (s.outline.size() < 4) return;
+    s.corners = s.outline;
+    s.elements = std::move(el);
+    s.significance = sig;
+    shapes_.push_back(std::move(s));
+  }
+
+  // ---- arcs, ellipses, cylinders, cones, spheres -------------------------------------------
+
+  int arc_root(int a) {
+    while (arc_parent_[std::size_t(a)] != a) a = arc_parent_[std::size_t(a)] = arc_parent_[std::size_t(arc_parent_[std::size_t(a)])];
+    return a;
+  }
+
+  void arc_junction(int a, int ea, int b, int eb) {
+    const Arc& A = arcs_[std::size_t(a)];
+    const Arc& B = arcs_[std::size_t(b)];
+    // Same convexity: rotation sense leaving A at ea equals that of entering B at eb.
+    const double sa = (ea == 1 ? 1 : -1) * (A.sweep >= 0 ? 1 : -1);
+    const double sb = (eb == 0 ? 1 : -1) * (B.sweep >= 0 ? 1 : -1);
+    if (sa != sb) return;
+    if (A.outward(ea).dot(B.outward(eb)) > -std::cos(params.arc_junction_angle)) return;
+    if (known(Junction::Kind::arc_junction, a, ea, b, eb)) return;
+    Junction j;
+    j.kind = Junction::Kind::arc_junction;
+    j.a = a, j.ea = ea, j.b = b, j.eb = eb;
+    j.point = 0.5 * (A.end_point(ea) + B.end_point(eb));
+    j.gap = (A.end_point(ea) - B.end_point(eb)).norm();
+    add_junction(j);
+    const int ra = arc_root(a), rb = arc_root(b);
+    if (ra != rb) arc_parent_[std::size_t(ra)] = rb;
+    const int r = arc_root(a);
+    std::vector<int> group;
+    for (int i = 0; i < int(arcs_.size()); ++i)
+      if (arc_root(i) == r) group.push_back(i);
+    if (group.size() <= 12) try_ellipse(group);
+  }
+
+  void try_ellipse(const std::vector<int>& group) {
+    if (!ellipse_keys_.insert(group).second) return;
+    std::vector<Vec2> pts;
+    for (int i : group) {
+      const Arc& A = arcs_[std::size_t(i)];
+      const auto& P = chains_[std::size_t(A.chain)].points;
+      for (int k = A.first; k <= A.last; ++k) pts.push_back(P[std::size_t(k)].cast<double>());
+    }
+    Ellipse e;
+    if (!fit_ellipse(pts, e)) return;
+    if (e.b < params.min_ellipse_axis || e.a > 0.5 * std::hypot(W_, H_) || e.a > 8 * e.b) return;
+    double mean = 0;
+    for (const auto& q : pts) mean += e.distance(q);
+    if (mean / double(pts.size()) > 1.5) return;
+    // Support: share of the circumference with an edge pixel within one pixel.
+    const int n = std::max(16, int(e.circumference()));
+    int hits = 0;
+    for (int k = 0; k < n; ++k) {
+      const Vec2 q = e.point(2 * M_PI * k / n);
+      const int u = int(std::lround(q.x())), v = int(std::lround(q.y()));
+      bool any = false;
+      for (int dv = -1; dv <= 1 && !any; ++dv)
+        for (int du = -1; du <= 1 && !any; ++du) any = edges_.contains(u + du, v + dv) && edges_(u + du, v + dv);
+      hits += any;
+    }
+    e.support = double(hits) / n;
+    if (e.support < params.min_ellipse_support) return;
+    e.significance = e.support * e.circumference();
+    e.arcs = group;
+    ellipses_.push_back(e);
+    const int ei = int(ellipses_.size()) - 1;
+    ellipse_junctions_.emplace_back();
+    Searchable s{2, ei, weighted(e.significance, e.centre), {}};
+    for (int v = 0; v < 2; ++v)
+      for (int sd : {1, -1}) s.sls.push_back(add_sl(ei, 2, v, sd > 0 ? 1 : 2, e.vertex(v), double(sd) * e.minor_axis()));
+    add_searchable(std::move(s));
+    if (e.b >= params.sphere_min_axis_ratio * e.a && e.support >= params.sphere_min_support) {
+      Shape sp;
+      sp.cls = ShapeClass::sphere;
+      sp.ellipse = e;
+      for (int k = 0; k < 32; ++k) sp.outline.push_back(e.point(2 * M_PI * k / 32));
+      sp.elements = {-1 - ei};
+      sp.significance = e.significance;
+      shapes_.push_back(std::move(sp));
+    }
+  }
+
+  void ellipse_junction_body(const SearchLine& A, int m) {
+    const Line& L = lines_[std::size_t(m)];
+    const Ellipse& e = ellipses_[std::size_t(A.owner)];
+    const Vec2 V = e.vertex(A.end);
+    const int end = (L.p[0] - V).norm() <= (L.p[1] - V).norm() ? 0 : 1;
+    ellipse_junction(A, m, end);
+  }
+
+  void ellipse_junction(const SearchLine& A, int l, int el) {
+    const Ellipse& e = ellipses_[std::size_t(A.owner)];
+    const Line& L = lines_[std::size_t(l)];
+    const Vec2 V = e.vertex(A.end);
+    if (angle_between(L.direction(), e.minor_axis()) > params.vertex_line_angle) return;
+    const Vec2 away = -L.outward(el);  // from the vertex end into the line
+    const int side = away.dot(e.minor_axis()) > 0 ? 1 : -1;
+    const double lateral = std::abs(detail::cross2(L.direction(), V - L.p[el]));
+    if (lateral > 3 + 0.15 * e.a) return;
+    if ((L.p[el] - V).norm() > 0.5 * e.a + 0.5 * L.length() + 5) return;
+    if (known(Junction::Kind::ellipse_junction, A.owner, A.end, l, el)) return;
+    Junction j;
+    j.kind = Junction::Kind::ellipse_junction;
+    j.a = A.owner, j.ea = A.end, j.b = l, j.eb = el;
+    j.point = V;
+    j.gap = (L.p[el] - V).norm();
+    j.side = side;
+    const int id = add_junction(j);
+    ellipse_junctions_[std::size_t(A.owner)].push_back(id);
+    extended_ellipse(A.owner, id);
+  }
+
+  /// Extended ellipse: lines leaving both vertices to the same side. Parallel lines of similar
+  /// length make a cylinder; lines converging to an apex make a cone.
+  void extended_ellipse(int ei, int jid) {
+    const Junction J = junctions_[std::size_t(jid)];
+    const Ellipse e = ellipses_[std::size_t(ei)];
+    for (int k : ellipse_junctions_[std::size_t(ei)]) {
+      const Junction& K = junctions_[std::size_t(k)];
+      if (K.ea == J.ea || K.side != J.side) continue;
+      const Junction& J0 = J.ea == 0 ? J : K;
+      const Junction& J1 = J.ea == 0 ? K : J;
+      const Line& L0 = lines_[std::size_t(J0.b)];
+      const Line& L1 = lines_[std::size_t(J1.b)];
+      const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
+      const Vec2 F0 = L0.p[1 - J0.eb], F1 = L1.p[1 - J1.eb];
+      const Vec2 s0 = F0 - V0, s1 = F1 - V1;
+      if (s0.norm() < 0.3 * e.b || s1.norm() < 0.3 * e.b) continue;
+      std::vector<int> el{-1 - ei, root(J0.b), root(J1.b)};
+      std::sort(el.begin(), el.end());
+      std::vector<Vec2> pts;
+      for (int t = 0; t < 32; ++t) pts.push_back(e.point(2 * M_PI * t / 32));
+      Shape s;
+      s.ellipse = e;
+      s.elements = el;
+      const double ratio = std::min(s0.norm(), s1.norm()) / std::max(s0.norm(), s1.norm());
+      if (angle_between(s0, s1) < params.parallel_angle && s0.dot(s1) > 0 && ratio > 0.6) {
+        s.cls = ShapeClass::cylinder;
+        const Vec2 shift = 0.5 * (s0 + s1);
+        const std::size_t n = pts.size();
+        for (std::size_t t = 0; t < n; ++t) pts.push_back(pts[t] + shift);
+        s.corners = {V0, V1, F0, F1};
+      } else {
+        Vec2 apex;
+        if (!detail::intersect_lines(V0, s0, V1, s1, apex)) continue;
+        const double t0 = (apex - V0).dot(s0.normalized()), t1 = (apex - V1).dot(s1.normalized());
+        if (t0 <= 0 || t1 <= 0) continue;
+        if ((apex - F0).norm() > 0.35 * t0 + 5 || (apex - F1).norm() > 0.35 * t1 + 5) continue;
+        s.cls = ShapeClass::cone;
+        pts.push_back(apex);
+        s.corners = {V0, V1, apex};
+      }
+      if (!shape_keys_.insert(std::make_pair(int(s.cls), el)).second) continue;
+      s.outline = detail::convex_hull(pts);
+      s.significance = e.significance + L0.length() + L1.length();
+      shapes_.push_back(std::move(s));
+    }
+  }
+
+  int W_ = 0, H_ = 0;
+  double scale_ = 1;
+  Image<std::uint8_t> edges_;
+  std::vector<EdgeChain> chains_;
+  std::vector<Line> lines_;
+  std::vector<int> parent_;  // virtual (T-split) lines point at the line they split
+  std::vector<Arc> arcs_;
+  std::vector<int> arc_parent_;
+  std::vector<Ellipse> ellipses_;
+  std::vector<Searchable> searchables_;
+  std::vector<int> active_;  // searchables with growing search lines, by weighted significance
+  std::vector<SearchLine> sls_;
+  Image<std::int32_t> head_;
+  std::vector<Vote> votes_;
+  std::vector<Junction> junctions_;
+  std::vector<std::vector<int>> line_junctions_;  // by 2 * line + end
+  std::vector<std::vector<int>> ellipse_junctions_;
+  std::set<std::tuple<int, int, int, int, int>> junction_keys_;
+  std::vector<Closure> closures_;
+  std::set<std::vector<int>> closure_keys_, ellipse_keys_;
+  std::vector<Rectangle> rects_;
+  std::vector<Flap> flaps_;
+  std::vector<Shape> shapes_;
+  std::set<std::pair<int, std::vector<int>>> shape_keys_;
+  std::mt19937_64 rng_;
+  std::size_t steps_ = 0;
+};
+
+/// Runs the whole grouping on a grey image within budget_ms of wall-clock time (edge detection
+/// included) and returns the best results at the deadline.
+inline GroupingResult detect_shapes(const Image<float>& grey, double budget_ms, const GroupingParams& p = {}) {
+  gestalt::detail::require(std::isfinite(budget_ms) && budget_ms >= 0, "detect_shapes: budget_ms must be finite and >= 0");
+  const auto t0 = std::chrono::steady_clock::now();
+  AnytimeGrouper g(grey, p);
+  const double used = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  g.run_for(budget_ms - used);
+  return g.results();
+}
+
+}  // namespace gestalt::grouping2d
+
+namespace gestalt::grouping2d {
+
+/// Runs one grouping and polls it at each of the (ascending) budgets, in milliseconds of the
+/// grouping's own work (edge detection included, the polling itself excluded): result k is what
+/// a caller stopping at budgets[k] would get. The grouper is returned for overlays.
+inline std::vector<GroupingResult> detect_shapes_anytime(const Image<float>& grey, const std::vector<double>& budgets, const GroupingParams& p,
+                                                         std::optional<AnytimeGrouper>* keep = nullptr) {
+  for (std::size_t k = 0; k < budgets.size(); ++k)
+    gestalt::detail::require(std::isfinite(budgets[k]) && budgets[k] >= 0 && (k == 0 || budgets[k] >= budgets[k - 1]),
+                             "detect_shapes_anytime: budgets must be finite, >= 0 and ascending");
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  std::optional<AnytimeGrouper> local;
+  std::optional<AnytimeGrouper>& g = keep ? *keep : local;
+  g.emplace(grey, p);
+  double work = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+  std::vector<GroupingResult> out;
+  for (double b : budgets) {
+    if (b > work) {
+      const auto t = clock::now();
+      g->run_for(b - work);
+      work += std::chrono::duration<double, std::milli>(clock::now() - t).count();
+    }
+    out.push_back(g->results());
+  }
+  return out;
+}
+
+}  // namespace gestalt::grouping2d

@@ -1,0 +1,213 @@
+#pragma once
+/// \file lift.hpp
+/// 3D lifting of 2D shapes (seed §3.7): with the camera intrinsics and the plane the objects stand
+/// on, the view rays of a shape's lowest junctions are intersected with the plane, which fixes the
+/// footprint; heights come from the vertical lines above the footprint that pass closest to the
+/// view rays of the upper junctions. Returns pose and size of cuboids, upright cylinders and
+/// cones, and spheres resting on the plane.
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Dense>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/intrinsics.hpp"
+#include "gestalt/grouping2d/grouper.hpp"
+
+namespace gestalt::grouping2d {
+
+/// A plane n·X + d = 0 in camera coordinates (metres), n a unit vector oriented so that the
+/// camera centre lies on the positive side (d > 0): objects standing on it have n·X + d > 0.
+struct SupportPlane {
+  Eigen::Vector3d n{0, -1, 0};
+  double d = 1;
+  double distance(const Eigen::Vector3d& X) const { return n.dot(X) + d; }
+  /// Plane from a camera pose: camera height h (metres) above the plane and the plane normal
+  /// ("up") expressed in camera coordinates.
+  static SupportPlane from_camera(const Eigen::Vector3d& up_in_camera, double height) {
+    gestalt::detail::require(up_in_camera.allFinite() && up_in_camera.norm() > 0, "SupportPlane::from_camera: up must be a non-zero finite vector");
+    gestalt::detail::require(std::isfinite(height) && height > 0, "SupportPlane::from_camera: height must be > 0 metres");
+    return {up_in_camera.normalized(), height};
+  }
+};
+
+/// A shape in 3D: centroid (metres, camera frame), axes (columns: footprint axis 1, footprint
+/// axis 2, up) and size along them (metres; cylinders and cones: diameter, diameter, height;
+/// spheres: diameter ×3).
+struct LiftedShape {
+  ShapeClass cls = ShapeClass::cuboid;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+};
+
+namespace detail {
+
+/// Intersection of the view ray through pixel q with the plane; nullopt when the ray is parallel
+/// to it or meets it behind the camera.
+inline std::optional<Eigen::Vector3d> ray_plane(const Intrinsics& K, const Vec2& q, const SupportPlane& P) {
+  const Eigen::Vector3d r = K.ray(q.x(), q.y());
+  const double den = P.n.dot(r);
+  if (std::abs(den) < 1e-9) return std::nullopt;
+  const double t = -P.d / den;
+  if (!(t > 0) || !std::isfinite(t)) return std::nullopt;
+  return Eigen::Vector3d(t * r);
+}
+
+/// Height h ≥ 0 of the point G + h·n closest to the view ray through pixel q.
+inline double height_above(const Intrinsics& K, const Eigen::Vector3d& G, const Eigen::Vector3d& n, const Vec2& q) {
+  const Eigen::Vector3d r = K.ray(q.x(), q.y()).normalized();
+  // Closest points of lines G + h n and t r: solve the 2×2 normal equations.
+  const double a = n.dot(n), b = n.dot(r), c = r.dot(r), dd = n.dot(G), e = r.dot(G);
+  const double den = a * c - b * b;
+  if (std::abs(den) < 1e-12) return 0;
+  const double h = (b * e - c * dd) / den;
+  return std::max(0.0, h);
+}
+
+}  // namespace detail
+
+/// Lifts a shape (coordinates of the image the intrinsics describe) onto the support plane;
+/// nullopt when its geometry does not allow it (rays missing the plane, an outline that is not a
+/// hexagon for a cuboid, an inverted cone).
+inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K, const SupportPlane& P) {
+  gestalt::detail::require(P.n.allFinite() && std::abs(P.n.norm() - 1) < 1e-6 && std::isfinite(P.d),
+                           "lift_shape: plane normal must be a finite unit vector and d finite");
+  LiftedShape L;
+  L.cls = s.cls;
+  const Eigen::Vector3d up = P.n;
+  if (s.cls == ShapeClass::cuboid) {
+    const auto& H = s.outline;
+    if (H.size() != 6) return std::nullopt;
+    int low = 0;
+    for (int i = 1; i < 6; ++i)
+      if (H[std::size_t(i)].y() > H[std::size_t(low)].y()) low = i;
+    auto at = [&](int k) { return H[std::size_t(((low + k) % 6 + 6) % 6)]; };
+    const auto g0 = detail::ray_plane(K, at(0), P), g1 = detail::ray_plane(K, at(-1), P), g2 = detail::ray_plane(K, at(1), P);
+    if (!g0 || !g1 || !g2) return std::nullopt;
+    const double h1 = detail::height_above(K, *g1, up, at(-2)), h2 = detail::height_above(K, *g2, up, at(2));
+    Eigen::Vector3d e1 = *g1 - *g0, e2 = *g2 - *g0;
+    e1 -= up * up.dot(e1);
+    e2 -= up * up.dot(e2);
+    const double h = 0.5 * (h1 + h2);
+    if (!(e1.norm() > 1e-4 && e2.norm() > 1e-4 && h > 1e-4)) return std::nullopt;
+    L.centroid = *g0 + 0.5 * (e1 + e2) + 0.5 * h * up;
+    L.axes.col(0) = e1.normalized();
+    L.axes.col(1) = up.cross(e1).normalized();
+    L.axes.col(2) = up;
+    L.size = {e1.norm(), std::abs(e2.dot(L.axes.col(1))), h};
+    return L;
+  }
+  if (s.cls == ShapeClass::cylinder || s.cls == ShapeClass::cone) {
+    if (s.corners.size() < 3) return std::nullopt;
+    const Vec2 V0 = s.corners[0], V1 = s.corners[1];
+    Vec2 B0 = V0, B1 = V1;  // ground pair
+    std::vector<Vec2> tops;
+    if (s.cls == ShapeClass::cylinder) {
+      const Vec2 F0 = s.corners[2], F1 = s.corners[3];
+      if (F0.y() + F1.y() > V0.y() + V1.y()) {  // side lines go down the image: the ellipse is the top
+        B0 = F0;
+        B1 = F1;
+        tops = {V0, V1};
+      } else {
+        tops = {F0, F1};
+      }
+    } else {
+      const Vec2 apex = s.corners[2];
+      if (apex.y() > 0.5 * (V0.y() + V1.y())) return std::nullopt;  // apex below the base: not standing
+      tops = {apex};
+    }
+    const auto g0 = detail::ray_plane(K, B0, P), g1 = detail::ray_plane(K, B1, P);
+    if (!g0 || !g1) return std::nullopt;
+    const Eigen::Vector3d c = 0.5 * (*g0 + *g1);
+    const double diameter = (*g1 - *g0).norm();
+    double h = 0;
+    if (s.cls == ShapeClass::cylinder)
+      h = 0.5 * (detail::height_above(K, *g0, up, tops[0]) + detail::height_above(K, *g1, up, tops[1]));
+    else
+      h = detail::height_above(K, c, up, tops[0]);
+    if (!(diameter > 1e-4 && h > 1e-4)) return std::nullopt;
+    Eigen::Vector3d ax = *g1 - *g0;
+    ax -= up * up.dot(ax);
+    L.axes.col(0) = ax.normalized();
+    L.axes.col(1) = up.cross(L.axes.col(0)).normalized();
+    L.axes.col(2) = up;
+    L.centroid = c + (s.cls == ShapeClass::cylinder ? 0.5 : 0.25) * h * up;  // a cone's centroid is at h/4
+    L.size = {diameter, diameter, h};
+    return L;
+  }
+  // Sphere: centre C = t·ray(centre) at distance R from the plane with R = r_px · C_z / f.
+  const Eigen::Vector3d r = K.ray(s.ellipse.centre.x(), s.ellipse.centre.y());
+  const double rpx = 0.5 * (s.ellipse.a + s.ellipse.b);
+  const double den = P.n.dot(r) - rpx * r.z() / K.fx;
+  if (std::abs(den) < 1e-12) return std::nullopt;
+  const double t = -P.d / den;
+  if (!(t > 0)) return std::nullopt;
+  const Eigen::Vector3d C = t * r;
+  const double R = rpx * C.z() / K.fx;
+  L.centroid = C;
+  L.size = Eigen::Vector3d::Constant(2 * R);
+  L.axes.col(2) = up;
+  L.axes.col(0) = up.unitOrthogonal();
+  L.axes.col(1) = up.cross(L.axes.col(0));
+  return L;
+}
+
+/// The dominant plane of a depth frame by RANSAC (seeded, deterministic): the plane with most
+/// valid points within inlier_m metres, refined by least squares on its inliers, oriented so the
+/// camera is on its positive side. nullopt when fewer than 3 valid points exist or no plane holds
+/// min_share of them.
+inline std::optional<SupportPlane> estimate_support_plane(const RgbdFrame& f, double inlier_m = 0.01, double min_share = 0.1,
+                                                          int iterations = 300, std::uint64_t seed = 7) {
+  gestalt::detail::require(inlier_m > 0 && min_share >= 0 && min_share <= 1 && iterations > 0,
+                           "estimate_support_plane: need inlier_m > 0, min_share in [0, 1], iterations > 0");
+  std::vector<Eigen::Vector3d> pts;
+  const int step = std::max(1, std::min(f.width(), f.height()) / 120);
+  for (int v = 0; v < f.height(); v += step)
+    for (int u = 0; u < f.width(); u += step)
+      if (f.valid(u, v)) pts.push_back(f.point(u, v).cast<double>());
+  if (pts.size() < 3) return std::nullopt;
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<std::size_t> pick(0, pts.size() - 1);
+  Eigen::Vector3d best_n = Eigen::Vector3d::Zero();
+  double best_d = 0;
+  std::size_t best_count = 0;
+  for (int it = 0; it < iterations; ++it) {
+    const Eigen::Vector3d a = pts[pick(rng)], b = pts[pick(rng)], c = pts[pick(rng)];
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-9) continue;
+    n.normalize();
+    const double d = -n.dot(a);
+    std::size_t count = 0;
+    for (const auto& p : pts) count += std::abs(n.dot(p) + d) < inlier_m;
+    if (count > best_count) {
+      best_count = count;
+      best_n = n;
+      best_d = d;
+    }
+  }
+  if (best_count < 3 || double(best_count) < min_share * double(pts.size())) return std::nullopt;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> in;
+  for (const auto& p : pts)
+    if (std::abs(best_n.dot(p) + best_d) < inlier_m) in.push_back(p);
+  for (const auto& p : in) mean += p;
+  mean /= double(in.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const auto& p : in) C += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  Eigen::Vector3d n = es.eigenvectors().col(0);
+  double d = -n.dot(mean);
+  if (d < 0) {
+    n = -n;
+    d = -d;
+  }
+  return SupportPlane{n, d};
+}
+
+}  // namespace gestalt::grouping2d

@@ -1,0 +1,381 @@
+#pragma once
+// gestalt shapes (2D anytime grouping of one image) and gestalt eval --stage shapes.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "args.hpp"
+#include "gestalt/eval/mosd.hpp"
+#include "gestalt/eval/shapes.hpp"
+#include "gestalt/grouping2d/draw.hpp"
+#include "gestalt/grouping2d/grouper.hpp"
+#include "gestalt/grouping2d/lift.hpp"
+#include "gestalt/io/pcd.hpp"
+#include "gestalt/io/png.hpp"
+#include "gestalt/learn/svm_io.hpp"
+#include "gestalt/signal/image_filters.hpp"
+#include "gestalt/synth/scene.hpp"
+#include "json.hpp"
+#include "progress.hpp"
+#ifdef GESTALT_HAVE_OPENCV
+#include <opencv2/imgcodecs.hpp>
+#endif
+
+namespace gestalt::cli {
+
+inline std::vector<double> parse_number_list(const std::string& s, const std::string& what) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || end == item.c_str() || *end != '\0' || !std::isfinite(x)) throw UsageError(what + ": '" + item + "' is not a number");
+    v.push_back(x);
+  }
+  if (v.empty()) throw UsageError(what + ": empty list");
+  return v;
+}
+
+inline const char* shape_name(grouping2d::ShapeClass c) { return grouping2d::to_string(c); }
+
+inline void json_points(Json& j, const std::string& key, const std::vector<grouping2d::Vec2>& p) {
+  j.key(key).begin_array();
+  for (const auto& q : p) j.begin_array().value(q.x()).value(q.y()).end_array();
+  j.end_array();
+}
+
+inline void json_vec3(Json& j, const std::string& key, const Eigen::Vector3d& v) {
+  j.key(key).begin_array().value(v.x()).value(v.y()).value(v.z()).end_array();
+}
+
+inline int cmd_shapes(int argc, char** argv) {
+  Args a("shapes", "Detect cuboids, cylinders, cones and spheres in a colour image by anytime perceptual grouping.\n"
+                   "INPUT is a .pcd (colour + depth: the support plane is estimated for 3D lifting)"
+#ifdef GESTALT_HAVE_OPENCV
+                   " or an image file (PNG, JPEG; lifted only with --plane)"
+#endif
+                   "; without INPUT the embedded synthetic scene is used.\n"
+                   "Writes DIR/<name>_shapes.png (search lines grey, closures yellow, rectangles blue, cuboids red,\n"
+                   "cylinders green, cones orange, spheres magenta) and DIR/<name>_shapes.json.");
+  a.positional("INPUT", "image or .pcd file", false)
+      .option("budget-ms", "MS", "time budget of the whole grouping (milliseconds)", "300")
+      .option("steps", "N", "step budget instead of a time budget (reproducible)")
+      .option("roi", "X,Y,W,H", "attention region (pixels)")
+      .option("plane", "NX,NY,NZ,D", "support plane n.X + d = 0 in camera coordinates (instead of estimating it from depth)")
+      .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
+      .option("out", "DIR", "output folder (created)", ".");
+  if (!a.parse(argc, argv)) return 0;
+  Image<float> grey;
+  Image<Rgb8> color;
+  std::optional<RgbdFrame> frame;
+  std::string name;
+  const long seed = a.get_int("seed");
+  if (seed < 0) throw UsageError("--seed must be >= 0");
+  if (a.has("INPUT")) {
+    const std::string in = a.get("INPUT");
+    name = std::filesystem::path(in).stem().string();
+    std::string ext = std::filesystem::path(in).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext == ".pcd") {
+      frame = read_pcd_frame(in).frame;
+    } else {
+#ifdef GESTALT_HAVE_OPENCV
+      const cv::Mat bgr = cv::imread(in, cv::IMREAD_COLOR);
+      if (bgr.empty()) throw IoError(in, "cannot read image");
+      color.resize(bgr.cols, bgr.rows);
+      for (int v = 0; v < bgr.rows; ++v)
+        for (int u = 0; u < bgr.cols; ++u) {
+          const cv::Vec3b c = bgr.at<cv::Vec3b>(v, u);
+          color(u, v) = Rgb8{c[2], c[1], c[0]};
+        }
+#else
+      throw UsageError("reading '" + in + "' needs the OpenCV adapters (this build has none); give a .pcd file");
+#endif
+    }
+  } else {
+    frame = synth_frame(std::uint64_t(seed)).frame;
+    name = "synth_" + std::to_string(seed);
+  }
+  if (frame) {
+    grey_image(*frame, grey);
+    color = color_image(*frame);
+  } else {
+    grey.resize(color.width(), color.height());
+    for (std::size_t i = 0; i < color.size(); ++i) grey[i] = 0.299f * color[i].r + 0.587f * color[i].g + 0.114f * color[i].b;
+  }
+  grouping2d::GroupingParams gp;
+  gp.seed = std::uint64_t(seed);
+  if (a.has("roi")) {
+    const auto r = parse_number_list(a.get("roi"), "--roi");
+    if (r.size() != 4 || r[2] < 0 || r[3] < 0) throw UsageError("--roi needs X,Y,W,H with W, H >= 0");
+    gp.attention = grouping2d::Roi{r[0], r[1], r[2], r[3]};
+  }
+  std::optional<grouping2d::SupportPlane> plane;
+  if (a.has("plane")) {
+    const auto p = parse_number_list(a.get("plane"), "--plane");
+    if (p.size() != 4) throw UsageError("--plane needs NX,NY,NZ,D");
+    Eigen::Vector3d n(p[0], p[1], p[2]);
+    if (!(n.norm() > 0)) throw UsageError("--plane normal must be non-zero");
+    double d = p[3] / n.norm();
+    n.normalize();
+    if (d < 0) n = -n, d = -d;
+    plane = grouping2d::SupportPlane{n, d};
+  } else if (frame) {
+    plane = grouping2d::estimate_support_plane(*frame);
+  }
+  const Intrinsics K = frame ? frame->intrinsics : Intrinsics::kinect();
+  const auto t0 = std::chrono::steady_clock::now();
+  grouping2d::AnytimeGrouper g(grey, gp);
+  if (a.has("steps")) {
+    const long n = a.get_int("steps");
+    if (n < 0) throw UsageError("--steps must be >= 0");
+    g.run_steps(std::size_t(n));
+  } else {
+    const double budget = a.get_double("budget-ms");
+    if (!(budget >= 0)) throw UsageError("--budget-ms must be >= 0");
+    const double used = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    g.run_for(budget - used);
+  }
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const grouping2d::GroupingResult r = g.results();
+  const std::string dir = a.get("out");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError(dir, "cannot create output folder: " + ec.message());
+  Image<Rgb8> overlay = color;
+  grouping2d::draw_grouping(overlay, g, r);
+  write_png_rgb(dir + "/" + name + "_shapes.png", overlay);
+  Json j;
+  j.begin_object().field("input", a.has("INPUT") ? a.get("INPUT") : name).field("width", double(color.width())).field("height", double(color.height()))
+      .field("ms", ms).field("steps", double(r.steps)).field("exhausted", r.exhausted).field("lines", double(r.lines)).field("arcs", double(r.arcs))
+      .field("ellipses", double(r.ellipses)).field("junctions", double(r.junctions)).field("closures", double(r.closures.size()))
+      .field("rectangles", double(r.rectangles.size())).field("support_plane_found", plane.has_value());
+  j.key("shapes").begin_array();
+  std::printf("%s: %zu shapes in %.1f ms (%zu steps; %zu lines, %zu arcs, %zu ellipses, %zu junctions, %zu closures, %zu rectangles)\n", name.c_str(),
+              r.shapes.size(), ms, r.steps, r.lines, r.arcs, r.ellipses, r.junctions, r.closures.size(), r.rectangles.size());
+  for (const auto& s : r.shapes) {
+    j.begin_object().field("class", shape_name(s.cls)).field("significance", s.significance);
+    json_points(j, "outline", s.outline);
+    json_points(j, "corners", s.corners);
+    if (s.cls != grouping2d::ShapeClass::cuboid)
+      j.key("ellipse").begin_object().field("u", s.ellipse.centre.x()).field("v", s.ellipse.centre.y()).field("a", s.ellipse.a).field("b", s.ellipse.b)
+          .field("angle", s.ellipse.angle).end_object();
+    std::optional<grouping2d::LiftedShape> L;
+    if (plane) L = grouping2d::lift_shape(s, K, *plane);
+    if (L) {
+      j.key("lifted").begin_object();
+      json_vec3(j, "centroid_m", L->centroid);
+      json_vec3(j, "size_m", L->size);
+      json_vec3(j, "up", L->axes.col(2));
+      json_vec3(j, "axis_1", L->axes.col(0));
+      j.end_object();
+    }
+    j.end_object();
+    std::printf("  %-8s significance %7.1f", shape_name(s.cls), s.significance);
+    if (L)
+      std::printf("  centroid (%.3f, %.3f, %.3f) m  size %.3f x %.3f x %.3f m", L->centroid.x(), L->centroid.y(), L->centroid.z(), L->size.x(),
+                  L->size.y(), L->size.z());
+    std::printf("\n");
+  }
+  j.end_array().end_object();
+  gestalt::detail::write_text_file(dir + "/" + name + "_shapes.json", j.str() + "\n");
+  return 0;
+}
+
+/// One evaluated frame: image, ground truth, category, expected classes.
+struct ShapeEvalFrame {
+  std::string name, category;
+  LabeledFrame lf;
+  std::vector<GtObject> objects;
+};
+
+inline std::optional<grouping2d::ShapeClass> expected_class_for_category(const std::string& cat) {
+  if (cat == "boxes" || cat == "stacked") return grouping2d::ShapeClass::cuboid;
+  if (cat == "cylindric") return grouping2d::ShapeClass::cylinder;
+  return std::nullopt;
+}
+
+inline double median_of(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+inline int eval_shapes(const Args& a) {
+  const std::vector<double> budgets = parse_number_list(a.get("budget-ms"), "--budget-ms");
+  for (std::size_t k = 0; k < budgets.size(); ++k)
+    if (budgets[k] < 0 || (k && budgets[k] < budgets[k - 1])) throw UsageError("--budget-ms: budgets must be >= 0 and ascending");
+  const bool roi = a.has("roi-from-gt");
+  std::vector<std::string> files;
+  long synth = 0;
+  if (a.has("synth")) {
+    synth = a.get_int("synth");
+    if (synth <= 0) throw UsageError("--synth must be > 0");
+  } else {
+    if (!a.has("data")) throw UsageError("--data DIR or --synth N is required");
+    files = list_pcd_files(a.get("data"));
+    if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
+  }
+  std::set<std::string> cats;
+  if (a.has("categories"))
+    for (std::stringstream ss(a.get("categories")); ss.good();) {
+      std::string c;
+      std::getline(ss, c, ',');
+      if (!c.empty()) cats.insert(c);
+    }
+  grouping2d::GroupingParams gp;
+  const long seed = a.get_int("seed");
+  if (seed < 0) throw UsageError("--seed must be >= 0");
+  gp.seed = std::uint64_t(seed);
+  struct Acc {
+    ShapeScore total;
+    std::map<std::string, ShapeScore> per_cat;
+    std::vector<double> centroid_err, size_err;
+    std::size_t lift_tried = 0;
+  };
+  std::vector<Acc> acc(budgets.size());
+  std::size_t frames = 0;
+  const std::size_t n_items = synth ? std::size_t(synth) : files.size();
+  Progress progress(n_items);
+  Json pf;
+  pf.begin_array();
+  for (std::size_t it = 0; it < n_items; ++it) {
+    ShapeEvalFrame F;
+    if (synth) {
+      const auto scene = make_synth_scene(std::uint64_t(it + 1));
+      F.lf = render_synth_scene(scene, std::uint64_t(it + 1));
+      F.name = "synth_" + std::to_string(it + 1);
+      F.category = "synthetic";
+      F.objects = gt_objects(F.lf.labels);
+      for (auto& o : F.objects) {
+        const std::size_t k = std::size_t(o.id) - 2;
+        if (k < scene.objects.size()) {
+          switch (scene.objects[k].kind) {
+            case SynthObject::Kind::box: o.expected = grouping2d::ShapeClass::cuboid; break;
+            case SynthObject::Kind::cylinder: o.expected = grouping2d::ShapeClass::cylinder; break;
+            case SynthObject::Kind::sphere: o.expected = grouping2d::ShapeClass::sphere; break;
+            case SynthObject::Kind::cone: o.expected = grouping2d::ShapeClass::cone; break;
+          }
+        }
+      }
+    } else {
+      F.category = mosd_category(files[it]);
+      if (!cats.empty() && !cats.count(F.category)) {
+        progress.step("skip");
+        continue;
+      }
+      F.lf = read_pcd_frame(files[it]);
+      if (F.lf.labels.empty()) throw IoError(files[it], "has no label field: evaluation needs ground truth");
+      F.name = std::filesystem::path(files[it]).filename().string();
+      F.objects = gt_objects(F.lf.labels);
+      for (auto& o : F.objects) o.expected = expected_class_for_category(F.category);
+    }
+    ++frames;
+    Image<float> grey;
+    grey_image(F.lf.frame, grey);
+    const auto plane = grouping2d::estimate_support_plane(F.lf.frame);
+    // Without ROI one run scores all objects; with ROI one run per object scores that object.
+    std::vector<std::vector<std::size_t>> runs;
+    if (roi)
+      for (std::size_t o = 0; o < F.objects.size(); ++o) runs.push_back({o});
+    else
+      runs.push_back({});
+    std::size_t detected_last = 0;
+    for (const auto& run : runs) {
+      grouping2d::GroupingParams p = gp;
+      std::vector<GtObject> objs = F.objects;
+      if (roi) {
+        const GtObject& o = F.objects[run[0]];
+        p.attention = grouping2d::Roi{double(o.u0), double(o.v0), double(o.u1 - o.u0 + 1), double(o.v1 - o.v0 + 1)};
+        objs = {o};
+      }
+      const auto snaps = grouping2d::detect_shapes_anytime(grey, budgets, p);
+      for (std::size_t b = 0; b < budgets.size(); ++b) {
+        ShapeScore s = score_shapes(snaps[b].shapes, objs, F.lf.labels);
+        if (roi) {
+          // Precision with attention: the shapes that overlap the attended object's box count.
+          std::vector<grouping2d::Shape> near;
+          for (const auto& sh : snaps[b].shapes) {
+            double cu = 0, cv = 0;
+            for (const auto& q : sh.outline) cu += q.x(), cv += q.y();
+            cu /= double(sh.outline.size()), cv /= double(sh.outline.size());
+            if (cu >= objs[0].u0 && cu <= objs[0].u1 && cv >= objs[0].v0 && cv <= objs[0].v1) near.push_back(sh);
+          }
+          const ShapeScore sn = score_shapes(near, objs, F.lf.labels);
+          s.shapes = sn.shapes, s.correct = sn.correct, s.correct_any_class = sn.correct_any_class;
+        }
+        acc[b].total += s;
+        acc[b].per_cat[F.category] += s;
+        if (b + 1 == budgets.size()) detected_last += s.detected;
+        for (std::size_t o = 0; o < objs.size(); ++o) {
+          const int si = s.object_shape[o];
+          if (si < 0 || !plane) continue;
+          const auto& sh = snaps[b].shapes[std::size_t(si)];
+          if (sh.cls != grouping2d::ShapeClass::cuboid && sh.cls != grouping2d::ShapeClass::cylinder) continue;
+          ++acc[b].lift_tried;
+          const auto L = grouping2d::lift_shape(sh, F.lf.frame.intrinsics, *plane);
+          if (!L) continue;
+          const auto e = lift_error(*L, *plane, F.lf.frame, F.lf.labels, objs[o].id);
+          if (!e) continue;
+          acc[b].centroid_err.push_back(e->centroid_m);
+          acc[b].size_err.push_back(e->size_m);
+        }
+      }
+    }
+    pf.begin_object().field("file", F.name).field("category", F.category).field("objects", double(F.objects.size()))
+        .field("detected_at_last_budget", double(detected_last)).field("support_plane", plane.has_value()).end_object();
+    progress.step(F.name);
+  }
+  pf.end_array();
+  auto put = [](Json& j, const ShapeScore& s) {
+    j.field("objects", double(s.objects)).field("shapes", double(s.shapes)).field("detection_rate", s.detection_rate()).field("precision", s.precision())
+        .field("detection_rate_any_class", s.detection_rate_any_class()).field("precision_any_class", s.precision_any_class());
+  };
+  auto put_budget = [&](Json& j, std::size_t b) {
+    const Acc& A = acc[b];
+    j.field("budget_ms", budgets[b]);
+    put(j, A.total);
+    j.field("centroid_error_m", median_of(A.centroid_err)).field("size_error_m", median_of(A.size_err))
+        .field("lifted", double(A.centroid_err.size())).field("lift_attempted", double(A.lift_tried));
+    j.key("per_category").begin_object();
+    for (const auto& [c, s] : A.per_cat) {
+      j.key(c).begin_object();
+      put(j, s);
+      j.end_object();
+    }
+    j.end_object();
+  };
+  Json j;
+  j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("frames", double(frames))
+      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed));
+  put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
+  j.key("budgets").begin_array();
+  for (std::size_t b = 0; b < budgets.size(); ++b) {
+    j.begin_object();
+    put_budget(j, b);
+    j.end_object();
+  }
+  j.end_array();
+  j.key("per_frame");
+  std::string out = j.str() + pf.str() + "}";
+  std::printf("%9s %8s %9s %9s %9s %9s %10s\n", "budget_ms", "objects", "detect %", "prec %", "det-any %", "prec-any%", "centroid_m");
+  for (std::size_t b = 0; b < budgets.size(); ++b) {
+    const auto& s = acc[b].total;
+    std::printf("%9.0f %8zu %9.1f %9.1f %9.1f %9.1f %10.4f\n", budgets[b], s.objects, 100 * s.detection_rate(), 100 * s.precision(),
+                100 * s.detection_rate_any_class(), 100 * s.precision_any_class(), median_of(acc[b].centroid_err));
+  }
+  for (const auto& [c, s] : acc.back().per_cat)
+    std::printf("  %-10s objects %3zu  detect %5.1f %%  precision %5.1f %%\n", c.c_str(), s.objects, 100 * s.detection_rate(), 100 * s.precision());
+  if (a.has("json")) {
+    std::ofstream f(a.get("json"));
+    if (!f) throw IoError(a.get("json"), "cannot open for writing");
+    f << out << '\n';
+  }
+  return 0;
+}
+
+}  // namespace gestalt::cli
