@@ -68,7 +68,6 @@ inline int cmd_shapes(int argc, char** argv) {
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
-  Image<float> grey;
   Image<Rgb8> color;
   std::optional<RgbdFrame> frame;
   std::string name;
@@ -99,13 +98,7 @@ inline int cmd_shapes(int argc, char** argv) {
     frame = synth_frame(std::uint64_t(seed)).frame;
     name = "synth_" + std::to_string(seed);
   }
-  if (frame) {
-    grey_image(*frame, grey);
-    color = color_image(*frame);
-  } else {
-    grey.resize(color.width(), color.height());
-    for (std::size_t i = 0; i < color.size(); ++i) grey[i] = 0.299f * color[i].r + 0.587f * color[i].g + 0.114f * color[i].b;
-  }
+  if (frame) color = color_image(*frame);
   grouping2d::GroupingParams gp;
   gp.seed = std::uint64_t(seed);
   if (a.has("roi")) {
@@ -128,7 +121,7 @@ inline int cmd_shapes(int argc, char** argv) {
   }
   const Intrinsics K = frame ? frame->intrinsics : Intrinsics::kinect();
   const auto t0 = std::chrono::steady_clock::now();
-  grouping2d::AnytimeGrouper g(grey, gp);
+  grouping2d::AnytimeGrouper g(color, gp);
   if (a.has("steps")) {
     const long n = a.get_int("steps");
     if (n < 0) throw UsageError("--steps must be >= 0");
@@ -275,8 +268,7 @@ inline int eval_shapes(const Args& a) {
       for (auto& o : F.objects) o.expected = expected_class_for_category(F.category);
     }
     ++frames;
-    Image<float> grey;
-    grey_image(F.lf.frame, grey);
+    const Image<Rgb8> color = color_image(F.lf.frame);
     const auto plane = grouping2d::estimate_support_plane(F.lf.frame);
     // Without ROI one run scores all objects; with ROI one run per object scores that object.
     std::vector<std::vector<std::size_t>> runs;
@@ -293,7 +285,7 @@ inline int eval_shapes(const Args& a) {
         p.attention = grouping2d::Roi{double(o.u0), double(o.v0), double(o.u1 - o.u0 + 1), double(o.v1 - o.v0 + 1)};
         objs = {o};
       }
-      const auto snaps = grouping2d::detect_shapes_anytime(grey, budgets, p);
+      const auto snaps = grouping2d::detect_shapes_anytime(color, budgets, p);
       for (std::size_t b = 0; b < budgets.size(); ++b) {
         ShapeScore s = score_shapes(snaps[b].shapes, objs, F.lf.labels);
         if (roi) {

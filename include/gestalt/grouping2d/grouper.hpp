@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <optional>
 #include <queue>
@@ -42,12 +43,15 @@ struct GroupingParams {
   CannyParams canny{30, 80, 1.0};
   SegmentParams segments{};
   int min_chain_pixels = 10;
+  int search_band = 2;                 ///< tangential search lines look this many pixels to either side (normal ones one less)
   int max_width = 1280;                ///< wider images are area-averaged down by an integer factor
   double rank_share = 0.1;             ///< mean of the exponential rank draw, as a share of the primitives
   std::uint64_t seed = 1;              ///< random draws are reproducible per seed
   double collinear_angle = 0.26;       ///< radians; max deviation from opposite directions
   double collinear_offset = 3;         ///< pixels of lateral offset allowed, plus 10 % of the gap
   double l_min_angle = 0.35;           ///< radians; lines closer to parallel make no L-junction
+  double max_gap_share = 1.0;          ///< junction gaps beyond this share of the line length (+5 px) are not junctions
+  double min_sphere_share = 0.02;      ///< spheres need a semi-minor axis of at least this share of the width
   double parallel_angle = 0.26;        ///< radians; "parallel" for rectangles, cylinders, cuboid arms
   int max_closure_lines = 14;
   double min_closure_area = 80;        ///< pixels²
@@ -164,11 +168,25 @@ public:
     W_ = src->width();
     H_ = src->height();
     canny(*src, edges_, p.canny);
-    chains_ = link_edge_chains(edges_, p.min_chain_pixels);
-    Segments S = segment_chains(chains_, p.segments);
-    lines_ = std::move(S.lines);
-    arcs_ = std::move(S.arcs);
-    init();
+    from_edges();
+  }
+
+  /// As above on a colour image: edges from the strongest channel gradient (canny_color), which
+  /// keeps edges between colours of similar brightness.
+  explicit AnytimeGrouper(const Image<Rgb8>& color, const GroupingParams& p = {}) : params(p) {
+    validate();
+    Image<Rgb8> small;
+    const Image<Rgb8>* src = &color;
+    if (p.max_width > 0 && color.width() > p.max_width) {
+      const int f = (color.width() + p.max_width - 1) / p.max_width;
+      downsample(color, f, small);
+      scale_ = f;
+      src = &small;
+    }
+    W_ = src->width();
+    H_ = src->height();
+    canny_color(*src, edges_, p.canny);
+    from_edges();
   }
 
   /// Groups given lines (e.g. patch contours projected into a width × height image): the same
@@ -299,6 +317,30 @@ private:
     if (p.attention)
       gestalt::detail::require(std::isfinite(p.attention->x) && std::isfinite(p.attention->y) && p.attention->width >= 0 && p.attention->height >= 0,
                       "GroupingParams::attention: ROI must be finite with width, height >= 0");
+  }
+
+  void from_edges() {
+    chains_ = link_edge_chains(edges_, params.min_chain_pixels);
+    Segments S = segment_chains(chains_, params.segments);
+    lines_ = std::move(S.lines);
+    arcs_ = std::move(S.arcs);
+    init();
+  }
+
+  static void downsample(const Image<Rgb8>& in, int f, Image<Rgb8>& out) {
+    const int w = in.width() / f, h = in.height() / f;
+    out.resize(std::max(w, 1), std::max(h, 1));
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        int r = 0, g = 0, b = 0;
+        for (int y = 0; y < f; ++y)
+          for (int x = 0; x < f; ++x) {
+            const Rgb8 c = in(u * f + x, v * f + y);
+            r += c.r, g += c.g, b += c.b;
+          }
+        const int n = f * f;
+        out(u, v) = Rgb8{std::uint8_t(r / n), std::uint8_t(g / n), std::uint8_t(b / n)};
+      }
   }
 
   static void downsample(const Image<float>& in, int f, Image<float>& out) {
@@ -441,8 +483,17 @@ private:
     return true;
   }
 
+  /// Looks at what lies under the new pixel and across a band of search_band pixels to either
+  /// side (search lines one pixel wide would slip past near-collinear ones), then votes.
   void visit(int s, int u, int v) {
-    for (std::int32_t k = head_(u, v); k >= 0; k = votes_[std::size_t(k)].next) hit(s, votes_[std::size_t(k)].id, Vec2(u, v));
+    const SearchLine& L = sls_[std::size_t(s)];
+    const int w = L.normal ? std::max(0, params.search_band - 1) : params.search_band;
+    const bool horizontal = std::abs(L.dir.x()) >= std::abs(L.dir.y());
+    for (int k = -w; k <= w; ++k) {
+      const int x = horizontal ? u : u + k, y = horizontal ? v + k : v;
+      if (!head_.contains(x, y)) continue;
+      for (std::int32_t q = head_(x, y); q >= 0; q = votes_[std::size_t(q)].next) hit(s, votes_[std::size_t(q)].id, Vec2(x, y));
+    }
     push_vote(u, v, s);
   }
 
@@ -501,6 +552,7 @@ private:
     const double lateral = std::abs(detail::cross2(oa, pb - pa));
     if (lateral > params.collinear_offset + 0.1 * gap) return false;
     if ((pb - pa).dot(oa) < -0.5 * params.collinear_offset) return false;  // overlapping, not continuing
+    if (gap > params.max_gap_share * (A.length() + B.length()) + 5) return false;
     if (known(Junction::Kind::collinearity, l, el, m, em)) return true;
     Junction j;
     j.kind = Junction::Kind::collinearity;
@@ -523,6 +575,8 @@ private:
     const double ta = (x - A.p[el]).dot(oa), tb = (x - B.p[em]).dot(ob);
     // The corner must lie ahead of both ends (a little overlap allowed).
     if (ta < -std::max(3.0, 0.2 * A.length()) || tb < -std::max(3.0, 0.2 * B.length())) return false;
+    // ...and not farther from an end than the line is long: beyond that the arms are unrelated.
+    if (ta > params.max_gap_share * A.length() + 5 || tb > params.max_gap_share * B.length() + 5) return false;
     if (known(Junction::Kind::l_junction, l, el, m, em)) return true;
     Junction j;
     j.kind = Junction::Kind::l_junction;
@@ -602,28 +656,38 @@ private:
 
   // ---- closures (Dijkstra on the line / junction graph, consistent turning) ------------------
 
+  /// Signed turning angle of going out of line x at end ex and into line y at end ey.
+  double turning_angle(int x, int ex, int y, int ey) const {
+    const Vec2 o = lines_[std::size_t(x)].outward(ex), i = -lines_[std::size_t(y)].outward(ey);
+    return std::atan2(detail::cross2(o, i), o.dot(i));
+  }
+
   void find_closure(int jid, int sense) {
     const Junction J = junctions_[std::size_t(jid)];
-    // Path: enter b at eb, ..., end by entering a at 1 - ea; junction J closes it.
+    // Path: enter b at eb, ..., end by entering a at 1 - ea; junction J closes it. The search
+    // carries the accumulated turning: a convex contour turns once around (2π) with one sign.
     const int start = 2 * J.b + J.eb, target = 2 * J.a + (1 - J.ea);
-    std::map<int, double> dist;
-    std::map<int, std::pair<int, int>> prev;  // node -> (previous node, junction)
-    std::map<int, int> depth;
+    const std::size_t N = 2 * lines_.size();
+    std::vector<double> dist(N, std::numeric_limits<double>::infinity()), turned(N, 0.0);
+    std::vector<std::pair<int, int>> prev(N, {-1, -1});  // node -> (previous node, junction)
+    std::vector<int> depth(N, 0);
     using Item = std::pair<double, int>;
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
-    dist[start] = 0;
-    depth[start] = 1;
+    dist[std::size_t(start)] = 0;
+    depth[std::size_t(start)] = 1;
+    turned[std::size_t(start)] = turning_angle(J.a, J.ea, J.b, J.eb);
     pq.push({0, start});
     bool found = false;
+    const double full = 2 * M_PI;
     while (!pq.empty()) {
       const auto [d, node] = pq.top();
       pq.pop();
-      if (d > dist[node]) continue;
+      if (d > dist[std::size_t(node)]) continue;
       if (node == target) {
-        found = true;
+        found = std::abs(std::abs(turned[std::size_t(node)]) - full) < 0.6;
         break;
       }
-      if (depth[node] >= params.max_closure_lines) continue;
+      if (depth[std::size_t(node)] >= params.max_closure_lines) continue;
       const int line = node / 2, exit_end = 1 - node % 2;
       for (int k : line_junctions_[std::size_t(2 * line + exit_end)]) {
         if (k == jid) continue;
@@ -639,23 +703,27 @@ private:
         }
         if (turn != 0 && turn != sense) continue;
         if (next / 2 == J.b && next != start) continue;
+        const double tr = turned[std::size_t(node)] + turning_angle(line, exit_end, next / 2, next % 2);
+        if (tr * sense < -0.3 || std::abs(tr) > full + 0.4) continue;  // turned back, or more than once around
         const double nd = d + K.gap + 1;
-        auto it = dist.find(next);
-        if (it == dist.end() || nd < it->second) {
-          dist[next] = nd;
-          prev[next] = {node, k};
-          depth[next] = depth[node] + 1;
+        if (nd < dist[std::size_t(next)]) {
+          dist[std::size_t(next)] = nd;
+          prev[std::size_t(next)] = {node, k};
+          depth[std::size_t(next)] = depth[std::size_t(node)] + 1;
+          turned[std::size_t(next)] = tr;
           pq.push({nd, next});
         }
       }
     }
+    ++dbg[0];
     if (!found) return;
+    ++dbg[1];
     Closure c;
     std::vector<int> nodes, juncs;
     for (int n = target;;) {
       nodes.push_back(n);
       if (n == start) break;
-      const auto pr = prev[n];
+      const auto pr = prev[std::size_t(n)];
       juncs.push_back(pr.second);
       n = pr.first;
     }
@@ -664,7 +732,7 @@ private:
     juncs.push_back(jid);
     std::set<int> roots;
     for (int n : nodes) {
-      if (!roots.insert(root(n / 2)).second) return;  // a line used twice
+      if (!roots.insert(root(n / 2)).second) { ++dbg[2]; return; }  // a line used twice
       c.lines.push_back(n / 2);
       c.entry.push_back(n % 2);
     }
@@ -677,7 +745,7 @@ private:
       gap += K.gap;
       if (K.kind == Junction::Kind::l_junction) c.polygon.push_back(K.point);
     }
-    if (c.polygon.size() < 3) return;
+    if (c.polygon.size() < 3) { ++dbg[3]; return; }
     // Convex and turning once around.
     const auto& P = c.polygon;
     int sign = 0;
@@ -687,12 +755,13 @@ private:
       const double cr = detail::cross2(e0, e1);
       const int sg = cr > 0 ? 1 : -1;
       if (sign == 0) sign = sg;
-      if (sg != sign) return;
+      if (sg != sign) { ++dbg[4]; return; }
       turning += std::atan2(cr, e0.dot(e1));
     }
-    if (std::abs(std::abs(turning) - 2 * M_PI) > 0.5) return;
-    if (std::abs(detail::polygon_area(P)) < params.min_closure_area) return;
-    if (len / (len + gap) < params.min_closure_coverage) return;
+    if (std::abs(std::abs(turning) - 2 * M_PI) > 0.5) { ++dbg[5]; return; }
+    if (std::abs(detail::polygon_area(P)) < params.min_closure_area) { ++dbg[6]; return; }
+    if (len / (len + gap) < params.min_closure_coverage) { ++dbg[7]; return; }
+    ++dbg[8];
     std::vector<int> key(c.lines);
     std::sort(key.begin(), key.end());
     if (!closure_keys_.insert(key).second) return;
@@ -728,24 +797,56 @@ private:
   static Vec2 rcentre(const Rectangle& r) { return 0.25 * (r.corners[0] + r.corners[1] + r.corners[2] + r.corners[3]); }
   static std::vector<Vec2> rpoly(const Rectangle& r) { return {r.corners.begin(), r.corners.end()}; }
 
+  /// Side of rectangle R (0..3, side k runs from corner k to k+1) nearest to point q.
+  static int nearest_side(const Rectangle& R, const Vec2& q) {
+    int best = 0;
+    double bd = 1e300;
+    for (int k = 0; k < 4; ++k) {
+      const Vec2 a = R.corners[std::size_t(k)], b = R.corners[std::size_t((k + 1) % 4)];
+      const Vec2 d = b - a;
+      const double t = std::clamp((q - a).dot(d) / std::max(1e-9, d.squaredNorm()), 0.0, 1.0);
+      const double dist = (a + t * d - q).norm();
+      if (dist < bd) bd = dist, best = k;
+    }
+    return best;
+  }
+
+  /// Two rectangles on opposite sides of a shared edge: they share a line primitive, or a side
+  /// of one matches a side of the other end to end.
   void try_flap(int a, int b) {
     const Rectangle& R = rects_[std::size_t(a)];
     const Rectangle& Q = rects_[std::size_t(b)];
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) {
-        const Vec2 r0 = R.corners[std::size_t(i)], r1 = R.corners[std::size_t((i + 1) % 4)];
-        const Vec2 q0 = Q.corners[std::size_t(j)], q1 = Q.corners[std::size_t((j + 1) % 4)];
-        const double tol = std::max(4.0, params.corner_tolerance * std::min((r1 - r0).norm(), (q1 - q0).norm()));
-        const bool same = ((r0 - q1).norm() < tol && (r1 - q0).norm() < tol) || ((r0 - q0).norm() < tol && (r1 - q1).norm() < tol);
-        if (!same) continue;
-        const Vec2 d = r1 - r0;
-        const double sa = detail::cross2(d, rcentre(R) - r0), sb = detail::cross2(d, rcentre(Q) - r0);
-        if (sa * sb >= 0) continue;  // on the same side: overlapping, not a flap
-        flaps_.push_back({a, b, i, j, R.significance + Q.significance});
-        const int f = int(flaps_.size()) - 1;
-        on_flap(f);
-        return;
-      }
+    std::set<int> rl;
+    for (int l : R.lines) rl.insert(root(l));
+    int i = -1, j = -1;
+    for (int l : Q.lines) {
+      if (!rl.count(root(l))) continue;
+      const Line& L = lines_[std::size_t(l)];
+      const Vec2 mid = 0.5 * (L.p[0] + L.p[1]);
+      i = nearest_side(R, mid);
+      j = nearest_side(Q, mid);
+      const Vec2 r0 = R.corners[std::size_t(i)], r1 = R.corners[std::size_t((i + 1) % 4)];
+      const Vec2 q0 = Q.corners[std::size_t(j)], q1 = Q.corners[std::size_t((j + 1) % 4)];
+      if (angle_between(r1 - r0, q1 - q0) < params.parallel_angle) break;
+      i = j = -1;
+    }
+    if (i < 0) {
+      for (int x = 0; x < 4 && i < 0; ++x)
+        for (int y = 0; y < 4 && i < 0; ++y) {
+          const Vec2 r0 = R.corners[std::size_t(x)], r1 = R.corners[std::size_t((x + 1) % 4)];
+          const Vec2 q0 = Q.corners[std::size_t(y)], q1 = Q.corners[std::size_t((y + 1) % 4)];
+          const double tol = std::max(4.0, params.corner_tolerance * std::min((r1 - r0).norm(), (q1 - q0).norm()));
+          if (((r0 - q1).norm() < tol && (r1 - q0).norm() < tol) || ((r0 - q0).norm() < tol && (r1 - q1).norm() < tol)) i = x, j = y;
+        }
+    }
+    if (i < 0) return;
+    const Vec2 r0 = R.corners[std::size_t(i)], d = R.corners[std::size_t((i + 1) % 4)] - r0;
+    const double sa = detail::cross2(d, rcentre(R) - r0), sb = detail::cross2(d, rcentre(Q) - r0);
+    if (sa * sb >= 0) return;  // on the same side: overlapping, not a flap
+    for (const Flap& F : flaps_)
+      if ((F.r0 == a && F.r1 == b) || (F.r0 == b && F.r1 == a)) return;
+    flaps_.push_back({a, b, i, j, R.significance + Q.significance});
+    on_flap(int(flaps_.size()) - 1);
   }
 
   void on_flap(int f) {
@@ -904,7 +1005,7 @@ private:
     for (int v = 0; v < 2; ++v)
       for (int sd : {1, -1}) s.sls.push_back(add_sl(ei, 2, v, sd > 0 ? 1 : 2, e.vertex(v), double(sd) * e.minor_axis()));
     add_searchable(std::move(s));
-    if (e.b >= params.sphere_min_axis_ratio * e.a && e.support >= params.sphere_min_support) {
+    if (e.b >= params.sphere_min_axis_ratio * e.a && e.support >= params.sphere_min_support && e.b >= params.min_sphere_share * W_) {
       Shape sp;
       sp.cls = ShapeClass::sphere;
       sp.ellipse = e;
@@ -1018,14 +1119,18 @@ private:
   std::set<std::pair<int, std::vector<int>>> shape_keys_;
   std::mt19937_64 rng_;
   std::size_t steps_ = 0;
+public:
+  mutable std::array<std::size_t, 10> dbg{};
 };
 
-/// Runs the whole grouping on a grey image within budget_ms of wall-clock time (edge detection
-/// included) and returns the best results at the deadline.
-inline GroupingResult detect_shapes(const Image<float>& grey, double budget_ms, const GroupingParams& p = {}) {
+/// Runs the whole grouping on a grey (Image<float>) or colour (Image<Rgb8>) image within
+/// budget_ms of wall-clock time (edge detection included) and returns the best results at the
+/// deadline.
+template <class Pixel>
+GroupingResult detect_shapes(const Image<Pixel>& image, double budget_ms, const GroupingParams& p = {}) {
   gestalt::detail::require(std::isfinite(budget_ms) && budget_ms >= 0, "detect_shapes: budget_ms must be finite and >= 0");
   const auto t0 = std::chrono::steady_clock::now();
-  AnytimeGrouper g(grey, p);
+  AnytimeGrouper g(image, p);
   const double used = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   g.run_for(budget_ms - used);
   return g.results();
@@ -1035,10 +1140,11 @@ inline GroupingResult detect_shapes(const Image<float>& grey, double budget_ms, 
 
 namespace gestalt::grouping2d {
 
-/// Runs one grouping and polls it at each of the (ascending) budgets, in milliseconds of the
+/// Runs one grouping of a grey (Image<float>, [0, 255]) or colour (Image<Rgb8>) image and polls it at each of the (ascending) budgets, in milliseconds of the
 /// grouping's own work (edge detection included, the polling itself excluded): result k is what
 /// a caller stopping at budgets[k] would get. The grouper is returned for overlays.
-inline std::vector<GroupingResult> detect_shapes_anytime(const Image<float>& grey, const std::vector<double>& budgets, const GroupingParams& p,
+template <class Pixel>
+std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, const std::vector<double>& budgets, const GroupingParams& p,
                                                          std::optional<AnytimeGrouper>* keep = nullptr) {
   for (std::size_t k = 0; k < budgets.size(); ++k)
     gestalt::detail::require(std::isfinite(budgets[k]) && budgets[k] >= 0 && (k == 0 || budgets[k] >= budgets[k - 1]),
@@ -1047,7 +1153,7 @@ inline std::vector<GroupingResult> detect_shapes_anytime(const Image<float>& gre
   const auto t0 = clock::now();
   std::optional<AnytimeGrouper> local;
   std::optional<AnytimeGrouper>& g = keep ? *keep : local;
-  g.emplace(grey, p);
+  g.emplace(image, p);
   double work = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
   std::vector<GroupingResult> out;
   for (double b : budgets) {

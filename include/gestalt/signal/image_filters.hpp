@@ -57,36 +57,26 @@ struct CannyParams {
   double blur_sigma = 1.0;  ///< Gaussian pre-blur (0 = none)
 };
 
-/// Canny edges of a grey image: out is 1 on edge pixels, 0 elsewhere. The one-pixel border is
-/// never an edge (as in OpenCV).
-inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const CannyParams& p = {}) {
-  detail::require(p.low >= 0 && p.high >= p.low, "CannyParams: need 0 <= low <= high");
-  const int W = grey.width(), H = grey.height();
-  out.resize(W, H, 0);
-  if (W < 3 || H < 3) return;
-  Image<float> blurred;
-  const Image<float>* src = &grey;
-  if (p.blur_sigma > 0) {
-    gaussian_blur(grey, blurred, p.blur_sigma);
-    src = &blurred;
-  }
-  const Image<float>& g = *src;
-  Image<float> mag(W, H, 0.f);
-  Image<std::uint8_t> dir(W, H, 0);
-  for (int v = 1; v < H - 1; ++v)
-    for (int u = 1; u < W - 1; ++u) {
-      const float gx = (g(u + 1, v - 1) + 2 * g(u + 1, v) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u - 1, v) + g(u - 1, v + 1));
-      const float gy = (g(u - 1, v + 1) + 2 * g(u, v + 1) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u, v - 1) + g(u + 1, v - 1));
-      mag(u, v) = std::sqrt(gx * gx + gy * gy);
-      // Sector of the gradient direction: 0 horizontal, 1 diagonal /, 2 vertical, 3 diagonal \ .
-      const float ax = std::abs(gx), ay = std::abs(gy);
-      std::uint8_t d;
-      if (ay <= ax * 0.41421356f) d = 0;
-      else if (ay >= ax * 2.41421356f) d = 2;
-      else d = (gx > 0) == (gy > 0) ? 3 : 1;
-      dir(u, v) = d;
-    }
-  // Non-maximum suppression, then hysteresis from strong pixels over 8-connected weak ones.
+namespace detail {
+
+/// Sector of a gradient direction: 0 horizontal, 1 diagonal /, 2 vertical, 3 diagonal \ .
+inline std::uint8_t gradient_sector(float gx, float gy) {
+  const float ax = std::abs(gx), ay = std::abs(gy);
+  if (ay <= ax * 0.41421356f) return 0;
+  if (ay >= ax * 2.41421356f) return 2;
+  return (gx > 0) == (gy > 0) ? 3 : 1;
+}
+
+/// 3×3 Sobel gradient of g at an interior pixel.
+inline void sobel_at(const Image<float>& g, int u, int v, float& gx, float& gy) {
+  gx = (g(u + 1, v - 1) + 2 * g(u + 1, v) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u - 1, v) + g(u - 1, v + 1));
+  gy = (g(u - 1, v + 1) + 2 * g(u, v + 1) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u, v - 1) + g(u + 1, v - 1));
+}
+
+/// Canny's non-maximum suppression along the gradient sector, then hysteresis from strong
+/// pixels over 8-connected weak ones. out must be W × H and zero.
+inline void canny_suppress(const Image<float>& mag, const Image<std::uint8_t>& dir, Image<std::uint8_t>& out, const CannyParams& p) {
+  const int W = mag.width(), H = mag.height();
   Image<std::uint8_t> cls(W, H, 0);  // 0 none, 1 weak, 2 strong
   std::vector<std::size_t> stack;
   for (int v = 1; v < H - 1; ++v)
@@ -119,6 +109,67 @@ inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const Cann
         if (cls[j] && !out[j]) stack.push_back(j);
       }
   }
+}
+
+}  // namespace detail
+
+/// Canny edges of a grey image: out is 1 on edge pixels, 0 elsewhere. The one-pixel border is
+/// never an edge (as in OpenCV).
+inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const CannyParams& p = {}) {
+  detail::require(p.low >= 0 && p.high >= p.low, "CannyParams: need 0 <= low <= high");
+  const int W = grey.width(), H = grey.height();
+  out.resize(W, H, 0);
+  if (W < 3 || H < 3) return;
+  Image<float> blurred;
+  const Image<float>* src = &grey;
+  if (p.blur_sigma > 0) {
+    gaussian_blur(grey, blurred, p.blur_sigma);
+    src = &blurred;
+  }
+  Image<float> mag(W, H, 0.f);
+  Image<std::uint8_t> dir(W, H, 0);
+  for (int v = 1; v < H - 1; ++v)
+    for (int u = 1; u < W - 1; ++u) {
+      float gx, gy;
+      detail::sobel_at(*src, u, v, gx, gy);
+      mag(u, v) = std::sqrt(gx * gx + gy * gy);
+      dir(u, v) = detail::gradient_sector(gx, gy);
+    }
+  detail::canny_suppress(mag, dir, out, p);
+}
+
+/// Canny edges of a colour image: at each pixel the gradient of the channel (R, G or B) with the
+/// largest magnitude is used, so edges between colours of equal brightness are kept (a red box
+/// in front of a green one); thresholds as for canny on [0, 255] channels.
+inline void canny_color(const Image<Rgb8>& rgb, Image<std::uint8_t>& out, const CannyParams& p = {}) {
+  detail::require(p.low >= 0 && p.high >= p.low, "CannyParams: need 0 <= low <= high");
+  const int W = rgb.width(), H = rgb.height();
+  out.resize(W, H, 0);
+  if (W < 3 || H < 3) return;
+  Image<float> ch[3], tmp;
+  for (int c = 0; c < 3; ++c) {
+    ch[c].resize(W, H);
+    for (std::size_t i = 0; i < rgb.size(); ++i) ch[c][i] = c == 0 ? rgb[i].r : c == 1 ? rgb[i].g : rgb[i].b;
+    if (p.blur_sigma > 0) {
+      gaussian_blur(ch[c], tmp, p.blur_sigma);
+      std::swap(ch[c], tmp);
+    }
+  }
+  Image<float> mag(W, H, 0.f);
+  Image<std::uint8_t> dir(W, H, 0);
+  for (int v = 1; v < H - 1; ++v)
+    for (int u = 1; u < W - 1; ++u) {
+      float bx = 0, by = 0, bm = -1;
+      for (int c = 0; c < 3; ++c) {
+        float gx, gy;
+        detail::sobel_at(ch[c], u, v, gx, gy);
+        const float m = gx * gx + gy * gy;
+        if (m > bm) bm = m, bx = gx, by = gy;
+      }
+      mag(u, v) = std::sqrt(bm);
+      dir(u, v) = detail::gradient_sector(bx, by);
+    }
+  detail::canny_suppress(mag, dir, out, p);
 }
 
 }  // namespace gestalt
