@@ -51,12 +51,16 @@ struct GroupingParams {
   double collinear_offset = 3;         ///< pixels of lateral offset allowed, plus 10 % of the gap
   double l_min_angle = 0.35;           ///< radians; lines closer to parallel make no L-junction
   double max_gap_share = 1.0;          ///< junction gaps beyond this share of the line length (+5 px) are not junctions
+  double max_shape_overlap = 0.3;      ///< a shape overlapping a more significant one by more IoU is masked
   double min_sphere_share = 0.02;      ///< spheres need a semi-minor axis of at least this share of the width
   double parallel_angle = 0.26;        ///< radians; "parallel" for rectangles, cylinders, cuboid arms
   int max_closure_lines = 14;
   double min_closure_area = 80;        ///< pixels²
   double min_closure_coverage = 0.6;   ///< share of a closure's contour explained by lines (not gaps)
-  double corner_tolerance = 0.2;       ///< share of the shorter side for shared edges / predicted corners
+  double corner_tolerance = 0.2;       ///< share of the shorter side for shared edges
+  bool two_face_cuboids = true;        ///< report a flap as a cuboid with two visible faces...
+  double two_face_weight = 0.5;        ///< ...at this share of its significance (three-face cuboids win)
+  double third_face_tolerance = 0.3;   ///< share of the longer free flap edge for the predicted far corner of a cuboid
   double arc_junction_angle = 0.8;     ///< radians; max tangent deviation at an arc junction
   double min_ellipse_support = 0.45;   ///< share of the circumference with edge pixels
   double min_ellipse_axis = 5;         ///< pixels (semi-minor)
@@ -124,6 +128,7 @@ struct Shape {
   std::vector<Vec2> outline;
   std::vector<Vec2> corners;
   Ellipse ellipse;  ///< cylinder, cone and sphere
+  int faces = 0;    ///< cuboid: visible faces found (3, or 2 for a flap whose third face is hidden)
   double significance = 0;
   std::vector<int> elements;
 };
@@ -245,9 +250,14 @@ public:
     for (int i = 0; i < int(shapes_.size()); ++i) order.emplace_back(-weighted(shapes_[std::size_t(i)].significance, centroid(shapes_[std::size_t(i)].outline)), i);
     std::sort(order.begin(), order.end());
     std::set<int> used;
+    std::vector<const Shape*> kept;
     for (const auto& [neg, i] : order) {
       const Shape& s = shapes_[std::size_t(i)];
       if (std::any_of(s.elements.begin(), s.elements.end(), [&](int e) { return used.count(e) > 0; })) continue;
+      // One hypothesis per object: a shape overlapping a more significant one is masked too.
+      if (std::any_of(kept.begin(), kept.end(), [&](const Shape* k) { return detail::convex_iou(k->outline, s.outline) > params.max_shape_overlap; }))
+        continue;
+      kept.push_back(&s);
       used.insert(s.elements.begin(), s.elements.end());
       Shape out = s;
       out.significance = -neg;
@@ -400,6 +410,14 @@ private:
     }
     for (int i = 0; i < int(arcs_.size()); ++i)
       if (std::abs(arcs_[std::size_t(i)].sweep) >= 0.8 * M_PI) try_ellipse({i});
+    // Consecutive arcs of one chain that curve the same way are joined already (an arc junction
+    // without gap): group them at once rather than waiting for their search lines to meet.
+    for (int i = 0; i + 1 < int(arcs_.size()); ++i) {
+      const Arc& A = arcs_[std::size_t(i)];
+      const Arc& B = arcs_[std::size_t(i + 1)];
+      if (A.chain == B.chain && (A.sweep > 0) == (B.sweep > 0) && B.first - A.last <= 2 * params.segments.min_line_pixels)
+        arc_junction(i, 1, i + 1, 0);
+    }
   }
 
   int add_sl(int owner, int kind, int end, int normal, const Vec2& origin, const Vec2& dir) {
@@ -846,6 +864,14 @@ private:
     for (const Flap& F : flaps_)
       if ((F.r0 == a && F.r1 == b) || (F.r0 == b && F.r1 == a)) return;
     flaps_.push_back({a, b, i, j, R.significance + Q.significance});
+    if (params.two_face_cuboids) {
+      std::vector<Vec2> pts(R.corners.begin(), R.corners.end());
+      pts.insert(pts.end(), Q.corners.begin(), Q.corners.end());
+      std::vector<int> el;
+      for (int l : R.lines) el.push_back(root(l));
+      for (int l : Q.lines) el.push_back(root(l));
+      add_cuboid(pts, el, params.two_face_weight * (R.significance + Q.significance), 2);
+    }
     on_flap(int(flaps_.size()) - 1);
   }
 
@@ -904,7 +930,7 @@ private:
       const Vec2 other_shared = R.corners[std::size_t(k == 0 ? (ri + 1) % 4 : (ri + 3) % 4)];
       const Vec2 B = (qn - other_shared).norm() < (qp - other_shared).norm() ? qp : qn;
       const Vec2 Fp = A + B - E;
-      const double tol = std::max(5.0, params.corner_tolerance * std::min((A - E).norm(), (B - E).norm()));
+      const double tol = std::max(8.0, params.third_face_tolerance * std::max((A - E).norm(), (B - E).norm()));
       if ((J.point - Fp).norm() > tol) continue;
       const Vec2 da = lines_[std::size_t(J.a)].direction(), db = lines_[std::size_t(J.b)].direction();
       const bool fits = (angle_between(da, B - E) < params.parallel_angle && angle_between(db, A - E) < params.parallel_angle) ||
@@ -924,7 +950,7 @@ private:
     }
   }
 
-  void add_cuboid(const std::vector<Vec2>& pts, std::vector<int> el, double sig) {
+  void add_cuboid(const std::vector<Vec2>& pts, std::vector<int> el, double sig, int faces = 3) {
     std::sort(el.begin(), el.end());
     el.erase(std::unique(el.begin(), el.end()), el.end());
     if (!shape_keys_.insert(std::make_pair(int(ShapeClass::cuboid), el)).second) return;
@@ -933,6 +959,7 @@ private:
     s.outline = detail::convex_hull(pts);
     if (s.outline.size() < 4) return;
     s.corners = s.outline;
+    s.faces = faces;
     s.elements = std::move(el);
     s.significance = sig;
     shapes_.push_back(std::move(s));

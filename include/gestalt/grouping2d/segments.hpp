@@ -68,7 +68,7 @@ struct SegmentParams {
   int min_line_pixels = 6;          ///< chain pieces shorter than this are not split further
   double min_line_length = 8;       ///< lines shorter than this (pixels) are dropped
   double deviation_floor = 1.0;     ///< deviations below this count as this (pixel quantisation)
-  double min_arc_sweep = 0.5;       ///< arcs sweeping less (radians) stay lines
+  double min_arc_sweep = 0.3;       ///< arcs sweeping less (radians) stay lines
   double min_arc_radius = 4;        ///< pixels
   double max_arc_radius = 2000;     ///< pixels; flatter arcs are lines
   double max_arc_deviation = 2.5;   ///< pixels

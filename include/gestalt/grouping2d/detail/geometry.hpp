@@ -90,4 +90,34 @@ inline bool intersect_lines(const Eigen::Vector2d& p, const Eigen::Vector2d& d, 
   return true;
 }
 
+/// Area of the intersection of two convex polygons (Sutherland–Hodgman clipping).
+inline double convex_intersection_area(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b) {
+  if (a.size() < 3 || b.size() < 3) return 0;
+  std::vector<Eigen::Vector2d> out = a, in;
+  const double orient = polygon_area(b) >= 0 ? 1.0 : -1.0;
+  for (std::size_t i = 0, n = b.size(); i < n && !out.empty(); ++i) {
+    const Eigen::Vector2d p = b[i], q = b[(i + 1) % n];
+    auto inside = [&](const Eigen::Vector2d& x) { return orient * cross2(q - p, x - p) >= 0; };
+    in.swap(out);
+    out.clear();
+    for (std::size_t k = 0, m = in.size(); k < m; ++k) {
+      const Eigen::Vector2d s = in[k], e = in[(k + 1) % m];
+      const bool si = inside(s), ei = inside(e);
+      if (si != ei) {
+        const double den = cross2(e - s, q - p);
+        if (std::abs(den) > 1e-12) out.push_back(s + (e - s) * (cross2(p - s, q - p) / den));
+      }
+      if (ei) out.push_back(e);
+    }
+  }
+  return std::abs(polygon_area(out));
+}
+
+/// Intersection over union of two convex polygons.
+inline double convex_iou(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b) {
+  const double i = convex_intersection_area(a, b);
+  const double u = std::abs(polygon_area(a)) + std::abs(polygon_area(b)) - i;
+  return u > 0 ? i / u : 0.0;
+}
+
 }  // namespace gestalt::grouping2d::detail
