@@ -50,8 +50,14 @@ inline void draw_polygon(Image<Rgb8>& img, const std::vector<Vec2>& p, Rgb8 c, i
 inline void draw_grouping(Image<Rgb8>& img, const AnytimeGrouper& g, const GroupingResult& r, const OverlayColors& col = {}) {
   const double s = g.scale();
   auto up = [&](const Vec2& q) { return Vec2((q.array() + 0.5) * s - 0.5); };
+  // Search lines blended at a quarter, so that the image stays visible under thousands of them.
+  Image<Rgb8> lines = img;
   for (const auto& L : g.search_lines())
-    if (L.length > 0) draw_segment(img, up(L.origin), up(L.origin + L.dir * L.length), col.search_line);
+    if (L.length > 0) draw_segment(lines, up(L.origin), up(L.origin + L.dir * L.length), col.search_line);
+  for (std::size_t i = 0; i < img.size(); ++i) {
+    const Rgb8 a = img[i], b = lines[i];
+    img[i] = Rgb8{std::uint8_t((3 * a.r + b.r) / 4), std::uint8_t((3 * a.g + b.g) / 4), std::uint8_t((3 * a.b + b.b) / 4)};
+  }
   for (const auto& c : r.closures) draw_polygon(img, c.polygon, col.closure);
   for (const auto& q : r.rectangles) draw_polygon(img, {q.corners.begin(), q.corners.end()}, col.rectangle, 2);
   for (const auto& sh : r.shapes) draw_polygon(img, sh.outline, col.of(sh.cls), 3);

@@ -45,6 +45,7 @@ struct GroupingParams {
   int min_chain_pixels = 10;
   int search_band = 2;                 ///< tangential search lines look this many pixels to either side (normal ones one less)
   int max_width = 1280;                ///< wider images are area-averaged down by an integer factor
+  double pixels_per_ms = 10000;        ///< detect_shapes: downsample so edge detection fits the budget (0 = never)
   double rank_share = 0.1;             ///< mean of the exponential rank draw, as a share of the primitives
   std::uint64_t seed = 1;              ///< random draws are reproducible per seed
   double collinear_angle = 0.26;       ///< radians; max deviation from opposite directions
@@ -160,7 +161,10 @@ public:
 
   /// Edges, chains, lines and arcs of the image, ready to run. Throws InvalidArgument on bad
   /// parameters. An image without structure gives a grouper with nothing to do.
-  explicit AnytimeGrouper(const Image<float>& grey, const GroupingParams& p = {}) : params(p) {
+  using Clock = std::chrono::steady_clock;
+
+  explicit AnytimeGrouper(const Image<float>& grey, const GroupingParams& p = {}, Clock::time_point deadline = Clock::time_point::max())
+      : params(p), deadline_(deadline) {
     validate();
     Image<float> small;
     const Image<float>* src = &grey;
@@ -172,13 +176,15 @@ public:
     }
     W_ = src->width();
     H_ = src->height();
-    canny(*src, edges_, p.canny);
+    if (past_deadline()) edges_.resize(W_, H_, 0);
+    else canny(*src, edges_, p.canny);
     from_edges();
   }
 
   /// As above on a colour image: edges from the strongest channel gradient (canny_color), which
   /// keeps edges between colours of similar brightness.
-  explicit AnytimeGrouper(const Image<Rgb8>& color, const GroupingParams& p = {}) : params(p) {
+  explicit AnytimeGrouper(const Image<Rgb8>& color, const GroupingParams& p = {}, Clock::time_point deadline = Clock::time_point::max())
+      : params(p), deadline_(deadline) {
     validate();
     Image<Rgb8> small;
     const Image<Rgb8>* src = &color;
@@ -190,7 +196,8 @@ public:
     }
     W_ = src->width();
     H_ = src->height();
-    canny_color(*src, edges_, p.canny);
+    if (past_deadline()) edges_.resize(W_, H_, 0);
+    else canny_color(*src, edges_, p.canny);
     from_edges();
   }
 
@@ -329,11 +336,17 @@ private:
                       "GroupingParams::attention: ROI must be finite with width, height >= 0");
   }
 
+  bool past_deadline() const { return deadline_ != Clock::time_point::max() && Clock::now() >= deadline_; }
+
+  /// Chains, lines and arcs, then the search structures; a phase that would start after the
+  /// deadline is skipped, leaving a valid grouper with less (or nothing) to do.
   void from_edges() {
-    chains_ = link_edge_chains(edges_, params.min_chain_pixels);
-    Segments S = segment_chains(chains_, params.segments);
-    lines_ = std::move(S.lines);
-    arcs_ = std::move(S.arcs);
+    if (!past_deadline()) chains_ = link_edge_chains(edges_, params.min_chain_pixels);
+    if (!past_deadline()) {
+      Segments S = segment_chains(chains_, params.segments);
+      lines_ = std::move(S.lines);
+      arcs_ = std::move(S.arcs);
+    }
     init();
   }
 
@@ -1120,6 +1133,7 @@ private:
     }
   }
 
+  Clock::time_point deadline_ = Clock::time_point::max();
   int W_ = 0, H_ = 0;
   double scale_ = 1;
   Image<std::uint8_t> edges_;
@@ -1157,7 +1171,17 @@ template <class Pixel>
 GroupingResult detect_shapes(const Image<Pixel>& image, double budget_ms, const GroupingParams& p = {}) {
   gestalt::detail::require(std::isfinite(budget_ms) && budget_ms >= 0, "detect_shapes: budget_ms must be finite and >= 0");
   const auto t0 = std::chrono::steady_clock::now();
-  AnytimeGrouper g(image, p);
+  GroupingParams q = p;
+  // Keep the edge detection inside the budget: at most pixels_per_ms × budget pixels.
+  const double max_pixels = std::max(64.0 * 48.0, p.pixels_per_ms * budget_ms);
+  const double px = double(image.width()) * double(image.height());
+  if (p.pixels_per_ms > 0 && px > max_pixels) {
+    const int f = int(std::ceil(std::sqrt(px / max_pixels)));
+    const int w = std::max(16, image.width() / f);
+    q.max_width = q.max_width > 0 ? std::min(q.max_width, w) : w;
+  }
+  const auto deadline = t0 + std::chrono::duration_cast<AnytimeGrouper::Clock::duration>(std::chrono::duration<double, std::milli>(budget_ms));
+  AnytimeGrouper g(image, q, deadline);
   const double used = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   g.run_for(budget_ms - used);
   return g.results();
@@ -1182,8 +1206,13 @@ std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, con
   std::optional<AnytimeGrouper>& g = keep ? *keep : local;
   g.emplace(image, p);
   double work = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+  const double prepared = work;
   std::vector<GroupingResult> out;
   for (double b : budgets) {
+    if (b < prepared) {  // stopped before the edge detection was done: nothing yet
+      out.emplace_back();
+      continue;
+    }
     if (b > work) {
       const auto t = clock::now();
       g->run_for(b - work);

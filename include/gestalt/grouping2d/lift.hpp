@@ -81,6 +81,46 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
   LiftedShape L;
   L.cls = s.cls;
   const Eigen::Vector3d up = P.n;
+  if (s.cls == ShapeClass::cuboid && s.faces == 2) {
+    // Two faces (top and front): the lowest outline edge stands on the plane, the two top
+    // corners behind it lie on the plane raised by the height.
+    const auto& H = s.outline;
+    const int n = int(H.size());
+    if (n < 5) return std::nullopt;
+    int i = 0;
+    for (int k = 1; k < n; ++k)
+      if (H[std::size_t(k)].y() > H[std::size_t(i)].y()) i = k;
+    auto at = [&](int k) { return H[std::size_t(((k % n) + n) % n)]; };
+    const bool next_lower = at(i + 1).y() >= at(i - 1).y();
+    const int j = next_lower ? i + 1 : i - 1, ki = next_lower ? i - 1 : i + 1, kj = next_lower ? j + 1 : j - 1;
+    const auto gi = detail::ray_plane(K, at(i), P), gj = detail::ray_plane(K, at(j), P);
+    if (!gi || !gj) return std::nullopt;
+    const double h = 0.5 * (detail::height_above(K, *gi, up, at(ki)) + detail::height_above(K, *gj, up, at(kj)));
+    Eigen::Vector3d e1 = *gj - *gi;
+    e1 -= up * up.dot(e1);
+    if (!(e1.norm() > 1e-4 && h > 1e-4)) return std::nullopt;
+    const SupportPlane raised{P.n, P.d - h};
+    Eigen::Vector3d perp = up.cross(e1).normalized();
+    double depth = 0;
+    int m = 0;
+    for (int k = 0; k < n; ++k) {
+      if (k == ((i % n) + n) % n || k == ((j % n) + n) % n || k == ((ki % n) + n) % n || k == ((kj % n) + n) % n) continue;
+      const auto t = detail::ray_plane(K, H[std::size_t(k)], raised);
+      if (!t) continue;
+      depth += perp.dot(*t - (*gi + h * up));
+      ++m;
+    }
+    if (m == 0) return std::nullopt;
+    depth /= m;
+    if (depth < 0) perp = -perp, depth = -depth;
+    if (!(depth > 1e-4)) return std::nullopt;
+    L.axes.col(0) = e1.normalized();
+    L.axes.col(1) = perp;
+    L.axes.col(2) = up;
+    L.centroid = 0.5 * (*gi + *gj) + 0.5 * depth * perp + 0.5 * h * up;
+    L.size = {e1.norm(), depth, h};
+    return L;
+  }
   if (s.cls == ShapeClass::cuboid) {
     const auto& H = s.outline;
     if (H.size() != 6) return std::nullopt;
