@@ -25,15 +25,15 @@ struct Ellipse {
   Eigen::Vector2d point(double t) const { return centre + a * std::cos(t) * major_axis() + b * std::sin(t) * minor_axis(); }
   /// The two ends of the major axis (the vertices).
   Eigen::Vector2d vertex(int k) const { return k == 0 ? Eigen::Vector2d(centre + a * major_axis()) : Eigen::Vector2d(centre - a * major_axis()); }
-  /// Approximate distance (pixels) of q from the ellipse: radial error in the normalised frame
-  /// scaled by the local radius.
+  /// Approximate distance (pixels) of q from the ellipse: first-order (Sampson) distance
+  /// |f| / |∇f| of the implicit form f = (x/a)² + (y/b)² − 1 in the ellipse's frame.
   double distance(const Eigen::Vector2d& q) const {
     const Eigen::Vector2d d = q - centre;
     const double x = d.dot(major_axis()), y = d.dot(minor_axis());
-    const double rn = std::sqrt((x / a) * (x / a) + (y / b) * (y / b));
-    if (rn <= 0) return b;
-    const double local = std::sqrt(x * x + y * y) / rn;  // ellipse radius in this direction
-    return std::abs(rn - 1) * local;
+    const double f = (x / a) * (x / a) + (y / b) * (y / b) - 1;
+    const double g = 2 * std::sqrt(x * x / (a * a * a * a) + y * y / (b * b * b * b));
+    if (g <= 1e-12) return b;
+    return std::abs(f) / g;
   }
   /// Ellipse parameter angle of q.
   double parameter(const Eigen::Vector2d& q) const {

@@ -65,6 +65,7 @@ struct GroupingParams {
   double arc_junction_angle = 0.8;     ///< radians; max tangent deviation at an arc junction
   double min_ellipse_support = 0.45;   ///< share of the circumference with edge pixels
   double min_ellipse_axis = 5;         ///< pixels (semi-minor)
+  double min_run_turn = 2.6;           ///< radians a convex chain run must turn to be fitted with an ellipse
   double vertex_line_angle = 0.45;     ///< radians; lines at ellipse vertices vs the minor axis
   double sphere_min_axis_ratio = 0.8;
   double sphere_min_support = 0.6;
@@ -423,6 +424,7 @@ private:
     }
     for (int i = 0; i < int(arcs_.size()); ++i)
       if (std::abs(arcs_[std::size_t(i)].sweep) >= 0.8 * M_PI) try_ellipse({i});
+    for (int c = 0; c < int(chains_.size()); ++c) chain_convex_runs(c);
     // Consecutive arcs of one chain that curve the same way are joined already (an arc junction
     // without gap): group them at once rather than waiting for their search lines to meet.
     for (int i = 0; i + 1 < int(arcs_.size()); ++i) {
@@ -746,9 +748,7 @@ private:
         }
       }
     }
-    ++dbg[0];
     if (!found) return;
-    ++dbg[1];
     Closure c;
     std::vector<int> nodes, juncs;
     for (int n = target;;) {
@@ -763,7 +763,7 @@ private:
     juncs.push_back(jid);
     std::set<int> roots;
     for (int n : nodes) {
-      if (!roots.insert(root(n / 2)).second) { ++dbg[2]; return; }  // a line used twice
+      if (!roots.insert(root(n / 2)).second) return;  // a line used twice
       c.lines.push_back(n / 2);
       c.entry.push_back(n % 2);
     }
@@ -776,7 +776,7 @@ private:
       gap += K.gap;
       if (K.kind == Junction::Kind::l_junction) c.polygon.push_back(K.point);
     }
-    if (c.polygon.size() < 3) { ++dbg[3]; return; }
+    if (c.polygon.size() < 3) return;
     // Convex and turning once around.
     const auto& P = c.polygon;
     int sign = 0;
@@ -786,13 +786,12 @@ private:
       const double cr = detail::cross2(e0, e1);
       const int sg = cr > 0 ? 1 : -1;
       if (sign == 0) sign = sg;
-      if (sg != sign) { ++dbg[4]; return; }
+      if (sg != sign) return;
       turning += std::atan2(cr, e0.dot(e1));
     }
-    if (std::abs(std::abs(turning) - 2 * M_PI) > 0.5) { ++dbg[5]; return; }
-    if (std::abs(detail::polygon_area(P)) < params.min_closure_area) { ++dbg[6]; return; }
-    if (len / (len + gap) < params.min_closure_coverage) { ++dbg[7]; return; }
-    ++dbg[8];
+    if (std::abs(std::abs(turning) - 2 * M_PI) > 0.5) return;
+    if (std::abs(detail::polygon_area(P)) < params.min_closure_area) return;
+    if (len / (len + gap) < params.min_closure_coverage) return;
     std::vector<int> key(c.lines);
     std::sort(key.begin(), key.end());
     if (!closure_keys_.insert(key).second) return;
@@ -1017,6 +1016,82 @@ private:
       const auto& P = chains_[std::size_t(A.chain)].points;
       for (int k = A.first; k <= A.last; ++k) pts.push_back(P[std::size_t(k)].cast<double>());
     }
+    try_ellipse_points(pts, group);
+  }
+
+  /// Convex runs of a chain: maximal pieces whose tangent turns one way without corners,
+  /// turning at least min_run_turn in all. Such a run is a convex arc group by itself (its arcs
+  /// meet without gaps), whether Rosin & West described it by arcs or by short lines.
+  void chain_convex_runs(int ci) {
+    const EdgeChain& C = chains_[std::size_t(ci)];
+    if (!C.closed) {
+      convex_runs(C.points, ci, false);
+      return;
+    }
+    // A loop: start at a break (corner or straight stretch) so no run is cut by the seam.
+    const int brk = convex_runs(C.points, ci, true);
+    std::vector<Eigen::Vector2i> R(C.points.size());
+    for (std::size_t k = 0; k < R.size(); ++k) R[k] = C.points[(k + std::size_t(brk)) % R.size()];
+    convex_runs(R, ci, false);
+  }
+
+  /// Splits P into convex runs and fits ellipses to those turning enough; with find_break, only
+  /// returns the pixel index of the first break (0 when there is none).
+  int convex_runs(const std::vector<Eigen::Vector2i>& P, int ci, bool find_break) {
+    const int step = 3, half = 4, n = int(P.size());
+    if (n < 8 * step) return 0;
+    // Tangents of the chain smoothed over ±half pixels: pixel staircases would flip the sign of
+    // the turning from sample to sample.
+    std::vector<Vec2> sm(std::size_t(n), Vec2(0, 0));
+    for (int i = 0; i < n; ++i) {
+      int c = 0;
+      for (int k = std::max(0, i - half); k <= std::min(n - 1, i + half); ++k, ++c) sm[std::size_t(i)] += P[std::size_t(k)].cast<double>();
+      sm[std::size_t(i)] /= c;
+    }
+    std::vector<double> ang;
+    for (int i = 0; i + step < n; i += step) {
+      const Vec2 d = sm[std::size_t(std::min(n - 1, i + step + half))] - sm[std::size_t(std::max(0, i - half))];
+      ang.push_back(std::atan2(d.y(), d.x()));
+    }
+    auto wrap = [](double a) { return std::remainder(a, 2 * M_PI); };
+    std::size_t start = 0;
+    int sign = 0;
+    double total = 0;
+    auto flush = [&](std::size_t end) {  // run covers samples [start, end]
+      if (std::abs(total) >= params.min_run_turn && end > start + 4) {
+        std::vector<Vec2> pts;
+        const int a = int(start) * step, b = std::min(n - 1, int(end) * step + step);
+        for (int k = a; k <= b; ++k) pts.push_back(P[std::size_t(k)].cast<double>());
+        try_ellipse_points(pts, {-1 - ci, P[std::size_t(a)].x(), P[std::size_t(a)].y(), P[std::size_t(b)].x(), P[std::size_t(b)].y()});
+      }
+    };
+    int straight = 0;
+    for (std::size_t i = 1; i < ang.size(); ++i) {
+      const double t = wrap(ang[i] - ang[i - 1]);
+      const int sg = t > 0.012 ? 1 : t < -0.012 ? -1 : 0;
+      straight = sg == 0 ? straight + 1 : 0;
+      // A corner, an inflection or a straight stretch (a line, e.g. a cylinder side) ends the run.
+      const bool corner = std::abs(t) > 0.7, line = straight >= 5;
+      if (find_break && (corner || line)) return int(i) * step;
+      if (corner || line || (sg != 0 && sign != 0 && sg != sign)) {
+        if (start < i) flush(line ? i - 5 : i - 1);
+        start = i;
+        sign = 0;
+        total = 0;
+        if (corner || line) continue;
+      }
+      if (sign == 0) sign = sg;
+      total += t;
+    }
+    if (!find_break) flush(ang.size() - 1);
+    return 0;
+  }
+
+  void try_ellipse_points(const std::vector<Vec2>& pts, const std::vector<int>& key) {
+    if (key.empty() || key[0] < 0) {
+      if (!ellipse_keys_.insert(key).second) return;
+    }
+    std::vector<int> group = key[0] >= 0 ? key : std::vector<int>{};
     Ellipse e;
     if (!fit_ellipse(pts, e)) return;
     if (e.b < params.min_ellipse_axis || e.a > 0.5 * std::hypot(W_, H_) || e.a > 8 * e.b) return;
@@ -1036,6 +1111,8 @@ private:
     }
     e.support = double(hits) / n;
     if (e.support < params.min_ellipse_support) return;
+    for (const Ellipse& o : ellipses_)  // the same ellipse found again (another run or arc group)
+      if ((o.centre - e.centre).norm() < 2 + 0.05 * e.a && std::abs(o.a - e.a) < 0.1 * e.a && std::abs(o.b - e.b) < 0.1 * e.a) return;
     e.significance = e.support * e.circumference();
     e.arcs = group;
     ellipses_.push_back(e);
@@ -1045,6 +1122,18 @@ private:
     for (int v = 0; v < 2; ++v)
       for (int sd : {1, -1}) s.sls.push_back(add_sl(ei, 2, v, sd > 0 ? 1 : 2, e.vertex(v), double(sd) * e.minor_axis()));
     add_searchable(std::move(s));
+    // Lines already ending at a vertex: their junction needs no search (a side line running
+    // beside the vertex's search line would never cross it).
+    for (int v = 0; v < 2; ++v) {
+      SearchLine at;
+      at.owner = ei;
+      at.owner_kind = 2;
+      at.end = std::uint8_t(v);
+      const Vec2 V = e.vertex(v);
+      for (int l = 0; l < int(lines_.size()); ++l)
+        for (int end = 0; end < 2; ++end)
+          if ((lines_[std::size_t(l)].p[end] - V).norm() < 0.25 * e.a + 4) ellipse_junction(at, l, end);
+    }
     if (e.b >= params.sphere_min_axis_ratio * e.a && e.support >= params.sphere_min_support && e.b >= params.min_sphere_share * W_) {
       Shape sp;
       sp.cls = ShapeClass::sphere;
@@ -1160,8 +1249,6 @@ private:
   std::set<std::pair<int, std::vector<int>>> shape_keys_;
   std::mt19937_64 rng_;
   std::size_t steps_ = 0;
-public:
-  mutable std::array<std::size_t, 10> dbg{};
 };
 
 /// Runs the whole grouping on a grey (Image<float>) or colour (Image<Rgb8>) image within

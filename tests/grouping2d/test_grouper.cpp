@@ -1,0 +1,191 @@
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <random>
+
+#include "gestalt/grouping2d/detail/geometry.hpp"
+#include "gestalt/grouping2d/grouper.hpp"
+#include "grouping2d/images.hpp"
+
+using namespace gestalt;
+using namespace gestalt::grouping2d;
+namespace gd = gestalt::grouping2d::detail;
+
+namespace {
+double best_iou(const GroupingResult& r, ShapeClass cls, const std::vector<Vec2>& truth) {
+  double best = 0;
+  for (const auto& s : r.shapes)
+    if (s.cls == cls) best = std::max(best, gd::convex_iou(gd::convex_hull(s.outline), gd::convex_hull(truth)));
+  return best;
+}
+}  // namespace
+
+TEST_CASE("grouping: a bright rectangle gives a closure and a rectangle at its corners", "[grouping2d]") {
+  Image<float> img(200, 160, 20.f);
+  const std::vector<Vec2> quad{{40, 30}, {160, 30}, {160, 120}, {40, 120}};
+  test::fill_polygon(img, quad, 200.f);
+  AnytimeGrouper g(img);
+  g.run_steps(100000);
+  const auto r = g.results();
+  REQUIRE(r.rectangles.size() >= 1);
+  const auto& R = r.rectangles.front();
+  for (const auto& q : quad) {
+    double d = 1e9;
+    for (const auto& c : R.corners) d = std::min(d, (c - q).norm());
+    CHECK(d < 3.0);
+  }
+  REQUIRE(r.closures.size() >= 1);
+  CHECK(std::abs(gd::polygon_area(r.closures.front().polygon)) == Approx(120 * 90).epsilon(0.08));
+}
+
+TEST_CASE("grouping: three faces of a cube give a cuboid with the cube's outline", "[grouping2d]") {
+  Image<float> img(320, 240, 30.f);
+  const auto hex = test::draw_cube(img);
+  AnytimeGrouper g(img);
+  g.run_steps(200000);
+  const auto r = g.results();
+  CHECK(g.flaps().size() >= 1);
+  CHECK(best_iou(r, ShapeClass::cuboid, hex) > 0.85);
+  bool three = false;
+  for (const auto& s : r.shapes) three |= s.cls == ShapeClass::cuboid && s.faces == 3;
+  CHECK(three);
+}
+
+TEST_CASE("grouping: an upright cylinder gives a cylinder from its ellipse and side lines", "[grouping2d]") {
+  const auto img = test::cylinder_image();
+  AnytimeGrouper g(img);
+  g.run_steps(200000);
+  const auto r = g.results();
+  REQUIRE(!g.ellipses().empty());
+  std::vector<Vec2> truth;
+  for (int k = 0; k < 64; ++k) {
+    const double t = 2 * M_PI * k / 64;
+    truth.emplace_back(160 + 50 * std::cos(t), 80 + 18 * std::sin(t));
+    truth.emplace_back(160 + 50 * std::cos(t), 170 + 18 * std::sin(t));
+  }
+  CHECK(best_iou(r, ShapeClass::cylinder, truth) > 0.75);
+}
+
+TEST_CASE("grouping: a step budget is reproducible per seed and can be continued", "[grouping2d]") {
+  const auto img = test::cube_image();
+  GroupingParams p;
+  p.seed = 42;
+  AnytimeGrouper a(img, p), b(img, p), c(img, p);
+  a.run_steps(1500);
+  b.run_steps(1000);
+  b.run_steps(500);
+  c.run_steps(300);
+  CHECK(a.steps() == 1500);
+  CHECK(b.steps() == 1500);
+  CHECK(a.junctions().size() == b.junctions().size());
+  CHECK(a.closures().size() == b.closures().size());
+  CHECK(c.junctions().size() <= a.junctions().size());
+  const auto ra = a.results(), rb = b.results();
+  REQUIRE(ra.shapes.size() == rb.shapes.size());
+  for (std::size_t i = 0; i < ra.shapes.size(); ++i) CHECK(ra.shapes[i].significance == rb.shapes[i].significance);
+  // Exhaustion: once every search line has reached the border, steps stop.
+  AnytimeGrouper d(img, p);
+  const std::size_t n = d.run_steps(10000000);
+  CHECK(d.exhausted());
+  CHECK(n < 10000000);
+  CHECK(d.run_steps(10) == 0);
+}
+
+TEST_CASE("grouping: attention ranks the shape in the region of interest first", "[grouping2d]") {
+  Image<float> img(640, 240, 30.f);
+  test::draw_cube(img, {0, 0}, 1.0);          // large, left
+  test::draw_cube(img, {380, 40}, 0.7);       // small, right
+  AnytimeGrouper plain(img);
+  plain.run_steps(400000);
+  const auto r0 = plain.results();
+  REQUIRE(r0.shapes.size() >= 2);
+  auto cx = [](const Shape& s) {
+    double x = 0;
+    for (const auto& q : s.outline) x += q.x();
+    return x / double(s.outline.size());
+  };
+  CHECK(cx(r0.shapes.front()) < 320);  // the larger cube is more significant
+  GroupingParams p;
+  p.attention = Roi{430, 60, 140, 130};
+  AnytimeGrouper focused(img, p);
+  focused.run_steps(400000);
+  const auto r1 = focused.results();
+  REQUIRE(!r1.shapes.empty());
+  CHECK(cx(r1.shapes.front()) > 320);
+}
+
+TEST_CASE("grouping: degenerate images return within the budget with a valid result", "[grouping2d]") {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> U(0, 255);
+  Image<float> noise(320, 240);
+  for (std::size_t i = 0; i < noise.size(); ++i) noise[i] = U(rng);
+  Image<float> large(4000, 3000, 90.f);
+  test::fill_polygon(large, {{800, 600}, {3000, 600}, {3000, 2400}, {800, 2400}}, 200.f);
+  const std::vector<std::pair<const char*, Image<float>>> cases{
+      {"blank", Image<float>(320, 240, 0.f)}, {"one colour", Image<float>(320, 240, 128.f)}, {"noise", noise},
+      {"1x1", Image<float>(1, 1, 7.f)},        {"empty", Image<float>()},                   {"4000x3000", large}};
+  for (const auto& [name, img] : cases) {
+    INFO(name);
+    const double budget = 50;
+    const auto t0 = std::chrono::steady_clock::now();
+    const GroupingResult r = detect_shapes(img, budget);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    for (const auto& s : r.shapes) {
+      CHECK(s.outline.size() >= 3);
+      for (const auto& q : s.outline) CHECK(q.allFinite());
+    }
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__OPTIMIZE__)
+    (void)ms;  // unoptimised builds are not timed
+#elif defined(__SANITIZE_ADDRESS__)
+    (void)ms;  // sanitizers slow everything several-fold
+#else
+    CHECK(ms < budget * 1.5 + 15);
+#endif
+    if (std::string(name) == "blank" || std::string(name) == "one colour" || std::string(name) == "1x1") CHECK(r.shapes.empty());
+  }
+}
+
+TEST_CASE("grouping: bad parameters are rejected with gestalt::Error", "[grouping2d]") {
+  const Image<float> img(64, 64, 0.f);
+  GroupingParams p;
+  p.rank_share = 0;
+  CHECK_THROWS_AS(AnytimeGrouper(img, p), Error);
+  p = {};
+  p.attention = Roi{std::nan(""), 0, 10, 10};
+  CHECK_THROWS_AS(AnytimeGrouper(img, p), Error);
+  CHECK_THROWS_AS(detect_shapes(img, -1.0), Error);
+  CHECK_THROWS_AS(detect_shapes_anytime(img, {100.0, 50.0}, GroupingParams{}), Error);
+  CHECK_THROWS_AS(AnytimeGrouper(std::vector<Line>{}, 0, 10), Error);
+}
+
+TEST_CASE("grouping on given lines: collinearities, L-junctions and a closure of patch contours", "[grouping2d]") {
+  // A square of four lines with small gaps at the corners, its top side in two collinear pieces.
+  auto line = [](Vec2 a, Vec2 b) {
+    Line l;
+    l.p[0] = a;
+    l.p[1] = b;
+    return l;
+  };
+  std::vector<Line> L{line({55, 50}, {95, 50}), line({105, 50}, {145, 50}), line({150, 55}, {150, 145}), line({145, 150}, {55, 150}),
+                      line({50, 145}, {50, 55})};
+  AnytimeGrouper g(L, 200, 200);
+  g.run_steps(1000000);
+  int coll = 0, ljn = 0;
+  for (const auto& j : g.junctions()) {
+    coll += j.kind == Junction::Kind::collinearity;
+    ljn += j.kind == Junction::Kind::l_junction;
+  }
+  CHECK(coll >= 1);
+  CHECK(ljn >= 4);
+  const auto r = g.results();
+  REQUIRE(!r.closures.empty());
+  CHECK(r.closures.front().lines.size() == 5);
+  CHECK(std::abs(gd::polygon_area(r.closures.front().polygon)) == Approx(100 * 100).epsilon(0.02));
+}
+
+TEST_CASE("polygon helpers: hull, IoU of convex polygons", "[grouping2d]") {
+  const std::vector<Vec2> a{{0, 0}, {10, 0}, {10, 10}, {0, 10}}, b{{5, 0}, {15, 0}, {15, 10}, {5, 10}};
+  CHECK(gd::convex_iou(a, b) == Approx(50.0 / 150.0));
+  CHECK(gd::convex_iou(a, a) == Approx(1.0));
+  CHECK(gd::convex_hull({{0, 0}, {10, 0}, {5, 5}, {10, 10}, {0, 10}}).size() == 4);
+}
