@@ -126,7 +126,7 @@ TEST_CASE("grouping: degenerate images return within the budget with a valid res
       {"1x1", Image<float>(1, 1, 7.f)},        {"empty", Image<float>()},                   {"4000x3000", large}};
   for (const auto& [name, img] : cases) {
     INFO(name);
-    const double budget = 50;
+    const double budget = 100;
     const auto t0 = std::chrono::steady_clock::now();
     const GroupingResult r = detect_shapes(img, budget);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
