@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Runs the 2D shape-detection evaluation (gestalt eval --stage shapes) on mOSD and on synthetic
+# scenes and regenerates docs/shapes.md and docs/shapes_budget.svg. Needs ../shared/data.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+data=${GESTALT_DATA:-../shared/data}/mOSD
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j2 --target gestalt_cli
+G=build/tools/gestalt
+mkdir -p results-out
+B=50,100,150,200,300,500,1000
+cats=boxes,stacked,cylindric
+$G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --json results-out/shapes_test.json
+$G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --roi-from-gt --json results-out/shapes_test_roi.json
+$G eval --stage shapes --data "$data/test" --budget-ms $B --json results-out/shapes_test_all.json
+$G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --json results-out/shapes_learn.json
+$G eval --stage shapes --synth 30 --budget-ms $B --json results-out/shapes_synth.json
+python3 tools/shapes_report.py docs/shapes.md docs/shapes_budget.svg \
+  "mOSD test-even, boxes+stacked+cylindric=results-out/shapes_test.json" \
+  "same, attention on the object=results-out/shapes_test_roi.json" \
+  "mOSD test-even, all categories=results-out/shapes_test_all.json" \
+  "mOSD learn (where parameters were chosen), boxes+stacked+cylindric=results-out/shapes_learn.json" \
+  "synthetic scenes 1-30 (classes known exactly)=results-out/shapes_synth.json"
