@@ -65,6 +65,8 @@ struct GroupingParams {
   double arc_junction_angle = 0.8;     ///< radians; max tangent deviation at an arc junction
   double min_ellipse_support = 0.45;   ///< share of the circumference with edge pixels
   double min_ellipse_axis = 5;         ///< pixels (semi-minor)
+  double min_rim_support = 0;          ///< cylinders: share of the far rim's visible half with edge pixels (0 = no check; on mOSD learn a check lost more cylinders than false ones)
+  double cut_corner_share = 0.25;      ///< closure sides shorter than this share of a mean side are cut corners
   double min_run_turn = 2.6;           ///< radians a convex chain run must turn to be fitted with an ellipse
   double vertex_line_angle = 0.45;     ///< radians; lines at ellipse vertices vs the minor axis
   double sphere_min_axis_ratio = 0.8;
@@ -809,10 +811,29 @@ private:
 
   void on_closure(int ci) {
     const Closure& c = closures_[std::size_t(ci)];
-    if (c.polygon.size() != 4) return;
+    // Corners cut off (a short side between two long ones, e.g. a worn or occluded corner) are
+    // restored by intersecting the neighbouring sides.
+    std::vector<Vec2> P = c.polygon;
+    while (P.size() > 4 && P.size() <= 6) {
+      const std::size_t n = P.size();
+      double perim = 0, shortest = 1e300;
+      std::size_t k = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double len = (P[(i + 1) % n] - P[i]).norm();
+        perim += len;
+        if (len < shortest) shortest = len, k = i;
+      }
+      if (shortest > params.cut_corner_share * perim / 4) break;
+      const Vec2 a0 = P[(k + n - 1) % n], a1 = P[k], b0 = P[(k + 1) % n], b1 = P[(k + 2) % n];
+      Vec2 x;
+      if (!detail::intersect_lines(a0, a1 - a0, b1, b0 - b1, x) || (x - a1).norm() > perim / 4) break;
+      P[k] = x;
+      P.erase(P.begin() + long((k + 1) % n));
+    }
+    if (P.size() != 4) return;
     Rectangle r;
     r.closure = ci;
-    for (int k = 0; k < 4; ++k) r.corners[std::size_t(k)] = c.polygon[std::size_t(k)];
+    for (int k = 0; k < 4; ++k) r.corners[std::size_t(k)] = P[std::size_t(k)];
     const auto& q = r.corners;
     const bool par0 = angle_between(q[1] - q[0], q[3] - q[2]) < params.parallel_angle;
     const bool par1 = angle_between(q[2] - q[1], q[0] - q[3]) < params.parallel_angle;
@@ -1202,6 +1223,22 @@ private:
       if (angle_between(s0, s1) < params.parallel_angle && s0.dot(s1) > 0 && ratio > 0.6) {
         s.cls = ShapeClass::cylinder;
         const Vec2 shift = 0.5 * (s0 + s1);
+        // The far end must show the other rim: edge support along the far half of the ellipse
+        // moved by the sides.
+        int hits = 0, tried = 0;
+        const int m = std::max(16, int(e.circumference()));
+        for (int t = 0; t < m; ++t) {
+          const Vec2 q0 = e.point(2 * M_PI * t / m);
+          if ((q0 - e.centre).dot(shift) <= 0) continue;
+          const Vec2 q = q0 + shift;
+          const int u = int(std::lround(q.x())), v = int(std::lround(q.y()));
+          bool any = false;
+          for (int dv = -2; dv <= 2 && !any; ++dv)
+            for (int du = -2; du <= 2 && !any; ++du) any = edges_.contains(u + du, v + dv) && edges_(u + du, v + dv);
+          hits += any;
+          ++tried;
+        }
+        if (!edges_.empty() && (tried == 0 || double(hits) / tried < params.min_rim_support)) continue;
         const std::size_t n = pts.size();
         for (std::size_t t = 0; t < n; ++t) pts.push_back(pts[t] + shift);
         s.corners = {V0, V1, F0, F1};
