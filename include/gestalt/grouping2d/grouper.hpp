@@ -52,6 +52,7 @@ struct GroupingParams {
   double collinear_offset = 3;         ///< pixels of lateral offset allowed, plus 10 % of the gap
   double l_min_angle = 0.35;           ///< radians; lines closer to parallel make no L-junction
   double max_gap_share = 1.0;          ///< junction gaps beyond this share of the line length (+5 px) are not junctions
+  double min_relative_significance = 0.5;  ///< shapes below this share of the best one's significance are not reported
   double max_shape_overlap = 0.3;      ///< a shape overlapping a more significant one by more IoU is masked
   double min_sphere_share = 0.02;      ///< spheres need a semi-minor axis of at least this share of the width
   double parallel_angle = 0.26;        ///< radians; "parallel" for rectangles, cylinders, cuboid arms
@@ -261,8 +262,10 @@ public:
     std::sort(order.begin(), order.end());
     std::set<int> used;
     std::vector<const Shape*> kept;
+    const double top = order.empty() ? 0.0 : -order.front().first;
     for (const auto& [neg, i] : order) {
       const Shape& s = shapes_[std::size_t(i)];
+      if (-neg < params.min_relative_significance * top) break;
       if (std::any_of(s.elements.begin(), s.elements.end(), [&](int e) { return used.count(e) > 0; })) continue;
       // One hypothesis per object: a shape overlapping a more significant one is masked too.
       if (std::any_of(kept.begin(), kept.end(), [&](const Shape* k) { return detail::convex_iou(k->outline, s.outline) > params.max_shape_overlap; }))
