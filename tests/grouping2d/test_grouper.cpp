@@ -95,7 +95,9 @@ TEST_CASE("grouping: attention ranks the shape in the region of interest first",
   Image<float> img(640, 240, 30.f);
   test::draw_cube(img, {0, 0}, 1.0);          // large, left
   test::draw_cube(img, {380, 40}, 0.7);       // small, right
-  AnytimeGrouper plain(img);
+  GroupingParams all;
+  all.min_relative_significance = 0;  // report both cubes; this test is about their ranking
+  AnytimeGrouper plain(img, all);
   plain.run_steps(400000);
   const auto r0 = plain.results();
   REQUIRE(r0.shapes.size() >= 2);
@@ -105,7 +107,7 @@ TEST_CASE("grouping: attention ranks the shape in the region of interest first",
     return x / double(s.outline.size());
   };
   CHECK(cx(r0.shapes.front()) < 320);  // the larger cube is more significant
-  GroupingParams p;
+  GroupingParams p = all;
   p.attention = Roi{430, 60, 140, 130};
   AnytimeGrouper focused(img, p);
   focused.run_steps(400000);
