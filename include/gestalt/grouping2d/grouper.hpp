@@ -43,6 +43,7 @@ struct GroupingParams {
   CannyParams canny{30, 80, 1.0};
   SegmentParams segments{};
   int min_chain_pixels = 10;
+  double touch_distance = 2.5;         ///< line ends this close (pixels) are joined at once, without search
   int search_band = 2;                 ///< tangential search lines look this many pixels to either side (normal ones one less)
   int max_width = 1280;                ///< wider images are area-averaged down by an integer factor
   double pixels_per_ms = 10000;        ///< detect_shapes: downsample so edge detection fits the budget (0 = never)
@@ -418,6 +419,32 @@ private:
         s.sls.push_back(add_sl(i, 0, e, 1, l.p[e], -nrm));
       }
       add_searchable(std::move(s));
+    }
+    // Lines whose ends touch (consecutive pieces of a chain, or chains broken at a branching
+    // pixel) meet there already: their search lines start back to back and would never cross.
+    {
+      const double r = params.touch_distance;
+      std::map<std::pair<int, int>, std::vector<int>> grid;  // cell -> 2 * line + end
+      const double cell = std::max(1.0, 2 * r);
+      auto key = [&](const Vec2& q) { return std::make_pair(int(std::floor(q.x() / cell)), int(std::floor(q.y() / cell))); };
+      const int n = int(lines_.size());
+      for (int i = 0; i < n; ++i)
+        for (int e = 0; e < 2; ++e) grid[key(lines_[std::size_t(i)].p[e])].push_back(2 * i + e);
+      for (int i = 0; i < n; ++i)
+        for (int e = 0; e < 2; ++e) {
+          const Vec2 q = lines_[std::size_t(i)].p[e];
+          const auto k = key(q);
+          for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy) {
+              auto it = grid.find({k.first + dx, k.second + dy});
+              if (it == grid.end()) continue;
+              for (int o : it->second) {
+                const int j = o / 2, f = o % 2;
+                if (j <= i || (lines_[std::size_t(j)].p[f] - q).norm() > r) continue;
+                if (!collinearity(i, e, j, f)) l_junction(i, e, j, f);
+              }
+            }
+        }
     }
     arc_parent_.resize(arcs_.size());
     for (int i = 0; i < int(arcs_.size()); ++i) {
