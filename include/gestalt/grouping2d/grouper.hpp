@@ -40,7 +40,7 @@ struct Roi {
 /// Parameters of the anytime grouping. The one a user is meant to set is the time (or step)
 /// budget given to run_for / run_steps; the rest are the geometric tolerances of the modules.
 struct GroupingParams {
-  CannyParams canny{30, 80, 1.0};
+  CannyParams canny{20, 60, 1.0};  ///< thresholds chosen on mOSD learn (20/60 of 10/40 … 40/100)
   SegmentParams segments{};
   int min_chain_pixels = 10;
   double touch_distance = 2.5;         ///< line ends this close (pixels) are joined at once, without search
