@@ -137,8 +137,12 @@ inline int eval_objects(const Args& a) {
   DefaultSegmenter seg;
   load_model(seg, a.get("model"));
   if (a.has("partition-k")) seg.partitioner.params.k = a.get_double("partition-k");
-  if (a.get("size-measure") == "pixels") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
-  else if (a.get("size-measure") != "patches") throw UsageError("--size-measure must be patches or pixels");
+  if (a.has("size-measure")) {
+    if (a.get("size-measure") == "pixels") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
+    else if (a.get("size-measure") == "patches") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::patches;
+    else throw UsageError("--size-measure must be patches or pixels");
+  }
+  const char* measure = seg.partitioner.params.size == FelzenszwalbPartitioner::SizeMeasure::pixels ? "pixels" : "patches";
   const auto files = list_pcd_files(a.get("data"));
   if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
   DefaultSegmenter::Workspace ws;
@@ -148,7 +152,7 @@ inline int eval_objects(const Args& a) {
   Progress progress(files.size());
   Json j;
   j.begin_object().field("stage", "objects").field("model", a.get("model")).field("partition_k", seg.partitioner.params.k)
-      .field("size_measure", a.get("size-measure"));
+      .field("size_measure", measure);
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
     const LabeledFrame lf = read_pcd_frame(file);
@@ -212,8 +216,8 @@ inline int cmd_eval(int argc, char** argv) {
                  "median 3D centroid and size error of lifted cuboids and cylinders).");
   a.option("stage", "NAME", "stage to evaluate: presegment, surfaces, objects or shapes", "objects")
       .option("model", "DIR", "model folder (stage objects)", default_model_dir())
-      .option("partition-k", "K", "Felzenszwalb-Huttenlocher k (stage objects)")
-      .option("size-measure", "M", "|C| in tau = k/|C|: patches or pixels (stage objects)", "patches")
+      .option("partition-k", "K", "Felzenszwalb-Huttenlocher k (stage objects; default 1000 with pixels)")
+      .option("size-measure", "M", "|C| in tau = k/|C|: patches or pixels (stage objects; default pixels)")
       .option("data", "DIR", "folder of .pcd scenes with labels (or one file)")
       .option("json", "FILE", "write the report as JSON")
       .option("angle-offset", "RAD", "override the clusterer's epsilon_c")

@@ -1,11 +1,15 @@
 #pragma once
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
+#include <map>
 #include <numeric>
 
 #include "args.hpp"
+#include "json.hpp"
 #include "gestalt/eval/mosd.hpp"
 #include "gestalt/io/pcd.hpp"
+#include "gestalt/eval/objects.hpp"
 #include "gestalt/learn/analysis.hpp"
 #include "model.hpp"
 #include "progress.hpp"
@@ -31,6 +35,57 @@ inline double stump_ber(const FeatureMatrix& X, const std::vector<int>& y, Eigen
   return best;
 }
 
+/// Leave-one-category-out: for every mOSD category, train on the pairs of the other categories'
+/// frames and segment the held-out frames; prints P/R per held-out category and pooled. This is
+/// the honest estimate on learn of how the grouping carries over to scene types it never saw
+/// (the test split has categories, complex and mixed, that learn lacks).
+inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, const FeatureMatrix& X,
+                       const std::vector<int>& y, const std::vector<int>& frame_of, const std::string& json_path) {
+  Json j;
+  j.begin_object().field("stage", "objects_leave_one_category_out").field("partition_k", proto.partitioner.params.k)
+      .field("size_measure", proto.partitioner.params.size == FelzenszwalbPartitioner::SizeMeasure::pixels ? "pixels" : "patches")
+      .field("C", proto.classifier.params.svm.C).field("gamma", proto.classifier.params.svm.gamma);
+  j.key("per_category").begin_object();
+  std::vector<std::string> cat(files.size());
+  std::map<std::string, int> cats;
+  for (std::size_t i = 0; i < files.size(); ++i) cats[cat[i] = mosd_category(files[i])] = 0;
+  ObjectScores total;
+  std::printf("leave-one-category-out segmentation (k = %g over %s):\n%-10s %6s %7s %7s %9s\n", proto.partitioner.params.k,
+              proto.partitioner.params.size == FelzenszwalbPartitioner::SizeMeasure::pixels ? "pixels" : "patches", "held out", "frames", "P %", "R %", "overlapF");
+  for (const auto& [c, unused] : cats) {
+    std::vector<Eigen::Index> rows;
+    for (std::size_t i = 0; i < y.size(); ++i)
+      if (cat[std::size_t(frame_of[i])] != c) rows.push_back(Eigen::Index(i));
+    FeatureMatrix Xs(Eigen::Index(rows.size()), X.cols());
+    std::vector<int> ys(rows.size());
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      Xs.row(Eigen::Index(r)) = X.row(rows[r]);
+      ys[r] = y[std::size_t(rows[r])];
+    }
+    DefaultSegmenter seg = proto;
+    seg.classifier.train(Xs, ys);
+    DefaultSegmenter::Workspace ws;
+    ObjectScores sc;
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      if (cat[i] != c) continue;
+      const LabeledFrame lf = read_pcd_frame(files[i]);
+      sc += score_objects(seg.segment(lf.frame, ws).labels, lf.labels);
+    }
+    total += sc;
+    j.key(c).begin_object().field("frames", double(sc.frames)).field("precision", sc.precision()).field("recall", sc.recall())
+        .field("overlap_f", sc.mean(sc.overlap_f)).end_object();
+    std::printf("%-10s %6zu %7.2f %7.2f %9.3f\n", c.c_str(), sc.frames, 100 * sc.precision(), 100 * sc.recall(), sc.mean(sc.overlap_f));
+  }
+  j.end_object().field("frames", double(total.frames)).field("precision", total.precision()).field("recall", total.recall())
+      .field("overlap_f", total.mean(total.overlap_f)).end_object();
+  if (!json_path.empty()) {
+    std::ofstream out(json_path);
+    out << j.str() << '\n';
+    if (!out) throw IoError(json_path, "write failed");
+  }
+  std::printf("%-10s %6zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(), total.mean(total.overlap_f));
+}
+
 inline int cmd_train(int argc, char** argv) {
   Args a("train", "Train the structural grouping SVM on labelled mOSD scenes and write a model folder.");
   a.option("data", "DIR", "folder of labelled .pcd scenes (the learn split)")
@@ -38,6 +93,11 @@ inline int cmd_train(int argc, char** argv) {
       .option("C", "X", "SVM C (ignored with --grid)", "1")
       .option("gamma", "X", "RBF gamma (ignored with --grid; 0 = 1/features)", "0")
       .flag("grid", "choose C and gamma by 5-fold cross-validated balanced error (folds by frame)")
+      .option("dump", "FILE", "also write the training pairs in libsvm text format (label 1 = same object)")
+      .flag("cv-segment", "also report leave-one-category-out segmentation P/R on --data (train on the other categories, segment the held-out one)")
+      .option("cv-json", "FILE", "write the --cv-segment report as JSON")
+      .option("partition-k", "K", "Felzenszwalb-Huttenlocher k for --cv-segment (default: the segmenter's, 1000 pixels)")
+      .option("size-measure", "M", "|C| in tau = k/|C| for --cv-segment: patches or pixels (default pixels)")
       .option("augment", "N", "pre-segment every frame with N clusterer angle thresholds around the default (more, more varied pairs)", "3");
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
@@ -69,6 +129,17 @@ inline int cmd_train(int argc, char** argv) {
     for (std::size_t k = 0; k < StructuralRelations::size; ++k) X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
   const std::size_t pos = std::size_t(std::count(y.begin(), y.end(), 1));
   std::printf("training pairs: %zu (%zu positive, %zu negative) from %zu frames\n", y.size(), pos, y.size() - pos, files.size());
+  if (a.has("dump")) {
+    std::ofstream out(a.get("dump"));
+    if (!out) throw IoError(a.get("dump"), "cannot open for writing");
+    out.precision(9);
+    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+      out << y[std::size_t(i)];
+      for (Eigen::Index k = 0; k < X.cols(); ++k) out << ' ' << k + 1 << ':' << X(i, k);
+      out << '\n';
+    }
+    if (!out) throw IoError(a.get("dump"), "write failed");
+  }
   const auto fs = feature_fscores(X, y);
   const auto names = StructuralRelations::names();
   std::printf("%-8s %10s %10s\n", "relation", "F-score", "BER");
@@ -89,6 +160,15 @@ inline int cmd_train(int argc, char** argv) {
     std::vector<int> pred(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) pred[i] = p[i] >= 0.5;
     std::printf("5-fold cross-validated BER of the SVM (folds by frame): %.4f\n", balanced_error_rate(y, pred));
+  }
+  if (a.has("cv-segment")) {
+    DefaultSegmenter cv = seg;
+    if (a.has("partition-k")) cv.partitioner.params.k = a.get_double("partition-k");
+    if (a.has("size-measure")) {
+      if (a.get("size-measure") != "pixels" && a.get("size-measure") != "patches") throw UsageError("--size-measure must be patches or pixels");
+      cv.partitioner.params.size = a.get("size-measure") == "pixels" ? FelzenszwalbPartitioner::SizeMeasure::pixels : FelzenszwalbPartitioner::SizeMeasure::patches;
+    }
+    cv_segment(cv, files, X, y, frame_of, a.has("cv-json") ? a.get("cv-json") : std::string());
   }
   seg.classifier.train(X, y);
   save_model(seg, a.get("out"));

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -38,6 +39,21 @@ namespace gestalt {
 struct StageTimings {
   double normals = 0, clustering = 0, surfaces = 0, relations = 0, classification = 0, partition = 0, total = 0;
 };
+
+/// The partitioner a Segmenter starts with. For Felzenszwalb–Huttenlocher it measures |C| in
+/// pixels with k = 1000: chosen on mOSD learn by leave-one-category-out segmentation
+/// (`gestalt train --cv-segment`), where it beats the seed's k = 0.5 over patches (pooled P/R
+/// 95.5/94.3 % against 93.7/93.7 %): large surfaces then need a confident edge to merge, small
+/// fragments join easily. Other partitioners start with their own defaults.
+template <class Partitioner>
+Partitioner default_partitioner() {
+  Partitioner p;
+  if constexpr (std::is_same_v<Partitioner, FelzenszwalbPartitioner>) {
+    p.params.k = 1000;
+    p.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
+  }
+  return p;
+}
 
 template <class Clusterer = NormalsClusterer, class SurfaceModel = PlaneSurfaceModel, class Relations = StructuralRelations,
           class Classifier = SvmClassifier, class Partitioner = FelzenszwalbPartitioner>
@@ -63,7 +79,7 @@ public:
   SurfaceModel surface_model;
   Relations relations;
   Classifier classifier;
-  Partitioner partitioner;
+  Partitioner partitioner = default_partitioner<Partitioner>();
   Params params;
 
   /// Per-thread buffers, reused across frames.
