@@ -92,6 +92,7 @@ inline int cmd_train(int argc, char** argv) {
       .option("out", "DIR", "model folder to write", "models/structural")
       .option("C", "X", "SVM C (ignored with --grid)", "1")
       .option("gamma", "X", "RBF gamma (ignored with --grid; 0 = 1/features)", "0")
+      .flag("balance", "weight the classes by their inverse frequency")
       .flag("grid", "choose C and gamma by 5-fold cross-validated balanced error (folds by frame)")
       .option("dump", "FILE", "also write the training pairs in libsvm text format (label 1 = same object)")
       .flag("cv-segment", "also report leave-one-category-out segmentation P/R on --data (train on the other categories, segment the held-out one)")
@@ -104,6 +105,7 @@ inline int cmd_train(int argc, char** argv) {
   const auto files = list_pcd_files(a.get("data"));
   if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
   DefaultSegmenter seg;
+  seg.classifier.params.balance_classes = a.has("balance");
   DefaultSegmenter::Workspace ws;
   std::vector<StructuralRelations::Vector> rows;
   std::vector<int> y;

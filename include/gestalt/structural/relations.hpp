@@ -108,11 +108,33 @@ namespace detail {
 /// from the camera (convex), negative where they fold towards it (concave). The normals are those
 /// of the surface models, not of the pixels: pixel normals at a border are smeared across it by
 /// the estimation kernel.
+/// Pixels into each surface at which the normals of a border are compared (see border_angle).
+constexpr int border_reach = 5;
 inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_t j, double& angle) {
-  const Eigen::Vector3d pa = c.frame.point(std::size_t(i)).cast<double>(), pb = c.frame.point(std::size_t(j)).cast<double>();
   const std::int32_t sa = c.surfaces.map.labels[i], sb = c.surfaces.map.labels[j];
-  Eigen::Vector3d na = c.surfaces.surfaces[std::size_t(sa)].plane.head<3>().cast<double>();
-  Eigen::Vector3d nb = c.surfaces.surfaces[std::size_t(sb)].plane.head<3>().cast<double>();
+  // Points border_reach pixels into each surface along the image direction from i to j: far
+  // enough that the normal estimation kernel (radius 3 px) no longer straddles the border.
+  const int W = c.frame.width(), H = c.frame.height();
+  const int xi = int(i % std::uint32_t(W)), yi = int(i / std::uint32_t(W));
+  const int dx = int(j % std::uint32_t(W)) - xi, dy = int(j / std::uint32_t(W)) - yi;
+  auto reach = [&](int x, int y, int sx, int sy, std::int32_t label) {
+    std::size_t best = std::size_t(y) * std::size_t(W) + std::size_t(x);
+    for (int s = 1; s <= border_reach; ++s) {
+      const int u = x + s * sx, v = y + s * sy;
+      if (u < 0 || v < 0 || u >= W || v >= H) break;
+      const std::size_t q = std::size_t(v) * std::size_t(W) + std::size_t(u);
+      if (c.surfaces.map.labels[q] != label || !c.normals.valid[q]) break;
+      best = q;
+    }
+    return best;
+  };
+  const std::size_t ia = reach(xi, yi, -dx, -dy, sa), ib = reach(xi + dx, yi + dy, dx, dy, sb);
+  const Eigen::Vector3d pa = c.frame.point(ia).cast<double>(), pb = c.frame.point(ib).cast<double>();
+  auto normal_at = [&](std::size_t q, std::int32_t s) -> Eigen::Vector3d {
+    if (c.normals.valid[q]) return c.normals.normals[q].cast<double>();
+    return c.surfaces.surfaces[std::size_t(s)].plane.head<3>().cast<double>();
+  };
+  Eigen::Vector3d na = normal_at(ia, sa), nb = normal_at(ib, sb);
   const Eigen::Vector3d m = pa.cross(pb);
   const double mn = m.norm();
   if (!(mn > 0)) return false;
@@ -123,9 +145,8 @@ inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_
   if (!(la > 1e-9 && lb > 1e-9)) return false;
   na /= la;
   nb /= lb;
-  const double cosang = std::clamp(na.dot(nb), -1.0, 1.0);
-  const double a = std::acos(cosang);
-  // Normals diverging along the border step (nb − na)·(pb − pa) > 0: convex.
+  const double a = std::acos(std::clamp(na.dot(nb), -1.0, 1.0));
+  // Normals diverging along the step (nb − na)·(pb − pa) > 0: convex.
   angle = (nb - na).dot(pb - pa) >= 0 ? a : -a;
   return true;
 }
