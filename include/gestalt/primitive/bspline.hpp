@@ -36,15 +36,20 @@ inline std::vector<double> clamped_knots(int n, int d) {
 }
 
 /// Basis functions N_{span−d..span, d}(x) and their first and second derivatives (The NURBS Book,
-/// algorithm A2.3), written into ders[0..2][0..d]. Returns the span index.
-inline int basis_derivatives(const std::vector<double>& knots, int n, int d, double x, double ders[3][8]) {
+/// algorithm A2.3), written into ders[0..2][0..d]; only up to derivative `want` (0, 1 or 2; the
+/// rest is left unset). Returns the span index.
+/// D > 0 fixes the degree at compile time (loops unroll); D = 0 takes it from d.
+template <int D>
+inline int basis_derivatives_impl(const std::vector<double>& knots, int n, int d_runtime, double x, double ders[3][8], int want) {
+  const int d = D > 0 ? D : d_runtime;
   // Span: largest s with knots[s] <= x < knots[s+1], clamped to the last span at x = 1.
   // Clamped uniform knots: the span follows from x directly.
   const int spans = n - d;
   int s = d + std::min(spans - 1, std::max(0, int(x * spans)));
   while (s > d && x < knots[std::size_t(s)]) --s;  // guard rounding at span borders
   while (s < n - 1 && x >= knots[std::size_t(s + 1)]) ++s;
-  double ndu[8][8], left[8], right[8], a[2][8];
+  constexpr int K = D > 0 ? D + 1 : 8;  // array extent (zeroed: small when the degree is fixed)
+  double ndu[K][K], left[K], right[K], a[2][K] = {};
   ndu[0][0] = 1.0;
   for (int j = 1; j <= d; ++j) {
     left[j] = x - knots[std::size_t(s + 1 - j)];
@@ -59,7 +64,8 @@ inline int basis_derivatives(const std::vector<double>& knots, int n, int d, dou
     ndu[j][j] = saved;
   }
   for (int j = 0; j <= d; ++j) ders[0][j] = ndu[j][d];
-  const int nd = std::min(2, d);
+  if (want <= 0) return s;
+  const int nd = std::min(std::min(2, want), d);
   for (int r = 0; r <= d; ++r) {
     int s1 = 0, s2 = 1;
     a[0][0] = 1.0;
@@ -89,9 +95,17 @@ inline int basis_derivatives(const std::vector<double>& knots, int n, int d, dou
     for (int j = 0; j <= d; ++j) ders[k][j] *= f;
     f *= d - k;
   }
-  for (int k = nd + 1; k <= 2; ++k)
+  for (int k = nd + 1; k <= std::min(2, want); ++k)
     for (int j = 0; j <= d; ++j) ders[k][j] = 0;
   return s;
+}
+inline int basis_derivatives(const std::vector<double>& knots, int n, int d, double x, double ders[3][8], int want = 2) {
+  switch (d) {
+    case 1: return basis_derivatives_impl<1>(knots, n, d, x, ders, want);
+    case 2: return basis_derivatives_impl<2>(knots, n, d, x, ders, want);
+    case 3: return basis_derivatives_impl<3>(knots, n, d, x, ders, want);
+    default: return basis_derivatives_impl<0>(knots, n, d, x, ders, want);
+  }
 }
 }  // namespace detail
 
@@ -99,7 +113,7 @@ inline int basis_derivatives(const std::vector<double>& knots, int n, int d, dou
 struct BSplineSurface {
   int degree = 2, nu = 3, nv = 3;
   std::vector<double> knots_u, knots_v;
-  Eigen::Matrix<double, Eigen::Dynamic, 3> ctrl;  ///< control points, index i + nu·j
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> ctrl;  ///< control points (rows), index i + nu·j
   /// Coverage of the parameter square by the fitted points: kCover × kCover cells.
   static constexpr int kCover = 16;
   std::array<std::uint8_t, kCover * kCover> coverage{};
@@ -110,20 +124,32 @@ struct BSplineSurface {
   void evaluate(double s, double t, Eigen::Vector3d* S, Eigen::Vector3d* Su = nullptr, Eigen::Vector3d* Sv = nullptr,
                 Eigen::Vector3d* Suu = nullptr, Eigen::Vector3d* Suv = nullptr, Eigen::Vector3d* Svv = nullptr) const {
     double bu[3][8], bv[3][8];
-    const int su = detail::basis_derivatives(knots_u, nu, degree, std::clamp(s, 0.0, 1.0), bu);
-    const int sv = detail::basis_derivatives(knots_v, nv, degree, std::clamp(t, 0.0, 1.0), bv);
+    const int want = (Suu || Suv || Svv) ? 2 : (Su || Sv) ? 1 : 0;
+    const int su = detail::basis_derivatives(knots_u, nu, degree, std::clamp(s, 0.0, 1.0), bu, want);
+    const int sv = detail::basis_derivatives(knots_v, nv, degree, std::clamp(t, 0.0, 1.0), bv, want);
+    // Tensor product in two passes: along u per control row, then along v.
     Eigen::Vector3d r[6];
     for (auto& x : r) x.setZero();
-    for (int b = 0; b <= degree; ++b)
+    for (int b = 0; b <= degree; ++b) {
+      Eigen::Vector3d row0 = Eigen::Vector3d::Zero(), row1 = Eigen::Vector3d::Zero(), row2 = Eigen::Vector3d::Zero();
+      const double* base = ctrl.data() + 3 * std::size_t((su - degree) + nu * (sv - degree + b));
       for (int a = 0; a <= degree; ++a) {
-        const Eigen::Vector3d c = ctrl.row((su - degree + a) + nu * (sv - degree + b)).transpose();
-        r[0] += bu[0][a] * bv[0][b] * c;
-        r[1] += bu[1][a] * bv[0][b] * c;
-        r[2] += bu[0][a] * bv[1][b] * c;
-        r[3] += bu[2][a] * bv[0][b] * c;
-        r[4] += bu[1][a] * bv[1][b] * c;
-        r[5] += bu[0][a] * bv[2][b] * c;
+        const Eigen::Map<const Eigen::Vector3d> c(base + 3 * a);
+        row0 += bu[0][a] * c;
+        if (want >= 1) row1 += bu[1][a] * c;
+        if (want >= 2) row2 += bu[2][a] * c;
       }
+      r[0] += bv[0][b] * row0;
+      if (want >= 1) {
+        r[1] += bv[0][b] * row1;
+        r[2] += bv[1][b] * row0;
+      }
+      if (want >= 2) {
+        r[3] += bv[0][b] * row2;
+        r[4] += bv[1][b] * row1;
+        r[5] += bv[2][b] * row0;
+      }
+    }
     if (S) *S = r[0];
     if (Su) *Su = r[1];
     if (Sv) *Sv = r[2];
@@ -138,21 +164,24 @@ struct BSplineSurface {
   }
 
   /// Closest-point parameters of p by Newton's method on ½‖S − p‖², from (s, t); stays in [0, 1]².
-  void closest(const Eigen::Vector3d& p, double& s, double& t, int steps = 4) const {
+  /// When first_residual is given, it receives ‖S(ξ, η) − p‖² at the starting parameters.
+  void closest(const Eigen::Vector3d& p, double& s, double& t, int steps = 4, double* first_residual = nullptr) const {
     for (int it = 0; it < steps; ++it) {
       Eigen::Vector3d S, Su, Sv, Suu, Suv, Svv;
       evaluate(s, t, &S, &Su, &Sv, &Suu, &Suv, &Svv);
       const Eigen::Vector3d r = S - p;
+      if (it == 0 && first_residual) *first_residual = r.squaredNorm();
       const Eigen::Vector2d g(Su.dot(r), Sv.dot(r));
-      Eigen::Matrix2d H;
-      H << Su.dot(Su) + Suu.dot(r), Su.dot(Sv) + Suv.dot(r), Su.dot(Sv) + Suv.dot(r), Sv.dot(Sv) + Svv.dot(r);
+      // 2 × 2 symmetric solves in closed form.
+      const double j00 = Su.dot(Su), j01 = Su.dot(Sv), j11 = Sv.dot(Sv);
+      const double h00 = j00 + Suu.dot(r), h01 = j01 + Suv.dot(r), h11 = j11 + Svv.dot(r);
       Eigen::Vector2d step;
-      if (H.determinant() > 1e-18 && H(0, 0) > 0) step = H.ldlt().solve(g);
+      const double dh = h00 * h11 - h01 * h01;
+      if (dh > 1e-18 && h00 > 0) step = Eigen::Vector2d(h11 * g.x() - h01 * g.y(), h00 * g.y() - h01 * g.x()) / dh;
       else {  // fall back to Gauss–Newton when the full Hessian is not positive definite
-        Eigen::Matrix2d J;
-        J << Su.dot(Su), Su.dot(Sv), Su.dot(Sv), Sv.dot(Sv);
-        if (!(J.determinant() > 1e-24)) break;
-        step = J.ldlt().solve(g);
+        const double dj = j00 * j11 - j01 * j01;
+        if (!(dj > 1e-24)) break;
+        step = Eigen::Vector2d(j11 * g.x() - j01 * g.y(), j00 * g.y() - j01 * g.x()) / dj;
       }
       s = std::clamp(s - step.x(), 0.0, 1.0);
       t = std::clamp(t - step.y(), 0.0, 1.0);
@@ -234,18 +263,27 @@ struct BSplineFitter {
     // The thin-plate energy is measured in the parameter square; scaling it by the patch extent
     // (metres) keeps w_s dimensionless with respect to the patch size.
     double prev = std::numeric_limits<double>::infinity();
+    // Each alternation: (b) control points for the current parameters, then (a) Newton steps from
+    // them. The first evaluation of the Newton step is the residual of the solve, so convergence
+    // is judged on it; one final pass measures the residual at the final parameters.
+    Eigen::Matrix<double, Eigen::Dynamic, 3> Pm(Eigen::Index(N), 3);
+    for (std::size_t k = 0; k < N; ++k) Pm.row(Eigen::Index(k)) = pts[k].transpose();
     for (int it = 0; it < std::max(1, P.max_iterations); ++it) {
-      solve_control_points(*surf, pts, out.s, out.t, R);
+      solve_control_points(*surf, Pm, out.s, out.t, R);
       double ss = 0;
       for (std::size_t k = 0; k < N; ++k) {
-        surf->closest(pts[k], out.s[k], out.t[k], P.newton_steps);
-        ss += (surf->point(out.s[k], out.t[k]) - pts[k]).squaredNorm();
+        double r2 = 0;
+        surf->closest(pts[k], out.s[k], out.t[k], std::max(1, P.newton_steps), &r2);
+        ss += r2;
       }
-      out.rms = std::sqrt(ss / double(N));
+      const double rms = std::sqrt(ss / double(N));
       out.iterations = it + 1;
-      if (std::abs(prev - out.rms) < P.tolerance) break;
-      prev = out.rms;
+      if (std::abs(prev - rms) < P.tolerance) break;
+      prev = rms;
     }
+    double ss = 0;
+    for (std::size_t k = 0; k < N; ++k) ss += (surf->point(out.s[k], out.t[k]) - pts[k]).squaredNorm();
+    out.rms = std::sqrt(ss / double(N));
     surf->coverage.fill(0);
     for (std::size_t k = 0; k < N; ++k) {
       const int a = std::clamp(int(out.s[k] * BSplineSurface::kCover), 0, BSplineSurface::kCover - 1);
@@ -289,17 +327,16 @@ private:
     return R;
   }
 
-  void solve_control_points(BSplineSurface& s, const std::vector<Eigen::Vector3d>& pts, const std::vector<double>& ps,
+  void solve_control_points(BSplineSurface& s, const Eigen::Matrix<double, Eigen::Dynamic, 3>& pts, const std::vector<double>& ps,
                             const std::vector<double>& pt, const Eigen::MatrixXd& R) const {
     const int M = s.nu * s.nv, d = s.degree;
+    const Eigen::Index N = pts.rows();
     Eigen::MatrixXd AtA = Eigen::MatrixXd::Zero(M, M);
-    Eigen::Matrix<double, Eigen::Dynamic, 3> AtP = Eigen::Matrix<double, Eigen::Dynamic, 3>::Zero(M, 3);
-    int idx[64];
-    double val[64];
-    for (std::size_t k = 0; k < pts.size(); ++k) {
+    Eigen::Matrix<double, Eigen::Dynamic, 3> AtP;
+    auto basis = [&](Eigen::Index k, int* idx, double* val) {
       double du[3][8], dv[3][8];
-      const int spu = detail::basis_derivatives(s.knots_u, s.nu, d, ps[k], du);
-      const int spv = detail::basis_derivatives(s.knots_v, s.nv, d, pt[k], dv);
+      const int spu = detail::basis_derivatives(s.knots_u, s.nu, d, ps[std::size_t(k)], du, 0);
+      const int spv = detail::basis_derivatives(s.knots_v, s.nv, d, pt[std::size_t(k)], dv, 0);
       int n = 0;
       for (int y = 0; y <= d; ++y)
         for (int x = 0; x <= d; ++x) {
@@ -307,9 +344,28 @@ private:
           val[n] = du[0][x] * dv[0][y];
           ++n;
         }
-      for (int a = 0; a < n; ++a) {
-        AtP.row(idx[a]) += val[a] * pts[k].transpose();
-        for (int b = 0; b < n; ++b) AtA(idx[a], idx[b]) += val[a] * val[b];
+      return n;
+    };
+    int idx[64];
+    double val[64];
+    if (M <= 64) {
+      // Small grids: the dense design matrix A (N × M) and one rank update, which vectorises.
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, M);
+      for (Eigen::Index k = 0; k < N; ++k) {
+        const int n = basis(k, idx, val);
+        for (int a = 0; a < n; ++a) A(k, idx[a]) = val[a];
+      }
+      AtA.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
+      AtA.triangularView<Eigen::StrictlyUpper>() = AtA.transpose();
+      AtP.noalias() = A.transpose() * pts;
+    } else {
+      AtP = Eigen::Matrix<double, Eigen::Dynamic, 3>::Zero(M, 3);
+      for (Eigen::Index k = 0; k < N; ++k) {
+        const int n = basis(k, idx, val);
+        for (int a = 0; a < n; ++a) {
+          AtP.row(idx[a]) += val[a] * pts.row(k);
+          for (int b = 0; b < n; ++b) AtA(idx[a], idx[b]) += val[a] * val[b];
+        }
       }
     }
     // Data term ½‖A C − P‖², smoothness w_s ∫‖S''‖² (factor 2: derivative of w_s CᵀRC).
