@@ -75,7 +75,9 @@ struct MdlSurfaceModel {
         if (std::acos(std::clamp(double(na.dot(nb)), -1.0, 1.0)) > params.merge_max_angle) return false;
         std::vector<int> both = members[std::size_t(a)];
         both.insert(both.end(), members[std::size_t(b)].begin(), members[std::size_t(b)].end());
-        Candidate c = best_model(f, out.map, both, /*bspline_only=*/true);
+        // A merge must save more than the two apart; skip the fit when even an error-free B-spline could not.
+        const double need = model[std::size_t(a)].savings + model[std::size_t(b)].savings;
+        Candidate c = best_model(f, out.map, both, /*bspline_only=*/true, need);
         if (!c.surface) return false;
         p = {a, b, c.savings - model[std::size_t(a)].savings - model[std::size_t(b)].savings, c};
         return true;
@@ -150,15 +152,24 @@ private:
   };
 
   /// Best of plane and B-spline for the union of the given patches (B-spline only if asked).
-  Candidate best_model(const RgbdFrame& f, const PatchMap& pm, const std::vector<int>& group, bool bspline_only = false) const {
+  /// The savings of a model are at most N/A_m − κ1·S_m (no error); when that bound of the B-spline
+  /// cannot beat the plane or `must_exceed`, the B-spline is not fitted (the result is the same).
+  Candidate best_model(const RgbdFrame& f, const PatchMap& pm, const std::vector<int>& group, bool bspline_only = false,
+                       double must_exceed = -1e300) const {
     std::size_t total = 0;
     for (int k : group) total += pm.patches[std::size_t(k)].count;
+    const double bspline_bound = double(total) / params.normalizer - params.kappa1 * 3.0 * double(params.bspline.nu * params.bspline.nv);
+    if (bspline_only && !(bspline_bound > must_exceed)) return Candidate{};
     const std::size_t step = std::max<std::size_t>(1, total / std::max<std::size_t>(params.max_fit_points, 1));
     std::vector<Eigen::Vector3d> pts;
-    std::size_t q = 0;
-    for (int k : group)
-      for (auto it = pm.begin(std::size_t(k)); it != pm.end(std::size_t(k)); ++it, ++q)
-        if (q % step == 0) pts.push_back(f.point(std::size_t(*it)).cast<double>());
+    pts.reserve(total / step + group.size());
+    std::size_t q = 0;  // running index over the group's pixels; every step-th is taken
+    for (int k : group) {
+      const std::size_t n = pm.patches[std::size_t(k)].count;
+      const std::uint32_t* px = pm.begin(std::size_t(k));
+      for (std::size_t i = (step - q % step) % step; i < n; i += step) pts.push_back(f.point(std::size_t(px[i])).cast<double>());
+      q += n;
+    }
     std::vector<double> d(pts.size()), z(pts.size());
     for (std::size_t k = 0; k < pts.size(); ++k) z[k] = pts[k].z();
     Candidate best;
@@ -178,6 +189,7 @@ private:
       }
     }
     if (total < params.min_points || pts.size() < std::size_t(params.bspline.nu * params.bspline.nv)) return best;
+    if (!(bspline_bound > best.savings) || !(bspline_bound > must_exceed)) return best;
     BSplineFitter fitter;
     fitter.params = params.bspline;
     BSplineFit fit;
