@@ -131,7 +131,14 @@ struct CylinderScene {
       if (!lf.frame.valid(i)) continue;
       pm.labels[i] = lf.labels[i] == 1 ? 0 : (long(i % 640) < umid ? 1 : 2);
     }
-    finalize_patch_map(lf.frame, nm, pm, 3, {});
+    // The flat top (normals parallel to the table's) is a patch of its own: 3.
+    Eigen::Vector3f tn = Eigen::Vector3f::Zero();
+    for (std::size_t i = 0; i < lf.labels.size(); ++i)
+      if (lf.labels[i] == 1 && nm.valid[i]) tn += nm.normals[i];
+    tn.normalize();
+    for (std::size_t i = 0; i < lf.labels.size(); ++i)
+      if (lf.labels[i] >= 20 && nm.valid[i] && std::abs(nm.normals[i].dot(tn)) > 0.9) pm.labels[i] = 3;
+    finalize_patch_map(lf.frame, nm, pm, 4, {});
   }
 };
 }  // namespace
@@ -143,10 +150,25 @@ TEST_CASE("mdl: planes stay planes, cylinders become B-splines, the table is nev
     mdl.params.merge = false;
     SurfaceSet out;
     mdl.fit(sc.lf.frame, sc.nm, sc.pm, out);
-    REQUIRE(out.size() == 3);
+    REQUIRE(out.size() == 4);
     CHECK(out.surfaces[0].kind == Surface::Kind::plane);    // the table
     CHECK(out.surfaces[1].kind == Surface::Kind::bspline);  // half cylinders
     CHECK(out.surfaces[2].kind == Surface::Kind::bspline);
+    CHECK(out.surfaces[3].kind == Surface::Kind::plane);    // the top
+  }
+  SECTION("the two halves of the cylinder merge into one B-spline; table and top stay planes") {
+    SurfaceSet out;
+    mdl.fit(sc.lf.frame, sc.nm, sc.pm, out);
+    REQUIRE(out.size() == 3);
+    const std::int32_t side = out.map.labels[std::size_t(sc.pm.begin(1)[0])];
+    CHECK(out.map.labels[std::size_t(sc.pm.begin(2)[0])] == side);
+    CHECK(out.surfaces[std::size_t(side)].kind == Surface::Kind::bspline);
+    CHECK(out.surfaces[std::size_t(out.map.labels[std::size_t(sc.pm.begin(0)[0])])].kind == Surface::Kind::plane);
+    CHECK(out.surfaces[std::size_t(out.map.labels[std::size_t(sc.pm.begin(3)[0])])].kind == Surface::Kind::plane);
+    // Without the fold criterion (plane normals of the halves are ~90° apart) they stay apart.
+    mdl.params.merge_max_fold = 0;
+    mdl.fit(sc.lf.frame, sc.nm, sc.pm, out);
+    CHECK(out.size() == 4);
   }
   SECTION("merging never joins the cylinder and the table it stands on") {
     SurfaceSet out;
@@ -178,4 +200,42 @@ TEST_CASE("mdl: a plane patch never becomes a B-spline", "[primitive][mdl]") {
   SurfaceSet out;
   mdl.fit(lf.frame, nm, pm, out);
   for (const auto& s : out.surfaces) CHECK(s.kind == Surface::Kind::plane);
+}
+
+TEST_CASE("bspline: knot insertion keeps the surface and refines a fit that needs it", "[primitive][bspline]") {
+  BSplineFitter fitter;
+  const auto pts = kinect_sample(cylinder, 3000, kSigma, 7);
+  BSplineFit fit = fitter.fit(pts);
+  BSplineSurface s = *fit.surface;
+  const BSplineSurface before = s;
+  BSplineFitter::insert_knot(s, true, 0.3);
+  BSplineFitter::insert_knot(s, false, 0.6);
+  BSplineFitter::insert_knot(s, true, 0.3);  // a double knot
+  CHECK(s.nu == before.nu + 2);
+  CHECK(s.nv == before.nv + 1);
+  CHECK(s.knots_u.size() == before.knots_u.size() + 2);
+  for (double u = 0; u <= 1.0; u += 0.0625)
+    for (double v = 0; v <= 1.0; v += 0.0625) CHECK((s.point(u, v) - before.point(u, v)).norm() < 1e-12);
+
+  // A corrugated sheet (one full sine period of 1 cm amplitude across 20 cm, straight along its
+  // 10 cm height) is beyond one quadratic span: the fit with refinement inserts knots across the
+  // waves and reaches the noise; the 3 × 3 fit does not.
+  std::vector<Eigen::Vector3d> wave;
+  detail::Rng r(9);
+  for (int k = 0; k < 4000; ++k) {
+    const double x = r.uniform(-0.1, 0.1), y = r.uniform(-0.05, 0.05);
+    wave.push_back({x, y, 0.8 + 0.01 * std::sin(2 * M_PI * x / 0.2) + kSigma * r.normal()});
+  }
+  const BSplineFit plain = fitter.fit(wave);
+  fitter.params.refine_rms = 1.2 * kSigma;
+  fitter.params.max_refinements = 4;
+  const BSplineFit refined = fitter.fit(wave);
+  CHECK(plain.rms > 1.5 * kSigma);
+  CHECK(plain.refinements == 0);
+  CHECK(refined.refinements >= 1);
+  CHECK(refined.rms <= 1.2 * kSigma);
+  CHECK(refined.surface->parameters() == std::size_t(3 * refined.surface->nu * refined.surface->nv));
+  // PCA puts ξ along the 20 cm width (the largest extent): the knots go there, not along η.
+  CHECK(refined.surface->nu > 3);
+  CHECK(refined.surface->nv == 3);
 }

@@ -200,7 +200,8 @@ struct BSplineFit {
   std::shared_ptr<BSplineSurface> surface;
   std::vector<double> s, t;  ///< parameters of every input point
   double rms = 0;            ///< RMS distance of the points to S(ξ_k, η_k) (metres)
-  int iterations = 0;
+  int iterations = 0;        ///< alternations of (a) and (b), over all refinements
+  int refinements = 0;       ///< knots inserted
 };
 
 /// Least-squares B-spline surface fitter (§4.6.2).
@@ -212,6 +213,12 @@ struct BSplineFitter {
     int max_iterations = 10;     ///< alternations of (a) and (b)
     double tolerance = 1e-6;     ///< stop when the RMS changes less than this (metres)
     int newton_steps = 1;        ///< Newton steps per point and alternation (warm-started)
+    /// Knot insertion: while the RMS exceeds refine_rms (metres; 0 = never), insert one knot
+    /// (Boehm) in the middle of the span and direction where the residual is least explained,
+    /// and continue fitting, up to max_refinements times and max_ctrl control points per direction.
+    double refine_rms = 0;
+    int max_refinements = 2;
+    int max_ctrl = 6;
   };
   Params params;
 
@@ -259,7 +266,6 @@ struct BSplineFitter {
       out.s[k] = ((pts[k] - c).dot(e1) - lo1) / (hi1 - lo1);
       out.t[k] = ((pts[k] - c).dot(e2) - lo2) / std::max(hi2 - lo2, 1e-12);
     }
-    const Eigen::MatrixXd R = regulariser(*surf);
     // The thin-plate energy is measured in the parameter square; scaling it by the patch extent
     // (metres) keeps w_s dimensionless with respect to the patch size.
     double prev = std::numeric_limits<double>::infinity();
@@ -268,22 +274,32 @@ struct BSplineFitter {
     // is judged on it; one final pass measures the residual at the final parameters.
     Eigen::Matrix<double, Eigen::Dynamic, 3> Pm(Eigen::Index(N), 3);
     for (std::size_t k = 0; k < N; ++k) Pm.row(Eigen::Index(k)) = pts[k].transpose();
-    for (int it = 0; it < std::max(1, P.max_iterations); ++it) {
-      solve_control_points(*surf, Pm, out.s, out.t, R);
-      double ss = 0;
-      for (std::size_t k = 0; k < N; ++k) {
-        double r2 = 0;
-        surf->closest(pts[k], out.s[k], out.t[k], std::max(1, P.newton_steps), &r2);
-        ss += r2;
+    Eigen::MatrixXd R = regulariser(*surf);
+    out.iterations = 0;
+    for (int refinement = 0;; ++refinement) {
+      for (int it = 0; it < std::max(1, P.max_iterations); ++it) {
+        solve_control_points(*surf, Pm, out.s, out.t, R);
+        double ss = 0;
+        for (std::size_t k = 0; k < N; ++k) {
+          double r2 = 0;
+          surf->closest(pts[k], out.s[k], out.t[k], std::max(1, P.newton_steps), &r2);
+          ss += r2;
+        }
+        const double rms = std::sqrt(ss / double(N));
+        ++out.iterations;
+        if (std::abs(prev - rms) < P.tolerance) break;
+        prev = rms;
       }
-      const double rms = std::sqrt(ss / double(N));
-      out.iterations = it + 1;
-      if (std::abs(prev - rms) < P.tolerance) break;
-      prev = rms;
+      double ss = 0;
+      for (std::size_t k = 0; k < N; ++k) ss += (surf->point(out.s[k], out.t[k]) - pts[k]).squaredNorm();
+      out.rms = std::sqrt(ss / double(N));
+      if (!(P.refine_rms > 0) || out.rms <= P.refine_rms || refinement >= P.max_refinements) break;
+      if (!refine(*surf, pts, out.s, out.t, std::size_t(P.nu * P.nv))) break;
+      out.refinements = refinement + 1;
+      if (N < std::size_t(surf->nu * surf->nv)) break;
+      R = regulariser(*surf);
+      prev = std::numeric_limits<double>::infinity();
     }
-    double ss = 0;
-    for (std::size_t k = 0; k < N; ++k) ss += (surf->point(out.s[k], out.t[k]) - pts[k]).squaredNorm();
-    out.rms = std::sqrt(ss / double(N));
     surf->coverage.fill(0);
     for (std::size_t k = 0; k < N; ++k) {
       const int a = std::clamp(int(out.s[k] * BSplineSurface::kCover), 0, BSplineSurface::kCover - 1);
@@ -292,6 +308,40 @@ struct BSplineFitter {
     }
     out.surface = surf;
     return out;
+  }
+
+  /// Boehm's knot insertion (The NURBS Book, A5.3 applied per row or column): the surface is
+  /// unchanged, one control point more in that direction.
+  static void insert_knot(BSplineSurface& surf, bool in_u, double x) {
+    const int d = surf.degree;
+    std::vector<double>& U = in_u ? surf.knots_u : surf.knots_v;
+    const int n = in_u ? surf.nu : surf.nv;  // control points along the direction
+    int k = d;
+    while (k < n - 1 && x >= U[std::size_t(k + 1)]) ++k;
+    const int nu1 = in_u ? surf.nu + 1 : surf.nu, nv1 = in_u ? surf.nv : surf.nv + 1;
+    Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Q(nu1 * nv1, 3);
+    const int lines = in_u ? surf.nv : surf.nu;
+    for (int l = 0; l < lines; ++l) {
+      auto P = [&](int i) -> Eigen::Vector3d {
+        return (in_u ? surf.ctrl.row(i + surf.nu * l) : surf.ctrl.row(l + surf.nu * i)).transpose();
+      };
+      auto put = [&](int i, const Eigen::Vector3d& v) {
+        if (in_u) Q.row(i + nu1 * l) = v.transpose();
+        else Q.row(l + nu1 * i) = v.transpose();
+      };
+      for (int i = 0; i <= n; ++i) {
+        if (i <= k - d) put(i, P(i));
+        else if (i > k) put(i, P(i - 1));
+        else {
+          const double alpha = (x - U[std::size_t(i)]) / (U[std::size_t(i + d)] - U[std::size_t(i)]);
+          put(i, alpha * P(i) + (1 - alpha) * P(i - 1));
+        }
+      }
+    }
+    U.insert(U.begin() + k + 1, x);
+    surf.ctrl = Q;
+    if (in_u) surf.nu = nu1;
+    else surf.nv = nv1;
   }
 
 private:
@@ -312,8 +362,11 @@ private:
       for (int b = 0; b < sv_n; ++b)
         for (int i = 0; i <= q; ++i)
           for (int j = 0; j <= q; ++j) {
-            const double u = (a + 0.5 + 0.5 * gx[q][i]) / su_n, v = (b + 0.5 + 0.5 * gx[q][j]) / sv_n;
-            const double w = gw[q][i] * gw[q][j] * 0.25 / (double(su_n) * sv_n);
+            const double u0 = s.knots_u[std::size_t(d + a)], lu = s.knots_u[std::size_t(d + a + 1)] - u0;
+            const double v0 = s.knots_v[std::size_t(d + b)], lv = s.knots_v[std::size_t(d + b + 1)] - v0;
+            if (!(lu > 0 && lv > 0)) continue;
+            const double u = u0 + lu * (0.5 + 0.5 * gx[q][i]), v = v0 + lv * (0.5 + 0.5 * gx[q][j]);
+            const double w = gw[q][i] * gw[q][j] * 0.25 * lu * lv;
             double du[3][8], dv[3][8];
             const int spu = detail::basis_derivatives(s.knots_u, s.nu, d, u, du);
             const int spv = detail::basis_derivatives(s.knots_v, s.nv, d, v, dv);
@@ -325,6 +378,63 @@ private:
               for (const auto& [J, B] : nz) R(I, J) += w * (A[0] * B[0] + 2 * A[1] * B[1] + A[2] * B[2]);
           }
     return R;
+  }
+
+  /// Chooses where to insert a knot: the signed residuals along the surface normal are binned
+  /// per knot span and per half span in ξ and in η; the direction whose half-span means vary most
+  /// (the shape the current spans cannot follow) gets a knot in the middle of its worst span.
+  /// Returns false when no direction may grow.
+  bool refine(BSplineSurface& surf, const std::vector<Eigen::Vector3d>& pts, const std::vector<double>& ps,
+              const std::vector<double>& pt, std::size_t /*initial*/) const {
+    const int d = surf.degree;
+    struct Bins {
+      std::vector<double> sum, n;
+    };
+    auto span_of = [&](const std::vector<double>& knots, int nctrl, double x) {
+      int sp = d;
+      while (sp < nctrl - 1 && x >= knots[std::size_t(sp + 1)]) ++sp;
+      return sp;
+    };
+    // Two bins per span: (span - d) * 2 + (x beyond the span's middle).
+    const int su_n = surf.nu - d, sv_n = surf.nv - d;
+    Bins bu{std::vector<double>(std::size_t(2 * su_n), 0.0), std::vector<double>(std::size_t(2 * su_n), 0.0)};
+    Bins bv{std::vector<double>(std::size_t(2 * sv_n), 0.0), std::vector<double>(std::size_t(2 * sv_n), 0.0)};
+    std::vector<double> ss_u(std::size_t(su_n), 0.0), ss_v(std::size_t(sv_n), 0.0);
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      Eigen::Vector3d S, Su, Sv;
+      surf.evaluate(ps[k], pt[k], &S, &Su, &Sv);
+      Eigen::Vector3d n = Su.cross(Sv);
+      const double nn = n.norm();
+      if (!(nn > 0)) continue;
+      const double r = (pts[k] - S).dot(n / nn);
+      const int a = span_of(surf.knots_u, surf.nu, ps[k]), b = span_of(surf.knots_v, surf.nv, pt[k]);
+      const double mu = 0.5 * (surf.knots_u[std::size_t(a)] + surf.knots_u[std::size_t(a + 1)]);
+      const double mv = 0.5 * (surf.knots_v[std::size_t(b)] + surf.knots_v[std::size_t(b + 1)]);
+      const std::size_t iu = std::size_t(2 * (a - d) + (ps[k] >= mu)), iv = std::size_t(2 * (b - d) + (pt[k] >= mv));
+      bu.sum[iu] += r; bu.n[iu] += 1;
+      bv.sum[iv] += r; bv.n[iv] += 1;
+      ss_u[std::size_t(a - d)] += r * r;
+      ss_v[std::size_t(b - d)] += r * r;
+    }
+    // Explained variance of the bin means (weighted): large when the residual follows ξ (or η).
+    auto spread = [](const Bins& B) {
+      double tot = 0, m = 0, v = 0;
+      for (std::size_t i = 0; i < B.n.size(); ++i) { tot += B.n[i]; m += B.sum[i]; }
+      if (!(tot > 0)) return 0.0;
+      m /= tot;
+      for (std::size_t i = 0; i < B.n.size(); ++i)
+        if (B.n[i] > 0) v += B.n[i] * (B.sum[i] / B.n[i] - m) * (B.sum[i] / B.n[i] - m);
+      return v / tot;
+    };
+    const bool can_u = surf.nu < params.max_ctrl, can_v = surf.nv < params.max_ctrl;
+    if (!can_u && !can_v) return false;
+    const bool in_u = can_u && (!can_v || spread(bu) >= spread(bv));
+    const std::vector<double>& ss = in_u ? ss_u : ss_v;
+    const int worst = int(std::max_element(ss.begin(), ss.end()) - ss.begin());
+    const std::vector<double>& kn = in_u ? surf.knots_u : surf.knots_v;
+    const double x = 0.5 * (kn[std::size_t(d + worst)] + kn[std::size_t(d + worst + 1)]);
+    insert_knot(surf, in_u, x);
+    return true;
   }
 
   void solve_control_points(BSplineSurface& s, const Eigen::Matrix<double, Eigen::Dynamic, 3>& pts, const std::vector<double>& ps,

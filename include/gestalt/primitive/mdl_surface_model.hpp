@@ -35,9 +35,14 @@ struct MdlSurfaceModel {
     std::size_t min_points = 200; ///< smaller patches stay planes
     std::size_t max_fit_points = 600;  ///< points (evenly subsampled) used per B-spline fit
     bool merge = true;
-    double merge_max_angle = 1.2; ///< candidate pairs: plane normals within this angle (radians)
+    double merge_max_angle = 1.2; ///< candidate pairs: plane normals within this angle (radians)...
+    double merge_max_fold = 0.5;  ///< ...or a border whose mean fold is below this (radians; 0 = off)
+    int fold_reach = 5;           ///< pixels inside each patch at which the fold is measured
     double neighbor_3d_factor = 0.007;
     BSplineFitter::Params bspline;
+    /// Knot insertion (BSplineFitter::Params::refine_rms) while a fit's RMS exceeds this multiple
+    /// of σ(z) at the patch's median depth; 0 keeps the control grid of `bspline`.
+    double refine_factor = 0;
   };
   Params params;
 
@@ -70,9 +75,51 @@ struct MdlSurfaceModel {
         double gain = 0;
         Candidate merged;
       };
+      // Fold across each 3D border of the original patches: mean angle between pixel normals
+      // border_reach pixels inside either side (beyond the normal kernel). Smooth continuations
+      // (two halves of a cylinder) fold little; creases (box edges, object on table) a lot.
+      std::map<std::pair<int, int>, std::pair<double, double>> fold;  // (sum of angles, pairs)
+      if (params.merge_max_fold > 0) {
+        const int W = f.width(), H = f.height();
+        const std::int32_t* L = out.map.labels.data();
+        auto inside = [&](std::size_t i, int sx, int sy, std::int32_t lab) {
+          int x = int(i % std::size_t(W)), y = int(i / std::size_t(W));
+          std::size_t best = i;
+          for (int step = 1; step <= params.fold_reach; ++step) {
+            x += sx;
+            y += sy;
+            if (x < 0 || y < 0 || x >= W || y >= H) break;
+            const std::size_t q = std::size_t(y) * std::size_t(W) + std::size_t(x);
+            if (L[q] != lab || !nm.valid[q]) break;
+            best = q;
+          }
+          return best;
+        };
+        for_each_border_pair(out.map.labels, [&](std::size_t i, std::size_t j, std::int32_t a, std::int32_t b) {
+          const Eigen::Vector3f pa = f.point(i), pb = f.point(j);
+          const float dmax = float(params.neighbor_3d_factor) * std::min(pa.z(), pb.z());
+          if (!((pa - pb).squaredNorm() < dmax * dmax)) return;
+          const int sx = j == i + 1 ? 1 : 0, sy = 1 - sx;
+          const std::size_t qa = inside(i, -sx, -sy, a), qb = inside(j, sx, sy, b);
+          if (!nm.valid[qa] || !nm.valid[qb]) return;
+          auto& acc = fold[{std::min(a, b), std::max(a, b)}];
+          acc.first += std::acos(std::clamp(double(nm.normals[qa].dot(nm.normals[qb])), -1.0, 1.0));
+          acc.second += 1;
+        });
+      }
+      // Two groups are candidates when some border between their members is smooth.
+      auto smooth = [&](int a, int b) {
+        for (int x : members[std::size_t(a)])
+          for (int y : members[std::size_t(b)]) {
+            auto it = fold.find({std::min(x, y), std::max(x, y)});
+            if (it != fold.end() && it->second.second > 0 && it->second.first / it->second.second <= params.merge_max_fold) return true;
+          }
+        return false;
+      };
       auto evaluate = [&](int a, int b, Pair& p) {
         const Eigen::Vector3f na = out.surfaces[std::size_t(a)].plane.head<3>(), nb = out.surfaces[std::size_t(b)].plane.head<3>();
-        if (std::acos(std::clamp(double(na.dot(nb)), -1.0, 1.0)) > params.merge_max_angle) return false;
+        const bool planes_close = std::acos(std::clamp(double(na.dot(nb)), -1.0, 1.0)) <= params.merge_max_angle;
+        if (!planes_close && !(params.merge_max_fold > 0 && smooth(a, b))) return false;
         std::vector<int> both = members[std::size_t(a)];
         both.insert(both.end(), members[std::size_t(b)].begin(), members[std::size_t(b)].end());
         // A merge must save more than the two apart; skip the fit when even an error-free B-spline could not.
@@ -192,6 +239,13 @@ private:
     if (!(bspline_bound > best.savings) || !(bspline_bound > must_exceed)) return best;
     BSplineFitter fitter;
     fitter.params = params.bspline;
+    if (params.refine_factor > 0) {
+      // Knot insertion while the fit is worse than refine_factor × the noise at the median depth.
+      std::vector<double> zs = z;
+      std::nth_element(zs.begin(), zs.begin() + std::ptrdiff_t(zs.size() / 2), zs.end());
+      const double zm = zs[zs.size() / 2];
+      fitter.params.refine_rms = params.refine_factor * params.sigma_scale * (0.0012 + 0.0019 * (zm - 0.4) * (zm - 0.4));
+    }
     BSplineFit fit;
     try {
       fit = fitter.fit(pts);
