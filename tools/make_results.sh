@@ -12,6 +12,13 @@ $G eval --stage presegment --data "$data/learn" --json results-out/presegment_le
 $G eval --stage presegment --data "$data/test" --json results-out/presegment_test.json
 $G eval --stage surfaces --data "$data/learn" --json results-out/surfaces_learn.json
 $G eval --stage objects --data "$data/test" --model models/structural --json results-out/objects_test.json
+# The seed's partition setting (k = 0.5 over patches) on the same frames, for comparison.
+$G eval --stage objects --data "$data/test" --model models/structural --partition-k 0.5 --size-measure patches \
+  --json results-out/objects_test_seed_k.json
+# Retrains the committed model (must reproduce models/structural) and reports leave-one-category-out
+# segmentation on learn, the basis of the partition choice.
+$G train --data "$data/learn" --out results-out/model --grid --cv-segment --cv-json results-out/loco_learn.json
+cmp results-out/model/structural.model models/structural/structural.model && echo "models/structural reproduced"
 if cmake --build build -j2 --target lccp_eval >/dev/null 2>&1; then
   build/benchmarks/lccp_eval "$data/test" results-out/lccp_test.json
 fi
