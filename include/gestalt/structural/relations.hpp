@@ -105,9 +105,10 @@ struct BorderColor {
 namespace detail {
 /// Signed angle (radians) between the surface normals at two border points, both projected into
 /// the plane through the two points and the camera centre: positive where the surfaces fold away
-/// from the camera (convex), negative where they fold towards it (concave). The normals are those
-/// of the surface models, not of the pixels: pixel normals at a border are smeared across it by
-/// the estimation kernel.
+/// from the camera (convex), negative where they fold towards it (concave). The normals are the
+/// pixel normals border_reach pixels inside each surface (pixel normals at the border itself are
+/// smeared across it by the estimation kernel); the surface model's normal where a pixel normal is
+/// missing (or no normal map was given).
 /// Pixels into each surface at which the normals of a border are compared (see border_angle).
 constexpr int border_reach = 5;
 inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_t j, double& angle) {
@@ -115,6 +116,7 @@ inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_
   // Points border_reach pixels into each surface along the image direction from i to j: far
   // enough that the normal estimation kernel (radius 3 px) no longer straddles the border.
   const int W = c.frame.width(), H = c.frame.height();
+  const bool have_normals = c.normals.valid.size() == c.frame.size() && c.normals.normals.size() == c.frame.size();
   const int xi = int(i % std::uint32_t(W)), yi = int(i / std::uint32_t(W));
   const int dx = int(j % std::uint32_t(W)) - xi, dy = int(j / std::uint32_t(W)) - yi;
   auto reach = [&](int x, int y, int sx, int sy, std::int32_t label) {
@@ -123,7 +125,7 @@ inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_
       const int u = x + s * sx, v = y + s * sy;
       if (u < 0 || v < 0 || u >= W || v >= H) break;
       const std::size_t q = std::size_t(v) * std::size_t(W) + std::size_t(u);
-      if (c.surfaces.map.labels[q] != label || !c.normals.valid[q]) break;
+      if (c.surfaces.map.labels[q] != label || (have_normals && !c.normals.valid[q])) break;
       best = q;
     }
     return best;
@@ -131,7 +133,7 @@ inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_
   const std::size_t ia = reach(xi, yi, -dx, -dy, sa), ib = reach(xi + dx, yi + dy, dx, dy, sb);
   const Eigen::Vector3d pa = c.frame.point(ia).cast<double>(), pb = c.frame.point(ib).cast<double>();
   auto normal_at = [&](std::size_t q, std::int32_t s) -> Eigen::Vector3d {
-    if (c.normals.valid[q]) return c.normals.normals[q].cast<double>();
+    if (have_normals && c.normals.valid[q]) return c.normals.normals[q].cast<double>();
     return c.surfaces.surfaces[std::size_t(s)].plane.head<3>().cast<double>();
   };
   Eigen::Vector3d na = normal_at(ia, sa), nb = normal_at(ib, sb);
