@@ -76,10 +76,10 @@ struct MdlSurfaceModel {
         Candidate merged;
       };
       // Fold across each 3D border of the original patches: mean angle between pixel normals
-      // border_reach pixels inside either side (beyond the normal kernel). Smooth continuations
+      // fold_reach pixels inside either side (beyond the normal kernel). Smooth continuations
       // (two halves of a cylinder) fold little; creases (box edges, object on table) a lot.
       std::map<std::pair<int, int>, std::pair<double, double>> fold;  // (sum of angles, pairs)
-      if (params.merge_max_fold > 0) {
+      if (params.merge_max_fold > 0 && nm.valid.size() == f.size() && nm.normals.size() == f.size()) {
         const int W = f.width(), H = f.height();
         const std::int32_t* L = out.map.labels.data();
         auto inside = [&](std::size_t i, int sx, int sy, std::int32_t lab) {
