@@ -136,13 +136,7 @@ inline int eval_surfaces(const Args& a) {
 inline int eval_objects(const Args& a) {
   DefaultSegmenter seg;
   load_model(seg, a.get("model"));
-  if (a.has("partition-k")) seg.partitioner.params.k = a.get_double("partition-k");
-  if (a.has("size-measure")) {
-    if (a.get("size-measure") == "pixels") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
-    else if (a.get("size-measure") == "patches") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::patches;
-    else throw UsageError("--size-measure must be patches or pixels");
-  }
-  const char* measure = seg.partitioner.params.size == FelzenszwalbPartitioner::SizeMeasure::pixels ? "pixels" : "patches";
+  apply_partition_options(a, seg);
   const auto files = list_pcd_files(a.get("data"));
   if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
   DefaultSegmenter::Workspace ws;
@@ -152,7 +146,7 @@ inline int eval_objects(const Args& a) {
   Progress progress(files.size());
   Json j;
   j.begin_object().field("stage", "objects").field("model", a.get("model")).field("partition_k", seg.partitioner.params.k)
-      .field("size_measure", measure);
+      .field("size_measure", size_measure_name(seg.partitioner));
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
     const LabeledFrame lf = read_pcd_frame(file);

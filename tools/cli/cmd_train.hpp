@@ -43,7 +43,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
                        const std::vector<int>& y, const std::vector<int>& frame_of, const std::string& json_path) {
   Json j;
   j.begin_object().field("stage", "objects_leave_one_category_out").field("partition_k", proto.partitioner.params.k)
-      .field("size_measure", proto.partitioner.params.size == FelzenszwalbPartitioner::SizeMeasure::pixels ? "pixels" : "patches")
+      .field("size_measure", size_measure_name(proto.partitioner))
       .field("C", proto.classifier.params.svm.C).field("gamma", proto.classifier.params.svm.gamma);
   j.key("per_category").begin_object();
   std::vector<std::string> cat(files.size());
@@ -51,7 +51,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   for (std::size_t i = 0; i < files.size(); ++i) cats[cat[i] = mosd_category(files[i])] = 0;
   ObjectScores total;
   std::printf("leave-one-category-out segmentation (k = %g over %s):\n%-10s %6s %7s %7s %9s\n", proto.partitioner.params.k,
-              proto.partitioner.params.size == FelzenszwalbPartitioner::SizeMeasure::pixels ? "pixels" : "patches", "held out", "frames", "P %", "R %", "overlapF");
+              size_measure_name(proto.partitioner), "held out", "frames", "P %", "R %", "overlapF");
   for (const auto& [c, unused] : cats) {
     std::vector<Eigen::Index> rows;
     for (std::size_t i = 0; i < y.size(); ++i)
@@ -78,11 +78,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   }
   j.end_object().field("frames", double(total.frames)).field("precision", total.precision()).field("recall", total.recall())
       .field("overlap_f", total.mean(total.overlap_f)).end_object();
-  if (!json_path.empty()) {
-    std::ofstream out(json_path);
-    out << j.str() << '\n';
-    if (!out) throw IoError(json_path, "write failed");
-  }
+  if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
   std::printf("%-10s %6zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(), total.mean(total.overlap_f));
 }
 
@@ -165,11 +161,7 @@ inline int cmd_train(int argc, char** argv) {
   }
   if (a.has("cv-segment")) {
     DefaultSegmenter cv = seg;
-    if (a.has("partition-k")) cv.partitioner.params.k = a.get_double("partition-k");
-    if (a.has("size-measure")) {
-      if (a.get("size-measure") != "pixels" && a.get("size-measure") != "patches") throw UsageError("--size-measure must be patches or pixels");
-      cv.partitioner.params.size = a.get("size-measure") == "pixels" ? FelzenszwalbPartitioner::SizeMeasure::pixels : FelzenszwalbPartitioner::SizeMeasure::patches;
-    }
+    apply_partition_options(a, cv);
     cv_segment(cv, files, X, y, frame_of, a.has("cv-json") ? a.get("cv-json") : std::string());
   }
   seg.classifier.train(X, y);

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "args.hpp"
 #include "gestalt/learn/svm_io.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
 
@@ -39,6 +40,20 @@ inline void load_model(DefaultSegmenter& seg, const std::string& dir) {
   if (seg.classifier.dim() != StructuralRelations::size)
     throw IoError(dir + "/structural.model", "has " + std::to_string(seg.classifier.dim()) + " features, the relation set has " +
                                                  std::to_string(StructuralRelations::size));
+}
+
+inline const char* size_measure_name(const FelzenszwalbPartitioner& p) {
+  return p.params.size == FelzenszwalbPartitioner::SizeMeasure::pixels ? "pixels" : "patches";
+}
+
+/// --partition-k K and --size-measure patches|pixels, where given, override the segmenter's partition.
+inline void apply_partition_options(const Args& a, DefaultSegmenter& seg) {
+  if (a.has("partition-k")) seg.partitioner.params.k = a.get_double("partition-k");
+  if (!a.has("size-measure")) return;
+  const std::string m = a.get("size-measure");
+  if (m == "pixels") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
+  else if (m == "patches") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::patches;
+  else throw UsageError("--size-measure must be patches or pixels");
 }
 
 /// The model committed with the sources (trained on mOSD learn by `gestalt train`).

@@ -80,27 +80,13 @@ struct MdlSurfaceModel {
       // (two halves of a cylinder) fold little; creases (box edges, object on table) a lot.
       std::map<std::pair<int, int>, std::pair<double, double>> fold;  // (sum of angles, pairs)
       if (params.merge_max_fold > 0 && nm.valid.size() == f.size() && nm.normals.size() == f.size()) {
-        const int W = f.width(), H = f.height();
-        const std::int32_t* L = out.map.labels.data();
-        auto inside = [&](std::size_t i, int sx, int sy, std::int32_t lab) {
-          int x = int(i % std::size_t(W)), y = int(i / std::size_t(W));
-          std::size_t best = i;
-          for (int step = 1; step <= params.fold_reach; ++step) {
-            x += sx;
-            y += sy;
-            if (x < 0 || y < 0 || x >= W || y >= H) break;
-            const std::size_t q = std::size_t(y) * std::size_t(W) + std::size_t(x);
-            if (L[q] != lab || !nm.valid[q]) break;
-            best = q;
-          }
-          return best;
-        };
         for_each_border_pair(out.map.labels, [&](std::size_t i, std::size_t j, std::int32_t a, std::int32_t b) {
           const Eigen::Vector3f pa = f.point(i), pb = f.point(j);
           const float dmax = float(params.neighbor_3d_factor) * std::min(pa.z(), pb.z());
           if (!((pa - pb).squaredNorm() < dmax * dmax)) return;
           const int sx = j == i + 1 ? 1 : 0, sy = 1 - sx;
-          const std::size_t qa = inside(i, -sx, -sy, a), qb = inside(j, sx, sy, b);
+          const std::size_t qa = walk_into_patch(out.map.labels, &nm.valid, i, -sx, -sy, params.fold_reach);
+          const std::size_t qb = walk_into_patch(out.map.labels, &nm.valid, j, sx, sy, params.fold_reach);
           if (!nm.valid[qa] || !nm.valid[qb]) return;
           auto& acc = fold[{std::min(a, b), std::max(a, b)}];
           acc.first += std::acos(std::clamp(double(nm.normals[qa].dot(nm.normals[qb])), -1.0, 1.0));

@@ -32,6 +32,26 @@ void for_each_border_pair(const Image<std::int32_t>& labels, Fn&& fn) {
     }
 }
 
+/// From pixel i, steps up to `reach` pixels in image direction (sx, sy) while the pixels keep i's
+/// label (and, when `valid` is given, are valid); returns the last such pixel (i itself at least).
+/// Used to look at a surface a few pixels away from its border, beyond the normal kernel.
+inline std::size_t walk_into_patch(const Image<std::int32_t>& labels, const std::vector<std::uint8_t>* valid, std::size_t i, int sx,
+                                   int sy, int reach) {
+  const int W = labels.width(), H = labels.height();
+  const std::int32_t lab = labels[i];
+  int x = int(i % std::size_t(W)), y = int(i / std::size_t(W));
+  std::size_t best = i;
+  for (int step = 1; step <= reach; ++step) {
+    x += sx;
+    y += sy;
+    if (x < 0 || y < 0 || x >= W || y >= H) break;
+    const std::size_t q = std::size_t(y) * std::size_t(W) + std::size_t(x);
+    if (labels[q] != lab || (valid && !(*valid)[q])) break;
+    best = q;
+  }
+  return best;
+}
+
 /// Fills pm.patches, pm.pixels and pm.adjacency from pm.labels (patch ids 0..num_patches-1, -1
 /// none). unknown[k] marks leftover patches (may be empty). neighbor_3d_factor: border pairs
 /// closer than factor·z count as 3D neighbours (0.007 in §4.7).

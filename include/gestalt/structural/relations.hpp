@@ -12,6 +12,7 @@
 
 #include <Eigen/Geometry>
 
+#include "gestalt/signal/patch_stats.hpp"
 #include "gestalt/structural/features.hpp"
 
 namespace gestalt::relations {
@@ -115,22 +116,12 @@ inline bool border_angle(const RelationContext& c, std::uint32_t i, std::uint32_
   const std::int32_t sa = c.surfaces.map.labels[i], sb = c.surfaces.map.labels[j];
   // Points border_reach pixels into each surface along the image direction from i to j: far
   // enough that the normal estimation kernel (radius 3 px) no longer straddles the border.
-  const int W = c.frame.width(), H = c.frame.height();
+  const int W = c.frame.width();
   const bool have_normals = c.normals.valid.size() == c.frame.size() && c.normals.normals.size() == c.frame.size();
-  const int xi = int(i % std::uint32_t(W)), yi = int(i / std::uint32_t(W));
-  const int dx = int(j % std::uint32_t(W)) - xi, dy = int(j / std::uint32_t(W)) - yi;
-  auto reach = [&](int x, int y, int sx, int sy, std::int32_t label) {
-    std::size_t best = std::size_t(y) * std::size_t(W) + std::size_t(x);
-    for (int s = 1; s <= border_reach; ++s) {
-      const int u = x + s * sx, v = y + s * sy;
-      if (u < 0 || v < 0 || u >= W || v >= H) break;
-      const std::size_t q = std::size_t(v) * std::size_t(W) + std::size_t(u);
-      if (c.surfaces.map.labels[q] != label || (have_normals && !c.normals.valid[q])) break;
-      best = q;
-    }
-    return best;
-  };
-  const std::size_t ia = reach(xi, yi, -dx, -dy, sa), ib = reach(xi + dx, yi + dy, dx, dy, sb);
+  const int dx = int(j % std::uint32_t(W)) - int(i % std::uint32_t(W)), dy = int(j / std::uint32_t(W)) - int(i / std::uint32_t(W));
+  const std::vector<std::uint8_t>* valid = have_normals ? &c.normals.valid : nullptr;
+  const std::size_t ia = walk_into_patch(c.surfaces.map.labels, valid, i, -dx, -dy, border_reach);
+  const std::size_t ib = walk_into_patch(c.surfaces.map.labels, valid, j, dx, dy, border_reach);
   const Eigen::Vector3d pa = c.frame.point(ia).cast<double>(), pb = c.frame.point(ib).cast<double>();
   auto normal_at = [&](std::size_t q, std::int32_t s) -> Eigen::Vector3d {
     if (have_normals && c.normals.valid[q]) return c.normals.normals[q].cast<double>();
