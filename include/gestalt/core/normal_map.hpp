@@ -32,8 +32,9 @@ struct NormalMap {
     return n;
   }
 
-  /// Scratch planes (x, y, z with NaN for invalid) reused by the estimator; not part of the result.
-  std::vector<float> scratch_x, scratch_y, scratch_z;
+  /// Scratch planes (x, y, z and (κ·z)², zero for invalid pixels, interleaved by rows) reused by
+  /// the estimator; not part of the result.
+  std::vector<float> scratch;
 };
 
 }  // namespace gestalt

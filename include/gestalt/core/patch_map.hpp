@@ -64,9 +64,10 @@ struct PatchMap {
   struct Scratch {
     std::vector<std::uint32_t> order, queue, bucket_start;
     std::vector<float> cos_lut;
+    std::vector<std::uint16_t> bins;
     std::vector<std::uint64_t> pair_keys;
     std::vector<std::uint32_t> counts;
-    std::vector<std::uint8_t> unknown;
+    std::vector<std::uint8_t> unknown, seen;
     std::vector<std::int32_t> remap;
     std::vector<double> sums;
     std::vector<std::uint32_t> pair_table;

@@ -57,22 +57,27 @@ struct DepthAdaptiveNormals {
     const int W = f.width(), H = f.height();
     out.resize(W, H);
     const int P = max_radius();
+    // One buffer, the four planes interleaved by rows (row y of plane c at (4·y + c)·PW): the
+    // four loads of a neighbour are PW floats apart, never 4 KiB apart as separate allocations of
+    // equal size would be (which makes them compete for the same L1 sets).
     const std::size_t PW = padded_width(W);
-    const std::size_t pn = PW * std::size_t(H + 2 * P);
-    // Padded struct-of-arrays planes. Invalid points and the border become a far sentinel: every
-    // distance test between a valid centre and them fails, and being finite they contribute exact
-    // zeros to the masked sums (no NaN propagation, no bounds checks, no branches).
-    constexpr float kFar = 1e6f;
-    out.scratch_x.assign(pn, kFar);
-    out.scratch_y.assign(pn, kFar);
-    out.scratch_z.assign(pn, kFar);
-    for (int v = 0; v < H; ++v)
+    const std::size_t RS = 4 * PW;
+    out.scratch.assign(RS * std::size_t(H + 2 * P), 0.0f);
+    // Planes x, y, z and k2 = (κ·z)². Invalid points and the border have k2 = 0, so the inlier
+    // test d² < r²·k2 fails for them, and being zero (finite) they contribute exact zeros to the
+    // masked sums (no NaN propagation, no bounds checks, no branches).
+    float* const B = out.scratch.data();
+    const float kappa = float(params.kappa);
+    for (int v = 0; v < H; ++v) {
+      const std::size_t jrow = std::size_t(v + P) * RS + std::size_t(P);
       for (int u = 0; u < W; ++u) {
         if (!f.valid(u, v)) continue;
         const float* p = f.point_ptr(u, v);
-        const std::size_t j = std::size_t(v + P) * PW + std::size_t(u + P);
-        out.scratch_x[j] = p[0]; out.scratch_y[j] = p[1]; out.scratch_z[j] = p[2];
+        const std::size_t j = jrow + std::size_t(u);
+        const float t = kappa * p[2];
+        B[j] = p[0]; B[j + PW] = p[1]; B[j + 2 * PW] = p[2]; B[j + 3 * PW] = t * t;
       }
+    }
     int threads = params.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : params.threads;
     threads = std::max(1, std::min(threads, H / 8 + 1));
     if (threads == 1) {
@@ -91,39 +96,78 @@ struct DepthAdaptiveNormals {
 
 private:
   // Eight centres of one row at a time, vectorised with GCC/Clang vector extensions (SSE2 pairs
-  // by default, AVX when the user's flags allow it): for each window offset the eight neighbours
+  // by default, AVX2 with FMA where the CPU has it): for each window offset the eight neighbours
   // are contiguous in memory, the inlier test becomes a lane mask, and the ten moment sums stay in
   // registers. Each centre keeps the semantics of its own kernel radius through r <= kr(u).
   static constexpr int kNewtonSteps = 10;
   using v8f = float __attribute__((vector_size(32)));
   using v8i = int __attribute__((vector_size(32)));
 
+  struct Sums {
+    v8i cnt;
+    v8f sx, sy, sz, sxx, sxy, sxz, syy, syz, szz;
+  };
+  // Accumulates the inliers of the window offsets within radius R around the eight centres.
+  // kRing: some centre has a smaller kernel than R, so offsets beyond its radius are masked.
+  template <bool kRing>
+  static inline __attribute__((always_inline)) void accumulate(const float* X, const float* Y, const float* Z, const float* K2,
+                                                               std::size_t RS, std::size_t c, int R, v8f cx, v8f cy, v8f cz, v8f kv,
+                                                               Sums& S) {
+    for (int dv = -R; dv <= R; ++dv) {
+      const std::size_t qrow = std::size_t(std::ptrdiff_t(c) + std::ptrdiff_t(dv) * std::ptrdiff_t(RS));
+      const int adv = dv < 0 ? -dv : dv;
+      for (int du = -R; du <= R; ++du) {
+        if (du == 0 && dv == 0) continue;  // the centre is added once, after the sums
+        const int adu = du < 0 ? -du : du;
+        const float r = float(adu > adv ? adu : adv);
+        const std::size_t q = std::size_t(std::ptrdiff_t(qrow) + du);
+        v8f qx, qy, qz, qk;
+        std::memcpy(&qx, X + q, sizeof qx);
+        std::memcpy(&qy, Y + q, sizeof qy);
+        std::memcpy(&qz, Z + q, sizeof qz);
+        std::memcpy(&qk, K2 + q, sizeof qk);
+        const v8f dx = qx - cx, dy = qy - cy, dz = qz - cz;
+        const v8f d2 = dx * dx + dy * dy + dz * dz;
+        v8i in = d2 < (r * r) * qk;  // ‖p − q‖ < κ·r·z_q, squared
+        if (kRing) in &= kv >= r;
+        S.cnt -= in;  // lanes of `in` are −1 where true
+        // One masked coordinate at a time, so that ten sums, three differences, the mask and
+        // one temporary fit the sixteen vector registers of AVX2 (no accumulator is spilled).
+        const v8f mx = (v8f)(in & (v8i)dx);
+        S.sx += mx; S.sxx += mx * dx; S.sxy += mx * dy; S.sxz += mx * dz;
+        const v8f my = (v8f)(in & (v8i)dy);
+        S.sy += my; S.syy += my * dy; S.syz += my * dz;
+        const v8f mz = (v8f)(in & (v8i)dz);
+        S.sz += mz; S.szz += mz * dz;
+      }
+    }
+  }
+
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(GESTALT_NO_TARGET_CLONES)
-  // Runtime dispatch to AVX2 where the CPU has it (no FMA, so results are bit-identical to the
-  // SSE2 path); users' compile flags are untouched.
-  __attribute__((target_clones("avx2", "default")))
+  // Runtime dispatch to AVX2 + FMA (x86-64-v3) where the CPU has it; users' compile flags are
+  // untouched. The FMA clone contracts a·b + c, so its output differs from the SSE2 clone's in
+  // the last bits; on one machine the output is the same for any thread count.
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("fp-contract=fast")))
 #endif
   void rows(const RgbdFrame& f, NormalMap& out, int v0, int v1) const {
     const int W = f.width();
     const int P = max_radius();
-    const std::size_t PW = padded_width(W);
-    const float kappa = float(params.kappa);
-    const float* X = out.scratch_x.data();
-    const float* Y = out.scratch_y.data();
-    const float* Z = out.scratch_z.data();
+    const std::size_t PW = padded_width(W), RS = 4 * PW;
+    const float* X = out.scratch.data();
+    const float* Y = X + PW;
+    const float* Z = X + 2 * PW;
+    const float* K2 = X + 3 * PW;
     alignas(32) float krf[8];
-    v8f zero;
-    std::memset(&zero, 0, sizeof zero);
-    const v8f one = zero + 1.0f;
     for (int v = v0; v < v1; ++v) {
-      const std::size_t crow = std::size_t(v + P) * PW + std::size_t(P);
+      const std::size_t crow = std::size_t(v + P) * RS + std::size_t(P);
       for (int u0 = 0; u0 < W; u0 += 8) {
-        int R = 0;
+        int R = 0, Rmin = 1 << 20;
         for (int k = 0; k < 8; ++k) {
           const int u = u0 + k;
           const int kr = (u < W && f.valid(u, v)) ? radius_for_depth(Z[crow + std::size_t(u)]) : 0;
           krf[k] = float(kr);
           R = std::max(R, kr);
+          if (kr > 0) Rmin = std::min(Rmin, kr);
         }
         if (R == 0) {
           for (int u = u0; u < std::min(W, u0 + 8); ++u) mark_invalid(out, std::size_t(v) * std::size_t(W) + std::size_t(u));
@@ -134,86 +178,94 @@ private:
         std::memcpy(&cx, X + crow + std::size_t(u0), sizeof cx);
         std::memcpy(&cy, Y + crow + std::size_t(u0), sizeof cy);
         std::memcpy(&cz, Z + crow + std::size_t(u0), sizeof cz);
-        v8f cnt = zero, sx = zero, sy = zero, sz = zero, sxx = zero, sxy = zero, sxz = zero, syy = zero, syz = zero, szz = zero;
-        for (int dv = -R; dv <= R; ++dv) {
-          const std::size_t qrow = std::size_t(v + dv + P) * PW + std::size_t(P) + std::size_t(u0);
-          const int adv = dv < 0 ? -dv : dv;
-          for (int du = -R; du <= R; ++du) {
-            if (du == 0 && dv == 0) continue;  // the centre is added once, below
-            const int adu = du < 0 ? -du : du;
-            const float r = float(adu > adv ? adu : adv);
-            const std::size_t q = std::size_t(std::ptrdiff_t(qrow) + du);
-            v8f qx, qy, qz;
-            std::memcpy(&qx, X + q, sizeof qx);
-            std::memcpy(&qy, Y + q, sizeof qy);
-            std::memcpy(&qz, Z + q, sizeof qz);
-            const v8f dx = qx - cx, dy = qy - cy, dz = qz - cz;
-            const v8f d2 = dx * dx + dy * dy + dz * dz;
-            const v8f t = (kappa * r) * qz;
-            const v8i in = (d2 < t * t) & (kv >= r);
-            const v8f m = (v8f)((v8i)one & in);
-            const v8f mx = m * dx, my = m * dy, mz = m * dz;
-            cnt += m;
-            sx += mx; sy += my; sz += mz;
-            sxx += mx * dx; sxy += mx * dy; sxz += mx * dz;
-            syy += my * dy; syz += my * dz; szz += mz * dz;
-          }
-        }
-        // Smallest eigenpair of the eight covariances at once, in float, on the covariance
-        // scaled by its trace: entries are O(1), the scaled λ0 is the curvature itself, and the
-        // characteristic cubic is λ³ − λ² + c1·λ − c0. Newton from 0 climbs monotonically to λ0
-        // (the cubic is increasing and concave there); fixed steps, lane-wise. Convergence is quadratic
-        // for planar neighbourhoods (λ0 ≪ λ1: 2–3 steps) and slows only where λ0 ≈ λ1 (corners).
-        const v8f cnt1 = cnt + 1.0f;  // centre included
-        const v8f inv = one / cnt1;
-        const v8f mx = sx * inv, my = sy * inv, mz = sz * inv;
-        v8f a00 = sxx * inv - mx * mx, a01 = sxy * inv - mx * my, a02 = sxz * inv - mx * mz;
-        v8f a11 = syy * inv - my * my, a12 = syz * inv - my * mz, a22 = szz * inv - mz * mz;
-        const v8f trace = a00 + a11 + a22;
-        const v8f tpos = trace > 0.0f ? trace : one;
-        const v8f invt = one / tpos;
-        a00 *= invt; a01 *= invt; a02 *= invt; a11 *= invt; a12 *= invt; a22 *= invt;
-        const v8f c1 = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
-        const v8f c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
-        v8f l = zero;
-        for (int it = 0; it < kNewtonSteps; ++it) {
-          const v8f fl = ((l - 1.0f) * l + c1) * l - c0;
-          const v8f df = (3.0f * l - 2.0f) * l + c1;
-          const v8f dfs = df > 0.0f ? df : one;
-          l = (df > 0.0f && c0 > 0.0f) ? l - fl / dfs : l;
-        }
-        l = l > 0.0f ? l : zero;
-        // Eigenvector: the longest cross product of two rows of A − λ0·I.
-        const v8f b00 = a00 - l, b11 = a11 - l, b22 = a22 - l;
-        const v8f x01x = a01 * a12 - a02 * b11, x01y = a02 * a01 - b00 * a12, x01z = b00 * b11 - a01 * a01;
-        const v8f x02x = a01 * b22 - a02 * a12, x02y = a02 * a02 - b00 * b22, x02z = b00 * a12 - a01 * a02;
-        const v8f x12x = b11 * b22 - a12 * a12, x12y = a12 * a02 - a01 * b22, x12z = a01 * a12 - b11 * a02;
-        const v8f d01 = x01x * x01x + x01y * x01y + x01z * x01z;
-        const v8f d02 = x02x * x02x + x02y * x02y + x02z * x02z;
-        const v8f d12 = x12x * x12x + x12y * x12y + x12z * x12z;
-        const v8i use02 = d02 > d01;
-        v8f nx = use02 ? x02x : x01x, ny = use02 ? x02y : x01y, nz = use02 ? x02z : x01z, dm = use02 ? d02 : d01;
-        const v8i use12 = d12 > dm;
-        nx = use12 ? x12x : nx; ny = use12 ? x12y : ny; nz = use12 ? x12z : nz; dm = use12 ? d12 : dm;
-        for (int k = 0; k < 8 && u0 + k < W; ++k) {
-          const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u0 + k);
-          // Rows that span no plane (λ0 of multiplicity > 1: collinear or identical points)
-          // leave the normal undefined.
-          if (krf[k] == 0 || cnt1[k] < float(params.min_inliers) || !(trace[k] > 0) || !(dm[k] > 1e-10f)) {
-            mark_invalid(out, i);
-            continue;
-          }
-          Eigen::Vector3f nv(nx[k], ny[k], nz[k]);
-          nv /= std::sqrt(dm[k]);
-          if (nv.x() * cx[k] + nv.y() * cy[k] + nv.z() * cz[k] > 0) nv = -nv;  // towards the camera at the origin
-          out.normals[i] = nv;
-          out.curvature[i] = std::min(l[k], 1.0f / 3.0f);
-          out.valid[i] = 1;
-        }
+        Sums S;
+        std::memset(&S, 0, sizeof S);
+        // Lanes without a valid centre (kr = 0) are discarded below, so only the valid ones
+        // decide whether the ring mask is needed.
+        if (Rmin == R)
+          accumulate<false>(X, Y, Z, K2, RS, crow + std::size_t(u0), R, cx, cy, cz, kv, S);
+        else
+          accumulate<true>(X, Y, Z, K2, RS, crow + std::size_t(u0), R, cx, cy, cz, kv, S);
+        solve8(out, std::size_t(v) * std::size_t(W) + std::size_t(u0), std::min(8, W - u0), krf, S, cx, cy, cz);
       }
     }
   }
-  /// Row length of the padded planes: P sentinel columns left, P + 8 right (the last block of
+
+  // Smallest eigenpair of the eight covariances at once, in float, on the covariance scaled by
+  // its trace: entries are O(1), the scaled λ0 is the curvature itself, and the characteristic
+  // cubic is λ³ − λ² + c1·λ − c0. Newton from 0 climbs monotonically to λ0 (the cubic is
+  // increasing and concave there), lane-wise, until no lane moves or after kNewtonSteps.
+  // Convergence is quadratic for planar neighbourhoods (λ0 ≪ λ1: 2–3 steps) and slows only where
+  // λ0 ≈ λ1 (corners).
+  inline __attribute__((always_inline)) void solve8(NormalMap& out, std::size_t i0, int lanes, const float* krf, const Sums& S,
+                                                    v8f cx, v8f cy, v8f cz) const {
+    v8f zero;
+    std::memset(&zero, 0, sizeof zero);
+    const v8f one = zero + 1.0f;
+    const v8f cnt1 = __builtin_convertvector(S.cnt, v8f) + 1.0f;  // centre included
+    const v8f inv = one / cnt1;
+    const v8f mx = S.sx * inv, my = S.sy * inv, mz = S.sz * inv;
+    v8f a00 = S.sxx * inv - mx * mx, a01 = S.sxy * inv - mx * my, a02 = S.sxz * inv - mx * mz;
+    v8f a11 = S.syy * inv - my * my, a12 = S.syz * inv - my * mz, a22 = S.szz * inv - mz * mz;
+    const v8f trace = a00 + a11 + a22;
+    const v8f tpos = trace > 0.0f ? trace : one;
+    const v8f invt = one / tpos;
+    a00 *= invt; a01 *= invt; a02 *= invt; a11 *= invt; a12 *= invt; a22 *= invt;
+    const v8f c1 = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
+    const v8f c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+    v8f l = zero;
+    for (int it = 0; it < kNewtonSteps; ++it) {
+      const v8f fl = ((l - 1.0f) * l + c1) * l - c0;
+      const v8f df = (3.0f * l - 2.0f) * l + c1;
+      const v8f dfs = df > 0.0f ? df : one;
+      const v8f ln = (df > 0.0f && c0 > 0.0f) ? l - fl / dfs : l;
+      // The step is a function of l alone, so a lane that did not move never moves again:
+      // stopping when none moved gives the same bits as running all steps.
+      const v8i moved = ln != l;
+      l = ln;
+      std::uint64_t w[4];
+      std::memcpy(w, &moved, sizeof w);
+      if ((w[0] | w[1] | w[2] | w[3]) == 0) break;
+    }
+    l = l > 0.0f ? l : zero;
+    // Eigenvector: the longest cross product of two rows of A − λ0·I.
+    const v8f b00 = a00 - l, b11 = a11 - l, b22 = a22 - l;
+    const v8f x01x = a01 * a12 - a02 * b11, x01y = a02 * a01 - b00 * a12, x01z = b00 * b11 - a01 * a01;
+    const v8f x02x = a01 * b22 - a02 * a12, x02y = a02 * a02 - b00 * b22, x02z = b00 * a12 - a01 * a02;
+    const v8f x12x = b11 * b22 - a12 * a12, x12y = a12 * a02 - a01 * b22, x12z = a01 * a12 - b11 * a02;
+    const v8f d01 = x01x * x01x + x01y * x01y + x01z * x01z;
+    const v8f d02 = x02x * x02x + x02y * x02y + x02z * x02z;
+    const v8f d12 = x12x * x12x + x12y * x12y + x12z * x12z;
+    const v8i use02 = d02 > d01;
+    v8f nx = use02 ? x02x : x01x, ny = use02 ? x02y : x01y, nz = use02 ? x02z : x01z, dm = use02 ? d02 : d01;
+    const v8i use12 = d12 > dm;
+    nx = use12 ? x12x : nx; ny = use12 ? x12y : ny; nz = use12 ? x12z : nz; dm = use12 ? d12 : dm;
+    // Rows that span no plane (λ0 of multiplicity > 1: collinear or identical points) leave the
+    // normal undefined.
+    v8f kv;
+    std::memcpy(&kv, krf, sizeof kv);
+    const v8i ok = (kv > 0.0f) & (cnt1 >= float(params.min_inliers)) & (trace > 0.0f) & (dm > 1e-10f);
+    const v8f len = ok ? dm : one;
+    const v8f sq = {std::sqrt(len[0]), std::sqrt(len[1]), std::sqrt(len[2]), std::sqrt(len[3]),
+                    std::sqrt(len[4]), std::sqrt(len[5]), std::sqrt(len[6]), std::sqrt(len[7])};
+    nx /= sq; ny /= sq; nz /= sq;
+    const v8i away = nx * cx + ny * cy + nz * cz > 0.0f;  // orient towards the camera at the origin
+    nx = away ? -nx : nx; ny = away ? -ny : ny; nz = away ? -nz : nz;
+    nx = ok ? nx : zero; ny = ok ? ny : zero; nz = ok ? nz : zero;
+    const v8f third = zero + 1.0f / 3.0f;
+    const v8f curv = ok ? (l < third ? l : third) : zero;
+    alignas(32) float bx[8], by[8], bz[8], bc[8];
+    std::memcpy(bx, &nx, sizeof bx); std::memcpy(by, &ny, sizeof by); std::memcpy(bz, &nz, sizeof bz);
+    std::memcpy(bc, &curv, sizeof bc);
+    for (int k = 0; k < lanes; ++k) {
+      const std::size_t i = i0 + std::size_t(k);
+      out.normals[i] = Eigen::Vector3f(bx[k], by[k], bz[k]);
+      out.curvature[i] = bc[k];
+      out.valid[i] = ok[k] ? 1 : 0;
+    }
+  }
+
+  /// Row length of the padded planes: P border columns left, P + 8 right (the last block of
   /// eight centres may run past the image).
   std::size_t padded_width(int W) const noexcept { return std::size_t(W + 2 * max_radius() + 8); }
   static void mark_invalid(NormalMap& out, std::size_t i) {

@@ -13,12 +13,16 @@
 #include <type_traits>
 #include <vector>
 
+
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/patch_map.hpp"
 #include "gestalt/signal/patch_stats.hpp"
 
+#ifndef GESTALT_PHASE
+#define GESTALT_PHASE(x)
+#endif
 namespace gestalt {
 
 /// The Clusterer policy: a type with a nested Params, a member `params`, and
@@ -71,41 +75,59 @@ struct NormalsClusterer {
     detail::require(f.width() <= 65535 && f.height() <= 65535, "NormalsClusterer::cluster: frames up to 65535 x 65535 pixels");
     const int W = f.width(), H = f.height();
     const std::size_t n = f.size();
-    constexpr std::int32_t kFree = -1, kLeft = -2;
+    // kFree: not yet taken; kLeft: released by a patch below min_patch_size (may be taken again);
+    // kNoNormal: no valid normal (never grown into, handled with the leftovers).
+    constexpr std::int32_t kFree = -1, kLeft = -2, kNoNormal = -4;
     pm.labels.resize(W, H, kFree);
     auto& L = pm.labels;
+    std::int32_t* const Lp = L.data();
     auto& sc = pm.scratch;
     // cos γ(z) in 1 cm depth steps up to 10 m.
     constexpr int kLut = 1001;
     sc.cos_lut.resize(kLut);
     for (int k = 0; k < kLut; ++k) sc.cos_lut[std::size_t(k)] = float(std::cos(std::min(angle_threshold(0.01 * k), 3.14159265)));
-    auto cos_at = [&](float z) { return sc.cos_lut[std::size_t(std::min(kLut - 1, std::max(0, int(z * 100.0f + 0.5f))))]; };
+    const float* const cos_lut = sc.cos_lut.data();
+    auto cos_at = [cos_lut](float z) { return cos_lut[std::min(kLut - 1, std::max(0, int(z * 100.0f + 0.5f)))]; };
     // Seeds by increasing curvature: counting sort on 4096 curvature bins, ties by pixel index.
+    // One pass computes the bins (kBins marks "no normal", counted in a bucket that is not used).
     constexpr std::uint32_t kBins = 4096;
-    sc.bucket_start.assign(kBins + 1, 0);
-    auto bin_of = [&](std::size_t i) { return std::min(kBins - 1, std::uint32_t(nm.curvature[i] * (3.0f * kBins))); };
-    std::size_t nseeds = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      if (nm.valid[i]) { ++sc.bucket_start[bin_of(i) + 1]; ++nseeds; }
-    for (std::uint32_t b = 0; b < kBins; ++b) sc.bucket_start[b + 1] += sc.bucket_start[b];
-    sc.order.resize(nseeds);
-    for (std::size_t i = 0; i < n; ++i)
-      if (nm.valid[i]) sc.order[sc.bucket_start[bin_of(i)]++] = std::uint32_t(i);
+    sc.bucket_start.assign(kBins + 2, 0);
+    sc.bins.resize(n);
+    std::uint16_t* const bins = sc.bins.data();
+    std::uint32_t* const bstart = sc.bucket_start.data();
+    const std::uint8_t* const nvalid = nm.valid.data();
+    const float* const curv = nm.curvature.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t b = nvalid[i] ? std::min(kBins - 1, std::uint32_t(curv[i] * (3.0f * kBins))) : kBins;
+      bins[i] = std::uint16_t(b);
+      ++bstart[b + 1];
+      Lp[i] = nvalid[i] ? kFree : kNoNormal;
+    }
+    GESTALT_PHASE("bins");
+    for (std::uint32_t b = 0; b <= kBins; ++b) bstart[b + 1] += bstart[b];
+    const std::size_t nseeds = bstart[kBins];
+    sc.order.resize(n);
+    std::uint32_t* const order = sc.order.data();
+    for (std::size_t i = 0; i < n; ++i) order[bstart[bins[i]]++] = std::uint32_t(i);
+    GESTALT_PHASE("order");
     sc.queue.resize(n);
+    std::uint32_t* const queue = sc.queue.data();
+    const Eigen::Vector3f* const normals = nm.normals.data();
+    const float dist_gain = float(params.dist_gain), dist_offset = float(params.dist_offset), dist_floor = float(params.dist_floor);
     std::int32_t next = 0;
-    for (std::uint32_t seed : sc.order) {
-      if (L[seed] != kFree) continue;
+    for (std::size_t s = 0; s < nseeds; ++s) {
+      const std::uint32_t seed = order[s];
+      if (Lp[seed] != kFree) continue;
       // Grow one region breadth-first; queue[0, tail) holds its pixels.
       // The queue holds packed (u, v) so no pixel index is ever divided by the width.
       std::size_t head = 0, tail = 0;
-      sc.queue[tail++] = pack(int(seed % std::uint32_t(W)), int(seed / std::uint32_t(W)));
-      L[seed] = next;
-      Eigen::Vector3f nsum = nm.normals[seed];
+      queue[tail++] = pack(int(seed % std::uint32_t(W)), int(seed / std::uint32_t(W)));
+      Lp[seed] = next;
+      Eigen::Vector3f nsum = normals[seed];
       float nlen = nsum.norm();
       Eigen::Vector3f psum = f.point(std::size_t(seed));
-      const float dist_gain = float(params.dist_gain), dist_offset = float(params.dist_offset), dist_floor = float(params.dist_floor);
       while (head < tail) {
-        const std::uint32_t pk = sc.queue[head++];
+        const std::uint32_t pk = queue[head++];
         const int u = int(pk & 0xffffu), v = int(pk >> 16);
         const std::uint32_t i = std::uint32_t(v) * std::uint32_t(W) + std::uint32_t(u);
         const std::uint32_t nb[4] = {i - 1, i + 1, i - std::uint32_t(W), i + std::uint32_t(W)};
@@ -114,26 +136,29 @@ struct NormalsClusterer {
         for (int q = 0; q < 4; ++q) {
           if (!ok[q]) continue;
           const std::uint32_t j = nb[q];
-          if ((L[j] != kFree && L[j] != kLeft) || !nm.valid[j]) continue;
+          // Only kFree (-1) and kLeft (-2) may join.
+          if (std::uint32_t(Lp[j] - kLeft) > 1u) continue;
           const auto pj = f.point(std::size_t(j));
           const float z = pj.z();
-          if (nm.normals[j].dot(nsum) <= cos_at(z) * nlen) continue;
-          const Eigen::Vector3f mean_p = psum / float(tail);
-          const float dist = std::abs((pj - mean_p).dot(nsum));
-          if (dist >= std::max(dist_floor, dist_offset + dist_gain * z) * nlen) continue;
-          L[j] = next;
-          sc.queue[tail++] = npk[q];
-          nsum += nm.normals[j];
+          if (normals[j].dot(nsum) <= cos_at(z) * nlen) continue;
+          // |(p_j − psum/t)·nsum| < d(z)·|nsum|, multiplied by t to avoid the division.
+          const float t = float(tail);
+          const float dist = std::abs(t * pj.dot(nsum) - psum.dot(nsum));
+          if (dist >= std::max(dist_floor, dist_offset + dist_gain * z) * nlen * t) continue;
+          Lp[j] = next;
+          queue[tail++] = npk[q];
+          nsum += normals[j];
           nlen = nsum.norm();
           psum += pj;
         }
       }
       if (tail < std::size_t(params.min_patch_size)) {
-        for (std::size_t k = 0; k < tail; ++k) L[unpack_index(sc.queue[k], W)] = kLeft;
+        for (std::size_t k = 0; k < tail; ++k) Lp[unpack_index(queue[k], W)] = kLeft;
       } else {
         ++next;
       }
     }
+    GESTALT_PHASE("grow");
     std::size_t num = std::size_t(next);
     std::vector<std::uint8_t>& unknown = unknown_flags_(pm);
     unknown.assign(num, 0);
@@ -184,6 +209,7 @@ struct NormalsClusterer {
       }
       for (std::size_t k = 0; k < tail; ++k) L[sc.queue[k]] = target;
     }
+    GESTALT_PHASE("leftover");
     // Thin clean-up: a pixel that is one pixel wide horizontally or vertically inside its patch
     // joins the neighbouring patch most of its 4-neighbours belong to, when that is 3D-close.
     for (int pass = 0; pass < params.cleanup_passes; ++pass) {
@@ -212,6 +238,7 @@ struct NormalsClusterer {
         }
       if (changed == 0) break;
     }
+    GESTALT_PHASE("cleanup");
     // Drop ids left empty by the clean-up so patch ids are dense.
     sc.counts.assign(num, 0);
     for (std::size_t i = 0; i < n; ++i)
@@ -228,7 +255,9 @@ struct NormalsClusterer {
     unknown.resize(dense);
     for (std::size_t i = 0; i < n; ++i)
       L[i] = L[i] >= 0 ? remap[std::size_t(L[i])] : -1;
+    GESTALT_PHASE("remap");
     finalize_patch_map(f, nm, pm, dense, unknown, params.neighbor_3d_factor);
+    GESTALT_PHASE("finalize");
   }
 
   void validate() const {

@@ -10,6 +10,9 @@
 #include "gestalt/core/patch_map.hpp"
 #include "gestalt/signal/detail/eigen3.hpp"
 
+#ifndef GESTALT_PHASE
+#define GESTALT_PHASE(x)
+#endif
 namespace gestalt {
 
 /// Calls fn(i, j, a, b) for every 4-neighbour pixel pair (j right of or below i) whose labels a = labels[i] and b = labels[j] are two different patches (both >= 0), in raster
@@ -17,19 +20,22 @@ namespace gestalt {
 template <class Fn>
 void for_each_border_pair(const Image<std::int32_t>& labels, Fn&& fn) {
   const int W = labels.width(), H = labels.height();
-  for (int v = 0; v < H; ++v)
+  const std::int32_t* const L = labels.data();
+  for (int v = 0; v < H; ++v) {
+    const std::size_t row = std::size_t(v) * std::size_t(W);
+    const std::int32_t* const cur = L + row;
+    const std::int32_t* const below = v + 1 < H ? cur + W : nullptr;
     for (int u = 0; u < W; ++u) {
-      const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
-      const std::int32_t a = labels[i];
-      if (a < 0) continue;
-      for (int dir = 0; dir < 2; ++dir) {
-        if (dir == 0 ? u + 1 >= W : v + 1 >= H) continue;
-        const std::size_t j = dir == 0 ? i + 1 : i + std::size_t(W);
-        const std::int32_t b = labels[j];
-        if (b < 0 || b == a) continue;
-        fn(i, j, a, b);
-      }
+      const std::int32_t a = cur[u];
+      // Most pixels lie inside a patch: one combined test skips them.
+      const bool same_right = u + 1 >= W || cur[u + 1] == a;
+      const bool same_below = !below || below[u] == a;
+      if ((same_right && same_below) || a < 0) continue;
+      const std::size_t i = row + std::size_t(u);
+      if (!same_right && cur[u + 1] >= 0) fn(i, i + 1, a, cur[u + 1]);
+      if (!same_below && below[u] >= 0) fn(i, i + std::size_t(W), a, below[u]);
     }
+  }
 }
 
 /// From pixel i, steps up to `reach` pixels in image direction (sx, sy) while the pixels keep i's
@@ -61,63 +67,94 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
   const std::size_t n = f.size();
   const bool with_normals = nm.valid.size() == n;
   pm.patches.assign(num_patches, Patch{});
-  // Pass 1 (raster order, no divisions): counts, sums of points and normals, bounding boxes.
+  // Pass 1 over runs of equal labels along each row (labels are piecewise constant, so a run is
+  // the unit of work): counts, bounding boxes, and sums of points and normals, with the second
+  // moments taken about a reference point per patch (its first point in raster order). Shifted
+  // moments in double are as sound as centred ones for patches a few metres across, and save the
+  // second pass over the points.
   auto& counts = pm.scratch.counts;
   counts.assign(num_patches + 1, 0);
   auto& sums = pm.scratch.sums;
-  sums.assign(num_patches * 12, 0.0);  // point sum (3), normal sum (3), centred second moments (6)
+  // Per patch: reference point (3), point sum (3), normal sum (3), shifted second moments (6).
+  constexpr std::size_t kS = 15;
+  sums.assign(num_patches * kS, 0.0);
+  auto& seen = pm.scratch.seen;
+  seen.assign(num_patches, 0);
   for (std::size_t k = 0; k < num_patches; ++k) {
     Patch& P = pm.patches[k];
     P.u_min = W; P.v_min = H; P.u_max = -1; P.v_max = -1;
     P.unknown = k < unknown.size() && unknown[k];
   }
-  for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) {
-      const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
-      const std::int32_t l = pm.labels[i];
-      if (l < 0) continue;
-      const std::size_t k = std::size_t(l);
-      ++counts[k + 1];
-      double* S = &sums[12 * k];
-      const auto p = f.point(i);
-      S[0] += p.x(); S[1] += p.y(); S[2] += p.z();
-      if (with_normals && nm.valid[i]) { S[3] += nm.normals[i].x(); S[4] += nm.normals[i].y(); S[5] += nm.normals[i].z(); }
-      Patch& P = pm.patches[k];
-      P.u_min = std::min(P.u_min, u); P.u_max = std::max(P.u_max, u);
-      P.v_min = std::min(P.v_min, v); P.v_max = std::max(P.v_max, v);
+  const std::int32_t* const L = pm.labels.data();
+  const Eigen::Vector3f* const normals = with_normals ? nm.normals.data() : nullptr;
+  const std::uint8_t* const nvalid = with_normals ? nm.valid.data() : nullptr;
+  for (int v = 0; v < H; ++v) {
+    const std::size_t row = std::size_t(v) * std::size_t(W);
+    for (int u = 0; u < W;) {
+      const std::int32_t l = L[row + std::size_t(u)];
+      int e = u + 1;
+      while (e < W && L[row + std::size_t(e)] == l) ++e;
+      if (l >= 0) {
+        const std::size_t k = std::size_t(l);
+        double* S = &sums[kS * k];
+        if (!seen[k]) {
+          const auto r = f.point(row + std::size_t(u));
+          S[0] = r.x(); S[1] = r.y(); S[2] = r.z();
+          seen[k] = 1;
+        }
+        const double rx = S[0], ry = S[1], rz = S[2];
+        double px = 0, py = 0, pz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+        float nx = 0, ny = 0, nz = 0;
+        for (int x = u; x < e; ++x) {
+          const std::size_t i = row + std::size_t(x);
+          const float* p = f.point_ptr(x, v);
+          const double dx = double(p[0]) - rx, dy = double(p[1]) - ry, dz = double(p[2]) - rz;
+          px += dx; py += dy; pz += dz;
+          xx += dx * dx; xy += dx * dy; xz += dx * dz; yy += dy * dy; yz += dy * dz; zz += dz * dz;
+          if (nvalid && nvalid[i]) { nx += normals[i].x(); ny += normals[i].y(); nz += normals[i].z(); }
+        }
+        S[3] += px; S[4] += py; S[5] += pz; S[6] += nx; S[7] += ny; S[8] += nz;
+        S[9] += xx; S[10] += xy; S[11] += xz; S[12] += yy; S[13] += yz; S[14] += zz;
+        counts[k + 1] += std::uint32_t(e - u);
+        Patch& P = pm.patches[k];
+        P.u_min = std::min(P.u_min, u); P.u_max = std::max(P.u_max, e - 1);
+        P.v_min = std::min(P.v_min, v); P.v_max = v;
+      }
+      u = e;
     }
+  }
   for (std::size_t k = 0; k < num_patches; ++k) {
     Patch& P = pm.patches[k];
     P.count = counts[k + 1];
     if (P.count == 0) continue;
-    const double* S = &sums[12 * k];
-    P.centroid = Eigen::Vector3f(float(S[0] / P.count), float(S[1] / P.count), float(S[2] / P.count));
-    const Eigen::Vector3d ns(S[3], S[4], S[5]);
+    double* S = &sums[kS * k];
+    const double inv = 1.0 / double(P.count);
+    const double mx = S[3] * inv, my = S[4] * inv, mz = S[5] * inv;  // mean − reference
+    P.centroid = Eigen::Vector3f(float(S[0] + mx), float(S[1] + my), float(S[2] + mz));
+    const Eigen::Vector3d ns(S[6], S[7], S[8]);
     if (ns.squaredNorm() > 0) P.mean_normal = ns.normalized().cast<float>();
+    // Covariance (divided by the count) into S[9..14].
+    S[9] = S[9] * inv - mx * mx; S[10] = S[10] * inv - mx * my; S[11] = S[11] * inv - mx * mz;
+    S[12] = S[12] * inv - my * my; S[13] = S[13] * inv - my * mz; S[14] = S[14] * inv - mz * mz;
   }
-  // Pass 2: centred second moments (numerically sound plane fits) and pixel lists.
+  GESTALT_PHASE("f_runs");
+  // Pass 2: pixel lists, run by run.
   for (std::size_t k = 0; k < num_patches; ++k) counts[k + 1] += counts[k];
   pm.pixels.resize(counts[num_patches]);
   for (std::size_t k = 0; k < num_patches; ++k) pm.patches[k].first = counts[k];
+  std::uint32_t* const pix = pm.pixels.data();
   for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t l = pm.labels[i];
-    if (l < 0) continue;
-    const std::size_t k = std::size_t(l);
-    pm.pixels[counts[k]++] = std::uint32_t(i);
-    const Eigen::Vector3f d = f.point(i) - pm.patches[k].centroid;
-    double* C = &sums[12 * k + 6];
-    C[0] += double(d.x()) * d.x(); C[1] += double(d.x()) * d.y(); C[2] += double(d.x()) * d.z();
-    C[3] += double(d.y()) * d.y(); C[4] += double(d.y()) * d.z(); C[5] += double(d.z()) * d.z();
+    const std::int32_t l = L[i];
+    if (l >= 0) pix[counts[std::size_t(l)]++] = std::uint32_t(i);
   }
   for (std::size_t k = 0; k < num_patches; ++k) {
     Patch& P = pm.patches[k];
     if (P.count == 0) continue;
-    const double* C = &sums[12 * k + 6];
-    const double inv = 1.0 / double(P.count);
+    const double* C = &sums[kS * k + 9];
     double l0 = 0, tr = 0;
     Eigen::Vector3d nv;
     const Eigen::Vector3d mean = P.centroid.cast<double>();
-    if (P.count >= 3 && detail::smallest_eigen_sym3(C[0] * inv, C[1] * inv, C[2] * inv, C[3] * inv, C[4] * inv, C[5] * inv, l0, nv, tr)) {
+    if (P.count >= 3 && detail::smallest_eigen_sym3(C[0], C[1], C[2], C[3], C[4], C[5], l0, nv, tr)) {
       if (nv.dot(mean) > 0) nv = -nv;
       P.plane = Eigen::Vector4f(float(nv.x()), float(nv.y()), float(nv.z()), float(-nv.dot(mean)));
       P.plane_rms = float(std::sqrt(std::max(l0, 0.0)));
@@ -129,6 +166,7 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
       P.plane = Eigen::Vector4f(nn.x(), nn.y(), nn.z(), -nn.dot(P.centroid));
     }
   }
+  GESTALT_PHASE("f_pix_planes");
   // Adjacency from right and down neighbours: a dense pair table for the usual few hundred
   // patches, sorted pair keys beyond that.
   const float f3 = float(neighbor_3d_factor);
