@@ -316,7 +316,7 @@ TEST_CASE("svm agrees with libsvm", "[learn][svm][libsvm][dataset]") {
     svm_get_labels(theirs.model, labels);
     const double sign = labels[0] == 1 ? 1 : -1;
     std::size_t same = 0;
-    double worst_dec = 0, worst_prob = 0;
+    double worst_dec = 0, worst_prob = 0, sum_prob = 0;
     for (Eigen::Index i = 0; i < c.held.X.rows(); ++i) {
       const auto n = to_nodes(c.held.X.row(i).data(), c.held.X.cols());
       double dec = 0, pe[2];
@@ -326,13 +326,20 @@ TEST_CASE("svm agrees with libsvm", "[learn][svm][libsvm][dataset]") {
       const double od = ours.decision(c.held.X.row(i).data(), std::size_t(c.held.X.cols()));
       worst_dec = std::max(worst_dec, std::abs(od - sign * dec));
       same += (od > 0) == (sign * dec > 0);
-      worst_prob = std::max(worst_prob, std::abs(ours.probability(c.held.X.row(i).data(), std::size_t(c.held.X.cols())) - p1));
+      const double dp = std::abs(ours.probability(c.held.X.row(i).data(), std::size_t(c.held.X.cols())) - p1);
+      worst_prob = std::max(worst_prob, dp);
+      sum_prob += dp;
     }
     UNSCOPED_INFO(c.name << ": support vectors " << ours.support_vectors() << " vs " << nsv << ", worst decision difference " << worst_dec
-                  << ", same labels " << double(same) / double(c.held.X.rows()) << ", worst probability difference " << worst_prob);
+                  << ", same labels " << double(same) / double(c.held.X.rows()) << ", worst probability difference " << worst_prob
+                  << ", mean " << sum_prob / double(c.held.X.rows()));
     CHECK(worst_dec < 1e-3);
     CHECK(double(same) / double(c.held.X.rows()) >= 0.999);
-    CHECK(worst_prob < 0.02);
+    // Platt's sigmoid is fitted on 5-fold cross-validated decision values, and our folds are not
+    // libsvm's (its rand() shuffle), so the two calibrations differ by the fold noise only: small
+    // on average, a few hundredths at worst (a wrong fit is off by tenths).
+    CHECK(sum_prob / double(c.held.X.rows()) < 0.01);
+    CHECK(worst_prob < 0.05);
     // libsvm reads our model file and predicts the same.
     const auto path = (std::filesystem::temp_directory_path() / "gestalt_ours.model").string();
     write_svm_model(path, ours);

@@ -65,9 +65,10 @@ struct PatchMap {
     std::vector<std::uint32_t> order, queue, bucket_start;
     std::vector<float> cos_lut;
     std::vector<std::uint16_t> bins;
-    std::vector<std::uint64_t> pair_keys;
+    std::vector<std::uint64_t> pair_keys, spans;
     std::vector<std::uint32_t> counts;
-    std::vector<std::uint8_t> unknown, seen;
+    std::vector<std::uint8_t> unknown, seen, thin;
+    std::vector<std::uint32_t> sizes;
     std::vector<std::int32_t> remap;
     std::vector<double> sums;
     std::vector<std::uint32_t> pair_table;

@@ -107,40 +107,64 @@ private:
     v8i cnt;
     v8f sx, sy, sz, sxx, sxy, sxz, syy, syz, szz;
   };
+  /// Eight centres of one row: their sums, points, kernel radii and where their output goes.
+  struct Block {
+    Sums S;
+    v8f cx, cy, cz;
+    alignas(32) float krf[8];
+    std::size_t i0;
+    int lanes;
+  };
   // Accumulates the inliers of the window offsets within radius R around the eight centres.
   // kRing: some centre has a smaller kernel than R, so offsets beyond its radius are masked.
+  // Two sets of sums take alternate columns, so that consecutive additions to one sum do not
+  // wait for each other (the loop is bound by the latency of the additions otherwise). The sums
+  // are plain locals so that they stay in registers. The centre itself (r = 0) never passes
+  // d² < 0 and adds nothing.
   template <bool kRing>
   static inline __attribute__((always_inline)) void accumulate(const float* X, const float* Y, const float* Z, const float* K2,
-                                                               std::size_t RS, std::size_t c, int R, v8f cx, v8f cy, v8f cz, v8f kv,
+                                                               std::size_t RS, std::size_t c, int R, const v8f& cx, const v8f& cy, const v8f& cz, const v8f& kv,
                                                                Sums& S) {
+    v8f zero;
+    std::memset(&zero, 0, sizeof zero);
+    v8i n0 = (v8i)zero, n1 = (v8i)zero;
+    v8f x0 = zero, y0 = zero, z0 = zero, xx0 = zero, xy0 = zero, xz0 = zero, yy0 = zero, yz0 = zero, zz0 = zero;
+    v8f x1 = zero, y1 = zero, z1 = zero, xx1 = zero, xy1 = zero, xz1 = zero, yy1 = zero, yz1 = zero, zz1 = zero;
+#define GESTALT_NORMALS_ADD(DU, N, SX, SY, SZ, SXX, SXY, SXZ, SYY, SYZ, SZZ)                     \
+  do {                                                                                         \
+    const int adu_ = (DU) < 0 ? -(DU) : (DU);                                                  \
+    const float r_ = float(adu_ > adv ? adu_ : adv);                                           \
+    const std::size_t q_ = std::size_t(std::ptrdiff_t(qrow) + (DU));                           \
+    v8f qx_, qy_, qz_, qk_;                                                                    \
+    std::memcpy(&qx_, X + q_, sizeof qx_);                                                     \
+    std::memcpy(&qy_, Y + q_, sizeof qy_);                                                     \
+    std::memcpy(&qz_, Z + q_, sizeof qz_);                                                     \
+    std::memcpy(&qk_, K2 + q_, sizeof qk_);                                                    \
+    const v8f dx_ = qx_ - cx, dy_ = qy_ - cy, dz_ = qz_ - cz;                                  \
+    v8i in_ = dx_ * dx_ + dy_ * dy_ + dz_ * dz_ < (r_ * r_) * qk_; /* ‖p − q‖ < κ·r·z_q, squared */ \
+    if (kRing) in_ &= kv >= r_;                                                                \
+    N -= in_; /* lanes of in_ are −1 where true */                                             \
+    const v8f mx_ = (v8f)(in_ & (v8i)dx_);                                                     \
+    SX += mx_; SXX += mx_ * dx_; SXY += mx_ * dy_; SXZ += mx_ * dz_;                           \
+    const v8f my_ = (v8f)(in_ & (v8i)dy_);                                                     \
+    SY += my_; SYY += my_ * dy_; SYZ += my_ * dz_;                                             \
+    const v8f mz_ = (v8f)(in_ & (v8i)dz_);                                                     \
+    SZ += mz_; SZZ += mz_ * dz_;                                                               \
+  } while (0)
     for (int dv = -R; dv <= R; ++dv) {
       const std::size_t qrow = std::size_t(std::ptrdiff_t(c) + std::ptrdiff_t(dv) * std::ptrdiff_t(RS));
       const int adv = dv < 0 ? -dv : dv;
-      for (int du = -R; du <= R; ++du) {
-        if (du == 0 && dv == 0) continue;  // the centre is added once, after the sums
-        const int adu = du < 0 ? -du : du;
-        const float r = float(adu > adv ? adu : adv);
-        const std::size_t q = std::size_t(std::ptrdiff_t(qrow) + du);
-        v8f qx, qy, qz, qk;
-        std::memcpy(&qx, X + q, sizeof qx);
-        std::memcpy(&qy, Y + q, sizeof qy);
-        std::memcpy(&qz, Z + q, sizeof qz);
-        std::memcpy(&qk, K2 + q, sizeof qk);
-        const v8f dx = qx - cx, dy = qy - cy, dz = qz - cz;
-        const v8f d2 = dx * dx + dy * dy + dz * dz;
-        v8i in = d2 < (r * r) * qk;  // ‖p − q‖ < κ·r·z_q, squared
-        if (kRing) in &= kv >= r;
-        S.cnt -= in;  // lanes of `in` are −1 where true
-        // One masked coordinate at a time, so that ten sums, three differences, the mask and
-        // one temporary fit the sixteen vector registers of AVX2 (no accumulator is spilled).
-        const v8f mx = (v8f)(in & (v8i)dx);
-        S.sx += mx; S.sxx += mx * dx; S.sxy += mx * dy; S.sxz += mx * dz;
-        const v8f my = (v8f)(in & (v8i)dy);
-        S.sy += my; S.syy += my * dy; S.syz += my * dz;
-        const v8f mz = (v8f)(in & (v8i)dz);
-        S.sz += mz; S.szz += mz * dz;
+      int du = -R;
+      for (; du < R; du += 2) {
+        GESTALT_NORMALS_ADD(du, n0, x0, y0, z0, xx0, xy0, xz0, yy0, yz0, zz0);
+        GESTALT_NORMALS_ADD(du + 1, n1, x1, y1, z1, xx1, xy1, xz1, yy1, yz1, zz1);
       }
+      GESTALT_NORMALS_ADD(du, n0, x0, y0, z0, xx0, xy0, xz0, yy0, yz0, zz0);  // du = R (2R + 1 columns)
     }
+#undef GESTALT_NORMALS_ADD
+    S.cnt = n0 + n1;
+    S.sx = x0 + x1; S.sy = y0 + y1; S.sz = z0 + z1;
+    S.sxx = xx0 + xx1; S.sxy = xy0 + xy1; S.sxz = xz0 + xz1; S.syy = yy0 + yy1; S.syz = yz0 + yz1; S.szz = zz0 + zz1;
   }
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(GESTALT_NO_TARGET_CLONES)
@@ -157,15 +181,19 @@ private:
     const float* Y = X + PW;
     const float* Z = X + 2 * PW;
     const float* K2 = X + 3 * PW;
-    alignas(32) float krf[8];
+    // Blocks are solved two at a time: the Newton iterations of two blocks are independent, so
+    // the latency of one overlaps with the other.
+    Block blk[2];
+    int pending = 0;
     for (int v = v0; v < v1; ++v) {
       const std::size_t crow = std::size_t(v + P) * RS + std::size_t(P);
       for (int u0 = 0; u0 < W; u0 += 8) {
+        Block& B = blk[pending];
         int R = 0, Rmin = 1 << 20;
         for (int k = 0; k < 8; ++k) {
           const int u = u0 + k;
           const int kr = (u < W && f.valid(u, v)) ? radius_for_depth(Z[crow + std::size_t(u)]) : 0;
-          krf[k] = float(kr);
+          B.krf[k] = float(kr);
           R = std::max(R, kr);
           if (kr > 0) Rmin = std::min(Rmin, kr);
         }
@@ -173,22 +201,26 @@ private:
           for (int u = u0; u < std::min(W, u0 + 8); ++u) mark_invalid(out, std::size_t(v) * std::size_t(W) + std::size_t(u));
           continue;
         }
-        v8f kv, cx, cy, cz;
-        std::memcpy(&kv, krf, sizeof kv);
-        std::memcpy(&cx, X + crow + std::size_t(u0), sizeof cx);
-        std::memcpy(&cy, Y + crow + std::size_t(u0), sizeof cy);
-        std::memcpy(&cz, Z + crow + std::size_t(u0), sizeof cz);
-        Sums S;
-        std::memset(&S, 0, sizeof S);
-        // Lanes without a valid centre (kr = 0) are discarded below, so only the valid ones
+        v8f kv;
+        std::memcpy(&kv, B.krf, sizeof kv);
+        std::memcpy(&B.cx, X + crow + std::size_t(u0), sizeof B.cx);
+        std::memcpy(&B.cy, Y + crow + std::size_t(u0), sizeof B.cy);
+        std::memcpy(&B.cz, Z + crow + std::size_t(u0), sizeof B.cz);
+        // Lanes without a valid centre (kr = 0) are discarded later, so only the valid ones
         // decide whether the ring mask is needed.
         if (Rmin == R)
-          accumulate<false>(X, Y, Z, K2, RS, crow + std::size_t(u0), R, cx, cy, cz, kv, S);
+          accumulate<false>(X, Y, Z, K2, RS, crow + std::size_t(u0), R, B.cx, B.cy, B.cz, kv, B.S);
         else
-          accumulate<true>(X, Y, Z, K2, RS, crow + std::size_t(u0), R, cx, cy, cz, kv, S);
-        solve8(out, std::size_t(v) * std::size_t(W) + std::size_t(u0), std::min(8, W - u0), krf, S, cx, cy, cz);
+          accumulate<true>(X, Y, Z, K2, RS, crow + std::size_t(u0), R, B.cx, B.cy, B.cz, kv, B.S);
+        B.i0 = std::size_t(v) * std::size_t(W) + std::size_t(u0);
+        B.lanes = std::min(8, W - u0);
+        if (++pending == 2) {
+          solve<2>(out, blk);
+          pending = 0;
+        }
       }
     }
+    if (pending == 1) solve<1>(out, blk);
   }
 
   // Smallest eigenpair of the eight covariances at once, in float, on the covariance scaled by
@@ -197,71 +229,84 @@ private:
   // increasing and concave there), lane-wise, until no lane moves or after kNewtonSteps.
   // Convergence is quadratic for planar neighbourhoods (λ0 ≪ λ1: 2–3 steps) and slows only where
   // λ0 ≈ λ1 (corners).
-  inline __attribute__((always_inline)) void solve8(NormalMap& out, std::size_t i0, int lanes, const float* krf, const Sums& S,
-                                                    v8f cx, v8f cy, v8f cz) const {
+  template <int NB>
+  inline __attribute__((always_inline)) void solve(NormalMap& out, const Block* blk) const {
     v8f zero;
     std::memset(&zero, 0, sizeof zero);
     const v8f one = zero + 1.0f;
-    const v8f cnt1 = __builtin_convertvector(S.cnt, v8f) + 1.0f;  // centre included
-    const v8f inv = one / cnt1;
-    const v8f mx = S.sx * inv, my = S.sy * inv, mz = S.sz * inv;
-    v8f a00 = S.sxx * inv - mx * mx, a01 = S.sxy * inv - mx * my, a02 = S.sxz * inv - mx * mz;
-    v8f a11 = S.syy * inv - my * my, a12 = S.syz * inv - my * mz, a22 = S.szz * inv - mz * mz;
-    const v8f trace = a00 + a11 + a22;
-    const v8f tpos = trace > 0.0f ? trace : one;
-    const v8f invt = one / tpos;
-    a00 *= invt; a01 *= invt; a02 *= invt; a11 *= invt; a12 *= invt; a22 *= invt;
-    const v8f c1 = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
-    const v8f c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
-    v8f l = zero;
-    for (int it = 0; it < kNewtonSteps; ++it) {
-      const v8f fl = ((l - 1.0f) * l + c1) * l - c0;
-      const v8f df = (3.0f * l - 2.0f) * l + c1;
-      const v8f dfs = df > 0.0f ? df : one;
-      const v8f ln = (df > 0.0f && c0 > 0.0f) ? l - fl / dfs : l;
-      // The step is a function of l alone, so a lane that did not move never moves again:
-      // stopping when none moved gives the same bits as running all steps.
-      const v8i moved = ln != l;
-      l = ln;
-      std::uint64_t w[4];
-      std::memcpy(w, &moved, sizeof w);
-      if ((w[0] | w[1] | w[2] | w[3]) == 0) break;
+    v8f cnt1[NB], trace[NB], a00[NB], a01[NB], a02[NB], a11[NB], a12[NB], a22[NB], c0[NB], c1[NB], l[NB];
+    for (int b = 0; b < NB; ++b) {
+      const Sums& S = blk[b].S;
+      cnt1[b] = __builtin_convertvector(S.cnt, v8f) + 1.0f;  // centre included
+      const v8f inv = one / cnt1[b];
+      const v8f mx = S.sx * inv, my = S.sy * inv, mz = S.sz * inv;
+      a00[b] = S.sxx * inv - mx * mx; a01[b] = S.sxy * inv - mx * my; a02[b] = S.sxz * inv - mx * mz;
+      a11[b] = S.syy * inv - my * my; a12[b] = S.syz * inv - my * mz; a22[b] = S.szz * inv - mz * mz;
+      trace[b] = a00[b] + a11[b] + a22[b];
+      const v8f tpos = trace[b] > 0.0f ? trace[b] : one;
+      const v8f invt = one / tpos;
+      a00[b] *= invt; a01[b] *= invt; a02[b] *= invt; a11[b] *= invt; a12[b] *= invt; a22[b] *= invt;
+      c1[b] = a00[b] * a11[b] + a00[b] * a22[b] + a11[b] * a22[b] - a01[b] * a01[b] - a02[b] * a02[b] - a12[b] * a12[b];
+      c0[b] = a00[b] * (a11[b] * a22[b] - a12[b] * a12[b]) - a01[b] * (a01[b] * a22[b] - a12[b] * a02[b]) +
+              a02[b] * (a01[b] * a12[b] - a11[b] * a02[b]);
+      l[b] = zero;
     }
-    l = l > 0.0f ? l : zero;
-    // Eigenvector: the longest cross product of two rows of A − λ0·I.
-    const v8f b00 = a00 - l, b11 = a11 - l, b22 = a22 - l;
-    const v8f x01x = a01 * a12 - a02 * b11, x01y = a02 * a01 - b00 * a12, x01z = b00 * b11 - a01 * a01;
-    const v8f x02x = a01 * b22 - a02 * a12, x02y = a02 * a02 - b00 * b22, x02z = b00 * a12 - a01 * a02;
-    const v8f x12x = b11 * b22 - a12 * a12, x12y = a12 * a02 - a01 * b22, x12z = a01 * a12 - b11 * a02;
-    const v8f d01 = x01x * x01x + x01y * x01y + x01z * x01z;
-    const v8f d02 = x02x * x02x + x02y * x02y + x02z * x02z;
-    const v8f d12 = x12x * x12x + x12y * x12y + x12z * x12z;
-    const v8i use02 = d02 > d01;
-    v8f nx = use02 ? x02x : x01x, ny = use02 ? x02y : x01y, nz = use02 ? x02z : x01z, dm = use02 ? d02 : d01;
-    const v8i use12 = d12 > dm;
-    nx = use12 ? x12x : nx; ny = use12 ? x12y : ny; nz = use12 ? x12z : nz; dm = use12 ? d12 : dm;
-    // Rows that span no plane (λ0 of multiplicity > 1: collinear or identical points) leave the
-    // normal undefined.
-    v8f kv;
-    std::memcpy(&kv, krf, sizeof kv);
-    const v8i ok = (kv > 0.0f) & (cnt1 >= float(params.min_inliers)) & (trace > 0.0f) & (dm > 1e-10f);
-    const v8f len = ok ? dm : one;
-    const v8f sq = {std::sqrt(len[0]), std::sqrt(len[1]), std::sqrt(len[2]), std::sqrt(len[3]),
-                    std::sqrt(len[4]), std::sqrt(len[5]), std::sqrt(len[6]), std::sqrt(len[7])};
-    nx /= sq; ny /= sq; nz /= sq;
-    const v8i away = nx * cx + ny * cy + nz * cz > 0.0f;  // orient towards the camera at the origin
-    nx = away ? -nx : nx; ny = away ? -ny : ny; nz = away ? -nz : nz;
-    nx = ok ? nx : zero; ny = ok ? ny : zero; nz = ok ? nz : zero;
-    const v8f third = zero + 1.0f / 3.0f;
-    const v8f curv = ok ? (l < third ? l : third) : zero;
-    alignas(32) float bx[8], by[8], bz[8], bc[8];
-    std::memcpy(bx, &nx, sizeof bx); std::memcpy(by, &ny, sizeof by); std::memcpy(bz, &nz, sizeof bz);
-    std::memcpy(bc, &curv, sizeof bc);
-    for (int k = 0; k < lanes; ++k) {
-      const std::size_t i = i0 + std::size_t(k);
-      out.normals[i] = Eigen::Vector3f(bx[k], by[k], bz[k]);
-      out.curvature[i] = bc[k];
-      out.valid[i] = ok[k] ? 1 : 0;
+    for (int it = 0; it < kNewtonSteps; ++it) {
+      std::uint64_t any = 0;
+      for (int b = 0; b < NB; ++b) {
+        const v8f fl = ((l[b] - 1.0f) * l[b] + c1[b]) * l[b] - c0[b];
+        const v8f df = (3.0f * l[b] - 2.0f) * l[b] + c1[b];
+        const v8f dfs = df > 0.0f ? df : one;
+        const v8f ln = (df > 0.0f && c0[b] > 0.0f) ? l[b] - fl / dfs : l[b];
+        // The step is a function of l alone, so a lane that did not move never moves again:
+        // stopping when none moved gives the same bits as running all steps.
+        const v8i moved = ln != l[b];
+        l[b] = ln;
+        std::uint64_t w[4];
+        std::memcpy(w, &moved, sizeof w);
+        any |= w[0] | w[1] | w[2] | w[3];
+      }
+      if (any == 0) break;
+    }
+    for (int b = 0; b < NB; ++b) {
+      const Block& B = blk[b];
+      const v8f lb = l[b] > 0.0f ? l[b] : zero;
+      // Eigenvector: the longest cross product of two rows of A − λ0·I.
+      const v8f b00 = a00[b] - lb, b11 = a11[b] - lb, b22 = a22[b] - lb;
+      const v8f A01 = a01[b], A02 = a02[b], A12 = a12[b];
+      const v8f x01x = A01 * A12 - A02 * b11, x01y = A02 * A01 - b00 * A12, x01z = b00 * b11 - A01 * A01;
+      const v8f x02x = A01 * b22 - A02 * A12, x02y = A02 * A02 - b00 * b22, x02z = b00 * A12 - A01 * A02;
+      const v8f x12x = b11 * b22 - A12 * A12, x12y = A12 * A02 - A01 * b22, x12z = A01 * A12 - b11 * A02;
+      const v8f d01 = x01x * x01x + x01y * x01y + x01z * x01z;
+      const v8f d02 = x02x * x02x + x02y * x02y + x02z * x02z;
+      const v8f d12 = x12x * x12x + x12y * x12y + x12z * x12z;
+      const v8i use02 = d02 > d01;
+      v8f nx = use02 ? x02x : x01x, ny = use02 ? x02y : x01y, nz = use02 ? x02z : x01z, dm = use02 ? d02 : d01;
+      const v8i use12 = d12 > dm;
+      nx = use12 ? x12x : nx; ny = use12 ? x12y : ny; nz = use12 ? x12z : nz; dm = use12 ? d12 : dm;
+      // Rows that span no plane (λ0 of multiplicity > 1: collinear or identical points) leave
+      // the normal undefined.
+      v8f kv;
+      std::memcpy(&kv, B.krf, sizeof kv);
+      const v8i ok = (kv > 0.0f) & (cnt1[b] >= float(params.min_inliers)) & (trace[b] > 0.0f) & (dm > 1e-10f);
+      const v8f len = ok ? dm : one;
+      const v8f sq = {std::sqrt(len[0]), std::sqrt(len[1]), std::sqrt(len[2]), std::sqrt(len[3]),
+                      std::sqrt(len[4]), std::sqrt(len[5]), std::sqrt(len[6]), std::sqrt(len[7])};
+      nx /= sq; ny /= sq; nz /= sq;
+      const v8i away = nx * B.cx + ny * B.cy + nz * B.cz > 0.0f;  // orient towards the camera at the origin
+      nx = away ? -nx : nx; ny = away ? -ny : ny; nz = away ? -nz : nz;
+      nx = ok ? nx : zero; ny = ok ? ny : zero; nz = ok ? nz : zero;
+      const v8f third = zero + 1.0f / 3.0f;
+      const v8f curv = ok ? (lb < third ? lb : third) : zero;
+      alignas(32) float bx[8], by[8], bz[8], bc[8];
+      std::memcpy(bx, &nx, sizeof bx); std::memcpy(by, &ny, sizeof by); std::memcpy(bz, &nz, sizeof bz);
+      std::memcpy(bc, &curv, sizeof bc);
+      for (int k = 0; k < B.lanes; ++k) {
+        const std::size_t i = B.i0 + std::size_t(k);
+        out.normals[i] = Eigen::Vector3f(bx[k], by[k], bz[k]);
+        out.curvature[i] = bc[k];
+        out.valid[i] = ok[k] ? 1 : 0;
+      }
     }
   }
 

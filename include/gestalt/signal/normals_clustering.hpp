@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <type_traits>
 #include <vector>
 
@@ -114,47 +115,75 @@ struct NormalsClusterer {
     std::uint32_t* const queue = sc.queue.data();
     const Eigen::Vector3f* const normals = nm.normals.data();
     const float dist_gain = float(params.dist_gain), dist_offset = float(params.dist_offset), dist_floor = float(params.dist_floor);
+    sc.spans.resize(2 * n + 2);  // each accepted run queues at most two spans
+    // Pixels per patch id, kept up to date through the leftovers and the clean-up.
+    auto& sizes = sc.sizes;
+    sizes.clear();
+    std::uint64_t* const spans = sc.spans.data();
     std::int32_t next = 0;
     for (std::size_t s = 0; s < nseeds; ++s) {
       const std::uint32_t seed = order[s];
       if (Lp[seed] != kFree) continue;
-      // Grow one region breadth-first; queue[0, tail) holds its pixels.
-      // The queue holds packed (u, v) so no pixel index is ever divided by the width.
-      std::size_t head = 0, tail = 0;
-      queue[tail++] = pack(int(seed % std::uint32_t(W)), int(seed / std::uint32_t(W)));
+      // Grow one region by spans: accept runs of pixels along a row, then look at the rows above
+      // and below each run (a span fill over the 4-neighbourhood). Runs are tested pixel after
+      // pixel in order, so the tests rarely change outcome and the data are read in rows.
+      // queue[0, tail) holds the region's pixels; spans[sh, st) the runs still to look at.
+      std::size_t tail = 0;
+      queue[tail++] = seed;
       Lp[seed] = next;
       Eigen::Vector3f nsum = normals[seed];
       float nlen = nsum.norm();
       Eigen::Vector3f psum = f.point(std::size_t(seed));
-      while (head < tail) {
-        const std::uint32_t pk = queue[head++];
-        const int u = int(pk & 0xffffu), v = int(pk >> 16);
-        const std::uint32_t i = std::uint32_t(v) * std::uint32_t(W) + std::uint32_t(u);
-        const std::uint32_t nb[4] = {i - 1, i + 1, i - std::uint32_t(W), i + std::uint32_t(W)};
-        const std::uint32_t npk[4] = {pk - 1, pk + 1, pk - 0x10000u, pk + 0x10000u};
-        const bool ok[4] = {u > 0, u + 1 < W, v > 0, v + 1 < H};
-        for (int q = 0; q < 4; ++q) {
-          if (!ok[q]) continue;
-          const std::uint32_t j = nb[q];
-          // Only kFree (-1) and kLeft (-2) may join.
-          if (std::uint32_t(Lp[j] - kLeft) > 1u) continue;
-          const auto pj = f.point(std::size_t(j));
-          const float z = pj.z();
-          if (normals[j].dot(nsum) <= cos_at(z) * nlen) continue;
-          // |(p_j − psum/t)·nsum| < d(z)·|nsum|, multiplied by t to avoid the division.
-          const float t = float(tail);
-          const float dist = std::abs(t * pj.dot(nsum) - psum.dot(nsum));
-          if (dist >= std::max(dist_floor, dist_offset + dist_gain * z) * nlen * t) continue;
-          Lp[j] = next;
-          queue[tail++] = npk[q];
-          nsum += normals[j];
-          nlen = nsum.norm();
-          psum += pj;
+      // Tests pixel j of the current region and takes it in.
+      auto accept = [&](std::uint32_t j) {
+        // Only kFree (-1) and kLeft (-2) may join.
+        if (std::uint32_t(Lp[j] - kLeft) > 1u) return false;
+        const auto pj = f.point(std::size_t(j));
+        const float z = pj.z();
+        if (normals[j].dot(nsum) <= cos_at(z) * nlen) return false;
+        // |(p_j − psum/t)·nsum| < d(z)·|nsum|, multiplied by t to avoid the division.
+        const float t = float(tail);
+        const float dist = std::abs(t * pj.dot(nsum) - psum.dot(nsum));
+        if (dist >= std::max(dist_floor, dist_offset + dist_gain * z) * nlen * t) return false;
+        Lp[j] = next;
+        queue[tail++] = j;
+        nsum += normals[j];
+        nlen = nsum.norm();
+        psum += pj;
+        return true;
+      };
+      auto span = [](int v, int a, int b) { return (std::uint64_t(v) << 32) | (std::uint64_t(a) << 16) | std::uint64_t(b); };
+      std::size_t sh = 0, st = 0;
+      {
+        const int v = int(seed / std::uint32_t(W)), u = int(seed % std::uint32_t(W));
+        const std::uint32_t row = std::uint32_t(v) * std::uint32_t(W);
+        int a = u, b = u;
+        while (a > 0 && accept(row + std::uint32_t(a - 1))) --a;
+        while (b + 1 < W && accept(row + std::uint32_t(b + 1))) ++b;
+        if (v > 0) spans[st++] = span(v - 1, a, b);
+        if (v + 1 < H) spans[st++] = span(v + 1, a, b);
+      }
+      while (sh < st) {
+        const std::uint64_t sp = spans[sh++];
+        const int v = int(sp >> 32), lo = int((sp >> 16) & 0xffffu), hi = int(sp & 0xffffu);
+        const std::uint32_t row = std::uint32_t(v) * std::uint32_t(W);
+        for (int x = lo; x <= hi; ++x) {
+          if (!accept(row + std::uint32_t(x))) continue;
+          // A run through x: extend it left (only at the start of the span, inside it the
+          // left neighbour was just rejected or taken) and right as far as pixels are accepted.
+          int a = x, b = x;
+          if (x == lo)
+            while (a > 0 && accept(row + std::uint32_t(a - 1))) --a;
+          while (b + 1 < W && accept(row + std::uint32_t(b + 1))) ++b;
+          if (v > 0) spans[st++] = span(v - 1, a, b);
+          if (v + 1 < H) spans[st++] = span(v + 1, a, b);
+          x = b + 1;
         }
       }
       if (tail < std::size_t(params.min_patch_size)) {
-        for (std::size_t k = 0; k < tail; ++k) Lp[unpack_index(queue[k], W)] = kLeft;
+        for (std::size_t k = 0; k < tail; ++k) Lp[queue[k]] = kLeft;
       } else {
+        sizes.push_back(std::uint32_t(tail));
         ++next;
       }
     }
@@ -206,21 +235,47 @@ struct NormalsClusterer {
       if (target < 0) {
         target = std::int32_t(num++);
         unknown.push_back(1);
+        sizes.push_back(0);
       }
+      sizes[std::size_t(target)] += std::uint32_t(tail);
       for (std::size_t k = 0; k < tail; ++k) L[sc.queue[k]] = target;
     }
     GESTALT_PHASE("leftover");
     // Thin clean-up: a pixel that is one pixel wide horizontally or vertically inside its patch
-    // joins the neighbouring patch most of its 4-neighbours belong to, when that is 3D-close.
+    // joins the neighbouring patch that at least two of its 4-neighbours belong to (the most;
+    // ties: lowest id). Pixels are visited in raster order and change in place. Before each row a
+    // vectorisable pass marks the pixels that can be thin given the rows as they are; within the
+    // row only a change of the left neighbour can make another pixel thin, so that one is checked
+    // too. This visits exactly the pixels the plain raster scan would change.
+    auto& maybe = sc.thin;
+    maybe.resize(std::size_t(W));
+    std::uint8_t* const mb = maybe.data();
     for (int pass = 0; pass < params.cleanup_passes; ++pass) {
       std::size_t changed = 0;
-      for (int v = 0; v < H; ++v)
+      for (int v = 0; v < H; ++v) {
+        const std::size_t row = std::size_t(v) * std::size_t(W);
+        const std::int32_t* const cur = Lp + row;
+        if (v == 0 || v + 1 == H || W < 3) {
+          std::memset(mb, 1, std::size_t(W));
+        } else {
+          const std::int32_t* const up = cur - W;
+          const std::int32_t* const dn = cur + W;
+          mb[0] = 1;
+          mb[W - 1] = 1;
+          for (int u = 1; u + 1 < W; ++u) {
+            const std::int32_t a = cur[u];
+            mb[u] = std::uint8_t(((cur[u - 1] != a) & (cur[u + 1] != a)) | ((up[u] != a) & (dn[u] != a)));
+          }
+        }
+        bool left_changed = false;
         for (int u = 0; u < W; ++u) {
-          const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
-          const std::int32_t a = L[i];
+          if (!mb[u] && !left_changed) continue;
+          left_changed = false;
+          const std::size_t i = row + std::size_t(u);
+          const std::int32_t a = Lp[i];
           if (a < 0) continue;
-          const std::int32_t l = u > 0 ? L[i - 1] : -1, r = u + 1 < W ? L[i + 1] : -1;
-          const std::int32_t t = v > 0 ? L[i - std::size_t(W)] : -1, b = v + 1 < H ? L[i + std::size_t(W)] : -1;
+          const std::int32_t l = u > 0 ? Lp[i - 1] : -1, r = u + 1 < W ? Lp[i + 1] : -1;
+          const std::int32_t t = v > 0 ? Lp[i - std::size_t(W)] : -1, b = v + 1 < H ? Lp[i + std::size_t(W)] : -1;
           const bool thin = (l != a && r != a) || (t != a && b != a);
           if (!thin) continue;
           const std::int32_t cand[4] = {l, r, t, b};
@@ -233,28 +288,34 @@ struct NormalsClusterer {
             if (c > best_n || (c == best_n && cand[x] < best)) { best_n = c; best = cand[x]; }
           }
           if (best < 0 || best_n < 2) continue;
-          L[i] = best;
+          Lp[i] = best;
+          --sizes[std::size_t(a)];
+          ++sizes[std::size_t(best)];
+          left_changed = true;
           ++changed;
         }
+      }
       if (changed == 0) break;
     }
     GESTALT_PHASE("cleanup");
-    // Drop ids left empty by the clean-up so patch ids are dense.
-    sc.counts.assign(num, 0);
-    for (std::size_t i = 0; i < n; ++i)
-      if (L[i] >= 0) ++sc.counts[std::size_t(L[i])];
-    std::vector<std::int32_t>& remap = remap_(pm);
-    remap.assign(num, -1);
+    // Drop ids left empty by the clean-up so patch ids are dense (rarely needed).
     std::size_t dense = 0;
-    for (std::size_t k = 0; k < num; ++k)
-      if (sc.counts[k] > 0) {
-        remap[k] = std::int32_t(dense);
-        unknown[dense] = unknown[k];
-        ++dense;
-      }
-    unknown.resize(dense);
-    for (std::size_t i = 0; i < n; ++i)
-      L[i] = L[i] >= 0 ? remap[std::size_t(L[i])] : -1;
+    for (std::size_t k = 0; k < num; ++k) dense += sizes[k] > 0 ? 1 : 0;
+    if (dense < num) {
+      std::vector<std::int32_t>& remap = remap_(pm);
+      remap.assign(num, -1);
+      std::size_t d = 0;
+      for (std::size_t k = 0; k < num; ++k)
+        if (sizes[k] > 0) {
+          remap[k] = std::int32_t(d);
+          unknown[d] = unknown[k];
+          ++d;
+        }
+      unknown.resize(dense);
+      for (std::size_t i = 0; i < n; ++i) Lp[i] = Lp[i] >= 0 ? remap[std::size_t(Lp[i])] : -1;
+    } else {
+      for (std::size_t i = 0; i < n; ++i) Lp[i] = Lp[i] >= 0 ? Lp[i] : -1;
+    }
     GESTALT_PHASE("remap");
     finalize_patch_map(f, nm, pm, dense, unknown, params.neighbor_3d_factor);
     GESTALT_PHASE("finalize");
