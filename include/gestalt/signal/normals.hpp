@@ -63,17 +63,20 @@ struct DepthAdaptiveNormals {
     const std::size_t PW = padded_width(W);
     const std::size_t RS = 4 * PW;
     out.scratch.assign(RS * std::size_t(H + 2 * P), 0.0f);
-    // Planes x, y, z and k2 = (κ·z)². Invalid points and the border have k2 = 0, so the inlier
-    // test d² < r²·k2 fails for them, and being zero (finite) they contribute exact zeros to the
-    // masked sums (no NaN propagation, no bounds checks, no branches).
+    // Planes x, y, z and k2 = (κ·z)². Invalid points have k2 = −1 and the border k2 = 0, so the
+    // inlier test d² < r²·k2 fails for both, and being zero (finite) their coordinates contribute
+    // exact zeros to the masked sums (no NaN propagation, no bounds checks, no branches).
     float* const B = out.scratch.data();
     const float kappa = float(params.kappa);
     for (int v = 0; v < H; ++v) {
       const std::size_t jrow = std::size_t(v + P) * RS + std::size_t(P);
       for (int u = 0; u < W; ++u) {
-        if (!f.valid(u, v)) continue;
-        const float* p = f.point_ptr(u, v);
         const std::size_t j = jrow + std::size_t(u);
+        if (!f.valid(u, v)) {
+          B[j + 3 * PW] = -1.0f;  // marks an invalid centre; fails every inlier test as well
+          continue;
+        }
+        const float* p = f.point_ptr(u, v);
         const float t = kappa * p[2];
         B[j] = p[0]; B[j + PW] = p[1]; B[j + 2 * PW] = p[2]; B[j + 3 * PW] = t * t;
       }
@@ -185,18 +188,30 @@ private:
     // the latency of one overlaps with the other.
     Block blk[2];
     int pending = 0;
+    v8f zero;
+    std::memset(&zero, 0, sizeof zero);
+    const v8f one = zero + 1.0f;
+    const v8f lane = {0, 1, 2, 3, 4, 5, 6, 7};
     for (int v = v0; v < v1; ++v) {
       const std::size_t crow = std::size_t(v + P) * RS + std::size_t(P);
       for (int u0 = 0; u0 < W; u0 += 8) {
         Block& B = blk[pending];
-        int R = 0, Rmin = 1 << 20;
+        // Kernel radii of the eight centres at once; invalid centres (k2 < 0) and lanes past
+        // the row get 0.
+        v8f kz, kk;
+        std::memcpy(&kz, Z + crow + std::size_t(u0), sizeof kz);
+        std::memcpy(&kk, K2 + crow + std::size_t(u0), sizeof kk);
+        v8f kr = zero + float(params.base_radius);
+        for (float step : params.radius_steps) kr += (v8f)((v8i)one & (kz >= step));
+        const v8i live = (kk >= 0.0f) & (lane < float(W - u0));
+        kr = (v8f)((v8i)kr & live);
+        std::memcpy(B.krf, &kr, sizeof kr);
+        float Rf = 0, Rminf = 1e9f;
         for (int k = 0; k < 8; ++k) {
-          const int u = u0 + k;
-          const int kr = (u < W && f.valid(u, v)) ? radius_for_depth(Z[crow + std::size_t(u)]) : 0;
-          B.krf[k] = float(kr);
-          R = std::max(R, kr);
-          if (kr > 0) Rmin = std::min(Rmin, kr);
+          Rf = std::max(Rf, B.krf[k]);
+          Rminf = B.krf[k] > 0 ? std::min(Rminf, B.krf[k]) : Rminf;
         }
+        const int R = int(Rf), Rmin = int(Rminf);
         if (R == 0) {
           for (int u = u0; u < std::min(W, u0 + 8); ++u) mark_invalid(out, std::size_t(v) * std::size_t(W) + std::size_t(u));
           continue;

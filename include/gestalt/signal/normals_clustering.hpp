@@ -4,7 +4,9 @@
 ///
 /// Seeds are taken in order of increasing curvature; a patch grows over 4-neighbours whose normal
 /// is within γ(z) = ε_c + ε_g·z of the patch's running mean normal and whose point lies within
-/// d(z) = max(floor, ω_c + ω_g·z) of the plane through the running mean point. Patches smaller than
+/// d(z) = max(floor, ω_c + ω_g·z) of the plane through the running mean point, visiting the
+/// 4-neighbourhood as a span fill (runs along rows, then the rows above and below each run, each
+/// pixel tested and taken in turn, so the running means follow every pixel). Patches smaller than
 /// min_patch_size release their pixels; leftover pixels form "unknown" patches (or join the
 /// neighbouring patch when tiny); a clean-up hands thin, line-like pixels to the neighbour patch.
 #include <algorithm>
@@ -21,9 +23,6 @@
 #include "gestalt/core/patch_map.hpp"
 #include "gestalt/signal/patch_stats.hpp"
 
-#ifndef GESTALT_PHASE
-#define GESTALT_PHASE(x)
-#endif
 namespace gestalt {
 
 /// The Clusterer policy: a type with a nested Params, a member `params`, and
@@ -104,13 +103,11 @@ struct NormalsClusterer {
       ++bstart[b + 1];
       Lp[i] = nvalid[i] ? kFree : kNoNormal;
     }
-    GESTALT_PHASE("bins");
     for (std::uint32_t b = 0; b <= kBins; ++b) bstart[b + 1] += bstart[b];
     const std::size_t nseeds = bstart[kBins];
     sc.order.resize(n);
     std::uint32_t* const order = sc.order.data();
     for (std::size_t i = 0; i < n; ++i) order[bstart[bins[i]]++] = std::uint32_t(i);
-    GESTALT_PHASE("order");
     sc.queue.resize(n);
     std::uint32_t* const queue = sc.queue.data();
     const Eigen::Vector3f* const normals = nm.normals.data();
@@ -187,7 +184,6 @@ struct NormalsClusterer {
         ++next;
       }
     }
-    GESTALT_PHASE("grow");
     std::size_t num = std::size_t(next);
     std::vector<std::uint8_t>& unknown = unknown_flags_(pm);
     unknown.assign(num, 0);
@@ -240,7 +236,6 @@ struct NormalsClusterer {
       sizes[std::size_t(target)] += std::uint32_t(tail);
       for (std::size_t k = 0; k < tail; ++k) L[sc.queue[k]] = target;
     }
-    GESTALT_PHASE("leftover");
     // Thin clean-up: a pixel that is one pixel wide horizontally or vertically inside its patch
     // joins the neighbouring patch that at least two of its 4-neighbours belong to (the most;
     // ties: lowest id). Pixels are visited in raster order and change in place. Before each row a
@@ -269,7 +264,16 @@ struct NormalsClusterer {
         }
         bool left_changed = false;
         for (int u = 0; u < W; ++u) {
-          if (!mb[u] && !left_changed) continue;
+          if (!mb[u] && !left_changed) {
+            // Skip eight unmarked pixels at a time.
+            while (u + 8 < W) {
+              std::uint64_t w8;
+              std::memcpy(&w8, mb + u + 1, sizeof w8);
+              if (w8 != 0) break;
+              u += 8;
+            }
+            continue;
+          }
           left_changed = false;
           const std::size_t i = row + std::size_t(u);
           const std::int32_t a = Lp[i];
@@ -297,7 +301,6 @@ struct NormalsClusterer {
       }
       if (changed == 0) break;
     }
-    GESTALT_PHASE("cleanup");
     // Drop ids left empty by the clean-up so patch ids are dense (rarely needed).
     std::size_t dense = 0;
     for (std::size_t k = 0; k < num; ++k) dense += sizes[k] > 0 ? 1 : 0;
@@ -316,9 +319,7 @@ struct NormalsClusterer {
     } else {
       for (std::size_t i = 0; i < n; ++i) Lp[i] = Lp[i] >= 0 ? Lp[i] : -1;
     }
-    GESTALT_PHASE("remap");
     finalize_patch_map(f, nm, pm, dense, unknown, params.neighbor_3d_factor);
-    GESTALT_PHASE("finalize");
   }
 
   void validate() const {

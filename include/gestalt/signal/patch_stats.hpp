@@ -10,9 +10,6 @@
 #include "gestalt/core/patch_map.hpp"
 #include "gestalt/signal/detail/eigen3.hpp"
 
-#ifndef GESTALT_PHASE
-#define GESTALT_PHASE(x)
-#endif
 namespace gestalt {
 
 /// Calls fn(i, j, a, b) for every 4-neighbour pixel pair (j right of or below i) whose labels a = labels[i] and b = labels[j] are two different patches (both >= 0), in raster
@@ -26,8 +23,17 @@ void for_each_border_pair(const Image<std::int32_t>& labels, Fn&& fn) {
     const std::int32_t* const cur = L + row;
     const std::int32_t* const below = v + 1 < H ? cur + W : nullptr;
     for (int u = 0; u < W; ++u) {
+      // Most pixels lie inside a patch: skip eight at a time while labels agree with their right
+      // and lower neighbours.
+      if (below)
+        while (u + 9 <= W) {
+          int differ = 0;
+          for (int k = 0; k < 8; ++k) differ |= (cur[u + k] != cur[u + k + 1]) | (cur[u + k] != below[u + k]);
+          if (differ) break;
+          u += 8;
+        }
+      if (u >= W) break;
       const std::int32_t a = cur[u];
-      // Most pixels lie inside a patch: one combined test skips them.
       const bool same_right = u + 1 >= W || cur[u + 1] == a;
       const bool same_below = !below || below[u] == a;
       if ((same_right && same_below) || a < 0) continue;
@@ -137,7 +143,6 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
     S[9] = S[9] * inv - mx * mx; S[10] = S[10] * inv - mx * my; S[11] = S[11] * inv - mx * mz;
     S[12] = S[12] * inv - my * my; S[13] = S[13] * inv - my * mz; S[14] = S[14] * inv - mz * mz;
   }
-  GESTALT_PHASE("f_runs");
   // Pass 2: pixel lists, run by run.
   for (std::size_t k = 0; k < num_patches; ++k) counts[k + 1] += counts[k];
   pm.pixels.resize(counts[num_patches]);
@@ -166,7 +171,6 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
       P.plane = Eigen::Vector4f(nn.x(), nn.y(), nn.z(), -nn.dot(P.centroid));
     }
   }
-  GESTALT_PHASE("f_pix_planes");
   // Adjacency from right and down neighbours: a dense pair table for the usual few hundred
   // patches, sorted pair keys beyond that.
   const float f3 = float(neighbor_3d_factor);
