@@ -3,6 +3,7 @@
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/io/pcd.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
+#include "gestalt/primitive/mdl_surface_model.hpp"
 #include "gestalt/synth/scene.hpp"
 #include "test_util.hpp"
 
@@ -134,4 +135,36 @@ TEST_CASE("segmenter: the committed model segments mOSD learn scenes", "[pipelin
   INFO("P " << total.precision() << " R " << total.recall());
   CHECK(total.precision() > 0.9);
   CHECK(total.recall() > 0.9);
+}
+
+TEST_CASE("segmenter: with MDL surfaces a bent table is still the support", "[pipeline][dataset][slow]") {
+  if (!test::data_dir()) {
+    WARN("skipped: ../shared/data not found");
+    return;
+  }
+  // On these learn scenes MDL models the table as a B-spline (a Kinect table is slightly bent);
+  // the support must be found from the surface's least-squares plane, not from its model kind,
+  // or the table is reported as an object and the overlap scores collapse.
+  Segmenter<NormalsClusterer, MdlSurfaceModel> mdl;
+  Seg plane;
+  mdl.classifier.load(std::string(GESTALT_SOURCE_DIR) + "/models/structural/structural");
+  plane.classifier.load(std::string(GESTALT_SOURCE_DIR) + "/models/structural/structural");
+  Segmenter<NormalsClusterer, MdlSurfaceModel>::Workspace wm;
+  Seg::Workspace wp;
+  ObjectScores sm, sp;
+  int bent_tables = 0;
+  for (int k : {30, 34, 39, 40}) {
+    auto path = test::data_file("mOSD/learn/learn" + std::to_string(k) + ".pcd");
+    REQUIRE(path);
+    const LabeledFrame lf = read_pcd_frame(*path);
+    const ObjectHypotheses& rm = mdl.segment(lf.frame, wm);
+    CHECK(rm.has_support);
+    for (const auto& s : rm.surfaces.surfaces) bent_tables += s.kind == Surface::Kind::bspline && s.plane.head<3>().dot(rm.support_plane.head<3>()) > 0.99f;
+    sm += score_objects(rm.labels, lf.labels);
+    sp += score_objects(plane.segment(lf.frame, wp).labels, lf.labels);
+  }
+  CHECK(bent_tables >= 1);
+  INFO("overlap F: MDL " << sm.mean(sm.overlap_f) << ", planes " << sp.mean(sp.overlap_f));
+  CHECK(sm.mean(sm.overlap_f) > 0.8);
+  CHECK(sm.mean(sm.overlap_f) > sp.mean(sp.overlap_f) - 0.1);
 }

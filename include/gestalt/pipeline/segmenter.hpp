@@ -174,7 +174,9 @@ private:
     const std::size_t nseg = ws.components.empty() ? 0 : std::size_t(*std::max_element(ws.components.begin(), ws.components.end())) + 1;
     std::vector<double> seg_pixels(nseg, 0.0);
     for (std::size_t k = 0; k < S.size(); ++k) seg_pixels[std::size_t(ws.components[k])] += S.map.patches[k].count;
-    // Support plane: the segment of the largest surface, if that surface is a wide flat plane.
+    // Support plane: the segment of the largest surface, if that surface is wide and flat: its
+    // least-squares plane fits within support_max_rms, whatever model the surface model chose (a
+    // table seen by a Kinect is often a slightly bent B-spline under MDL).
     R.has_support = false;
     R.support_pixels = 0;
     int support_seg = -1;
@@ -184,8 +186,8 @@ private:
       std::size_t big = 0;
       for (std::size_t k = 1; k < S.size(); ++k)
         if (S.map.patches[k].count > S.map.patches[big].count) big = k;
-      if (double(S.map.patches[big].count) >= params.support_min_share * double(valid) && S.surfaces[big].kind == Surface::Kind::plane &&
-          S.surfaces[big].rms <= params.support_max_rms) {
+      if (double(S.map.patches[big].count) >= params.support_min_share * double(valid) &&
+          S.map.patches[big].plane_rms <= params.support_max_rms) {
         support_seg = ws.components[big];
         R.has_support = true;
         R.support_plane = S.surfaces[big].plane;

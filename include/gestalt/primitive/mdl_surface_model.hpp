@@ -27,35 +27,46 @@
 namespace gestalt {
 
 struct MdlSurfaceModel {
+  static BSplineFitter::Params mdl_fit_params() {
+    BSplineFitter::Params p;
+    p.tolerance = 3e-5;
+    return p;
+  }
   struct Params {
     double kappa1 = 0.003;        ///< cost per model parameter
     double kappa2 = 0.9;          ///< weight of the error term
     double normalizer = 10000;     ///< A_m (points)
     double sigma_scale = 1.0;     ///< multiplies σ(z) of the error model
     std::size_t min_points = 200; ///< smaller patches stay planes
-    std::size_t max_fit_points = 600;  ///< points (evenly subsampled) used per B-spline fit
+    std::size_t max_fit_points = 600;  ///< evenly spaced samples per patch (all points of a smaller one)
     bool merge = true;
+    bool merge_into_planes = true;  ///< a merged group may be a plane, not only a B-spline (Algorithm 1 fits B-splines only)
     double merge_max_angle = 1.2; ///< candidate pairs: plane normals within this angle (radians)...
     double merge_max_fold = 0.5;  ///< ...or a border whose mean fold is below this (radians; 0 = off)
     int fold_reach = 5;           ///< pixels inside each patch at which the fold is measured
     double neighbor_3d_factor = 0.007;
-    BSplineFitter::Params bspline;
+    /// B-spline fits of model selection; they stop when the RMS changes by less than 30 µm,
+    /// a fiftieth of the Kinect noise at 1 m, which no savings comparison can resolve.
+    BSplineFitter::Params bspline = mdl_fit_params();
     /// Knot insertion (BSplineFitter::Params::refine_rms) while a fit's RMS exceeds this multiple
     /// of σ(z) at the patch's median depth; 0 keeps the control grid of `bspline`.
     double refine_factor = 0;
   };
   Params params;
 
-  /// Savings of a model with `parameters` parameters explaining the points whose distances to it
-  /// are d (metres) at depths z; scaled to `total` points when d is a subsample.
-  double savings(const std::vector<double>& d, const std::vector<double>& z, std::size_t parameters, std::size_t total) const {
+  /// Error model σ(z) (metres) at depth z.
+  double sigma(double z) const { return params.sigma_scale * (0.0012 + 0.0019 * (z - 0.4) * (z - 0.4)); }
+
+  /// Savings of a model with `parameters` parameters explaining `total` points, estimated from
+  /// samples at distances d (metres) and depths z, sample k standing for w[k] points.
+  double savings(const std::vector<double>& d, const std::vector<double>& z, const std::vector<double>& w, std::size_t parameters,
+                 std::size_t total) const {
     double err = 0;
     for (std::size_t k = 0; k < d.size(); ++k) {
-      const double s = params.sigma_scale * (0.0012 + 0.0019 * (z[k] - 0.4) * (z[k] - 0.4));
-      err += 1.0 - std::exp(-d[k] * d[k] / (2 * s * s));
+      const double s = sigma(z[k]);
+      err += w[k] * (1.0 - std::exp(-d[k] * d[k] / (2 * s * s)));
     }
-    const double scale = d.empty() ? 0.0 : double(total) / double(d.size());
-    return double(total) / params.normalizer - params.kappa1 * double(parameters) - params.kappa2 / params.normalizer * err * scale;
+    return double(total) / params.normalizer - params.kappa1 * double(parameters) - params.kappa2 / params.normalizer * err;
   }
 
   void fit(const RgbdFrame& f, const NormalMap& nm, const PatchMap& patches, SurfaceSet& out) const {
@@ -110,8 +121,10 @@ struct MdlSurfaceModel {
         both.insert(both.end(), members[std::size_t(b)].begin(), members[std::size_t(b)].end());
         // A merge must save more than the two apart; skip the fit when even an error-free B-spline could not.
         const double need = model[std::size_t(a)].savings + model[std::size_t(b)].savings;
-        Candidate c = best_model(f, out.map, both, /*bspline_only=*/true, need);
-        if (!c.surface) return false;
+        // The merged model is the better of a plane and a B-spline over both ("one model explains
+        // both better"): coplanar pieces merge into a plane, curved ones into a B-spline.
+        Candidate c = best_model(f, out.map, both, params.merge_into_planes ? false : true, need, /*plane_suffices=*/true);
+        if (!(c.savings > need)) return false;
         p = {a, b, c.savings - model[std::size_t(a)].savings - model[std::size_t(b)].savings, c};
         return true;
       };
@@ -144,6 +157,9 @@ struct MdlSurfaceModel {
         // The merged group's plane (for the next candidate filter) is that of its largest member.
         links.erase(std::remove_if(links.begin(), links.end(), [&](const auto& l) { return owner[std::size_t(l.first)] == owner[std::size_t(l.second)]; }), links.end());
       }
+      // Merged groups that became planes: plane or B-spline, now that the group is final.
+      for (std::size_t k = 0; k < n; ++k)
+        if (members[k].size() > 1 && !model[k].surface) model[k] = best_model(f, out.map, members[k]);
       // Relabel to dense groups and rebuild the map.
       std::vector<int> dense(n, -1);
       int next = 0;
@@ -187,21 +203,31 @@ private:
   /// Best of plane and B-spline for the union of the given patches (B-spline only if asked).
   /// The savings of a model are at most N/A_m − κ1·S_m (no error); when that bound of the B-spline
   /// cannot beat the plane or `must_exceed`, the B-spline is not fitted (the result is the same).
+  /// plane_suffices: return the plane without trying a B-spline when the plane already beats
+  /// must_exceed (merge candidates; the merged group's model is chosen in full afterwards).
   Candidate best_model(const RgbdFrame& f, const PatchMap& pm, const std::vector<int>& group, bool bspline_only = false,
-                       double must_exceed = -1e300) const {
+                       double must_exceed = -1e300, bool plane_suffices = false) const {
     std::size_t total = 0;
     for (int k : group) total += pm.patches[std::size_t(k)].count;
     const double bspline_bound = double(total) / params.normalizer - params.kappa1 * 3.0 * double(params.bspline.nu * params.bspline.nv);
     if (bspline_only && !(bspline_bound > must_exceed)) return Candidate{};
-    const std::size_t step = std::max<std::size_t>(1, total / std::max<std::size_t>(params.max_fit_points, 1));
+    // Every patch contributes the same evenly spaced samples (all its points up to
+    // max_fit_points) to any group it is part of, so the errors of a merged model and of the
+    // models it replaces are measured on the same points: their difference, which decides a
+    // merge, carries no sampling noise. w[k] is the number of pixels sample k stands for.
+    const std::size_t target = std::max<std::size_t>(params.max_fit_points, 1);
     std::vector<Eigen::Vector3d> pts;
-    pts.reserve(total / step + group.size());
-    std::size_t q = 0;  // running index over the group's pixels; every step-th is taken
-    for (int k : group) {
-      const std::size_t n = pm.patches[std::size_t(k)].count;
-      const std::uint32_t* px = pm.begin(std::size_t(k));
-      for (std::size_t i = (step - q % step) % step; i < n; i += step) pts.push_back(f.point(std::size_t(px[i])).cast<double>());
-      q += n;
+    std::vector<double> w;
+    pts.reserve(target * group.size());
+    for (std::size_t m = 0; m < group.size(); ++m) {
+      const std::size_t n = pm.patches[std::size_t(group[m])].count;
+      if (n == 0) continue;
+      const std::size_t want = std::min(n, target);
+      const std::uint32_t* px = pm.begin(std::size_t(group[m]));
+      for (std::size_t j = 0; j < want; ++j) {
+        pts.push_back(f.point(std::size_t(px[(2 * j + 1) * n / (2 * want)])).cast<double>());
+        w.push_back(double(n) / double(want));
+      }
     }
     std::vector<double> d(pts.size()), z(pts.size());
     for (std::size_t k = 0; k < pts.size(); ++k) z[k] = pts[k].z();
@@ -209,20 +235,23 @@ private:
     if (!bspline_only || group.size() == 1) {
       // Plane of the group: total least squares over the sampled points.
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (const auto& p : pts) c += p;
-      c /= double(std::max<std::size_t>(pts.size(), 1));
+      double wsum = 0;
+      for (std::size_t k = 0; k < pts.size(); ++k) { c += w[k] * pts[k]; wsum += w[k]; }
+      c /= std::max(wsum, 1e-300);
       Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-      for (const auto& p : pts) C += (p - c) * (p - c).transpose();
+      for (std::size_t k = 0; k < pts.size(); ++k) C += w[k] * (pts[k] - c) * (pts[k] - c).transpose();
+      C *= double(pts.size()) / std::max(wsum, 1e-300);
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
       const Eigen::Vector3d nrm = es.eigenvectors().col(0);
       for (std::size_t k = 0; k < pts.size(); ++k) d[k] = std::abs(nrm.dot(pts[k] - c));
       if (!bspline_only) {
-        best.savings = savings(d, z, 3, total);
+        best.savings = savings(d, z, w, 3, total);
         best.rms = std::sqrt(es.eigenvalues()(0) / double(std::max<std::size_t>(pts.size(), 1)));
       }
     }
     if (total < params.min_points || pts.size() < std::size_t(params.bspline.nu * params.bspline.nv)) return best;
     if (!(bspline_bound > best.savings) || !(bspline_bound > must_exceed)) return best;
+    if (plane_suffices && best.savings > must_exceed) return best;
     BSplineFitter fitter;
     fitter.params = params.bspline;
     if (params.refine_factor > 0) {
@@ -239,7 +268,7 @@ private:
       return best;  // degenerate point set: stays a plane
     }
     for (std::size_t k = 0; k < pts.size(); ++k) d[k] = (fit.surface->point(fit.s[k], fit.t[k]) - pts[k]).norm();
-    const double sb = savings(d, z, fit.surface->parameters(), total);
+    const double sb = savings(d, z, w, fit.surface->parameters(), total);
     if (sb > best.savings) {
       best.savings = sb;
       best.surface = fit.surface;
