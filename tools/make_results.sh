@@ -16,8 +16,10 @@ $G eval --stage objects --data "$data/test" --model models/structural --json res
 $G eval --stage objects --data "$data/test" --model models/structural --partition-k 0.5 --size-measure patches \
   --json results-out/objects_test_seed_k.json
 # Retrains the committed model (must reproduce models/structural) and reports leave-one-category-out
-# segmentation on learn, the basis of the partition choice.
-$G train --data "$data/learn" --out results-out/model --grid --cv-segment --cv-json results-out/loco_learn.json
+# segmentation on learn, the basis of the partition choice. C and gamma are fixed (see README: the
+# grid's pair-BER optimum, C 512 / gamma 0.03, merges two stacked objects of learn41 in-sample and
+# segments no better leave-one-category-out: overlap F 0.946 against 0.949).
+$G train --data "$data/learn" --out results-out/model --C 8 --gamma 0.3 --cv-segment --cv-json results-out/loco_learn.json
 cmp results-out/model/structural.model models/structural/structural.model && echo "models/structural reproduced"
 if cmake --build build -j2 --target lccp_eval >/dev/null 2>&1; then
   build/benchmarks/lccp_eval "$data/test" results-out/lccp_test.json

@@ -33,7 +33,7 @@ if surf:
              "The default Segmenter still uses PlaneSurfaceModel; MdlSurfaceModel is a drop-in policy.\n")
 if obj:
     L.append("## Object segmentation, structural level (SVM_st), mOSD test even half\n")
-    L.append("Model: `models/structural` (trained on the 45 learn scenes by `gestalt train --grid`). "
+    L.append("Model: `models/structural` (trained on the 45 learn scenes by `gestalt train --C 8 --gamma 0.3`). "
              "P/R: the seed's metric (best-overlapping segment per object, pixel-weighted). "
              "Overlap/boundary F and F ≥ 0.75: unseen-object metrics (Hungarian matching), means over frames.\n")
     L.append("| category | frames | P % | R % | overlap F | boundary F | objects with F ≥ 0.75 |")
@@ -55,7 +55,7 @@ if obj:
     if loco:
         L.append(f"\nPartition: Felzenszwalb–Huttenlocher with |C| in {obj.get('size_measure', '?')}, k = {obj.get('partition_k', 0):g}, "
                  "chosen on learn by leave-one-category-out segmentation (train the SVM on three learn categories, segment the "
-                 "fourth; `gestalt train --grid --cv-segment`), because test has categories (complex, mixed) that learn lacks:\n")
+                 "fourth; `gestalt train --C 8 --gamma 0.3 --cv-segment`), because test has categories (complex, mixed) that learn lacks:\n")
         L.append("| held-out learn category | frames | P % | R % | overlap F |")
         L.append("|---|---|---|---|---|")
         for cat, r in sorted(loco["per_category"].items()):

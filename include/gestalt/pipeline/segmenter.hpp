@@ -43,7 +43,7 @@ struct StageTimings {
 /// The partitioner a Segmenter starts with. For Felzenszwalb–Huttenlocher it measures |C| in
 /// pixels with k = 1000: chosen on mOSD learn by leave-one-category-out segmentation
 /// (`gestalt train --cv-segment`), where it beats the seed's k = 0.5 over patches (pooled P/R
-/// 99.59/94.57 % against 97.98/94.31 % with the committed model; docs/results.md): large surfaces
+/// 97.31/95.62 % against 91.59/94.81 % with the committed model; docs/results.md): large surfaces
 /// then need a confident edge to merge, small fragments join easily. Other partitioners start with
 /// their own defaults.
 template <class Partitioner>
