@@ -32,8 +32,8 @@ struct NormalMap {
     return n;
   }
 
-  /// Scratch planes (x, y, z and (κ·z)², zero for invalid pixels, interleaved by rows) reused by
-  /// the estimator; not part of the result.
+  /// Scratch planes (x, y, z and (κ·z)², interleaved by rows; k2 = −1 marks an invalid pixel, the
+  /// border is zero) reused by the estimator; not part of the result.
   std::vector<float> scratch;
 };
 

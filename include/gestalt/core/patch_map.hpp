@@ -67,7 +67,7 @@ struct PatchMap {
     std::vector<std::uint16_t> bins;
     std::vector<std::uint64_t> pair_keys, spans;
     std::vector<std::uint32_t> counts;
-    std::vector<std::uint8_t> unknown, seen, thin;
+    std::vector<std::uint8_t> unknown, thin;
     std::vector<std::uint32_t> sizes;
     std::vector<std::int32_t> remap;
     std::vector<double> sums;

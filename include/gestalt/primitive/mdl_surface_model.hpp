@@ -9,7 +9,8 @@
 /// to the model with the Kinect axial noise σ(z) = 0.0012 + 0.0019 (z − 0.4)² m, and A_m is a
 /// normalising point count (`normalizer`; documented choice, see docs/architecture.md).
 /// Per patch a B-spline replaces the plane when its savings are higher; then 3D-neighbouring pairs
-/// are merged best-first while a merged B-spline saves more than the two apart (S_ij > S_i + S_j).
+/// are merged best-first while one merged model (plane or B-spline) saves more than the two apart
+/// (S_ij > S_i + S_j), every patch keeping one fixed sample set so both sides are measured alike.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -123,7 +124,7 @@ struct MdlSurfaceModel {
         const double need = model[std::size_t(a)].savings + model[std::size_t(b)].savings;
         // The merged model is the better of a plane and a B-spline over both ("one model explains
         // both better"): coplanar pieces merge into a plane, curved ones into a B-spline.
-        Candidate c = best_model(f, out.map, both, params.merge_into_planes ? false : true, need, /*plane_suffices=*/true);
+        Candidate c = best_model(f, out.map, both, !params.merge_into_planes, need, /*plane_suffices=*/true);
         if (!(c.savings > need)) return false;
         p = {a, b, c.savings - model[std::size_t(a)].savings - model[std::size_t(b)].savings, c};
         return true;
@@ -259,7 +260,7 @@ private:
       std::vector<double> zs = z;
       std::nth_element(zs.begin(), zs.begin() + std::ptrdiff_t(zs.size() / 2), zs.end());
       const double zm = zs[zs.size() / 2];
-      fitter.params.refine_rms = params.refine_factor * params.sigma_scale * (0.0012 + 0.0019 * (zm - 0.4) * (zm - 0.4));
+      fitter.params.refine_rms = params.refine_factor * sigma(zm);
     }
     BSplineFit fit;
     try {

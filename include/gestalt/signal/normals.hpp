@@ -99,7 +99,7 @@ struct DepthAdaptiveNormals {
 
 private:
   // Eight centres of one row at a time, vectorised with GCC/Clang vector extensions (SSE2 pairs
-  // by default, AVX2 with FMA where the CPU has it): for each window offset the eight neighbours
+  // by default, AVX2 + FMA or AVX-512 where the CPU has them): for each window offset the eight neighbours
   // are contiguous in memory, the inlier test becomes a lane mask, and the ten moment sums stay in
   // registers. Each centre keeps the semantics of its own kernel radius through r <= kr(u).
   static constexpr int kNewtonSteps = 10;
@@ -171,9 +171,10 @@ private:
   }
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(GESTALT_NO_TARGET_CLONES)
-  // Runtime dispatch to AVX2 + FMA (x86-64-v3) where the CPU has it; users' compile flags are
-  // untouched. The FMA clone contracts a·b + c, so its output differs from the SSE2 clone's in
-  // the last bits; on one machine the output is the same for any thread count.
+  // Runtime dispatch to AVX-512 (x86-64-v4: 32 vector registers) or AVX2 + FMA (x86-64-v3) where
+  // the CPU has them; users' compile flags are untouched. These clones contract a·b + c, so their
+  // output differs from the SSE2 clone's in the last bits; on one machine the output is the same
+  // for any thread count.
   __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("fp-contract=fast")))
 #endif
   void rows(const RgbdFrame& f, NormalMap& out, int v0, int v1) const {

@@ -16,7 +16,6 @@
 #include <type_traits>
 #include <vector>
 
-
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
@@ -333,8 +332,6 @@ struct NormalsClusterer {
   }
 
 private:
-  static std::uint32_t pack(int u, int v) { return std::uint32_t(u) | (std::uint32_t(v) << 16); }
-  static std::size_t unpack_index(std::uint32_t pk, int W) { return std::size_t(pk >> 16) * std::size_t(W) + (pk & 0xffffu); }
   // Per-frame scratch kept in the PatchMap so cluster() stays const and allocation-free in
   // steady state.
   static std::vector<std::uint8_t>& unknown_flags_(PatchMap& pm) { return pm.scratch.unknown; }

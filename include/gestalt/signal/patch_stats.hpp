@@ -84,8 +84,6 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
   // Per patch: reference point (3), point sum (3), normal sum (3), shifted second moments (6).
   constexpr std::size_t kS = 15;
   sums.assign(num_patches * kS, 0.0);
-  auto& seen = pm.scratch.seen;
-  seen.assign(num_patches, 0);
   for (std::size_t k = 0; k < num_patches; ++k) {
     Patch& P = pm.patches[k];
     P.u_min = W; P.v_min = H; P.u_max = -1; P.v_max = -1;
@@ -103,10 +101,9 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
       if (l >= 0) {
         const std::size_t k = std::size_t(l);
         double* S = &sums[kS * k];
-        if (!seen[k]) {
+        if (counts[k + 1] == 0) {  // first run of the patch: its first point is the reference
           const auto r = f.point(row + std::size_t(u));
           S[0] = r.x(); S[1] = r.y(); S[2] = r.z();
-          seen[k] = 1;
         }
         const double rx = S[0], ry = S[1], rz = S[2];
         double px = 0, py = 0, pz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
@@ -143,7 +140,7 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
     S[9] = S[9] * inv - mx * mx; S[10] = S[10] * inv - mx * my; S[11] = S[11] * inv - mx * mz;
     S[12] = S[12] * inv - my * my; S[13] = S[13] * inv - my * mz; S[14] = S[14] * inv - mz * mz;
   }
-  // Pass 2: pixel lists, run by run.
+  // Pass 2: pixel lists.
   for (std::size_t k = 0; k < num_patches; ++k) counts[k + 1] += counts[k];
   pm.pixels.resize(counts[num_patches]);
   for (std::size_t k = 0; k < num_patches; ++k) pm.patches[k].first = counts[k];
