@@ -42,6 +42,7 @@ cmake --install "$B/main" >/dev/null
 cmake -S tests/consumer -B "$B/consumer" -DCMAKE_PREFIX_PATH="$B/prefix" >"$B/consumer.configure.log"
 cmake --build "$B/consumer" -j"$jobs"
 "$B/consumer/consumer"
+if [ -x "$B/consumer/consumer_native" ]; then "$B/consumer/consumer_native"; fi
 
 step "5/5 PCD parser fuzz smoke run"
 if command -v clang++ >/dev/null; then

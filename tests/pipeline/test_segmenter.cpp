@@ -168,3 +168,39 @@ TEST_CASE("segmenter: with MDL surfaces a bent table is still the support", "[pi
   CHECK(sm.mean(sm.overlap_f) > 0.8);
   CHECK(sm.mean(sm.overlap_f) > sp.mean(sp.overlap_f) - 0.1);
 }
+
+TEST_CASE("segmenter: every weighted edge names its patch-graph edge", "[pipeline][slow]") {
+  const Seg& seg = synthetic_segmenter();
+  Seg::Workspace ws;
+  seg.segment(synth_frame(2).frame, ws);
+  REQUIRE(!ws.weighted.empty());
+  REQUIRE(ws.edge_index.size() == ws.weighted.size());
+  for (std::size_t k = 0; k < ws.weighted.size(); ++k) {
+    const auto& e = ws.graph.edges[std::size_t(ws.edge_index[k])];
+    CHECK(e.neighbors_3d);
+    CHECK(e.a == ws.weighted[k].a);
+    CHECK(e.b == ws.weighted[k].b);
+  }
+}
+
+TEST_CASE("segmenter: training pairs restricted to one object are exactly its pairs", "[pipeline]") {
+  Seg s;
+  Seg::Workspace ws;
+  const LabeledFrame lf = synth_frame(4);
+  std::vector<StructuralRelations::Vector> all, some;
+  std::vector<int> y_all, y_some;
+  append_training_pairs(s, lf.frame, lf.labels, ws, all, y_all);
+  append_training_pairs(s, lf.frame, lf.labels, ws, some, y_some, 2);
+  REQUIRE(!some.empty());
+  CHECK(some.size() < all.size());
+  // Every restricted row is one of the unrestricted rows, with the same label.
+  for (std::size_t i = 0; i < some.size(); ++i) {
+    bool found = false;
+    for (std::size_t j = 0; j < all.size() && !found; ++j) found = all[j] == some[i] && y_all[j] == y_some[i];
+    CHECK(found);
+  }
+  std::vector<StructuralRelations::Vector> none;
+  std::vector<int> y_none;
+  append_training_pairs(s, lf.frame, lf.labels, ws, none, y_none, 999);
+  CHECK(none.empty());
+}

@@ -11,6 +11,7 @@
 #include "gestalt/io/pcd.hpp"
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/learn/analysis.hpp"
+#include "gestalt/learn/composite.hpp"
 #include "model.hpp"
 #include "progress.hpp"
 
@@ -35,27 +36,57 @@ inline double stump_ber(const FeatureMatrix& X, const std::vector<int>& y, Eigen
   return best;
 }
 
+/// A training frame: a learn file, or a copy-paste composite of two (object `object` of frame
+/// `src` pasted into frame `dst` with `seed`, see gestalt/learn/composite.hpp).
+struct TrainingFrame {
+  std::size_t dst = 0;
+  long src = -1;  ///< −1: the file itself
+  std::uint32_t object = 0;
+  std::uint64_t seed = 0;
+};
+
+inline LabeledFrame materialize(const TrainingFrame& t, const std::vector<LabeledFrame>& frames, std::uint32_t* pasted = nullptr) {
+  if (pasted) *pasted = 0;
+  if (t.src < 0) return frames[t.dst];
+  auto r = paste_object(frames[t.dst], frames[std::size_t(t.src)], t.object, t.seed);
+  if (!r) throw Error("train: a composite could not be rebuilt (internal error)");
+  if (pasted) *pasted = r->object_id;
+  return std::move(r->frame);
+}
+
 /// Leave-one-category-out: for every mOSD category, train on the pairs of the other categories'
-/// frames and segment the held-out frames; prints P/R per held-out category and pooled. This is
-/// the honest estimate on learn of how the grouping carries over to scene types it never saw
-/// (the test split has categories, complex and mixed, that learn lacks).
-inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, const FeatureMatrix& X,
-                       const std::vector<int>& y, const std::vector<int>& frame_of, const std::string& json_path) {
+/// frames (and of composites made only of them) and segment the held-out frames; prints P/R per
+/// held-out category and pooled. This is the honest estimate on learn of how the grouping carries
+/// over to scene types it never saw (the test split has categories, complex and mixed, that learn
+/// lacks). The held-out category's own composites in `scored` (objects of that category pasted
+/// against each other; made with a fixed seed, apart from any training composites) are segmented
+/// too: they measure how well touching objects are kept apart.
+inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, const std::vector<LabeledFrame>& frames,
+                       const std::vector<TrainingFrame>& tframes, const std::vector<TrainingFrame>& scored, const FeatureMatrix& X,
+                       const std::vector<int>& y,
+                       const std::vector<int>& tframe_of, const std::string& json_path) {
   Json j;
   j.begin_object().field("stage", "objects_leave_one_category_out").field("partition_k", proto.partitioner.params.k)
       .field("size_measure", size_measure_name(proto.partitioner))
-      .field("C", proto.classifier.params.svm.C).field("gamma", proto.classifier.params.svm.gamma);
+      .field("C", proto.classifier.params.svm.C).field("gamma", proto.classifier.params.svm.gamma)
+      .field("training_composites", double(tframes.size() - files.size()));
   j.key("per_category").begin_object();
   std::vector<std::string> cat(files.size());
   std::map<std::string, int> cats;
   for (std::size_t i = 0; i < files.size(); ++i) cats[cat[i] = mosd_category(files[i])] = 0;
-  ObjectScores total;
-  std::printf("leave-one-category-out segmentation (k = %g over %s):\n%-10s %6s %7s %7s %9s\n", proto.partitioner.params.k,
-              size_measure_name(proto.partitioner), "held out", "frames", "P %", "R %", "overlapF");
+  auto involves = [&](const TrainingFrame& t, const std::string& c) {
+    return cat[t.dst] == c || (t.src >= 0 && cat[std::size_t(t.src)] == c);
+  };
+  auto only = [&](const TrainingFrame& t, const std::string& c) {
+    return cat[t.dst] == c && (t.src < 0 || cat[std::size_t(t.src)] == c);
+  };
+  ObjectScores total, total_pasted;
+  std::printf("leave-one-category-out segmentation (k = %g over %s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n", proto.partitioner.params.k,
+              size_measure_name(proto.partitioner), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %", "overlapF");
   for (const auto& [c, unused] : cats) {
     std::vector<Eigen::Index> rows;
     for (std::size_t i = 0; i < y.size(); ++i)
-      if (cat[std::size_t(frame_of[i])] != c) rows.push_back(Eigen::Index(i));
+      if (!involves(tframes[std::size_t(tframe_of[i])], c)) rows.push_back(Eigen::Index(i));
     FeatureMatrix Xs(Eigen::Index(rows.size()), X.cols());
     std::vector<int> ys(rows.size());
     for (std::size_t r = 0; r < rows.size(); ++r) {
@@ -65,21 +96,70 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
     DefaultSegmenter seg = proto;
     seg.classifier.train(Xs, ys);
     DefaultSegmenter::Workspace ws;
-    ObjectScores sc;
-    for (std::size_t i = 0; i < files.size(); ++i) {
-      if (cat[i] != c) continue;
-      const LabeledFrame lf = read_pcd_frame(files[i]);
-      sc += score_objects(seg.segment(lf.frame, ws).labels, lf.labels);
+    ObjectScores sc, sp;
+    for (std::size_t i = 0; i < files.size(); ++i)
+      if (cat[i] == c) sc += score_objects(seg.segment(frames[i].frame, ws).labels, frames[i].labels);
+    for (const auto& t : scored) {
+      if (!only(t, c)) continue;
+      const LabeledFrame lf = materialize(t, frames);
+      sp += score_objects(seg.segment(lf.frame, ws).labels, lf.labels);
     }
     total += sc;
+    total_pasted += sp;
     j.key(c).begin_object().field("frames", double(sc.frames)).field("precision", sc.precision()).field("recall", sc.recall())
-        .field("overlap_f", sc.mean(sc.overlap_f)).end_object();
-    std::printf("%-10s %6zu %7.2f %7.2f %9.3f\n", c.c_str(), sc.frames, 100 * sc.precision(), 100 * sc.recall(), sc.mean(sc.overlap_f));
+        .field("overlap_f", sc.mean(sc.overlap_f));
+    j.key("composites").begin_object().field("frames", double(sp.frames)).field("precision", sp.precision()).field("recall", sp.recall())
+        .field("overlap_f", sp.mean(sp.overlap_f)).end_object().end_object();
+    std::printf("%-10s %6zu %7.2f %7.2f %9.3f | %9zu %7.2f %7.2f %9.3f\n", c.c_str(), sc.frames, 100 * sc.precision(), 100 * sc.recall(),
+                sc.mean(sc.overlap_f), sp.frames, 100 * sp.precision(), 100 * sp.recall(), sp.mean(sp.overlap_f));
   }
   j.end_object().field("frames", double(total.frames)).field("precision", total.precision()).field("recall", total.recall())
-      .field("overlap_f", total.mean(total.overlap_f)).end_object();
+      .field("overlap_f", total.mean(total.overlap_f));
+  j.key("composites").begin_object().field("frames", double(total_pasted.frames)).field("precision", total_pasted.precision())
+      .field("recall", total_pasted.recall()).field("overlap_f", total_pasted.mean(total_pasted.overlap_f)).end_object().end_object();
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
-  std::printf("%-10s %6zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(), total.mean(total.overlap_f));
+  std::printf("%-10s %6zu %7.2f %7.2f %9.3f | %9zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(),
+              total.mean(total.overlap_f), total_pasted.frames, 100 * total_pasted.precision(), 100 * total_pasted.recall(),
+              total_pasted.mean(total_pasted.overlap_f));
+}
+
+/// Composites for training: for every frame, `per_frame` copies with one object of a frame of
+/// the same or another category pasted against one of its objects (sources, objects and seeds
+/// drawn from `seed`). Only composites whose objects come from one category are used to score a
+/// held-out category, so every category gets some of its own: half of the sources are drawn
+/// from the frame's own category.
+inline std::vector<TrainingFrame> make_composites(const std::vector<std::string>& files, const std::vector<LabeledFrame>& frames,
+                                                  long per_frame, std::uint64_t seed) {
+  std::vector<TrainingFrame> out;
+  if (per_frame <= 0) return out;
+  std::vector<std::vector<std::uint32_t>> pasteable(frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) pasteable[i] = pasteable_objects(frames[i]);
+  detail::Rng rng(seed);
+  for (std::size_t d = 0; d < frames.size(); ++d) {
+    std::vector<std::size_t> same, any;
+    for (std::size_t s = 0; s < frames.size(); ++s) {
+      if (pasteable[s].empty()) continue;
+      any.push_back(s);
+      if (mosd_category(files[s]) == mosd_category(files[d])) same.push_back(s);
+    }
+    for (long k = 0; k < per_frame; ++k) {
+      for (int tries = 0; tries < 8; ++tries) {
+        const auto& pool = (k % 2 == 0 && !same.empty()) ? same : any;
+        if (pool.empty()) break;
+        const std::size_t s = pool[std::size_t(rng.integer(0, int(pool.size()) - 1))];
+        TrainingFrame t;
+        t.dst = d;
+        t.src = long(s);
+        t.object = pasteable[s][std::size_t(rng.integer(0, int(pasteable[s].size()) - 1))];
+        t.seed = rng.next();
+        if (paste_object(frames[d], frames[s], t.object, t.seed)) {
+          out.push_back(t);
+          break;
+        }
+      }
+    }
+  }
+  return out;
 }
 
 inline int cmd_train(int argc, char** argv) {
@@ -95,38 +175,59 @@ inline int cmd_train(int argc, char** argv) {
       .option("cv-json", "FILE", "write the --cv-segment report as JSON")
       .option("partition-k", "K", "Felzenszwalb-Huttenlocher k for --cv-segment (default: the segmenter's, 1000 pixels)")
       .option("size-measure", "M", "|C| in tau = k/|C| for --cv-segment: patches or pixels (default pixels)")
-      .option("augment", "N", "pre-segment every frame with N clusterer angle thresholds around the default (more, more varied pairs)", "3");
+      .option("augment", "N", "pre-segment every frame with N clusterer angle thresholds around the default (more, more varied pairs)", "3")
+      .option("paste", "N", "also train on N copy-paste composites per frame: an object of another frame stood against one of its objects (more touching-object pairs)", "0")
+      .option("paste-seed", "N", "seed of the training composites", "1")
+      .option("cv-paste", "N", "--cv-segment also scores N composites per frame of the held-out category (their own seed, the same for any --paste)", "2");
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
   const auto files = list_pcd_files(a.get("data"));
   if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
+  const long n_aug = a.get_int("augment");
+  if (n_aug < 1 || n_aug > 9) throw UsageError("--augment must be in [1, 9]");
+  const long n_paste = a.get_int("paste");
+  if (n_paste < 0 || n_paste > 20) throw UsageError("--paste must be in [0, 20]");
   DefaultSegmenter seg;
   seg.classifier.params.balance_classes = a.has("balance");
   DefaultSegmenter::Workspace ws;
+  std::vector<LabeledFrame> frames;
+  frames.reserve(files.size());
+  for (const auto& file : files) {
+    frames.push_back(read_pcd_frame(file));
+    if (frames.back().labels.empty()) throw IoError(file, "has no label field: training needs ground truth");
+  }
+  std::vector<TrainingFrame> tframes(files.size());
+  for (std::size_t i = 0; i < files.size(); ++i) tframes[i].dst = i;
+  {
+    const auto comp = make_composites(files, frames, n_paste, std::uint64_t(a.get_int("paste-seed")));
+    tframes.insert(tframes.end(), comp.begin(), comp.end());
+  }
   std::vector<StructuralRelations::Vector> rows;
   std::vector<int> y;
-  std::vector<int> frame_of;  // cross-validation keeps a frame's pairs in one fold
-  Progress progress(files.size());
-  for (const auto& file : files) {
-    const LabeledFrame lf = read_pcd_frame(file);
-    if (lf.labels.empty()) throw IoError(file, "has no label field: training needs ground truth");
-    const long n_aug = a.get_int("augment");
-    if (n_aug < 1 || n_aug > 9) throw UsageError("--augment must be in [1, 9]");
+  std::vector<int> tframe_of;  // training frame of every row
+  Progress progress(tframes.size());
+  for (std::size_t t = 0; t < tframes.size(); ++t) {
+    std::uint32_t pasted = 0;  // of a composite, only the pairs of the pasted object are new
+    const LabeledFrame lf = materialize(tframes[t], frames, &pasted);
     for (long k = 0; k < n_aug; ++k) {
       // Angle offsets 0.58, 0.48, 0.68, 0.43, 0.73, ...: the default first, then alternating around it.
       DefaultSegmenter variant = seg;
       const double step = 0.1 * double((k + 1) / 2) * (k % 2 ? -1 : 1);
       variant.clusterer.params.angle_offset = seg.clusterer.params.angle_offset + (k == 0 ? 0.0 : step);
-      append_training_pairs(variant, lf.frame, lf.labels, ws, rows, y);
+      append_training_pairs(variant, lf.frame, lf.labels, ws, rows, y, pasted);
     }
-    frame_of.resize(y.size(), int(&file - files.data()));
-    progress.step(std::filesystem::path(file).filename().string());
+    tframe_of.resize(y.size(), int(t));
+    progress.step(std::filesystem::path(files[tframes[t].dst]).filename().string() + (tframes[t].src >= 0 ? " + pasted object" : ""));
   }
+  // Cross-validation keeps a frame's pairs, and those of its composites, in one fold.
+  std::vector<int> frame_of(y.size());
+  for (std::size_t i = 0; i < y.size(); ++i) frame_of[i] = int(tframes[std::size_t(tframe_of[i])].dst);
   FeatureMatrix X(Eigen::Index(rows.size()), Eigen::Index(StructuralRelations::size));
   for (std::size_t i = 0; i < rows.size(); ++i)
     for (std::size_t k = 0; k < StructuralRelations::size; ++k) X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
   const std::size_t pos = std::size_t(std::count(y.begin(), y.end(), 1));
-  std::printf("training pairs: %zu (%zu positive, %zu negative) from %zu frames\n", y.size(), pos, y.size() - pos, files.size());
+  std::printf("training pairs: %zu (%zu positive, %zu negative) from %zu frames and %zu composites\n", y.size(), pos, y.size() - pos,
+              files.size(), tframes.size() - files.size());
   if (a.has("dump")) {
     std::ofstream out(a.get("dump"));
     if (!out) throw IoError(a.get("dump"), "cannot open for writing");
@@ -162,7 +263,10 @@ inline int cmd_train(int argc, char** argv) {
   if (a.has("cv-segment")) {
     DefaultSegmenter cv = seg;
     apply_partition_options(a, cv);
-    cv_segment(cv, files, X, y, frame_of, a.has("cv-json") ? a.get("cv-json") : std::string());
+    const long n_cv = a.get_int("cv-paste");
+    if (n_cv < 0 || n_cv > 20) throw UsageError("--cv-paste must be in [0, 20]");
+    const auto scored = make_composites(files, frames, n_cv, 0xC0FFEEull);
+    cv_segment(cv, files, frames, tframes, scored, X, y, tframe_of, a.has("cv-json") ? a.get("cv-json") : std::string());
   }
   seg.classifier.train(X, y);
   save_model(seg, a.get("out"));

@@ -134,11 +134,13 @@ public:
     auto t1 = clock::now();
     const SurfaceSet& S = ws.result.surfaces;
     ws.weighted.clear();
+    ws.edge_index.clear();
     for (std::size_t k = 0; k < ws.graph.edges.size(); ++k) {
       const auto& e = ws.graph.edges[k];
       if (!e.neighbors_3d) continue;
       const double p = classifier.probability(ws.edge_features[k].data(), Relations::size);
       ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - p, 0.0, 1.0)});
+      ws.edge_index.push_back(int(k));
     }
     auto t2 = clock::now();
     ws.node_pixels.resize(S.size());
@@ -293,10 +295,12 @@ private:
 /// Training pairs of one frame from ground truth (§4.7.4): every surface takes its majority
 /// mOSD object id; a 3D-neighbour pair of surfaces on the same object is positive (1), on two
 /// different objects or on an object and the table negative (0); pairs involving only the table,
-/// or unlabelled surfaces, are skipped. Appends rows to X (as a vector of vectors) and y.
+/// or unlabelled surfaces, are skipped. Appends rows to X (as a vector of vectors) and y. With
+/// only_object > 0, only pairs with a surface of that object are taken (the pasted object of a
+/// composite, see learn/composite.hpp: the rest of the frame repeats its source).
 template <class Seg>
 void append_training_pairs(const Seg& seg, const RgbdFrame& f, const LabelImage& gt, typename Seg::Workspace& ws,
-                           std::vector<typename Seg::RelationVector>& X, std::vector<int>& y) {
+                           std::vector<typename Seg::RelationVector>& X, std::vector<int>& y, std::uint32_t only_object = 0) {
   detail::require(gt.width() == f.width() && gt.height() == f.height(), "append_training_pairs: labels and frame differ in size");
   seg.compute_relations(f, ws);
   const SurfaceSet& S = ws.result.surfaces;
@@ -317,6 +321,7 @@ void append_training_pairs(const Seg& seg, const RgbdFrame& f, const LabelImage&
     const std::uint32_t a = owner[std::size_t(e.a)], b = owner[std::size_t(e.b)];
     if (a == 0 || b == 0) continue;
     if (a == 1 && b == 1) continue;
+    if (only_object > 0 && a != only_object && b != only_object) continue;
     X.push_back(ws.edge_features[k]);
     y.push_back(a == b && a >= 2 ? 1 : 0);
   }

@@ -170,11 +170,13 @@ private:
     S.sxx = xx0 + xx1; S.sxy = xy0 + xy1; S.sxz = xz0 + xz1; S.syy = yy0 + yy1; S.syz = yz0 + yz1; S.szz = zz0 + zz1;
   }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(GESTALT_NO_TARGET_CLONES)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(__AVX2__) && \
+    !defined(GESTALT_NO_TARGET_CLONES)
   // Runtime dispatch to AVX-512 (x86-64-v4: 32 vector registers) or AVX2 + FMA (x86-64-v3) where
   // the CPU has them; users' compile flags are untouched. These clones contract a·b + c, so their
   // output differs from the SSE2 clone's in the last bits; on one machine the output is the same
-  // for any thread count.
+  // for any thread count. A build that already targets AVX2 (-mavx2, -march=native) gets no
+  // clones: it needs none, and GCC 12 fails with an internal error on clones on top of it.
   __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("fp-contract=fast")))
 #endif
   void rows(const RgbdFrame& f, NormalMap& out, int v0, int v1) const {

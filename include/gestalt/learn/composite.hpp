@@ -1,0 +1,365 @@
+#pragma once
+/// \file composite.hpp
+/// Copy-paste augmentation of labelled RGB-D frames: more pairs of touching objects for training
+/// the grouping classifier.
+///
+/// The mOSD learn split has few borders between two objects: of its 1 154 neighbouring surface
+/// pairs, 376 are object–table and only 75 object–object (boxes side by side, stacked, occluded).
+/// Crowded scenes are made of the latter, and a classifier that has seen so few of them calls
+/// most of them "same object". paste_object() takes a real object out of one labelled frame and
+/// stands it on the table of another, touching one of that frame's objects, so that the classifier
+/// learns from real colours, textures and Kinect noise on both sides of the new border.
+///
+/// Geometry: the source's table plane and camera foot point (the camera centre projected onto the
+/// table) are mapped onto the destination's; the object is then turned about the table normal
+/// through the foot point and shifted a little along the ray from it. The turn is exactly a pan of
+/// the camera, so the camera sees the same side of the object it saw in the source frame (no
+/// hidden faces come into view); the small radial shift changes the viewing elevation by a few
+/// degrees. The object is slid sideways towards a target object until the gap between them falls
+/// below PasteParams::gap and is rendered with a z-buffer (nearer points win, single missing
+/// pixels inside it are filled), so it occludes and is occluded correctly.
+///
+///   auto r = gestalt::paste_object(dst, src, /*object*/ 3, /*seed*/ 7);
+///   if (r) { /* r->frame: dst with the object added under label 10 · r->object_id */ }
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+#include "gestalt/core/error.hpp"
+#include "gestalt/core/frame.hpp"
+#include "gestalt/eval/presegmentation.hpp"
+#include "gestalt/synth/scene.hpp"
+
+namespace gestalt {
+
+/// A table plane n·p + offset = 0 (metres), the unit normal n towards the camera.
+struct TablePlane {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  double offset = 0;
+  double rms = 0;           ///< RMS distance of the table points to the plane (metres)
+  std::size_t points = 0;   ///< table points used
+  /// Signed distance (metres), positive on the camera's side.
+  double distance(const Eigen::Vector3d& p) const { return normal.dot(p) + offset; }
+  /// The camera centre projected onto the plane.
+  Eigen::Vector3d foot() const { return -offset * normal; }
+};
+
+/// Least-squares plane through the table pixels (mOSD labels 1–9) of a labelled frame; nullopt
+/// without labels or with fewer than 500 valid table pixels.
+inline std::optional<TablePlane> fit_table_plane(const LabeledFrame& lf) {
+  if (lf.labels.empty()) return std::nullopt;
+  detail::require(lf.labels.width() == lf.frame.width() && lf.labels.height() == lf.frame.height(),
+                  "fit_table_plane: labels and frame differ in size");
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < lf.labels.size(); ++i)
+    if (gt_object_id(lf.labels[i]) == 1 && lf.frame.valid(i)) {
+      s += lf.frame.point(i).cast<double>();
+      ++n;
+    }
+  if (n < 500) return std::nullopt;
+  const Eigen::Vector3d c = s / double(n);
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < lf.labels.size(); ++i)
+    if (gt_object_id(lf.labels[i]) == 1 && lf.frame.valid(i)) {
+      const Eigen::Vector3d d = lf.frame.point(i).cast<double>() - c;
+      C += d * d.transpose();
+    }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  TablePlane t;
+  t.normal = es.eigenvectors().col(0);
+  if (t.normal.dot(-c) < 0) t.normal = -t.normal;
+  t.offset = -t.normal.dot(c);
+  t.rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / double(n));
+  t.points = n;
+  return t;
+}
+
+/// Parameters of paste_object() and pasteable_objects().
+struct PasteParams {
+  double gap = 0.003;                   ///< the slid object stops when it comes this close (metres) to an object
+  std::size_t min_object_pixels = 800;  ///< smaller objects are not pasted
+  double max_table_rms = 0.01;          ///< frames whose table is not this flat (metres RMS) are not used
+  double standing_distance = 0.015;     ///< an object stands on the table if points lie this close to it (metres)
+  double max_radial_shift = 0.5;        ///< radial shift, as a share of the two objects' radii summed
+  double occluder_step = 0.015;         ///< an object's pixel this much nearer (metres) beside another occludes it
+  int attempts = 12;                    ///< placements tried before giving up
+  std::size_t sample_points = 400;      ///< object points used for the contact test
+};
+
+namespace detail {
+struct ObjectPoints {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Rgb8> colors;
+};
+inline ObjectPoints object_points(const LabeledFrame& lf, std::uint32_t object) {
+  ObjectPoints o;
+  for (std::size_t i = 0; i < lf.labels.size(); ++i)
+    if (gt_object_id(lf.labels[i]) == object && lf.frame.valid(i)) {
+      o.points.push_back(lf.frame.point(i).cast<double>());
+      o.colors.push_back(lf.frame.has_color() ? lf.frame.color(i) : Rgb8{128, 128, 128});
+    }
+  return o;
+}
+/// A frame that owns its memory with the points, colours and intrinsics of f (which may view
+/// caller memory).
+inline RgbdFrame owned_copy(const RgbdFrame& f) {
+  RgbdFrame o = RgbdFrame::allocate(f.width(), f.height(), f.has_color());
+  o.intrinsics = f.intrinsics;
+  for (int v = 0; v < f.height(); ++v)
+    for (int u = 0; u < f.width(); ++u) {
+      o.set_point(u, v, f.point(u, v));
+      if (f.has_color()) o.set_color(u, v, f.color(u, v));
+    }
+  o.update_validity();
+  return o;
+}
+/// Every step-th element of pts (at least one when pts is non-empty).
+inline std::vector<Eigen::Vector3d> subsample(const std::vector<Eigen::Vector3d>& pts, std::size_t want) {
+  std::vector<Eigen::Vector3d> out;
+  if (pts.empty()) return out;
+  const std::size_t step = std::max<std::size_t>(1, pts.size() / std::max<std::size_t>(want, 1));
+  for (std::size_t i = 0; i < pts.size(); i += step) out.push_back(pts[i]);
+  return out;
+}
+}  // namespace detail
+
+/// Objects (gt_object_id ≥ 2) of a labelled frame that paste_object() can take: at least
+/// min_object_pixels, standing on the table, not cut by the image border, and not occluded: no
+/// other object's pixel beside it is nearer by more than occluder_step (an occluder would have
+/// cut a piece out of it; objects merely touching it are fine).
+inline std::vector<std::uint32_t> pasteable_objects(const LabeledFrame& lf, const PasteParams& p = {}) {
+  std::vector<std::uint32_t> out;
+  const auto table = fit_table_plane(lf);
+  if (!table || table->rms > p.max_table_rms) return out;
+  const int W = lf.frame.width(), H = lf.frame.height();
+  std::uint32_t max_id = 0;
+  for (std::size_t i = 0; i < lf.labels.size(); ++i) max_id = std::max(max_id, gt_object_id(lf.labels[i]));
+  std::vector<std::size_t> pixels(max_id + 1, 0), standing(max_id + 1, 0);
+  std::vector<char> spoiled(max_id + 1, 0);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const std::size_t i = std::size_t(v) * std::size_t(W) + std::size_t(u);
+      const std::uint32_t g = gt_object_id(lf.labels[i]);
+      if (g < 2 || !lf.frame.valid(i)) continue;
+      ++pixels[g];
+      if (std::abs(table->distance(lf.frame.point(i).cast<double>())) < p.standing_distance) ++standing[g];
+      if (u < 2 || v < 2 || u >= W - 2 || v >= H - 2) spoiled[g] = 1;
+      const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+      for (int k = 0; k < 4; ++k) {
+        const int uu = u + du[k], vv = v + dv[k];
+        if (uu < 0 || vv < 0 || uu >= W || vv >= H) continue;
+        const std::uint32_t h = gt_object_id(lf.labels(uu, vv));
+        if (h >= 2 && h != g && lf.frame.valid(uu, vv) &&
+            lf.frame.point(uu, vv).z() < lf.frame.point(u, v).z() - float(p.occluder_step))
+          spoiled[g] = 1;
+      }
+    }
+  for (std::uint32_t g = 2; g <= max_id; ++g)
+    if (pixels[g] >= p.min_object_pixels && !spoiled[g] && standing[g] >= std::max<std::size_t>(20, pixels[g] / 100)) out.push_back(g);
+  return out;
+}
+
+/// What paste_object() made.
+struct PasteResult {
+  LabeledFrame frame;           ///< dst with the pasted object (label 10 · object_id)
+  std::uint32_t object_id = 0;  ///< gt_object_id of the pasted object in frame
+  std::uint32_t touching = 0;   ///< gt_object_id of the dst object it touches (the first one met while sliding)
+};
+
+/// Pastes object `object` (a gt_object_id of src, see pasteable_objects()) into dst: it stands on
+/// dst's table and touches one of dst's objects (chosen with seed, like the side it comes from and
+/// the radial shift). nullopt when a frame has no usable table, dst has no object of at least
+/// min_object_pixels, or no placement worked within `attempts` (the object would leave the image
+/// or the table, or overlaps an object from the start). Both frames need labels and the same
+/// intrinsics model (the result uses dst's).
+inline std::optional<PasteResult> paste_object(const LabeledFrame& dst, const LabeledFrame& src, std::uint32_t object,
+                                               std::uint64_t seed, const PasteParams& p = {}) {
+  detail::require(!dst.labels.empty() && !src.labels.empty(), "paste_object: both frames need ground-truth labels");
+  detail::require(object >= 2, "paste_object: object must be an object id (>= 2), not table or none");
+  detail::require(p.gap > 0 && p.sample_points > 0 && p.attempts > 0, "paste_object: gap, sample_points and attempts must be > 0");
+  const auto td = fit_table_plane(dst), ts = fit_table_plane(src);
+  if (!td || !ts || td->rms > p.max_table_rms || ts->rms > p.max_table_rms) return std::nullopt;
+  const detail::ObjectPoints obj = detail::object_points(src, object);
+  if (obj.points.size() < p.min_object_pixels) return std::nullopt;
+
+  // Source table and foot point onto the destination's.
+  const Eigen::Matrix3d R0 = Eigen::Quaterniond::FromTwoVectors(ts->normal, td->normal).toRotationMatrix();
+  const Eigen::Vector3d fs = ts->foot(), fd = td->foot(), n = td->normal;
+  std::vector<Eigen::Vector3d> aligned(obj.points.size());
+  for (std::size_t i = 0; i < aligned.size(); ++i) aligned[i] = R0 * (obj.points[i] - fs) + fd;
+  // Plane basis at the foot point and polar coordinates of footprints around it.
+  const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  auto footprint = [&](const std::vector<Eigen::Vector3d>& pts, double& r, double& phi, double& radius) {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const auto& q : pts) c += Eigen::Vector2d((q - fd).dot(e1), (q - fd).dot(e2));
+    c /= double(pts.size());
+    radius = 0;
+    for (const auto& q : pts) radius = std::max(radius, (Eigen::Vector2d((q - fd).dot(e1), (q - fd).dot(e2)) - c).norm());
+    r = c.norm();
+    phi = std::atan2(c.y(), c.x());
+  };
+  double rs, phis, rads;
+  footprint(aligned, rs, phis, rads);
+  if (!(rs > 0.05)) return std::nullopt;
+
+  // Destination objects: candidates to touch, and obstacles for the contact test.
+  std::uint32_t max_id = 0;
+  for (std::size_t i = 0; i < dst.labels.size(); ++i) max_id = std::max(max_id, gt_object_id(dst.labels[i]));
+  std::vector<std::uint32_t> targets;
+  std::vector<Eigen::Vector3d> obstacles;
+  std::vector<std::uint32_t> obstacle_id;
+  for (std::uint32_t g = 2; g <= max_id; ++g) {
+    const detail::ObjectPoints o = detail::object_points(dst, g);
+    if (o.points.size() >= p.min_object_pixels) targets.push_back(g);
+    const auto sub = detail::subsample(o.points, 1500);
+    obstacles.insert(obstacles.end(), sub.begin(), sub.end());
+    obstacle_id.resize(obstacles.size(), g);
+  }
+  if (targets.empty()) return std::nullopt;
+  const std::vector<Eigen::Vector3d> sample = detail::subsample(aligned, p.sample_points);
+
+  auto place = [&](const Eigen::Vector3d& q, double r, double phi) {
+    const Eigen::Matrix3d Rz = Eigen::AngleAxisd(phi - phis, n).toRotationMatrix();
+    const Eigen::Vector3d u = std::cos(phi) * e1 + std::sin(phi) * e2;
+    return Eigen::Vector3d(Rz * (q - fd) + fd + (r - rs) * u);
+  };
+  // Smallest distance (metres) from the placed sample to any obstacle, stopping early below
+  // `stop`; *nearest* is the object of the nearest obstacle point.
+  auto clearance = [&](double r, double phi, double stop, std::uint32_t* nearest = nullptr) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& q0 : sample) {
+      const Eigen::Vector3d q = place(q0, r, phi);
+      for (std::size_t k = 0; k < obstacles.size(); ++k) {
+        const double d2 = (q - obstacles[k]).squaredNorm();
+        if (d2 < best * best) {
+          best = std::sqrt(d2);
+          if (nearest) *nearest = obstacle_id[k];
+          if (best < stop) return best;
+        }
+      }
+    }
+    return best;
+  };
+
+  const Intrinsics& K = dst.frame.intrinsics;
+  const int W = dst.frame.width(), H = dst.frame.height();
+  detail::Rng rng(seed);
+  for (int attempt = 0; attempt < p.attempts; ++attempt) {
+    const std::uint32_t target = targets[std::size_t(rng.integer(0, int(targets.size()) - 1))];
+    double rt, phit, radt;
+    footprint(detail::object_points(dst, target).points, rt, phit, radt);
+    if (!(rt > 0.05)) continue;
+    const double r = rt + rng.uniform(-1.0, 1.0) * p.max_radial_shift * (radt + rads);
+    if (!(r > 0.05)) continue;
+    const double side = rng.uniform() < 0.5 ? -1.0 : 1.0;
+    // Start well clear of the target and turn towards it: coarse steps of 1 cm, then 0.5 mm.
+    double phi = phit + side * (1.5 * (radt + rads) + 0.05) / r;
+    if (clearance(r, phi, 0.02) < 0.02) continue;
+    const double coarse = 0.01 / r, fine = 0.0005 / r;
+    double last_clear = phi;
+    bool touched = false;
+    while (side * (phi - phit) > 0) {
+      const double d = clearance(r, phi, p.gap);
+      if (d < p.gap) {
+        touched = true;
+        break;
+      }
+      last_clear = phi;
+      phi -= side * (d < p.gap + 0.015 ? fine : coarse);
+    }
+    if (!touched) continue;
+    phi = last_clear;
+    std::uint32_t touching = target;  // the first object met on the way, usually the target
+    clearance(r, phi, 0, &touching);
+    // The object must stay inside the image and stand on dst's table (or on what covers it).
+    std::size_t inside = 0, bottom = 0, bottom_ok = 0;
+    for (const auto& q0 : aligned) {
+      const Eigen::Vector3d q = place(q0, r, phi);
+      if (!(q.z() > 0)) continue;
+      const Eigen::Vector2d px = K.project(q);
+      const long u = std::lround(px.x()), v = std::lround(px.y());
+      const bool in = u >= 2 && v >= 2 && u < W - 2 && v < H - 2;
+      inside += in;
+      if (std::abs(td->distance(q)) < p.standing_distance) {
+        ++bottom;
+        if (in && dst.labels(int(u), int(v)) != 0) ++bottom_ok;
+      }
+    }
+    if (inside < aligned.size() * 98 / 100 || bottom == 0 || bottom_ok < bottom * 8 / 10) continue;
+
+    // Render with a z-buffer into a copy of dst.
+    PasteResult res;
+    res.frame.frame = detail::owned_copy(dst.frame);
+    res.frame.labels = dst.labels;
+    res.object_id = max_id + 1;
+    res.touching = touching;
+    const std::uint32_t label = 10 * res.object_id;
+    LabeledFrame& out = res.frame;
+    std::vector<float> zbuf(out.frame.size(), std::numeric_limits<float>::infinity());
+    std::vector<std::int32_t> from(out.frame.size(), -1);
+    for (std::size_t i = 0; i < aligned.size(); ++i) {
+      const Eigen::Vector3d q = place(aligned[i], r, phi);
+      if (!(q.z() > 0)) continue;
+      const Eigen::Vector2d px = K.project(q);
+      const long u = std::lround(px.x()), v = std::lround(px.y());
+      if (u < 0 || v < 0 || u >= W || v >= H) continue;
+      const std::size_t k = std::size_t(v) * std::size_t(W) + std::size_t(u);
+      if (float(q.z()) >= zbuf[k]) continue;
+      zbuf[k] = float(q.z());
+      from[k] = std::int32_t(i);
+    }
+    std::vector<char> written(out.frame.size(), 0);
+    for (std::size_t k = 0; k < from.size(); ++k) {
+      if (from[k] < 0) continue;
+      const int u = int(k % std::size_t(W)), v = int(k / std::size_t(W));
+      if (dst.frame.valid(k) && dst.frame.point(k).z() <= zbuf[k]) continue;  // dst occludes it
+      const Eigen::Vector3d q = place(aligned[std::size_t(from[k])], r, phi);
+      // Keep the organized-cloud invariant: the point lies on its pixel's ray.
+      out.frame.set_point(u, v, K.back_project(u, v, q.z()).cast<float>());
+      if (out.frame.has_color()) out.frame.set_color(u, v, obj.colors[std::size_t(from[k])]);
+      out.labels(u, v) = label;
+      written[k] = 1;
+    }
+    // Pixels the resampling missed inside the object (at least 5 of 8 neighbours written).
+    std::vector<std::size_t> fill;
+    for (int v = 1; v < H - 1; ++v)
+      for (int u = 1; u < W - 1; ++u) {
+        const std::size_t k = std::size_t(v) * std::size_t(W) + std::size_t(u);
+        if (written[k]) continue;
+        int cnt = 0;
+        for (int dv = -1; dv <= 1; ++dv)
+          for (int du = -1; du <= 1; ++du) cnt += written[k + std::size_t(std::ptrdiff_t(dv) * W + du)];
+        if (cnt >= 5) fill.push_back(k);
+      }
+    for (std::size_t k : fill) {
+      const int u = int(k % std::size_t(W)), v = int(k / std::size_t(W));
+      double zs = 0;
+      int cnt = 0, nearest = -1;
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du) {
+          const std::size_t q = k + std::size_t(std::ptrdiff_t(dv) * W + du);
+          if (!written[q]) continue;
+          zs += out.frame.point(q).z();
+          ++cnt;
+          if (nearest < 0 || du == 0 || dv == 0) nearest = int(q);
+        }
+      const double z = zs / cnt;
+      if (dst.frame.valid(k) && dst.frame.point(k).z() <= z) continue;
+      out.frame.set_point(u, v, K.back_project(u, v, z).cast<float>());
+      if (out.frame.has_color()) out.frame.set_color(u, v, out.frame.color(std::size_t(nearest)));
+      out.labels(u, v) = label;
+    }
+    out.frame.update_validity();
+    return res;
+  }
+  return std::nullopt;
+}
+
+}  // namespace gestalt
