@@ -20,6 +20,8 @@ $G eval --stage objects --data "$data/test" --model models/structural --partitio
 # grid's pair-BER optimum, C 512 / gamma 0.03, merges two stacked objects of learn41 in-sample and
 # segments no better leave-one-category-out: overlap F 0.946 against 0.949).
 $G train --data "$data/learn" --out results-out/model --C 8 --gamma 0.3 --cv-segment --cv-json results-out/loco_learn.json
+# The same with copy-paste composites in the training data (reported, not committed).
+$G train --data "$data/learn" --out results-out/model_paste2 --C 8 --gamma 0.3 --paste 2 --cv-segment --cv-json results-out/loco_learn_paste2.json
 cmp results-out/model/structural.model models/structural/structural.model && echo "models/structural reproduced"
 if cmake --build build -j2 --target lccp_eval >/dev/null 2>&1; then
   build/benchmarks/lccp_eval "$data/test" results-out/lccp_test.json

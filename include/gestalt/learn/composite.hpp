@@ -184,6 +184,7 @@ inline std::optional<PasteResult> paste_object(const LabeledFrame& dst, const La
   detail::require(!dst.labels.empty() && !src.labels.empty(), "paste_object: both frames need ground-truth labels");
   detail::require(object >= 2, "paste_object: object must be an object id (>= 2), not table or none");
   detail::require(p.gap > 0 && p.sample_points > 0 && p.attempts > 0, "paste_object: gap, sample_points and attempts must be > 0");
+  dst.frame.intrinsics.validate();
   const auto td = fit_table_plane(dst), ts = fit_table_plane(src);
   if (!td || !ts || td->rms > p.max_table_rms || ts->rms > p.max_table_rms) return std::nullopt;
   const detail::ObjectPoints obj = detail::object_points(src, object);
