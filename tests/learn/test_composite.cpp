@@ -25,7 +25,7 @@ double min_distance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eig
 }
 
 /// The properties every composite must have: the object is there, stands on the table, touches
-/// its target without entering it, every point lies on its pixel's ray, and nothing else changed.
+/// the object it was slid against, every point lies on its pixel's ray, and nothing else changed.
 void check_composite(const LabeledFrame& dst, const PasteResult& r) {
   const LabeledFrame& out = r.frame;
   REQUIRE(out.frame.width() == dst.frame.width());
@@ -56,8 +56,7 @@ void check_composite(const LabeledFrame& dst, const PasteResult& r) {
   double lowest = std::numeric_limits<double>::infinity();
   for (const auto& p : pasted) lowest = std::min(lowest, table->distance(p));
   CHECK(std::abs(lowest) < 0.01);
-  // Touches its target (within the gap, the contact-test sampling and the pixel spacing) without
-  // entering it: its points' footprint keeps out of the target's.
+  // Touches the object it met (within the gap, the contact-test sampling and the pixel spacing).
   const auto target = points_of(out, r.touching);
   REQUIRE(!target.empty());
   CHECK(min_distance(pasted, target) < 0.015);
