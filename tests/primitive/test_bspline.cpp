@@ -66,6 +66,53 @@ TEST_CASE("bspline: basis functions form a partition of unity with correct deriv
   }
 }
 
+TEST_CASE("bspline: the power-form basis tables agree with the Cox-de Boor recursion", "[primitive][bspline]") {
+  // Uniform clamped knots of several degrees and grids, and a non-uniform vector as knot
+  // insertion leaves it; values, first and second derivatives at span borders and inside.
+  std::vector<std::pair<std::vector<double>, int>> cases;  // (knots, degree)
+  for (int d = 1; d <= 4; ++d)
+    for (int n : {d + 1, d + 2, d + 4}) cases.push_back({detail::clamped_knots(n, d), d});
+  cases.push_back({{0, 0, 0, 0.1, 0.25, 0.8, 1, 1, 1}, 2});
+  for (const auto& [knots, d] : cases) {
+    const int n = int(knots.size()) - d - 1;
+    detail::SpanPolynomials P;
+    P.build(knots, n, d);
+    REQUIRE(P.matches(n, d));
+    for (int k = 0; k <= 200; ++k) {
+      const double x = k / 200.0;
+      double a[3][8], b[3][8];
+      const int sa = detail::basis_derivatives(knots, n, d, x, a, 2);
+      const int sb = P.eval<0>(knots, x, b, 2);
+      REQUIRE(sa == sb);
+      for (int j = 0; j <= d; ++j) {
+        CHECK(b[0][j] == Approx(a[0][j]).margin(1e-12));
+        CHECK(b[1][j] == Approx(a[1][j]).margin(1e-9));
+        CHECK(b[2][j] == Approx(a[2][j]).margin(1e-7));
+      }
+    }
+  }
+  // A surface evaluates the same through its tables and without them (fresh knots, no tables).
+  BSplineFitter fitter;
+  const auto fit = fitter.fit(kinect_sample(cylinder, 2000, kSigma, 7));
+  BSplineSurface bare;
+  bare.degree = fit.surface->degree;
+  bare.nu = fit.surface->nu;
+  bare.nv = fit.surface->nv;
+  bare.knots_u = fit.surface->knots_u;
+  bare.knots_v = fit.surface->knots_v;
+  bare.ctrl = fit.surface->ctrl;
+  for (double s : {0.0, 0.3, 0.5, 1.0})
+    for (double t : {0.0, 0.45, 0.9}) {
+      Eigen::Vector3d p0, u0, v0, uu0, uv0, vv0, p1, u1, v1, uu1, uv1, vv1;
+      fit.surface->evaluate(s, t, &p0, &u0, &v0, &uu0, &uv0, &vv0);
+      bare.evaluate(s, t, &p1, &u1, &v1, &uu1, &uv1, &vv1);
+      CHECK((p0 - p1).norm() < 1e-12);
+      CHECK((u0 - u1).norm() < 1e-9);
+      CHECK((uv0 - uv1).norm() < 1e-8);
+      CHECK((vv0 - vv1).norm() < 1e-8);
+    }
+}
+
 TEST_CASE("bspline: fits analytic surfaces to within the noise", "[primitive][bspline]") {
   BSplineFitter fitter;
   SECTION("plane") {

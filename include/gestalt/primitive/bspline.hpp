@@ -19,6 +19,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/surface_set.hpp"
@@ -107,6 +108,68 @@ inline int basis_derivatives(const std::vector<double>& knots, int n, int d, dou
     default: return basis_derivatives_impl<0>(knots, n, d, x, ders, want);
   }
 }
+/// Power form of the basis functions of one knot vector, span by span: on span q
+/// (knots[d + q] <= x < knots[d + q + 1]) the d + 1 non-zero functions N_{q..q+d} are
+/// N_{q+j}(x) = Σ_p c[(q·(d+1) + j)·(d+1) + p] · t^p with t = (x − knots[d + q]) / (span length),
+/// so values and derivatives cost a few multiply-adds instead of the Cox–de Boor recursion
+/// (the hot path of fitting: closest-point Newton steps and the design matrix). The coefficients
+/// are interpolated from the recursion at d + 1 points per span (exact up to rounding).
+struct SpanPolynomials {
+  int degree = -1, spans = 0;
+  std::vector<double> start, inv_len, c;
+
+  void build(const std::vector<double>& knots, int n, int d) {
+    degree = d;
+    spans = n - d;
+    const int K = d + 1;
+    start.assign(std::size_t(spans), 0.0);
+    inv_len.assign(std::size_t(spans), 0.0);
+    c.assign(std::size_t(spans * K * K), 0.0);
+    Eigen::MatrixXd V(K, K), B(K, K);
+    for (int q = 0; q < spans; ++q) {
+      const double x0 = knots[std::size_t(d + q)], len = knots[std::size_t(d + q + 1)] - x0;
+      start[std::size_t(q)] = x0;
+      if (!(len > 0)) continue;  // empty span (repeated interior knot): never selected
+      inv_len[std::size_t(q)] = 1.0 / len;
+      for (int m = 0; m < K; ++m) {
+        const double t = (m + 0.5) / K;
+        double ders[3][8];
+        const int sp = basis_derivatives(knots, n, d, x0 + t * len, ders, 0);
+        for (int p = 0; p < K; ++p) V(m, p) = std::pow(t, p);
+        for (int j = 0; j < K; ++j) B(m, j) = sp == d + q ? ders[0][j] : 0.0;
+      }
+      const Eigen::MatrixXd C = V.fullPivLu().solve(B);  // C(p, j)
+      for (int j = 0; j < K; ++j)
+        for (int p = 0; p < K; ++p) c[std::size_t((q * K + j) * K + p)] = C(p, j);
+    }
+  }
+  bool matches(int n, int d) const { return degree == d && spans == n - d && spans > 0; }
+
+  /// Values (and first and second derivatives, up to `want`) of the d + 1 functions non-zero at
+  /// x ∈ [0, 1], as basis_derivatives; returns the span index (d + q) like it.
+  template <int D>
+  int eval(const std::vector<double>& knots, double x, double ders[3][8], int want) const {
+    const int d = D > 0 ? D : degree, K = d + 1;
+    int q = std::min(spans - 1, std::max(0, int(x * spans)));
+    while (q > 0 && x < knots[std::size_t(d + q)]) --q;  // non-uniform knots (after insertion), rounding
+    while (q < spans - 1 && x >= knots[std::size_t(d + q + 1)]) ++q;
+    const double il = inv_len[std::size_t(q)], t = (x - start[std::size_t(q)]) * il;
+    const double* cq = &c[std::size_t(q * K * K)];
+    for (int j = 0; j < K; ++j) {
+      const double* cj = cq + j * K;
+      double v = cj[d], d1 = d * cj[d], d2 = d * (d - 1) * cj[d];
+      for (int p = d - 1; p >= 0; --p) {
+        v = v * t + cj[p];
+        if (p >= 1) d1 = d1 * t + p * cj[p];
+        if (p >= 2) d2 = d2 * t + p * (p - 1) * cj[p];
+      }
+      ders[0][j] = v;
+      if (want >= 1) ders[1][j] = d >= 1 ? d1 * il : 0.0;
+      if (want >= 2) ders[2][j] = d >= 2 ? d2 * il * il : 0.0;
+    }
+    return d + q;
+  }
+};
 }  // namespace detail
 
 /// A fitted B-spline surface with the parameter region its points cover.
@@ -120,13 +183,24 @@ struct BSplineSurface {
 
   std::size_t parameters() const { return std::size_t(3 * nu * nv); }
 
+  /// Rebuilds the power-form basis tables from the knot vectors (the fitter and insert_knot call
+  /// it; call it after changing knots_u or knots_v by hand). Without current tables evaluate()
+  /// falls back to the Cox–de Boor recursion, with the same results up to rounding.
+  void update_basis() {
+    poly_u.build(knots_u, nu, degree);
+    poly_v.build(knots_v, nv, degree);
+  }
+  /// Basis functions along u (v) at x, as detail::basis_derivatives; returns the span.
+  int basis_u(double x, double ders[3][8], int want) const { return basis(poly_u, knots_u, nu, x, ders, want); }
+  int basis_v(double x, double ders[3][8], int want) const { return basis(poly_v, knots_v, nv, x, ders, want); }
+
   /// Point and derivatives at (ξ, η) ∈ [0, 1]²; any of the outputs may be null.
   void evaluate(double s, double t, Eigen::Vector3d* S, Eigen::Vector3d* Su = nullptr, Eigen::Vector3d* Sv = nullptr,
                 Eigen::Vector3d* Suu = nullptr, Eigen::Vector3d* Suv = nullptr, Eigen::Vector3d* Svv = nullptr) const {
     double bu[3][8], bv[3][8];
     const int want = (Suu || Suv || Svv) ? 2 : (Su || Sv) ? 1 : 0;
-    const int su = detail::basis_derivatives(knots_u, nu, degree, std::clamp(s, 0.0, 1.0), bu, want);
-    const int sv = detail::basis_derivatives(knots_v, nv, degree, std::clamp(t, 0.0, 1.0), bv, want);
+    const int su = basis_u(std::clamp(s, 0.0, 1.0), bu, want);
+    const int sv = basis_v(std::clamp(t, 0.0, 1.0), bv, want);
     // Tensor product in two passes: along u per control row, then along v.
     Eigen::Vector3d r[6];
     for (auto& x : r) x.setZero();
@@ -193,6 +267,19 @@ struct BSplineSurface {
     const int a = std::clamp(int(s * kCover), 0, kCover - 1), b = std::clamp(int(t * kCover), 0, kCover - 1);
     return coverage[std::size_t(a + kCover * b)] != 0;
   }
+
+private:
+  detail::SpanPolynomials poly_u, poly_v;
+  int basis(const detail::SpanPolynomials& P, const std::vector<double>& knots, int n, double x, double ders[3][8], int want) const {
+    if (!P.matches(n, degree) || P.start.empty() || knots.size() != std::size_t(n + degree + 1) || P.start[0] != knots[std::size_t(degree)])
+      return detail::basis_derivatives(knots, n, degree, x, ders, want);
+    switch (degree) {
+      case 1: return P.eval<1>(knots, x, ders, want);
+      case 2: return P.eval<2>(knots, x, ders, want);
+      case 3: return P.eval<3>(knots, x, ders, want);
+      default: return P.eval<0>(knots, x, ders, want);
+    }
+  }
 };
 
 /// Result of a B-spline fit.
@@ -254,6 +341,7 @@ struct BSplineFitter {
     surf->nv = P.nv;
     surf->knots_u = detail::clamped_knots(P.nu, P.degree);
     surf->knots_v = detail::clamped_knots(P.nv, P.degree);
+    surf->update_basis();
     double lo1 = 1e300, hi1 = -1e300, lo2 = 1e300, hi2 = -1e300;
     for (const auto& p : pts) {
       const double a = (p - c).dot(e1), b = (p - c).dot(e2);
@@ -342,6 +430,7 @@ struct BSplineFitter {
     surf.ctrl = Q;
     if (in_u) surf.nu = nu1;
     else surf.nv = nv1;
+    surf.update_basis();
   }
 
 private:
@@ -445,8 +534,8 @@ private:
     Eigen::Matrix<double, Eigen::Dynamic, 3> AtP;
     auto basis = [&](Eigen::Index k, int* idx, double* val) {
       double du[3][8], dv[3][8];
-      const int spu = detail::basis_derivatives(s.knots_u, s.nu, d, ps[std::size_t(k)], du, 0);
-      const int spv = detail::basis_derivatives(s.knots_v, s.nv, d, pt[std::size_t(k)], dv, 0);
+      const int spu = s.basis_u(ps[std::size_t(k)], du, 0);
+      const int spv = s.basis_v(pt[std::size_t(k)], dv, 0);
       int n = 0;
       for (int y = 0; y <= d; ++y)
         for (int x = 0; x <= d; ++x) {
