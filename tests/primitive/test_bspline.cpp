@@ -82,7 +82,7 @@ TEST_CASE("bspline: the power-form basis tables agree with the Cox-de Boor recur
       const double x = k / 200.0;
       double a[3][8], b[3][8];
       const int sa = detail::basis_derivatives(knots, n, d, x, a, 2);
-      const int sb = P.eval<0>(knots, x, b, 2);
+      const int sb = P.eval<0, 2>(x, b);
       REQUIRE(sa == sb);
       for (int j = 0; j <= d; ++j) {
         CHECK(b[0][j] == Approx(a[0][j]).margin(1e-12));
@@ -125,6 +125,14 @@ TEST_CASE("bspline: fits analytic surfaces to within the noise", "[primitive][bs
     const auto fit = fitter.fit(pts);
     CHECK(fit.rms <= 1.2 * kSigma);
     CHECK(true_distance_rms(fit, pts, [](const Eigen::Vector3d& p) { return std::hypot(p.x(), p.z() - 0.8) - 0.04; }) < 1e-3);
+    // Per-point distances are those of the final parameters, and their RMS is fit.rms.
+    REQUIRE(fit.distance.size() == pts.size());
+    double ss = 0;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      CHECK(fit.distance[k] == Approx((fit.surface->point(fit.s[k], fit.t[k]) - pts[k]).norm()).margin(1e-12));
+      ss += fit.distance[k] * fit.distance[k];
+    }
+    CHECK(std::sqrt(ss / double(pts.size())) == Approx(fit.rms).epsilon(1e-12));
   }
   SECTION("sphere r = 5 cm") {
     const auto pts = kinect_sample(sphere, 5000, kSigma, 3);

@@ -145,14 +145,15 @@ struct SpanPolynomials {
   }
   bool matches(int n, int d) const { return degree == d && spans == n - d && spans > 0; }
 
-  /// Values (and first and second derivatives, up to `want`) of the d + 1 functions non-zero at
-  /// x ∈ [0, 1], as basis_derivatives; returns the span index (d + q) like it.
-  template <int D>
-  int eval(const std::vector<double>& knots, double x, double ders[3][8], int want) const {
+  /// Values (and first and second derivatives, up to order W) of the d + 1 functions non-zero
+  /// at x ∈ [0, 1], as basis_derivatives; returns the span index (d + q) like it. D = 0: the
+  /// runtime degree.
+  template <int D, int W>
+  int eval(double x, double ders[3][8]) const {
     const int d = D > 0 ? D : degree, K = d + 1;
     int q = std::min(spans - 1, std::max(0, int(x * spans)));
-    while (q > 0 && x < knots[std::size_t(d + q)]) --q;  // non-uniform knots (after insertion), rounding
-    while (q < spans - 1 && x >= knots[std::size_t(d + q + 1)]) ++q;
+    while (q > 0 && x < start[std::size_t(q)]) --q;  // non-uniform knots (after insertion), rounding
+    while (q < spans - 1 && x >= start[std::size_t(q + 1)]) ++q;
     const double il = inv_len[std::size_t(q)], t = (x - start[std::size_t(q)]) * il;
     const double* cq = &c[std::size_t(q * K * K)];
     for (int j = 0; j < K; ++j) {
@@ -160,12 +161,12 @@ struct SpanPolynomials {
       double v = cj[d], d1 = d * cj[d], d2 = d * (d - 1) * cj[d];
       for (int p = d - 1; p >= 0; --p) {
         v = v * t + cj[p];
-        if (p >= 1) d1 = d1 * t + p * cj[p];
-        if (p >= 2) d2 = d2 * t + p * (p - 1) * cj[p];
+        if (W >= 1 && p >= 1) d1 = d1 * t + p * cj[p];
+        if (W >= 2 && p >= 2) d2 = d2 * t + p * (p - 1) * cj[p];
       }
       ders[0][j] = v;
-      if (want >= 1) ders[1][j] = d >= 1 ? d1 * il : 0.0;
-      if (want >= 2) ders[2][j] = d >= 2 ? d2 * il * il : 0.0;
+      if (W >= 1) ders[1][j] = d >= 1 ? d1 * il : 0.0;
+      if (W >= 2) ders[2][j] = d >= 2 ? d2 * il * il : 0.0;
     }
     return d + q;
   }
@@ -184,8 +185,9 @@ struct BSplineSurface {
   std::size_t parameters() const { return std::size_t(3 * nu * nv); }
 
   /// Rebuilds the power-form basis tables from the knot vectors (the fitter and insert_knot call
-  /// it; call it after changing knots_u or knots_v by hand). Without current tables evaluate()
-  /// falls back to the Cox–de Boor recursion, with the same results up to rounding.
+  /// it; call it after changing knots_u or knots_v by hand: the tables are checked against the
+  /// degree and grid size, not against the knot values). Without tables for the current degree
+  /// and grid, evaluate() falls back to the Cox–de Boor recursion (same results up to rounding).
   void update_basis() {
     poly_u.build(knots_u, nu, degree);
     poly_v.build(knots_v, nv, degree);
@@ -197,33 +199,11 @@ struct BSplineSurface {
   /// Point and derivatives at (ξ, η) ∈ [0, 1]²; any of the outputs may be null.
   void evaluate(double s, double t, Eigen::Vector3d* S, Eigen::Vector3d* Su = nullptr, Eigen::Vector3d* Sv = nullptr,
                 Eigen::Vector3d* Suu = nullptr, Eigen::Vector3d* Suv = nullptr, Eigen::Vector3d* Svv = nullptr) const {
-    double bu[3][8], bv[3][8];
     const int want = (Suu || Suv || Svv) ? 2 : (Su || Sv) ? 1 : 0;
-    const int su = basis_u(std::clamp(s, 0.0, 1.0), bu, want);
-    const int sv = basis_v(std::clamp(t, 0.0, 1.0), bv, want);
-    // Tensor product in two passes: along u per control row, then along v.
     Eigen::Vector3d r[6];
-    for (auto& x : r) x.setZero();
-    for (int b = 0; b <= degree; ++b) {
-      Eigen::Vector3d row0 = Eigen::Vector3d::Zero(), row1 = Eigen::Vector3d::Zero(), row2 = Eigen::Vector3d::Zero();
-      const double* base = ctrl.data() + 3 * std::size_t((su - degree) + nu * (sv - degree + b));
-      for (int a = 0; a <= degree; ++a) {
-        const Eigen::Map<const Eigen::Vector3d> c(base + 3 * a);
-        row0 += bu[0][a] * c;
-        if (want >= 1) row1 += bu[1][a] * c;
-        if (want >= 2) row2 += bu[2][a] * c;
-      }
-      r[0] += bv[0][b] * row0;
-      if (want >= 1) {
-        r[1] += bv[0][b] * row1;
-        r[2] += bv[1][b] * row0;
-      }
-      if (want >= 2) {
-        r[3] += bv[0][b] * row2;
-        r[4] += bv[1][b] * row1;
-        r[5] += bv[2][b] * row0;
-      }
-    }
+    if (want == 0) evaluate_impl<0>(s, t, r);
+    else if (want == 1) evaluate_impl<1>(s, t, r);
+    else evaluate_impl<2>(s, t, r);
     if (S) *S = r[0];
     if (Su) *Su = r[1];
     if (Sv) *Sv = r[2];
@@ -269,16 +249,60 @@ struct BSplineSurface {
   }
 
 private:
+  friend struct BSplineFitter;
   detail::SpanPolynomials poly_u, poly_v;
-  int basis(const detail::SpanPolynomials& P, const std::vector<double>& knots, int n, double x, double ders[3][8], int want) const {
-    if (!P.matches(n, degree) || P.start.empty() || knots.size() != std::size_t(n + degree + 1) || P.start[0] != knots[std::size_t(degree)])
-      return detail::basis_derivatives(knots, n, degree, x, ders, want);
-    switch (degree) {
-      case 1: return P.eval<1>(knots, x, ders, want);
-      case 2: return P.eval<2>(knots, x, ders, want);
-      case 3: return P.eval<3>(knots, x, ders, want);
-      default: return P.eval<0>(knots, x, ders, want);
+  bool tables_current() const { return poly_u.matches(nu, degree) && poly_v.matches(nv, degree); }
+  template <int W>
+  void evaluate_impl(double s, double t, Eigen::Vector3d r[6]) const {
+    double bu[3][8], bv[3][8];
+    int su, sv;
+    s = std::clamp(s, 0.0, 1.0);
+    t = std::clamp(t, 0.0, 1.0);
+    if (tables_current() && degree == 2) {  // the default degree, unrolled
+      su = poly_u.eval<2, W>(s, bu);
+      sv = poly_v.eval<2, W>(t, bv);
+      tensor<2, W>(su, sv, bu, bv, r);
+      return;
     }
+    if (tables_current()) {
+      su = poly_u.eval<0, W>(s, bu);
+      sv = poly_v.eval<0, W>(t, bv);
+    } else {
+      su = detail::basis_derivatives(knots_u, nu, degree, s, bu, W);
+      sv = detail::basis_derivatives(knots_v, nv, degree, t, bv, W);
+    }
+    tensor<0, W>(su, sv, bu, bv, r);
+  }
+  /// Tensor product in two passes: along u per control row, then along v.
+  template <int D, int W>
+  void tensor(int su, int sv, const double bu[3][8], const double bv[3][8], Eigen::Vector3d r[6]) const {
+    const int d = D > 0 ? D : degree;
+    for (int k = 0; k < 6; ++k) r[k].setZero();
+    for (int b = 0; b <= d; ++b) {
+      Eigen::Vector3d row0 = Eigen::Vector3d::Zero(), row1 = Eigen::Vector3d::Zero(), row2 = Eigen::Vector3d::Zero();
+      const double* base = ctrl.data() + 3 * std::size_t((su - d) + nu * (sv - d + b));
+      for (int a = 0; a <= d; ++a) {
+        const Eigen::Map<const Eigen::Vector3d> c(base + 3 * a);
+        row0 += bu[0][a] * c;
+        if (W >= 1) row1 += bu[1][a] * c;
+        if (W >= 2) row2 += bu[2][a] * c;
+      }
+      r[0] += bv[0][b] * row0;
+      if (W >= 1) {
+        r[1] += bv[0][b] * row1;
+        r[2] += bv[1][b] * row0;
+      }
+      if (W >= 2) {
+        r[3] += bv[0][b] * row2;
+        r[4] += bv[1][b] * row1;
+        r[5] += bv[2][b] * row0;
+      }
+    }
+  }
+  int basis(const detail::SpanPolynomials& P, const std::vector<double>& knots, int n, double x, double ders[3][8], int want) const {
+    if (!tables_current()) return detail::basis_derivatives(knots, n, degree, x, ders, want);
+    if (degree == 2) return want == 0 ? P.eval<2, 0>(x, ders) : want == 1 ? P.eval<2, 1>(x, ders) : P.eval<2, 2>(x, ders);
+    return want == 0 ? P.eval<0, 0>(x, ders) : want == 1 ? P.eval<0, 1>(x, ders) : P.eval<0, 2>(x, ders);
   }
 };
 
@@ -286,6 +310,7 @@ private:
 struct BSplineFit {
   std::shared_ptr<BSplineSurface> surface;
   std::vector<double> s, t;  ///< parameters of every input point
+  std::vector<double> distance;  ///< ‖S(ξ_k, η_k) − p_k‖ of every input point (metres)
   double rms = 0;            ///< RMS distance of the points to S(ξ_k, η_k) (metres)
   int iterations = 0;        ///< alternations of (a) and (b), over all refinements
   int refinements = 0;       ///< knots inserted
@@ -379,7 +404,12 @@ struct BSplineFitter {
         prev = rms;
       }
       double ss = 0;
-      for (std::size_t k = 0; k < N; ++k) ss += (surf->point(out.s[k], out.t[k]) - pts[k]).squaredNorm();
+      out.distance.resize(N);
+      for (std::size_t k = 0; k < N; ++k) {
+        const double r2 = (surf->point(out.s[k], out.t[k]) - pts[k]).squaredNorm();
+        out.distance[k] = std::sqrt(r2);
+        ss += r2;
+      }
       out.rms = std::sqrt(ss / double(N));
       if (!(P.refine_rms > 0) || out.rms <= P.refine_rms || refinement >= P.max_refinements) break;
       if (!refine(*surf, pts, out.s, out.t, std::size_t(P.nu * P.nv))) break;
@@ -548,15 +578,30 @@ private:
     int idx[64];
     double val[64];
     if (M <= 64) {
-      // Small grids: the dense design matrix A (N × M) and one rank update, which vectorises.
-      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, M);
-      for (Eigen::Index k = 0; k < N; ++k) {
-        const int n = basis(k, idx, val);
-        for (int a = 0; a < n; ++a) A(k, idx[a]) = val[a];
+      // Small grids: the dense design matrix, stored transposed (a point's basis values are one
+      // contiguous column), and one rank update, which vectorises. With a single knot span each
+      // way every basis function is non-zero at every point, so no zero fill is needed.
+      const bool full = s.nu == d + 1 && s.nv == d + 1;
+      Eigen::MatrixXd At = full ? Eigen::MatrixXd(M, N) : Eigen::MatrixXd::Zero(M, N);
+      if (full && d == 2 && s.tables_current()) {  // the default 3 × 3 biquadratic grid, unrolled
+        for (Eigen::Index k = 0; k < N; ++k) {
+          double du[3][8], dv[3][8];
+          s.poly_u.eval<2, 0>(ps[std::size_t(k)], du);
+          s.poly_v.eval<2, 0>(pt[std::size_t(k)], dv);
+          double* col = At.col(k).data();
+          for (int y = 0; y < 3; ++y)
+            for (int x = 0; x < 3; ++x) col[3 * y + x] = du[0][x] * dv[0][y];
+        }
+      } else {
+        for (Eigen::Index k = 0; k < N; ++k) {
+          const int n = basis(k, idx, val);
+          double* col = At.col(k).data();
+          for (int a = 0; a < n; ++a) col[idx[a]] = val[a];
+        }
       }
-      AtA.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
+      AtA.selfadjointView<Eigen::Lower>().rankUpdate(At);
       AtA.triangularView<Eigen::StrictlyUpper>() = AtA.transpose();
-      AtP.noalias() = A.transpose() * pts;
+      AtP.noalias() = At * pts;
     } else {
       AtP = Eigen::Matrix<double, Eigen::Dynamic, 3>::Zero(M, 3);
       for (Eigen::Index k = 0; k < N; ++k) {

@@ -268,8 +268,7 @@ private:
     } catch (const InvalidArgument&) {
       return best;  // degenerate point set: stays a plane
     }
-    for (std::size_t k = 0; k < pts.size(); ++k) d[k] = (fit.surface->point(fit.s[k], fit.t[k]) - pts[k]).norm();
-    const double sb = savings(d, z, w, fit.surface->parameters(), total);
+    const double sb = savings(fit.distance, z, w, fit.surface->parameters(), total);
     if (sb > best.savings) {
       best.savings = sb;
       best.surface = fit.surface;
