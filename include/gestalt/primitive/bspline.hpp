@@ -145,16 +145,24 @@ struct SpanPolynomials {
   }
   bool matches(int n, int d) const { return degree == d && spans == n - d && spans > 0; }
 
+  /// Span q of x ∈ [0, 1] and the local coordinate t ∈ [0, 1] in it.
+  int locate(double x, double& t) const {
+    int q = std::min(spans - 1, std::max(0, int(x * spans)));
+    while (q > 0 && x < start[std::size_t(q)]) --q;  // non-uniform knots (after insertion), rounding
+    while (q < spans - 1 && x >= start[std::size_t(q + 1)]) ++q;
+    t = (x - start[std::size_t(q)]) * inv_len[std::size_t(q)];
+    return q;
+  }
+
   /// Values (and first and second derivatives, up to order W) of the d + 1 functions non-zero
   /// at x ∈ [0, 1], as basis_derivatives; returns the span index (d + q) like it. D = 0: the
   /// runtime degree.
   template <int D, int W>
   int eval(double x, double ders[3][8]) const {
     const int d = D > 0 ? D : degree, K = d + 1;
-    int q = std::min(spans - 1, std::max(0, int(x * spans)));
-    while (q > 0 && x < start[std::size_t(q)]) --q;  // non-uniform knots (after insertion), rounding
-    while (q < spans - 1 && x >= start[std::size_t(q + 1)]) ++q;
-    const double il = inv_len[std::size_t(q)], t = (x - start[std::size_t(q)]) * il;
+    double t;
+    const int q = locate(x, t);
+    const double il = inv_len[std::size_t(q)];
     const double* cq = &c[std::size_t(q * K * K)];
     for (int j = 0; j < K; ++j) {
       const double* cj = cq + j * K;
@@ -171,6 +179,34 @@ struct SpanPolynomials {
     return d + q;
   }
 };
+/// Closest-point parameters of p by Newton's method on ½‖S − p‖² from (s, t), kept in [0, 1]²;
+/// eval(s, t, r) writes S, S_ξ, S_η, S_ξξ, S_ξη, S_ηη into r[0..5]. When first_residual is
+/// given, it receives ‖S(ξ, η) − p‖² at the starting parameters.
+template <class Eval>
+void newton_closest(const Eval& eval, const Eigen::Vector3d& p, double& s, double& t, int steps, double* first_residual) {
+  for (int it = 0; it < steps; ++it) {
+    Eigen::Vector3d r6[6];
+    eval(s, t, r6);
+    const Eigen::Vector3d &Su = r6[1], &Sv = r6[2];
+    const Eigen::Vector3d r = r6[0] - p;
+    if (it == 0 && first_residual) *first_residual = r.squaredNorm();
+    const Eigen::Vector2d g(Su.dot(r), Sv.dot(r));
+    // 2 × 2 symmetric solves in closed form.
+    const double j00 = Su.dot(Su), j01 = Su.dot(Sv), j11 = Sv.dot(Sv);
+    const double h00 = j00 + r6[3].dot(r), h01 = j01 + r6[4].dot(r), h11 = j11 + r6[5].dot(r);
+    Eigen::Vector2d step;
+    const double dh = h00 * h11 - h01 * h01;
+    if (dh > 1e-18 && h00 > 0) step = Eigen::Vector2d(h11 * g.x() - h01 * g.y(), h00 * g.y() - h01 * g.x()) / dh;
+    else {  // fall back to Gauss–Newton when the full Hessian is not positive definite
+      const double dj = j00 * j11 - j01 * j01;
+      if (!(dj > 1e-24)) break;
+      step = Eigen::Vector2d(j11 * g.x() - j01 * g.y(), j00 * g.y() - j01 * g.x()) / dj;
+    }
+    s = std::clamp(s - step.x(), 0.0, 1.0);
+    t = std::clamp(t - step.y(), 0.0, 1.0);
+    if (step.squaredNorm() < 1e-14) break;
+  }
+}
 }  // namespace detail
 
 /// A fitted B-spline surface with the parameter region its points cover.
@@ -220,27 +256,7 @@ struct BSplineSurface {
   /// Closest-point parameters of p by Newton's method on ½‖S − p‖², from (s, t); stays in [0, 1]².
   /// When first_residual is given, it receives ‖S(ξ, η) − p‖² at the starting parameters.
   void closest(const Eigen::Vector3d& p, double& s, double& t, int steps = 4, double* first_residual = nullptr) const {
-    for (int it = 0; it < steps; ++it) {
-      Eigen::Vector3d S, Su, Sv, Suu, Suv, Svv;
-      evaluate(s, t, &S, &Su, &Sv, &Suu, &Suv, &Svv);
-      const Eigen::Vector3d r = S - p;
-      if (it == 0 && first_residual) *first_residual = r.squaredNorm();
-      const Eigen::Vector2d g(Su.dot(r), Sv.dot(r));
-      // 2 × 2 symmetric solves in closed form.
-      const double j00 = Su.dot(Su), j01 = Su.dot(Sv), j11 = Sv.dot(Sv);
-      const double h00 = j00 + Suu.dot(r), h01 = j01 + Suv.dot(r), h11 = j11 + Svv.dot(r);
-      Eigen::Vector2d step;
-      const double dh = h00 * h11 - h01 * h01;
-      if (dh > 1e-18 && h00 > 0) step = Eigen::Vector2d(h11 * g.x() - h01 * g.y(), h00 * g.y() - h01 * g.x()) / dh;
-      else {  // fall back to Gauss–Newton when the full Hessian is not positive definite
-        const double dj = j00 * j11 - j01 * j01;
-        if (!(dj > 1e-24)) break;
-        step = Eigen::Vector2d(j11 * g.x() - j01 * g.y(), j00 * g.y() - j01 * g.x()) / dj;
-      }
-      s = std::clamp(s - step.x(), 0.0, 1.0);
-      t = std::clamp(t - step.y(), 0.0, 1.0);
-      if (step.squaredNorm() < 1e-14) break;
-    }
+    detail::newton_closest([this](double a, double b, Eigen::Vector3d* r) { evaluate_impl<2>(a, b, r); }, p, s, t, steps, first_residual);
   }
   /// True when (ξ, η) lies in a parameter cell that fitted points covered.
   bool covers(double s, double t) const {
@@ -388,15 +404,26 @@ struct BSplineFitter {
     Eigen::Matrix<double, Eigen::Dynamic, 3> Pm(Eigen::Index(N), 3);
     for (std::size_t k = 0; k < N; ++k) Pm.row(Eigen::Index(k)) = pts[k].transpose();
     Eigen::MatrixXd R = regulariser(*surf);
+    BiquadraticPatches patches;
     out.iterations = 0;
     for (int refinement = 0;; ++refinement) {
       for (int it = 0; it < std::max(1, P.max_iterations); ++it) {
         solve_control_points(*surf, Pm, out.s, out.t, R);
         double ss = 0;
-        for (std::size_t k = 0; k < N; ++k) {
-          double r2 = 0;
-          surf->closest(pts[k], out.s[k], out.t[k], std::max(1, P.newton_steps), &r2);
-          ss += r2;
+        if (surf->degree == 2 && surf->tables_current()) {
+          patches.build(*surf);
+          const auto eval = [&patches](double a, double b, Eigen::Vector3d* r) { patches.eval(a, b, r); };
+          for (std::size_t k = 0; k < N; ++k) {
+            double r2 = 0;
+            detail::newton_closest(eval, pts[k], out.s[k], out.t[k], std::max(1, P.newton_steps), &r2);
+            ss += r2;
+          }
+        } else {
+          for (std::size_t k = 0; k < N; ++k) {
+            double r2 = 0;
+            surf->closest(pts[k], out.s[k], out.t[k], std::max(1, P.newton_steps), &r2);
+            ss += r2;
+          }
         }
         const double rms = std::sqrt(ss / double(N));
         ++out.iterations;
@@ -464,6 +491,50 @@ struct BSplineFitter {
   }
 
 private:
+  /// A degree-2 surface in power form, one biquadratic patch per pair of knot spans:
+  /// S(x, y) = Σ_{i,j ≤ 2} P_ij x^i y^j in the span-local coordinates, rebuilt from the control
+  /// points after every solve. The Newton steps of fitting evaluate S and its derivatives from it
+  /// with about a third of the operations of basis functions and tensor product.
+  struct BiquadraticPatches {
+    const BSplineSurface* surf = nullptr;
+    std::vector<Eigen::Vector3d> P;  ///< 9 per span pair (qu + spans_u·qv), index i + 3j
+
+    void build(const BSplineSurface& s) {
+      surf = &s;
+      const int Su = s.poly_u.spans, Sv = s.poly_v.spans;
+      P.assign(std::size_t(9 * Su * Sv), Eigen::Vector3d::Zero());
+      for (int qv = 0; qv < Sv; ++qv)
+        for (int qu = 0; qu < Su; ++qu) {
+          Eigen::Vector3d* out = &P[std::size_t(9 * (qu + Su * qv))];
+          const double* cu = &s.poly_u.c[std::size_t(qu * 9)];  // [a][i]
+          const double* cv = &s.poly_v.c[std::size_t(qv * 9)];  // [b][j]
+          for (int b = 0; b < 3; ++b)
+            for (int a = 0; a < 3; ++a) {
+              const Eigen::Vector3d c = s.ctrl.row((qu + a) + s.nu * (qv + b)).transpose();
+              for (int j = 0; j < 3; ++j)
+                for (int i = 0; i < 3; ++i) out[i + 3 * j] += (cu[3 * a + i] * cv[3 * b + j]) * c;
+            }
+        }
+    }
+    void eval(double s, double t, Eigen::Vector3d r[6]) const {
+      double x, y;
+      const int qu = surf->poly_u.locate(std::clamp(s, 0.0, 1.0), x), qv = surf->poly_v.locate(std::clamp(t, 0.0, 1.0), y);
+      const double iu = surf->poly_u.inv_len[std::size_t(qu)], iv = surf->poly_v.inv_len[std::size_t(qv)];
+      const Eigen::Vector3d* Q = &P[std::size_t(9 * (qu + surf->poly_u.spans * qv))];
+      Eigen::Vector3d R[3], R1[3];  // per power of y: the polynomial in x and its x-derivative
+      for (int j = 0; j < 3; ++j) {
+        R[j] = Q[3 * j] + x * (Q[1 + 3 * j] + x * Q[2 + 3 * j]);
+        R1[j] = Q[1 + 3 * j] + (2 * x) * Q[2 + 3 * j];
+      }
+      r[0] = R[0] + y * (R[1] + y * R[2]);
+      r[1] = iu * (R1[0] + y * (R1[1] + y * R1[2]));
+      r[2] = iv * (R[1] + (2 * y) * R[2]);
+      r[3] = (2 * iu * iu) * (Q[2] + y * (Q[5] + y * Q[8]));
+      r[4] = (iu * iv) * (R1[1] + (2 * y) * R1[2]);
+      r[5] = (2 * iv * iv) * R[2];
+    }
+  };
+
   // ∫∫ over [0,1]² of Σ (B_ξξ B_ξξ + 2 B_ξη B_ξη + B_ηη B_ηη), by Gauss–Legendre quadrature with
   // degree + 1 points per knot span in each direction (exact for these piecewise polynomials).
   Eigen::MatrixXd regulariser(const BSplineSurface& s) const {
