@@ -74,8 +74,20 @@ struct MdlSurfaceModel {
     detail::require(params.normalizer > 0 && params.kappa1 >= 0 && params.kappa2 >= 0, "MdlSurfaceModel::Params: normalizer > 0, kappa >= 0");
     PlaneSurfaceModel().fit(f, nm, patches, out);
     const std::size_t n = out.size();
+    // Every patch contributes the same evenly spaced samples (all its points up to
+    // max_fit_points) to any group it is part of, so the errors of a merged model and of the
+    // models it replaces are measured on the same points: their difference, which decides a
+    // merge, carries no sampling noise. Gathered once, contiguous per patch.
+    std::vector<std::vector<Eigen::Vector3d>> samples(n);
+    const std::size_t target = std::max<std::size_t>(params.max_fit_points, 1);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t cnt = out.map.patches[k].count, want = std::min(cnt, target);
+      const std::uint32_t* px = out.map.begin(k);
+      samples[k].resize(want);
+      for (std::size_t j = 0; j < want; ++j) samples[k][j] = f.point(std::size_t(px[(2 * j + 1) * cnt / (2 * want)])).cast<double>();
+    }
     std::vector<Candidate> model(n);
-    for (std::size_t k = 0; k < n; ++k) model[k] = best_model(f, out.map, {int(k)});
+    for (std::size_t k = 0; k < n; ++k) model[k] = best_model(samples, out.map, {int(k)});
     if (params.merge) {
       // Best-first merging of 3D neighbours; owner[] maps every original patch to its group.
       std::vector<int> owner(n);
@@ -124,7 +136,7 @@ struct MdlSurfaceModel {
         const double need = model[std::size_t(a)].savings + model[std::size_t(b)].savings;
         // The merged model is the better of a plane and a B-spline over both ("one model explains
         // both better"): coplanar pieces merge into a plane, curved ones into a B-spline.
-        Candidate c = best_model(f, out.map, both, !params.merge_into_planes, need, /*plane_suffices=*/true);
+        Candidate c = best_model(samples, out.map, both, !params.merge_into_planes, need, /*plane_suffices=*/true);
         if (!(c.savings > need)) return false;
         p = {a, b, c.savings - model[std::size_t(a)].savings - model[std::size_t(b)].savings, c};
         return true;
@@ -160,7 +172,7 @@ struct MdlSurfaceModel {
       }
       // Merged groups that became planes: plane or B-spline, now that the group is final.
       for (std::size_t k = 0; k < n; ++k)
-        if (members[k].size() > 1 && !model[k].surface) model[k] = best_model(f, out.map, members[k]);
+        if (members[k].size() > 1 && !model[k].surface) model[k] = best_model(samples, out.map, members[k]);
       // Relabel to dense groups and rebuild the map.
       std::vector<int> dense(n, -1);
       int next = 0;
@@ -206,29 +218,24 @@ private:
   /// cannot beat the plane or `must_exceed`, the B-spline is not fitted (the result is the same).
   /// plane_suffices: return the plane without trying a B-spline when the plane already beats
   /// must_exceed (merge candidates; the merged group's model is chosen in full afterwards).
-  Candidate best_model(const RgbdFrame& f, const PatchMap& pm, const std::vector<int>& group, bool bspline_only = false,
-                       double must_exceed = -1e300, bool plane_suffices = false) const {
+  Candidate best_model(const std::vector<std::vector<Eigen::Vector3d>>& samples, const PatchMap& pm, const std::vector<int>& group,
+                       bool bspline_only = false, double must_exceed = -1e300, bool plane_suffices = false) const {
     std::size_t total = 0;
     for (int k : group) total += pm.patches[std::size_t(k)].count;
     const double bspline_bound = double(total) / params.normalizer - params.kappa1 * 3.0 * double(params.bspline.nu * params.bspline.nv);
     if (bspline_only && !(bspline_bound > must_exceed)) return Candidate{};
-    // Every patch contributes the same evenly spaced samples (all its points up to
-    // max_fit_points) to any group it is part of, so the errors of a merged model and of the
-    // models it replaces are measured on the same points: their difference, which decides a
-    // merge, carries no sampling noise. w[k] is the number of pixels sample k stands for.
-    const std::size_t target = std::max<std::size_t>(params.max_fit_points, 1);
+    // The group's samples (see fit()); w[k] is the number of pixels sample k stands for.
     std::vector<Eigen::Vector3d> pts;
     std::vector<double> w;
-    pts.reserve(target * group.size());
-    for (std::size_t m = 0; m < group.size(); ++m) {
-      const std::size_t n = pm.patches[std::size_t(group[m])].count;
-      if (n == 0) continue;
-      const std::size_t want = std::min(n, target);
-      const std::uint32_t* px = pm.begin(std::size_t(group[m]));
-      for (std::size_t j = 0; j < want; ++j) {
-        pts.push_back(f.point(std::size_t(px[(2 * j + 1) * n / (2 * want)])).cast<double>());
-        w.push_back(double(n) / double(want));
-      }
+    std::size_t m_total = 0;
+    for (int k : group) m_total += samples[std::size_t(k)].size();
+    pts.reserve(m_total);
+    w.reserve(m_total);
+    for (int k : group) {
+      const auto& S = samples[std::size_t(k)];
+      if (S.empty()) continue;
+      pts.insert(pts.end(), S.begin(), S.end());
+      w.insert(w.end(), S.size(), double(pm.patches[std::size_t(k)].count) / double(S.size()));
     }
     std::vector<double> d(pts.size()), z(pts.size());
     for (std::size_t k = 0; k < pts.size(); ++k) z[k] = pts[k].z();
