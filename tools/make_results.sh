@@ -11,6 +11,7 @@ mkdir -p results-out
 $G eval --stage presegment --data "$data/learn" --json results-out/presegment_learn.json
 $G eval --stage presegment --data "$data/test" --json results-out/presegment_test.json
 $G eval --stage surfaces --data "$data/learn" --json results-out/surfaces_learn.json
+$G eval --stage surfaces --data "$data/test" --json results-out/surfaces_test.json
 $G eval --stage objects --data "$data/test" --model models/structural --json results-out/objects_test.json
 # The seed's partition setting (k = 0.5 over patches) on the same frames, for comparison.
 $G eval --stage objects --data "$data/test" --model models/structural --partition-k 0.5 --size-measure patches \

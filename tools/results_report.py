@@ -23,14 +23,19 @@ if pre_l:
                      f"{r['ms_median']['normals']:.2f} | {r['ms_median']['clustering']:.2f} |")
     L.append("\nTarget (learn): F_us ≤ 2 %, F_os ≤ 5 % at ≤ 35 patches per frame; the seed reports 4.88 % / 1.99 % at ~31 on OSD.")
     L.append("The ε_c × ω_c sweep is in [presegmentation_sweep_learn.md](presegmentation_sweep_learn.md).\n")
+surf_t = load("surfaces_test.json")
 if surf:
-    L.append("## Primitive level (MDL plane / B-spline selection and merging), learn split\n")
-    L.append("| patches / frame | surfaces / frame | fewer | B-spline share | F_os % (before → after) | F_us % (before → after) | surfaces ms |")
-    L.append("|---|---|---|---|---|---|---|")
-    L.append(f"| {surf['patches_per_frame']:.1f} | {surf['surfaces_per_frame']:.1f} | {100*surf['patch_reduction']:.2f} % | "
-             f"{100*surf['bspline_share']:.1f} % | {100*surf['fos_presegment']:.2f} → {100*surf['fos']:.2f} | "
-             f"{100*surf['fus_presegment']:.2f} → {100*surf['fus']:.2f} | {surf['ms_median']['surfaces']:.2f} |")
-    L.append("\nTarget: ≥ 20 % fewer patches with ≤ +0.1 % F_os and F_us (seed: 26.85 % fewer, +0.04 % each). "
+    L.append("## Primitive level (MDL plane / B-spline selection and merging)\n")
+    L.append("| split | frames | patches / frame | surfaces / frame | fewer | B-spline share | F_os % (before → after) | F_us % (before → after) | surfaces ms (median) |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    for name, r in (("learn", surf), ("test (even half)", surf_t)):
+        if r:
+            L.append(f"| {name} | {r['frames']:.0f} | {r['patches_per_frame']:.1f} | {r['surfaces_per_frame']:.1f} | {100*r['patch_reduction']:.2f} % | "
+                     f"{100*r['bspline_share']:.1f} % | {100*r['fos_presegment']:.2f} → {100*r['fos']:.2f} | "
+                     f"{100*r['fus_presegment']:.2f} → {100*r['fus']:.2f} | {r['ms_median']['surfaces']:.2f} |")
+    L.append("\nTarget (learn): ≥ 20 % fewer patches with ≤ +0.1 % F_os and F_us (seed: 26.85 % fewer, +0.04 % each); "
+             "plane + B-spline fitting and MDL merging median ≤ 15 ms per frame on one core. Surfaces ms: one run per frame "
+             "(`gestalt eval --stage surfaces`), median over the frames (a shared machine: the normals ms of the pre-segmentation table show how loaded it was). "
              "The default Segmenter still uses PlaneSurfaceModel; MdlSurfaceModel is a drop-in policy.\n")
 if obj:
     L.append("## Object segmentation, structural level (SVM_st), mOSD test even half\n")
