@@ -64,6 +64,67 @@ TEMPLATE_TEST_CASE("clusterer conformance: complete, consistent patch maps", "[s
   }
 }
 
+TEST_CASE("merge_patches equals finalize_patch_map on the relabelled map", "[signal][patch_stats]") {
+  DepthAdaptiveNormals ne;
+  NormalsClusterer cl;
+  NormalMap nm;
+  PatchMap pm;
+  const LabeledFrame lf = synth_frame(6);
+  ne.compute(lf.frame, nm);
+  cl.cluster(lf.frame, nm, pm);
+  REQUIRE(pm.size() >= 4);
+  // Merge patch 0 with every patch adjacent to it, and the last two patches with each other.
+  const std::size_t n = pm.size();
+  std::vector<int> root(n);
+  std::iota(root.begin(), root.end(), 0);
+  for (const auto& a : pm.adjacency)
+    if (a.a == 0) root[std::size_t(a.b)] = 0;
+  root[n - 1] = root[n - 2];
+  std::vector<int> group_of(n, -1), dense(n, -1);
+  int groups = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t r = std::size_t(root[k]);
+    if (dense[r] < 0) dense[r] = groups++;
+    group_of[k] = dense[r];
+  }
+  REQUIRE(std::size_t(groups) < n - 1);
+  PatchMap merged = pm, reference = pm;
+  merged.patches[n - 1].unknown = merged.patches[n - 2].unknown = true;  // both unknown: so is their group
+  merge_patches(lf.frame, nm, merged, group_of, std::size_t(groups));
+  for (std::size_t i = 0; i < reference.labels.size(); ++i)
+    if (reference.labels[i] >= 0) reference.labels[i] = group_of[std::size_t(reference.labels[i])];
+  finalize_patch_map(lf.frame, nm, reference, std::size_t(groups), {});
+  check_patch_map_invariants(lf.frame, merged);
+  REQUIRE(merged.size() == reference.size());
+  std::size_t label_diff = 0;
+  for (std::size_t i = 0; i < merged.labels.size(); ++i) label_diff += merged.labels[i] != reference.labels[i];
+  CHECK(label_diff == 0);
+  CHECK(merged.pixels == reference.pixels);
+  for (std::size_t k = 0; k < merged.size(); ++k) {
+    const Patch &A = merged.patches[k], &B = reference.patches[k];
+    CHECK(A.first == B.first);
+    CHECK(A.count == B.count);
+    CHECK((A.centroid - B.centroid).norm() < 1e-6f);
+    CHECK((A.mean_normal - B.mean_normal).norm() < 1e-5f);
+    CHECK((A.plane - B.plane).norm() < 1e-4f);
+    CHECK(A.plane_rms == Approx(B.plane_rms).margin(1e-6));
+    CHECK(A.curvature == Approx(B.curvature).margin(1e-6));
+    CHECK((A.u_min == B.u_min && A.v_min == B.v_min && A.u_max == B.u_max && A.v_max == B.v_max));
+  }
+  CHECK(merged.patches[std::size_t(group_of[n - 1])].unknown);
+  REQUIRE(merged.adjacency.size() == reference.adjacency.size());
+  for (std::size_t e = 0; e < merged.adjacency.size(); ++e) {
+    CHECK(merged.adjacency[e].a == reference.adjacency[e].a);
+    CHECK(merged.adjacency[e].b == reference.adjacency[e].b);
+    CHECK(merged.adjacency[e].border_2d == reference.adjacency[e].border_2d);
+    CHECK(merged.adjacency[e].border_3d == reference.adjacency[e].border_3d);
+  }
+  std::vector<int> bad = group_of;
+  bad[0] = groups;
+  PatchMap copy = pm;
+  CHECK_THROWS_AS(merge_patches(lf.frame, nm, copy, bad, std::size_t(groups)), InvalidArgument);
+}
+
 TEMPLATE_TEST_CASE("clusterer conformance: a bare table is one patch", "[signal][clusterer]", NormalsClusterer, DepthEdgeClusterer) {
   SynthParams p;
   p.min_objects = p.max_objects = 0;

@@ -173,7 +173,7 @@ struct MdlSurfaceModel {
       // Merged groups that became planes: plane or B-spline, now that the group is final.
       for (std::size_t k = 0; k < n; ++k)
         if (members[k].size() > 1 && !model[k].surface) model[k] = best_model(samples, out.map, members[k]);
-      // Relabel to dense groups and rebuild the map.
+      // Relabel to dense groups; merged groups get their statistics from their pixels.
       std::vector<int> dense(n, -1);
       int next = 0;
       std::vector<Candidate> kept;
@@ -184,10 +184,9 @@ struct MdlSurfaceModel {
         }
       bool changed = std::size_t(next) != n;
       if (changed) {
-        for (std::size_t i = 0; i < out.map.labels.size(); ++i)
-          if (out.map.labels[i] >= 0) out.map.labels[i] = dense[std::size_t(owner[std::size_t(out.map.labels[i])])];
-        std::vector<std::uint8_t> unknown(std::size_t(next), 0);
-        finalize_patch_map(f, nm, out.map, std::size_t(next), unknown, params.neighbor_3d_factor);
+        std::vector<int> group_of(n);
+        for (std::size_t k = 0; k < n; ++k) group_of[k] = dense[std::size_t(owner[k])];
+        merge_patches(f, nm, out.map, group_of, std::size_t(next));
         model = kept;
       }
     }

@@ -4,7 +4,9 @@
 /// total-least-squares planes, 2D/3D adjacency). Shared by every Clusterer.
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
+#include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/patch_map.hpp"
@@ -218,6 +220,115 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
     }
     pm.adjacency.push_back(e);
   }
+}
+
+/// Merges the patches of a finalized map into groups without a pass over the whole frame's
+/// statistics: group_of[k] is the new index (0..groups−1, every index used) of patch k. Labels are
+/// rewritten; a patch alone in its group keeps its statistics (and `unknown` flag); a merged group
+/// gets them recomputed from its pixels as finalize_patch_map would (same reference-point
+/// moments, pixels in raster order; sums in another order, so they may differ in the last bits),
+/// and is unknown only when all its members were; adjacency is the sum of the members' border
+/// counts. Equal to finalize_patch_map on the relabelled map up to that rounding (tested).
+inline void merge_patches(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm, const std::vector<int>& group_of, std::size_t groups) {
+  const std::size_t n_old = pm.patches.size();
+  detail::require(group_of.size() == n_old, "merge_patches: group_of needs one entry per patch");
+  std::vector<std::vector<std::uint32_t>> members(groups);
+  for (std::size_t k = 0; k < n_old; ++k) {
+    const int g = group_of[k];
+    detail::require(g >= 0 && std::size_t(g) < groups, "merge_patches: group index out of range");
+    members[std::size_t(g)].push_back(std::uint32_t(k));
+  }
+  for (std::size_t i = 0; i < pm.labels.size(); ++i)
+    if (pm.labels[i] >= 0) pm.labels[i] = group_of[std::size_t(pm.labels[i])];
+  const bool with_normals = nm.valid.size() == f.size() && nm.normals.size() == f.size();
+  std::vector<Patch> patches(groups);
+  std::vector<std::uint32_t> pixels;
+  pixels.reserve(pm.pixels.size());
+  std::vector<std::uint32_t> merged, tmp;
+  for (std::size_t g = 0; g < groups; ++g) {
+    const auto& M = members[g];
+    detail::require(!M.empty(), "merge_patches: every group needs a member");
+    if (M.size() == 1) {
+      const Patch& P = pm.patches[M[0]];
+      patches[g] = P;
+      patches[g].first = std::uint32_t(pixels.size());
+      pixels.insert(pixels.end(), pm.pixels.begin() + P.first, pm.pixels.begin() + P.first + P.count);
+      continue;
+    }
+    // Raster order: merge the members' (sorted) pixel lists.
+    merged.clear();
+    for (std::uint32_t k : M) {
+      const Patch& P = pm.patches[k];
+      tmp.resize(merged.size() + P.count);
+      std::merge(merged.begin(), merged.end(), pm.pixels.begin() + P.first, pm.pixels.begin() + P.first + P.count, tmp.begin());
+      merged.swap(tmp);
+    }
+    Patch Q;
+    Q.first = std::uint32_t(pixels.size());
+    Q.count = std::uint32_t(merged.size());
+    Q.unknown = true;
+    for (std::uint32_t k : M) Q.unknown = Q.unknown && pm.patches[k].unknown;
+    Q.u_min = f.width(); Q.v_min = f.height(); Q.u_max = -1; Q.v_max = -1;
+    for (std::uint32_t k : M) {
+      const Patch& P = pm.patches[k];
+      Q.u_min = std::min(Q.u_min, P.u_min); Q.v_min = std::min(Q.v_min, P.v_min);
+      Q.u_max = std::max(Q.u_max, P.u_max); Q.v_max = std::max(Q.v_max, P.v_max);
+    }
+    const auto r0 = f.point(merged.front());
+    const double rx = r0.x(), ry = r0.y(), rz = r0.z();
+    double px = 0, py = 0, pz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, nx = 0, ny = 0, nz = 0;
+    for (std::uint32_t i : merged) {
+      const auto p = f.point(i);
+      const double dx = double(p.x()) - rx, dy = double(p.y()) - ry, dz = double(p.z()) - rz;
+      px += dx; py += dy; pz += dz;
+      xx += dx * dx; xy += dx * dy; xz += dx * dz; yy += dy * dy; yz += dy * dz; zz += dz * dz;
+      if (with_normals && nm.valid[i]) { nx += nm.normals[i].x(); ny += nm.normals[i].y(); nz += nm.normals[i].z(); }
+    }
+    const double inv = 1.0 / double(Q.count);
+    const double mx = px * inv, my = py * inv, mz = pz * inv;
+    Q.centroid = Eigen::Vector3f(float(rx + mx), float(ry + my), float(rz + mz));
+    const Eigen::Vector3d ns(nx, ny, nz);
+    if (ns.squaredNorm() > 0) Q.mean_normal = ns.normalized().cast<float>();
+    double l0 = 0, tr = 0;
+    Eigen::Vector3d nv;
+    const Eigen::Vector3d mean = Q.centroid.cast<double>();
+    if (Q.count >= 3 && detail::smallest_eigen_sym3(xx * inv - mx * mx, xy * inv - mx * my, xz * inv - mx * mz, yy * inv - my * my,
+                                                     yz * inv - my * mz, zz * inv - mz * mz, l0, nv, tr)) {
+      if (nv.dot(mean) > 0) nv = -nv;
+      Q.plane = Eigen::Vector4f(float(nv.x()), float(nv.y()), float(nv.z()), float(-nv.dot(mean)));
+      Q.plane_rms = float(std::sqrt(std::max(l0, 0.0)));
+      Q.curvature = float(l0 / tr);
+    } else {
+      Eigen::Vector3f nn = Q.mean_normal;
+      if (nn.squaredNorm() == 0) nn = -Q.centroid.normalized();
+      Q.plane = Eigen::Vector4f(nn.x(), nn.y(), nn.z(), -nn.dot(Q.centroid));
+    }
+    patches[g] = Q;
+    pixels.insert(pixels.end(), merged.begin(), merged.end());
+  }
+  // Adjacency: border counts of member pairs add up; pairs inside a group vanish.
+  std::vector<PatchAdjacency> adj;
+  adj.reserve(pm.adjacency.size());
+  for (const auto& e : pm.adjacency) {
+    const int a = group_of[std::size_t(e.a)], b = group_of[std::size_t(e.b)];
+    if (a == b) continue;
+    PatchAdjacency x = e;
+    x.a = std::min(a, b);
+    x.b = std::max(a, b);
+    adj.push_back(x);
+  }
+  std::sort(adj.begin(), adj.end(), [](const PatchAdjacency& p, const PatchAdjacency& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
+  pm.adjacency.clear();
+  for (const auto& e : adj) {
+    if (!pm.adjacency.empty() && pm.adjacency.back().a == e.a && pm.adjacency.back().b == e.b) {
+      pm.adjacency.back().border_2d += e.border_2d;
+      pm.adjacency.back().border_3d += e.border_3d;
+    } else {
+      pm.adjacency.push_back(e);
+    }
+  }
+  pm.patches.swap(patches);
+  pm.pixels.swap(pixels);
 }
 
 }  // namespace gestalt
