@@ -49,7 +49,9 @@ if(NOT GESTALT_WITH_LIBSVM STREQUAL "OFF")
     message(FATAL_ERROR "GESTALT_WITH_LIBSVM=ON but libsvm (libsvm-dev) was not found")
   endif()
 endif()
-catch_discover_tests(gestalt_tests PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+# --warn NoTests: a test whose name ctest cannot pass back to Catch2 (a ';' splits it) fails
+# instead of passing with no test run.
+catch_discover_tests(gestalt_tests EXTRA_ARGS --warn NoTests PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # Misuse of a policy must fail to compile (the static_assert names the missing member).
 file(GLOB _compile_fail CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp)

@@ -146,18 +146,23 @@ TEST_CASE("normals: vectorised kernel equals the per-pixel reference on a noisy 
   CHECK(double(mismatched) / double(compared) < 1e-3);
 }
 
-TEST_CASE("normals: threads give bit-identical output; buffers are reused", "[signal][normals]") {
+TEST_CASE("normals: threads give bit-identical output, buffers are reused", "[signal][normals]") {
+  // Thread counts that split the rows at different places (blocks of eight centres are solved
+  // in pairs; the pairing must not depend on where a thread's rows start).
   const LabeledFrame lf = synth_frame(2);
-  DepthAdaptiveNormals one, many;
-  many.params.threads = 3;
+  DepthAdaptiveNormals one;
   NormalMap a, b;
   one.compute(lf.frame, a);
-  many.compute(lf.frame, b);
-  CHECK(a.valid == b.valid);
-  CHECK(a.curvature == b.curvature);
-  bool same = true;
-  for (std::size_t i = 0; i < a.size(); ++i) same = same && a.normals[i] == b.normals[i];
-  CHECK(same);
+  for (int threads : {2, 3, 5, 7}) {
+    DepthAdaptiveNormals many;
+    many.params.threads = threads;
+    many.compute(lf.frame, b);
+    CHECK(a.valid == b.valid);
+    CHECK(a.curvature == b.curvature);
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) differ += !(a.normals[i] == b.normals[i]);
+    CHECK(differ == 0);
+  }
   const Eigen::Vector3f* before = a.normals.data();
   one.compute(lf.frame, a);
   CHECK(a.normals.data() == before);

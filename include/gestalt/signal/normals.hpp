@@ -237,8 +237,21 @@ private:
           pending = 0;
         }
       }
+      // Pairs never span rows, and a block left alone is solved beside an empty one by the same
+      // code: which slot of which code a block is solved in then depends only on its row, never
+      // on where a thread's range of rows starts (the clones contract a·b + c, and solve<1>
+      // and either slot of solve<2> need not round alike), so any thread count gives the same bits.
+      if (pending == 1) {
+        Block& E = blk[1];
+        std::memset(&E.S, 0, sizeof E.S);
+        E.cx = E.cy = E.cz = zero;
+        std::fill(std::begin(E.krf), std::end(E.krf), 0.0f);
+        E.i0 = 0;
+        E.lanes = 0;  // writes nothing
+        solve<2>(out, blk);
+        pending = 0;
+      }
     }
-    if (pending == 1) solve<1>(out, blk);
   }
 
   // Smallest eigenpair of the eight covariances at once, in float, on the covariance scaled by
