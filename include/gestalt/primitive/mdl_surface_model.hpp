@@ -45,7 +45,7 @@ struct MdlSurfaceModel {
     double merge_max_angle = 1.2; ///< candidate pairs: plane normals within this angle (radians)...
     double merge_max_fold = 0.5;  ///< ...or a border whose mean fold is below this (radians; 0 = off)
     int fold_reach = 5;           ///< pixels inside each patch at which the fold is measured
-    double neighbor_3d_factor = 0.007;
+    double neighbor_3d_factor = 0.007;  ///< 3D border test of the fold criterion (the output adjacency keeps the input map's border counts)
     /// B-spline fits of model selection; they stop when the RMS changes by less than 30 µm,
     /// a fiftieth of the Kinect noise at 1 m, which no savings comparison can resolve.
     BSplineFitter::Params bspline = mdl_fit_params();
