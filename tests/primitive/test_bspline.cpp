@@ -237,6 +237,83 @@ TEST_CASE("mdl: planes stay planes, cylinders become B-splines, the table is nev
   }
 }
 
+TEST_CASE("mdl: small fragments are absorbed by the surface they lie on", "[primitive][mdl]") {
+  CylinderScene sc;
+  // Cut a 5 × 5 pixel fragment out of the middle of one half cylinder (patch 1) and one out of
+  // the table (patch 0): patches 4 and 5, each far below absorb_ratio of its parent.
+  PatchMap pm = sc.pm;
+  auto centre_of = [&](int k) {
+    long us = 0, vs = 0, n = 0;
+    for (auto it = sc.pm.begin(std::size_t(k)); it != sc.pm.end(std::size_t(k)); ++it) { us += long(*it % 640); vs += long(*it / 640); ++n; }
+    return std::make_pair(int(us / n), int(vs / n));
+  };
+  const auto [cu, cv] = centre_of(1);
+  int tu = 0, tv = 0;  // a table pixel well away from the cylinder
+  for (auto it = sc.pm.begin(0); it != sc.pm.end(0); ++it) {
+    const int u = int(*it % 640), v = int(*it / 640);
+    if (std::abs(u - cu) > 120 && v > 400 && v < 470 && u > 50 && u < 590) { tu = u; tv = v; break; }
+  }
+  REQUIRE(tu > 0);
+  std::size_t cut = 0;
+  for (int dv = -2; dv <= 2; ++dv)
+    for (int du = -2; du <= 2; ++du)
+      if (pm.labels(cu + du, cv + dv) == 1) { pm.labels(cu + du, cv + dv) = 4; ++cut; }
+  REQUIRE(cut >= 20);
+  // Two 15 × 15 table fragments (large enough that their own plane is worth its parameters):
+  // patch 5 lies on the table, patch 6 is moved 5 mm towards the camera (still a 3D neighbour).
+  RgbdFrame frame = sc.lf.frame;
+  const int su = tu + 40 < 590 ? tu + 40 : tu - 40;
+  for (int dv = -7; dv <= 7; ++dv)
+    for (int du = -7; du <= 7; ++du) {
+      REQUIRE(pm.labels(tu + du, tv + dv) == 0);
+      REQUIRE(pm.labels(su + du, tv + dv) == 0);
+      pm.labels(tu + du, tv + dv) = 5;
+      pm.labels(su + du, tv + dv) = 6;
+      const Eigen::Vector3f q = frame.point(su + du, tv + dv);
+      frame.set_point(su + du, tv + dv, q * (1.0f - 0.005f / q.norm()));
+    }
+  NormalMap nm;
+  DepthAdaptiveNormals().compute(frame, nm);
+  finalize_patch_map(frame, nm, pm, 7, {});
+  REQUIRE(pm.size() == 7);
+  const PatchAdjacency* a6 = pm.find_adjacency(0, 6);
+  REQUIRE(a6 != nullptr);
+  REQUIRE(a6->border_3d > 0);  // a merge candidate: only the model's error keeps it apart
+  MdlSurfaceModel mdl;
+  SurfaceSet out;
+  mdl.fit(frame, nm, pm, out);
+  const auto label = [&](int k) { return out.map.labels[std::size_t(pm.begin(std::size_t(k))[0])]; };
+  CHECK(label(4) == label(1));  // the fragment rejoined its half cylinder...
+  CHECK(label(2) == label(1));  // ...which merged with the other half
+  CHECK(label(5) == label(0));  // the table fragment rejoined the table...
+  CHECK(label(6) != label(0));  // ...the one 5 mm off it did not
+  CHECK(label(0) != label(1));
+  const Surface& cyl = out.surfaces[std::size_t(label(1))];
+  REQUIRE(cyl.kind == Surface::Kind::bspline);
+  // The surface's extent covers the fragment: its points project into covered parameter cells.
+  int covered = 0, total = 0;
+  for (auto it = pm.begin(4); it != pm.end(4); ++it) {
+    const Eigen::Vector3d q = frame.point(*it).cast<double>();
+    double best = 1e300, u = 0.5, v = 0.5;
+    for (int i = 0; i <= 20; ++i)
+      for (int j = 0; j <= 20; ++j) {
+        const double d = (cyl.bspline->point(i / 20.0, j / 20.0) - q).squaredNorm();
+        if (d < best) { best = d; u = i / 20.0; v = j / 20.0; }
+      }
+    cyl.bspline->closest(q, u, v, 8);
+    CHECK((cyl.bspline->point(u, v) - q).norm() < 0.01);
+    covered += cyl.bspline->covers(u, v);
+    ++total;
+  }
+  CHECK(covered == total);
+  // Refitting every pair (absorb_ratio 0) reaches the same grouping here.
+  mdl.params.absorb_ratio = 0;
+  SurfaceSet refit;
+  mdl.fit(frame, nm, pm, refit);
+  CHECK(refit.map.labels[std::size_t(pm.begin(2)[0])] == refit.map.labels[std::size_t(pm.begin(1)[0])]);
+  CHECK(refit.map.labels[std::size_t(pm.begin(5)[0])] == refit.map.labels[std::size_t(pm.begin(0)[0])]);
+}
+
 TEST_CASE("mdl: a plane patch never becomes a B-spline", "[primitive][mdl]") {
   SynthParams p;
   p.min_objects = p.max_objects = 0;

@@ -60,7 +60,7 @@ struct PatchMap {
     return (lo < adjacency.size() && adjacency[lo].a == a && adjacency[lo].b == b) ? &adjacency[lo] : nullptr;
   }
 
-  /// Scratch reused by clusterers; not part of the result.
+  /// Scratch reused by clusterers and merge_patches; not part of the result.
   struct Scratch {
     std::vector<std::uint32_t> order, queue, bucket_start;
     std::vector<float> cos_lut;
@@ -72,6 +72,7 @@ struct PatchMap {
     std::vector<std::int32_t> remap;
     std::vector<double> sums;
     std::vector<std::uint32_t> pair_table;
+    std::vector<std::uint32_t> pixels_alt, merge_a, merge_b;  ///< merge_patches
   } scratch;
 };
 

@@ -12,6 +12,9 @@
 /// are merged best-first while one merged model (plane or B-spline) saves more than the two apart
 /// (S_ij > S_i + S_j), every patch keeping one fixed sample set so both sides are measured alike.
 #include <algorithm>
+#include <array>
+#include <cstdint>
+#include <tuple>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -42,6 +45,10 @@ struct MdlSurfaceModel {
     std::size_t max_fit_points = 600;  ///< evenly spaced samples per patch (all points of a smaller one)
     bool merge = true;
     bool merge_into_planes = true;  ///< a merged group may be a plane, not only a B-spline (Algorithm 1 fits B-splines only)
+    /// A candidate pair whose smaller group has fewer than this share of the larger one's pixels
+    /// is evaluated with the larger group's model extended to the smaller group's points (no
+    /// refit; see fit()); 0 refits every pair.
+    double absorb_ratio = 0.1;
     double merge_max_angle = 1.2; ///< candidate pairs: plane normals within this angle (radians)...
     double merge_max_fold = 0.5;  ///< ...or a border whose mean fold is below this (radians; 0 = off)
     int fold_reach = 5;           ///< pixels inside each patch at which the fold is measured
@@ -87,7 +94,11 @@ struct MdlSurfaceModel {
       for (std::size_t j = 0; j < want; ++j) samples[k][j] = f.point(std::size_t(px[(2 * j + 1) * cnt / (2 * want)])).cast<double>();
     }
     std::vector<Candidate> model(n);
-    for (std::size_t k = 0; k < n; ++k) model[k] = best_model(samples, out.map, {int(k)});
+    std::uint64_t next_id = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      model[k] = best_model(samples, out.map, {int(k)});
+      model[k].id = next_id++;
+    }
     if (params.merge) {
       // Best-first merging of 3D neighbours; owner[] maps every original patch to its group.
       std::vector<int> owner(n);
@@ -98,6 +109,7 @@ struct MdlSurfaceModel {
         int a = -1, b = -1;
         double gain = 0;
         Candidate merged;
+        bool absorb = false;  // merged is one group's model extended to the other's points
       };
       // Fold across each 3D border of the original patches: mean angle between pixel normals
       // fold_reach pixels inside either side (beyond the normal kernel). Smooth continuations
@@ -126,19 +138,51 @@ struct MdlSurfaceModel {
           }
         return false;
       };
+      // Pixels per group and a version that changes whenever a group grows.
+      std::vector<std::size_t> pixels(n);
+      for (std::size_t k = 0; k < n; ++k) pixels[k] = out.map.patches[k].count;
+      std::vector<int> version(n, 0);
+      std::vector<char> absorbed(n, 0);  // the group's model was extended to absorbed points
+      // Error terms Σ w (1 − p) of a group's samples under another group's model, by (model, group, version).
+      std::map<std::tuple<std::uint64_t, int, int>, double> absorb_cache;
       auto evaluate = [&](int a, int b, Pair& p) {
         const Eigen::Vector3f na = out.surfaces[std::size_t(a)].plane.head<3>(), nb = out.surfaces[std::size_t(b)].plane.head<3>();
         const bool planes_close = std::acos(std::clamp(double(na.dot(nb)), -1.0, 1.0)) <= params.merge_max_angle;
         if (!planes_close && !(params.merge_max_fold > 0 && smooth(a, b))) return false;
+        // A merge must save more than the two apart.
+        const double need = model[std::size_t(a)].savings + model[std::size_t(b)].savings;
+        const int big = pixels[std::size_t(a)] >= pixels[std::size_t(b)] ? a : b, small = big == a ? b : a;
+        if (double(pixels[std::size_t(small)]) < params.absorb_ratio * double(pixels[std::size_t(big)])) {
+          // A small group beside a large one: the merged hypothesis is the large group's model
+          // explaining the small group's points too (same parameters; its error adds the small
+          // group's). A refit would be dominated by the large group and differ from its model by
+          // the fit's own run-to-run variation, which for large groups exceeds the gains at stake;
+          // this evaluation needs no fit and stays valid while the large group's model does.
+          const Candidate& M = model[std::size_t(big)];
+          const double ns = double(pixels[std::size_t(small)]) / params.normalizer;
+          // gain = ns − (κ2/A)·E − S_small > 0  ⇔  E < limit
+          const double limit = (ns - model[std::size_t(small)].savings) * params.normalizer / std::max(params.kappa2, 1e-300);
+          if (!(limit > 0)) return false;
+          const auto key = std::make_tuple(M.id, small, version[std::size_t(small)]);
+          auto it = absorb_cache.find(key);
+          if (it == absorb_cache.end()) it = absorb_cache.emplace(key, error_under(M, samples, out.map, members[std::size_t(small)], limit)).first;
+          if (!(it->second < limit)) return false;
+          Candidate c = M;
+          c.savings = M.savings + ns - params.kappa2 / params.normalizer * it->second;
+          if (!(c.savings > need)) return false;
+          p = {a, b, c.savings - need, c};
+          p.absorb = true;
+          return true;
+        }
         std::vector<int> both = members[std::size_t(a)];
         both.insert(both.end(), members[std::size_t(b)].begin(), members[std::size_t(b)].end());
-        // A merge must save more than the two apart; skip the fit when even an error-free B-spline could not.
-        const double need = model[std::size_t(a)].savings + model[std::size_t(b)].savings;
+        // Skip the fit when even an error-free B-spline could not save enough.
         // The merged model is the better of a plane and a B-spline over both ("one model explains
         // both better"): coplanar pieces merge into a plane, curved ones into a B-spline.
         Candidate c = best_model(samples, out.map, both, !params.merge_into_planes, need, /*plane_suffices=*/true);
         if (!(c.savings > need)) return false;
-        p = {a, b, c.savings - model[std::size_t(a)].savings - model[std::size_t(b)].savings, c};
+        c.id = next_id++;
+        p = {a, b, c.savings - need, c};
         return true;
       };
       std::vector<std::pair<int, int>> links;
@@ -164,6 +208,9 @@ struct MdlSurfaceModel {
         for (auto it = cache.begin(); it != cache.end();)
           it = (it->first.first == best.a || it->first.second == best.a || it->first.first == best.b || it->first.second == best.b) ? cache.erase(it) : std::next(it);
         for (int m : members[std::size_t(best.b)]) owner[std::size_t(m)] = best.a;
+        pixels[std::size_t(best.a)] += pixels[std::size_t(best.b)];
+        ++version[std::size_t(best.a)];
+        absorbed[std::size_t(best.a)] = char(best.absorb || absorbed[std::size_t(best.a)] || absorbed[std::size_t(best.b)]);
         members[std::size_t(best.a)].insert(members[std::size_t(best.a)].end(), members[std::size_t(best.b)].begin(), members[std::size_t(best.b)].end());
         members[std::size_t(best.b)].clear();
         model[std::size_t(best.a)] = best.merged;
@@ -173,6 +220,13 @@ struct MdlSurfaceModel {
       // Merged groups that became planes: plane or B-spline, now that the group is final.
       for (std::size_t k = 0; k < n; ++k)
         if (members[k].size() > 1 && !model[k].surface) model[k] = best_model(samples, out.map, members[k]);
+        else if (members[k].size() > 1 && absorbed[k]) {
+          // A B-spline extended to absorbed points: refit over the whole group and keep the
+          // better; a kept one gets the absorbed points' parameters added to its coverage.
+          Candidate c = best_model(samples, out.map, members[k]);
+          if (c.savings > model[k].savings) model[k] = c;
+          else model[k].surface = with_coverage(*model[k].surface, samples, members[k], model[k].rms);
+        }
       // Relabel to dense groups; merged groups get their statistics from their pixels.
       std::vector<int> dense(n, -1);
       int next = 0;
@@ -210,7 +264,77 @@ private:
     double savings = -1e300;
     std::shared_ptr<const BSplineSurface> surface;  // null: plane
     double rms = 0;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero(), point = Eigen::Vector3d::Zero();  // the plane (surface null)
+    std::uint64_t id = 0;  // identity of the model within one fit() call
   };
+
+  /// Closest-point parameters of p on s: the nearest node of a 5 × 5 parameter grid, then Newton.
+  static void project(const BSplineSurface& s, const std::array<Eigen::Vector3d, 25>& grid, const Eigen::Vector3d& p, double& u, double& v) {
+    int bi = 0;
+    double bd = 1e300;
+    for (int i = 0; i < 25; ++i) {
+      const double d = (grid[std::size_t(i)] - p).squaredNorm();
+      if (d < bd) { bd = d; bi = i; }
+    }
+    u = (bi % 5) / 4.0;
+    v = (bi / 5) / 4.0;
+    s.closest(p, u, v, 4);
+  }
+  static std::array<Eigen::Vector3d, 25> grid_of(const BSplineSurface& s) {
+    std::array<Eigen::Vector3d, 25> g;
+    for (int i = 0; i < 25; ++i) g[std::size_t(i)] = s.point((i % 5) / 4.0, (i / 5) / 4.0);
+    return g;
+  }
+
+  /// Error term Σ w_k (1 − p(f_k | m)) of the samples of `group` under model m (its plane, or the
+  /// closest points of its B-spline); stops early once it reaches `limit`.
+  double error_under(const Candidate& m, const std::vector<std::vector<Eigen::Vector3d>>& samples, const PatchMap& pm, const std::vector<int>& group,
+                     double limit) const {
+    double err = 0;
+    std::array<Eigen::Vector3d, 25> grid;
+    if (m.surface) grid = grid_of(*m.surface);
+    for (int k : group) {
+      const auto& S = samples[std::size_t(k)];
+      if (S.empty()) continue;
+      const double w = double(pm.patches[std::size_t(k)].count) / double(S.size());
+      for (const auto& q : S) {
+        double d;
+        if (m.surface) {
+          double u, v;
+          project(*m.surface, grid, q, u, v);
+          d = (m.surface->point(u, v) - q).norm();
+        } else {
+          d = std::abs(m.normal.dot(q - m.point));
+        }
+        const double sg = sigma(q.z());
+        err += w * (1.0 - std::exp(-d * d / (2 * sg * sg)));
+        if (!(err < limit)) return err;
+      }
+    }
+    return err;
+  }
+
+  /// A copy of s whose coverage also holds the closest-point parameters of the group's samples;
+  /// rms receives their RMS distance.
+  static std::shared_ptr<const BSplineSurface> with_coverage(const BSplineSurface& s, const std::vector<std::vector<Eigen::Vector3d>>& samples,
+                                                             const std::vector<int>& group, double& rms) {
+    auto c = std::make_shared<BSplineSurface>(s);
+    const auto grid = grid_of(s);
+    double ss = 0;
+    std::size_t cnt = 0;
+    for (int k : group)
+      for (const auto& q : samples[std::size_t(k)]) {
+        double u, v;
+        project(s, grid, q, u, v);
+        ss += (s.point(u, v) - q).squaredNorm();
+        ++cnt;
+        const int a = std::clamp(int(u * BSplineSurface::kCover), 0, BSplineSurface::kCover - 1);
+        const int b = std::clamp(int(v * BSplineSurface::kCover), 0, BSplineSurface::kCover - 1);
+        c->coverage[std::size_t(a + BSplineSurface::kCover * b)] = 1;
+      }
+    rms = std::sqrt(ss / double(std::max<std::size_t>(cnt, 1)));
+    return c;
+  }
 
   /// Best of plane and B-spline for the union of the given patches (B-spline only if asked).
   /// The savings of a model are at most N/A_m − κ1·S_m (no error); when that bound of the B-spline
@@ -253,6 +377,8 @@ private:
       for (std::size_t k = 0; k < pts.size(); ++k) d[k] = std::abs(nrm.dot(pts[k] - c));
       if (!bspline_only) {
         best.savings = savings(d, z, w, 3, total);
+        best.normal = nrm;
+        best.point = c;
         best.rms = std::sqrt(es.eigenvalues()(0) / double(std::max<std::size_t>(pts.size(), 1)));
       }
     }

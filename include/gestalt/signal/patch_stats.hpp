@@ -242,9 +242,15 @@ inline void merge_patches(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm,
     if (pm.labels[i] >= 0) pm.labels[i] = group_of[std::size_t(pm.labels[i])];
   const bool with_normals = nm.valid.size() == f.size() && nm.normals.size() == f.size();
   std::vector<Patch> patches(groups);
-  std::vector<std::uint32_t> pixels;
-  pixels.reserve(pm.pixels.size());
-  std::vector<std::uint32_t> merged, tmp;
+  // The new pixel list and the merge buffers live in pm.scratch (swapped with pm.pixels at the
+  // end), so a map reused across frames merges without fresh allocations.
+  auto& pixels = pm.scratch.pixels_alt;
+  pixels.clear();
+  pixels.reserve(std::max(pm.pixels.size(), f.size()));
+  auto& merged = pm.scratch.merge_a;
+  auto& tmp = pm.scratch.merge_b;
+  merged.reserve(f.size());
+  tmp.reserve(f.size());
   for (std::size_t g = 0; g < groups; ++g) {
     const auto& M = members[g];
     detail::require(!M.empty(), "merge_patches: every group needs a member");
