@@ -66,6 +66,27 @@ inline std::size_t walk_into_patch(const Image<std::int32_t>& labels, const std:
   return best;
 }
 
+namespace detail {
+/// Least-squares plane, RMS and curvature of a patch from its covariance C (xx, xy, xz, yy, yz,
+/// zz, divided by the count) and centroid; with too few or collinear points the plane falls back
+/// to the mean normal, else faces the camera.
+inline void set_patch_plane(Patch& P, const double C[6]) {
+  double l0 = 0, tr = 0;
+  Eigen::Vector3d nv;
+  const Eigen::Vector3d mean = P.centroid.cast<double>();
+  if (P.count >= 3 && smallest_eigen_sym3(C[0], C[1], C[2], C[3], C[4], C[5], l0, nv, tr)) {
+    if (nv.dot(mean) > 0) nv = -nv;
+    P.plane = Eigen::Vector4f(float(nv.x()), float(nv.y()), float(nv.z()), float(-nv.dot(mean)));
+    P.plane_rms = float(std::sqrt(std::max(l0, 0.0)));
+    P.curvature = float(l0 / tr);
+  } else {
+    Eigen::Vector3f nn = P.mean_normal;
+    if (nn.squaredNorm() == 0) nn = -P.centroid.normalized();
+    P.plane = Eigen::Vector4f(nn.x(), nn.y(), nn.z(), -nn.dot(P.centroid));
+  }
+}
+}  // namespace detail
+
 /// Fills pm.patches, pm.pixels and pm.adjacency from pm.labels (patch ids 0..num_patches-1, -1
 /// none). unknown[k] marks leftover patches (may be empty). neighbor_3d_factor: border pairs
 /// closer than factor·z count as 3D neighbours (0.007 in §4.7).
@@ -155,20 +176,7 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
     Patch& P = pm.patches[k];
     if (P.count == 0) continue;
     const double* C = &sums[kS * k + 9];
-    double l0 = 0, tr = 0;
-    Eigen::Vector3d nv;
-    const Eigen::Vector3d mean = P.centroid.cast<double>();
-    if (P.count >= 3 && detail::smallest_eigen_sym3(C[0], C[1], C[2], C[3], C[4], C[5], l0, nv, tr)) {
-      if (nv.dot(mean) > 0) nv = -nv;
-      P.plane = Eigen::Vector4f(float(nv.x()), float(nv.y()), float(nv.z()), float(-nv.dot(mean)));
-      P.plane_rms = float(std::sqrt(std::max(l0, 0.0)));
-      P.curvature = float(l0 / tr);
-    } else {
-      // Too few or collinear points: fall back to the mean normal, else face the camera.
-      Eigen::Vector3f nn = P.mean_normal;
-      if (nn.squaredNorm() == 0) nn = -P.centroid.normalized();
-      P.plane = Eigen::Vector4f(nn.x(), nn.y(), nn.z(), -nn.dot(P.centroid));
-    }
+    detail::set_patch_plane(P, C);
   }
   // Adjacency from right and down neighbours: a dense pair table for the usual few hundred
   // patches, sorted pair keys beyond that.
@@ -295,20 +303,8 @@ inline void merge_patches(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm,
     Q.centroid = Eigen::Vector3f(float(rx + mx), float(ry + my), float(rz + mz));
     const Eigen::Vector3d ns(nx, ny, nz);
     if (ns.squaredNorm() > 0) Q.mean_normal = ns.normalized().cast<float>();
-    double l0 = 0, tr = 0;
-    Eigen::Vector3d nv;
-    const Eigen::Vector3d mean = Q.centroid.cast<double>();
-    if (Q.count >= 3 && detail::smallest_eigen_sym3(xx * inv - mx * mx, xy * inv - mx * my, xz * inv - mx * mz, yy * inv - my * my,
-                                                     yz * inv - my * mz, zz * inv - mz * mz, l0, nv, tr)) {
-      if (nv.dot(mean) > 0) nv = -nv;
-      Q.plane = Eigen::Vector4f(float(nv.x()), float(nv.y()), float(nv.z()), float(-nv.dot(mean)));
-      Q.plane_rms = float(std::sqrt(std::max(l0, 0.0)));
-      Q.curvature = float(l0 / tr);
-    } else {
-      Eigen::Vector3f nn = Q.mean_normal;
-      if (nn.squaredNorm() == 0) nn = -Q.centroid.normalized();
-      Q.plane = Eigen::Vector4f(nn.x(), nn.y(), nn.z(), -nn.dot(Q.centroid));
-    }
+    const double C[6] = {xx * inv - mx * mx, xy * inv - mx * my, xz * inv - mx * mz, yy * inv - my * my, yz * inv - my * mz, zz * inv - mz * mz};
+    detail::set_patch_plane(Q, C);
     patches[g] = Q;
     pixels.insert(pixels.end(), merged.begin(), merged.end());
   }
