@@ -188,25 +188,62 @@ struct MdlSurfaceModel {
       std::vector<std::pair<int, int>> links;
       for (const auto& adj : out.map.adjacency)
         if (adj.border_3d > 0) links.push_back({adj.a, adj.b});
-      // Candidate evaluations are cached until one of the two groups changes.
-      std::map<std::pair<int, int>, std::pair<bool, Pair>> cache;
+      // Candidate evaluations are cached until one of the two groups changes. A refit
+      // evaluation of a group that has only absorbed a small group into its unchanged model is
+      // kept as stale: it is evaluated afresh when it is the best candidate, or when no fresh
+      // candidate is left (so every merge is decided on current groups, and the search ends only
+      // when no pair passes a fresh evaluation).
+      struct Entry {
+        bool ok = false, stale = false, refit = false;
+        Pair p;
+      };
+      auto is_refit = [&](int a, int b) {
+        const double pa = double(pixels[std::size_t(a)]), pb = double(pixels[std::size_t(b)]);
+        return !(std::min(pa, pb) < params.absorb_ratio * std::max(pa, pb));
+      };
+      std::map<std::pair<int, int>, Entry> cache;
       for (int round = 0; round < int(n); ++round) {
         Pair best{-1, -1, 0.0, {}};
-        for (const auto& [x, y] : links) {
-          int a = owner[std::size_t(x)], b = owner[std::size_t(y)];
-          if (a == b) continue;
-          if (a > b) std::swap(a, b);
-          auto it = cache.find({a, b});
-          if (it == cache.end()) {
-            Pair p;
-            const bool ok = evaluate(a, b, p);
-            it = cache.emplace(std::make_pair(a, b), std::make_pair(ok, p)).first;
+        for (;;) {
+          best = Pair{-1, -1, 0.0, {}};
+          bool best_stale = false, any_stale = false;
+          for (const auto& [x, y] : links) {
+            int a = owner[std::size_t(x)], b = owner[std::size_t(y)];
+            if (a == b) continue;
+            if (a > b) std::swap(a, b);
+            auto it = cache.find({a, b});
+            if (it == cache.end()) {
+              Entry e;
+              e.ok = evaluate(a, b, e.p);
+              e.refit = is_refit(a, b);
+              it = cache.emplace(std::make_pair(a, b), e).first;
+            }
+            any_stale = any_stale || it->second.stale;
+            if (it->second.ok && it->second.p.gain > best.gain) {
+              best = it->second.p;
+              best_stale = it->second.stale;
+            }
           }
-          if (it->second.first && it->second.second.gain > best.gain) best = it->second.second;
+          if (best.a >= 0 && !best_stale) break;
+          if (best.a < 0 && !any_stale) break;
+          // Refresh the stale best, or every stale entry when nothing fresh passes.
+          for (auto it = cache.begin(); it != cache.end();)
+            it = (it->second.stale && (best.a < 0 || (it->first.first == std::min(best.a, best.b) && it->first.second == std::max(best.a, best.b))))
+                     ? cache.erase(it)
+                     : std::next(it);
         }
         if (best.a < 0) break;
-        for (auto it = cache.begin(); it != cache.end();)
-          it = (it->first.first == best.a || it->first.second == best.a || it->first.first == best.b || it->first.second == best.b) ? cache.erase(it) : std::next(it);
+        // The survivor keeps its model when it absorbed the other group into it.
+        const bool kept_model = best.absorb && best.merged.id == model[std::size_t(best.a)].id;
+        for (auto it = cache.begin(); it != cache.end();) {
+          const bool has_a = it->first.first == best.a || it->first.second == best.a;
+          const bool has_b = it->first.first == best.b || it->first.second == best.b;
+          if (has_b || (has_a && !(kept_model && it->second.refit))) it = cache.erase(it);
+          else {
+            if (has_a) it->second.stale = true;
+            ++it;
+          }
+        }
         for (int m : members[std::size_t(best.b)]) owner[std::size_t(m)] = best.a;
         pixels[std::size_t(best.a)] += pixels[std::size_t(best.b)];
         ++version[std::size_t(best.a)];
