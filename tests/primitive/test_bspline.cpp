@@ -312,6 +312,10 @@ TEST_CASE("mdl: small fragments are absorbed by the surface they lie on", "[prim
   mdl.fit(frame, nm, pm, refit);
   CHECK(refit.map.labels[std::size_t(pm.begin(2)[0])] == refit.map.labels[std::size_t(pm.begin(1)[0])]);
   CHECK(refit.map.labels[std::size_t(pm.begin(5)[0])] == refit.map.labels[std::size_t(pm.begin(0)[0])]);
+  mdl.params.absorb_ratio = 1.5;
+  CHECK_THROWS_AS(mdl.fit(frame, nm, pm, refit), InvalidArgument);
+  mdl.params.absorb_ratio = -0.1;
+  CHECK_THROWS_AS(mdl.fit(frame, nm, pm, refit), InvalidArgument);
 }
 
 TEST_CASE("mdl: a plane patch never becomes a B-spline", "[primitive][mdl]") {

@@ -79,6 +79,7 @@ struct MdlSurfaceModel {
 
   void fit(const RgbdFrame& f, const NormalMap& nm, const PatchMap& patches, SurfaceSet& out) const {
     detail::require(params.normalizer > 0 && params.kappa1 >= 0 && params.kappa2 >= 0, "MdlSurfaceModel::Params: normalizer > 0, kappa >= 0");
+    detail::require(params.absorb_ratio >= 0 && params.absorb_ratio <= 1, "MdlSurfaceModel::Params::absorb_ratio must be in [0, 1]");
     PlaneSurfaceModel().fit(f, nm, patches, out);
     const std::size_t n = out.size();
     // Every patch contributes the same evenly spaced samples (all its points up to

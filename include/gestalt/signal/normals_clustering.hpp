@@ -118,6 +118,11 @@ struct NormalsClusterer {
     std::uint64_t* const spans = sc.spans.data();
     std::int32_t next = 0;
     for (std::size_t s = 0; s < nseeds; ++s) {
+      // Most seeds were taken by an earlier region; their labels are read out of raster order,
+      // so fetch a few ahead.
+#if defined(__GNUC__)
+      if (s + 16 < nseeds) __builtin_prefetch(Lp + order[s + 16]);
+#endif
       const std::uint32_t seed = order[s];
       if (Lp[seed] != kFree) continue;
       // Grow one region by spans: accept runs of pixels along a row, then look at the rows above
@@ -128,23 +133,27 @@ struct NormalsClusterer {
       queue[tail++] = seed;
       Lp[seed] = next;
       Eigen::Vector3f nsum = normals[seed];
-      float nlen = nsum.norm();
+      float nsq = nsum.squaredNorm();
       Eigen::Vector3f psum = f.point(std::size_t(seed));
-      // Tests pixel j of the current region and takes it in.
+      // Tests pixel j of the current region and takes it in. Both tests compare squares, so the
+      // running normal needs no square root per pixel.
       auto accept = [&](std::uint32_t j) {
         // Only kFree (-1) and kLeft (-2) may join.
         if (std::uint32_t(Lp[j] - kLeft) > 1u) return false;
         const auto pj = f.point(std::size_t(j));
         const float z = pj.z();
-        if (normals[j].dot(nsum) <= cos_at(z) * nlen) return false;
+        // n_j·nsum > cos γ(z)·|nsum|
+        const float dn = normals[j].dot(nsum), c = cos_at(z), r2 = c * c * nsq;
+        if (!(c >= 0 ? (dn > 0 && dn * dn > r2) : (dn > 0 || dn * dn < r2))) return false;
         // |(p_j − psum/t)·nsum| < d(z)·|nsum|, multiplied by t to avoid the division.
         const float t = float(tail);
-        const float dist = std::abs(t * pj.dot(nsum) - psum.dot(nsum));
-        if (dist >= std::max(dist_floor, dist_offset + dist_gain * z) * nlen * t) return false;
+        const float dist = t * pj.dot(nsum) - psum.dot(nsum);
+        const float lim = std::max(dist_floor, dist_offset + dist_gain * z) * t;
+        if (dist * dist >= lim * lim * nsq) return false;
         Lp[j] = next;
         queue[tail++] = j;
         nsum += normals[j];
-        nlen = nsum.norm();
+        nsq = nsum.squaredNorm();
         psum += pj;
         return true;
       };
