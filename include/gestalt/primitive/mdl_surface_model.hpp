@@ -11,6 +11,8 @@
 /// Per patch a B-spline replaces the plane when its savings are higher; then 3D-neighbouring pairs
 /// are merged best-first while one merged model (plane or B-spline) saves more than the two apart
 /// (S_ij > S_i + S_j), every patch keeping one fixed sample set so both sides are measured alike.
+/// A group much smaller than its partner (Params::absorb_ratio) is tried as absorbed by the
+/// partner's model instead of a refit over both (docs/architecture.md).
 #include <algorithm>
 #include <array>
 #include <cstdint>
