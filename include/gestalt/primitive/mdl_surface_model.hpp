@@ -15,11 +15,11 @@
 /// partner's model instead of a refit over both (docs/architecture.md).
 #include <algorithm>
 #include <array>
-#include <cstdint>
-#include <tuple>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <memory>
+#include <tuple>
 #include <vector>
 
 #include "gestalt/core/frame.hpp"
@@ -206,9 +206,9 @@ struct MdlSurfaceModel {
       };
       std::map<std::pair<int, int>, Entry> cache;
       for (int round = 0; round < int(n); ++round) {
-        Pair best{-1, -1, 0.0, {}};
+        Pair best;
         for (;;) {
-          best = Pair{-1, -1, 0.0, {}};
+          best = Pair{};
           bool best_stale = false, any_stale = false;
           for (const auto& [x, y] : links) {
             int a = owner[std::size_t(x)], b = owner[std::size_t(y)];
