@@ -6,7 +6,10 @@ cd "$(dirname "$0")/.."
 cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DGESTALT_BUILD_TESTS=OFF -DGESTALT_BUILD_BENCHMARKS=ON >/dev/null
 cmake --build build-bench -j2 --target bench_signal bench_svm bench_pipeline bench_primitive
 mkdir -p bench-out
-common=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out_format=json)
+# Repetitions run in random interleaved order after a short warm-up, so that a slow phase of
+# this shared machine falls on gestalt and its peer alike rather than on whichever runs first.
+common=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out_format=json
+  --benchmark_enable_random_interleaving=true --benchmark_min_warmup_time=0.2)
 build-bench/benchmarks/bench_signal "${common[@]}" --benchmark_out=bench-out/signal.json
 OMP_NUM_THREADS=1 build-bench/benchmarks/bench_svm --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
   --benchmark_out_format=json --benchmark_out=bench-out/svm.json
