@@ -43,6 +43,7 @@ struct NormalsKernel {
   typedef int vi __attribute__((vector_size(4 * N)));
   static constexpr int kNewtonSteps = 10;
   static constexpr int kSolve = 4;  ///< blocks solved together
+  static constexpr int kMaxRadius = 20;  ///< base_radius (<= 16) + radius_steps (4)
 
   /// What the kernel reads: the scratch planes and the estimator's parameters.
   struct Input {
@@ -71,11 +72,26 @@ struct NormalsKernel {
     int lanes;
   };
 
+  /// Keeps the compiler from folding a 1/0 flag vector back into the comparisons it came from
+  /// (see below): it is then a plain vector, tested by one comparison where used.
+  static inline __attribute__((always_inline)) void opaque(vf& v) {
+#if defined(__GNUC__) && defined(__x86_64__)
+    if constexpr (N == 16) __asm__("" : "+v"(v));
+#else
+    (void)v;
+#endif
+  }
   static inline __attribute__((always_inline)) vf zero() {
     vf z;
     std::memset(&z, 0, sizeof z);
     return z;
   }
+  // Every lane-wise choice is written `comparison ? a : b` with the comparison itself as the
+  // condition, and flags that outlive one expression are kept as float vectors of 1 or 0 (tested
+  // again with `> 0.5f`). Comparison results used as values (stored, combined with &) are AVX-512
+  // mask registers for 64-byte vectors, and GCC 12 lowers those lane by lane to scalar code in a
+  // function whose AVX-512 comes from a target attribute (the file itself compiled without it),
+  // which made that path several times slower.
 
   // Accumulates the inliers of the window offsets within radius R around the N centres.
   // kRing: some centre has a smaller kernel than R, so offsets beyond its radius are masked.
@@ -94,6 +110,10 @@ struct NormalsKernel {
     vi n0 = (vi)z0v, n1 = (vi)z0v;
     vf x0 = z0v, y0 = z0v, z0 = z0v, xx0 = z0v, xy0 = z0v, xz0 = z0v, yy0 = z0v, yz0 = z0v, zz0 = z0v;
     vf x1 = z0v, y1 = z0v, z1 = z0v, xx1 = z0v, xy1 = z0v, xz1 = z0v, yy1 = z0v, yz1 = z0v, zz1 = z0v;
+    // kRing: ring[r] is 1 in lanes whose kernel reaches ring r, else 0 (scales the threshold).
+    vf ring[kMaxRadius + 1];
+    if (kRing)
+      for (int r = 0; r <= R; ++r) ring[r] = kv >= float(r) ? z0v + 1.0f : z0v;
 #define GESTALT_NORMALS_ADD(DU, NN, SX, SY, SZ, SXX, SXY, SXZ, SYY, SYZ, SZZ)                    \
   do {                                                                                         \
     const int adu_ = (DU) < 0 ? -(DU) : (DU);                                                  \
@@ -105,8 +125,9 @@ struct NormalsKernel {
     std::memcpy(&qz_, Z + q_, sizeof qz_);                                                     \
     std::memcpy(&qk_, K2 + q_, sizeof qk_);                                                    \
     const vf dx_ = qx_ - cx, dy_ = qy_ - cy, dz_ = qz_ - cz;                                   \
-    vi in_ = dx_ * dx_ + dy_ * dy_ + dz_ * dz_ < (r_ * r_) * qk_; /* ‖p − q‖ < κ·r·z_q, squared */ \
-    if (kRing) in_ &= kv >= r_;                                                                \
+    vf thr_ = (r_ * r_) * qk_;                                                                 \
+    if (kRing) thr_ *= ring[adu_ > adv ? adu_ : adv]; /* 0 beyond a centre's own radius */     \
+    const vi in_ = dx_ * dx_ + dy_ * dy_ + dz_ * dz_ < thr_; /* ‖p − q‖ < κ·r·z_q, squared */   \
     if (kMerge) { /* AVX-512: the mask merges the additions, one instruction each */          \
       NN = in_ ? NN + 1 : NN;                                                                  \
       SX = in_ ? SX + dx_ : SX; SXX = in_ ? SXX + dx_ * dx_ : SXX;                             \
@@ -148,7 +169,6 @@ struct NormalsKernel {
     Block blk[kSolve];
     int pending = 0;
     const vf zv = zero();
-    const vf one = zv + 1.0f;
     alignas(4 * N) float lanef[N];
     for (int k = 0; k < N; ++k) lanef[k] = float(k);
     vf lane;
@@ -163,9 +183,9 @@ struct NormalsKernel {
         std::memcpy(&kz, in.Z + crow + std::size_t(u0), sizeof kz);
         std::memcpy(&kk, in.K2 + crow + std::size_t(u0), sizeof kk);
         vf kr = zv + in.base_radius;
-        for (int k = 0; k < in.nsteps; ++k) kr += (vf)((vi)one & (kz >= in.steps[k]));
-        const vi live = (kk >= 0.0f) & (lane < float(W - u0));
-        kr = (vf)((vi)kr & live);
+        for (int k = 0; k < in.nsteps; ++k) kr = kz >= in.steps[k] ? kr + 1.0f : kr;
+        kr = kk >= 0.0f ? kr : zv;
+        kr = lane < float(W - u0) ? kr : zv;
         std::memcpy(B.krf, &kr, sizeof kr);
         float Rf = 0, Rminf = 1e9f;
         for (int k = 0; k < N; ++k) {
@@ -242,19 +262,24 @@ struct NormalsKernel {
     // value is then as exact as float allows (rounding makes many lanes alternate between two
     // neighbouring floats rather than reach a fixed point). Each lane's result depends on its
     // own sums alone, never on the other lanes of its block.
-    vi act[NB];
-    for (int b = 0; b < NB; ++b) act[b] = c0[b] > 0.0f;
+    vf act[NB];  // 1 while a lane is still iterating
+    for (int b = 0; b < NB; ++b) {
+      act[b] = c0[b] > 0.0f ? one : zv;
+      opaque(act[b]);
+    }
     const vi abs_mask = (vi)zv + 0x7fffffff;
     for (int it = 0; it < kNewtonSteps; ++it) {
       std::uint64_t any = 0;
       for (int b = 0; b < NB; ++b) {
         const vf fl = ((l[b] - 1.0f) * l[b] + c1[b]) * l[b] - c0[b];
         const vf df = (3.0f * l[b] - 2.0f) * l[b] + c1[b];
-        act[b] &= df > 0.0f;
-        const vf step = act[b] ? fl / (act[b] ? df : one) : zv;
+        act[b] = df > 0.0f ? act[b] : zv;
+        opaque(act[b]);
+        const vf step = act[b] > 0.5f ? fl / (act[b] > 0.5f ? df : one) : zv;
         const vf ln = l[b] - step;
         l[b] = ln;
-        act[b] &= (vf)((vi)step & abs_mask) > 1e-6f * ln;
+        act[b] = (vf)((vi)step & abs_mask) > 1e-6f * ln ? act[b] : zv;
+        opaque(act[b]);
         std::uint64_t w[N / 2];
         std::memcpy(w, &act[b], sizeof w);
         for (int k = 0; k < N / 2; ++k) any |= w[k];
@@ -273,16 +298,23 @@ struct NormalsKernel {
       const vf d01 = x01x * x01x + x01y * x01y + x01z * x01z;
       const vf d02 = x02x * x02x + x02y * x02y + x02z * x02z;
       const vf d12 = x12x * x12x + x12y * x12y + x12z * x12z;
-      const vi use02 = d02 > d01;
-      vf nx = use02 ? x02x : x01x, ny = use02 ? x02y : x01y, nz = use02 ? x02z : x01z, dm = use02 ? d02 : d01;
-      const vi use12 = d12 > dm;
-      nx = use12 ? x12x : nx; ny = use12 ? x12y : ny; nz = use12 ? x12z : nz; dm = use12 ? d12 : dm;
+      vf nx = d02 > d01 ? x02x : x01x, ny = d02 > d01 ? x02y : x01y, nz = d02 > d01 ? x02z : x01z;
+      const vf dm0 = d02 > d01 ? d02 : d01;
+      nx = d12 > dm0 ? x12x : nx; ny = d12 > dm0 ? x12y : ny; nz = d12 > dm0 ? x12z : nz;
+      const vf dm = d12 > dm0 ? d12 : dm0;
       // Rows that span no plane (λ0 of multiplicity > 1: collinear or identical points) leave
       // the normal undefined.
       vf kv;
       std::memcpy(&kv, B.krf, sizeof kv);
-      const vi ok = (kv > 0.0f) & (cnt1[b] >= in.min_inliers) & (trace[b] > 0.0f) & (dm > 1e-10f);
-      const vf len = ok ? dm : one;
+      vf ok = kv > 0.0f ? one : zv;  // 1 where the normal is defined
+      opaque(ok);
+      ok = cnt1[b] >= in.min_inliers ? ok : zv;
+      opaque(ok);
+      ok = trace[b] > 0.0f ? ok : zv;
+      opaque(ok);
+      ok = dm > 1e-10f ? ok : zv;
+      opaque(ok);
+      const vf len = ok > 0.5f ? dm : one;
       alignas(4 * N) float sqf[N];
       std::memcpy(sqf, &len, sizeof sqf);
       for (int k = 0; k < N; ++k) sqf[k] = std::sqrt(sqf[k]);
@@ -290,11 +322,11 @@ struct NormalsKernel {
       std::memcpy(&sq, sqf, sizeof sq);
       const vf isq = one / sq;
       nx *= isq; ny *= isq; nz *= isq;
-      const vi away = nx * B.cx + ny * B.cy + nz * B.cz > 0.0f;  // orient towards the camera at the origin
-      nx = away ? -nx : nx; ny = away ? -ny : ny; nz = away ? -nz : nz;
-      nx = ok ? nx : zv; ny = ok ? ny : zv; nz = ok ? nz : zv;
+      const vf facing = nx * B.cx + ny * B.cy + nz * B.cz;  // > 0: away from the camera at the origin
+      nx = facing > 0.0f ? -nx : nx; ny = facing > 0.0f ? -ny : ny; nz = facing > 0.0f ? -nz : nz;
+      nx = ok > 0.5f ? nx : zv; ny = ok > 0.5f ? ny : zv; nz = ok > 0.5f ? nz : zv;
       const vf third = zv + 1.0f / 3.0f;
-      const vf curv = ok ? (lb < third ? lb : third) : zv;
+      const vf curv = ok > 0.5f ? (lb < third ? lb : third) : zv;
       alignas(4 * N) float bx[N], by[N], bz[N], bc[N];
       alignas(4 * N) int bok[N];
       std::memcpy(bx, &nx, sizeof bx); std::memcpy(by, &ny, sizeof by); std::memcpy(bz, &nz, sizeof bz);
@@ -315,6 +347,30 @@ struct NormalsKernel {
     out.normals[i].setZero();
   }
 };
+
+/// Fills the scratch planes from rows of packed x, y, z floats: a branch-free loop the compiler
+/// vectorises (dst points at row 0, column 0 of the x plane; the y, z and k2 planes follow at
+/// PW, 2·PW and 3·PW, and rows are 4·PW apart).
+inline __attribute__((always_inline)) void normals_fill_rows(const float* src0, std::ptrdiff_t src_row, const std::uint8_t* valid,
+                                                             float* dst, std::size_t PW, int W, int H, float kappa) {
+  for (int v = 0; v < H; ++v) {
+    const float* const src = reinterpret_cast<const float*>(reinterpret_cast<const char*>(src0) + v * src_row);
+    const std::uint8_t* const ok = valid + std::size_t(v) * std::size_t(W);
+    float* const bx = dst + std::size_t(v) * 4 * PW;
+    float* const by = bx + PW;
+    float* const bz = by + PW;
+    float* const bk = bz + PW;
+    for (int u = 0; u < W; ++u) {
+      const float x = src[3 * u], y = src[3 * u + 1], z = src[3 * u + 2];
+      const bool m = ok[u] != 0;
+      const float t = kappa * z;
+      bx[u] = m ? x : 0.0f;
+      by[u] = m ? y : 0.0f;
+      bz[u] = m ? z : 0.0f;
+      bk[u] = m ? t * t : -1.0f;  // −1 marks an invalid centre; fails every inlier test as well
+    }
+  }
+}
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(__AVX2__) && \
     !defined(GESTALT_NO_TARGET_CLONES)
@@ -338,6 +394,27 @@ inline bool cpu_has_x86_64_v4() {
                           __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
                           __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   return has;
+}
+__attribute__((target("arch=x86-64-v4"))) inline void normals_fill_v4(const float* src0, std::ptrdiff_t src_row, const std::uint8_t* valid,
+                                                                    float* dst, std::size_t PW, int W, int H, float kappa) {
+  normals_fill_rows(src0, src_row, valid, dst, PW, W, H, kappa);
+}
+__attribute__((target_clones("arch=x86-64-v3", "default"))) inline void normals_fill_v3(const float* src0, std::ptrdiff_t src_row,
+                                                                                     const std::uint8_t* valid, float* dst, std::size_t PW,
+                                                                                     int W, int H, float kappa) {
+  normals_fill_rows(src0, src_row, valid, dst, PW, W, H, kappa);
+}
+inline void normals_fill(const float* src0, std::ptrdiff_t src_row, const std::uint8_t* valid, float* dst, std::size_t PW, int W, int H,
+                         float kappa) {
+  if (cpu_has_x86_64_v4())
+    normals_fill_v4(src0, src_row, valid, dst, PW, W, H, kappa);
+  else
+    normals_fill_v3(src0, src_row, valid, dst, PW, W, H, kappa);
+}
+#else
+inline void normals_fill(const float* src0, std::ptrdiff_t src_row, const std::uint8_t* valid, float* dst, std::size_t PW, int W, int H,
+                         float kappa) {
+  normals_fill_rows(src0, src_row, valid, dst, PW, W, H, kappa);
 }
 #endif
 
@@ -393,36 +470,23 @@ struct DepthAdaptiveNormals {
     const bool packed = W < 2 || reinterpret_cast<const char*>(f.point_ptr(1, 0)) - reinterpret_cast<const char*>(f.point_ptr(0, 0)) ==
                                      std::ptrdiff_t(3 * sizeof(float));
     const std::uint8_t* const vmask = f.valid_mask().data();
-    for (int v = 0; v < H; ++v) {
-      const std::size_t jrow = std::size_t(v + P) * RS + std::size_t(P);
-      if (packed) {
-        const float* const src = f.point_ptr(0, v);
-        const std::uint8_t* const ok = vmask + std::size_t(v) * std::size_t(W);
-        float* const bx = B + jrow;
-        float* const by = bx + PW;
-        float* const bz = by + PW;
-        float* const bk = bz + PW;
+    if (packed && H > 0 && W > 0) {
+      const std::ptrdiff_t src_row = H < 2 ? 0 : reinterpret_cast<const char*>(f.point_ptr(0, 1)) - reinterpret_cast<const char*>(f.point_ptr(0, 0));
+      detail::normals_fill(f.point_ptr(0, 0), src_row, vmask, B + std::size_t(P) * RS + std::size_t(P), PW, W, H, kappa);
+    } else {
+      for (int v = 0; v < H; ++v) {
+        const std::size_t jrow = std::size_t(v + P) * RS + std::size_t(P);
         for (int u = 0; u < W; ++u) {
-          const float x = src[3 * u], y = src[3 * u + 1], z = src[3 * u + 2];
-          const bool m = ok[u] != 0;
-          const float t = kappa * z;
-          bx[u] = m ? x : 0.0f;
-          by[u] = m ? y : 0.0f;
-          bz[u] = m ? z : 0.0f;
-          bk[u] = m ? t * t : -1.0f;  // −1 marks an invalid centre; fails every inlier test as well
+          const std::size_t j = jrow + std::size_t(u);
+          if (!f.valid(u, v)) {
+            B[j] = B[j + PW] = B[j + 2 * PW] = 0.0f;
+            B[j + 3 * PW] = -1.0f;  // marks an invalid centre; fails every inlier test as well
+            continue;
+          }
+          const float* p = f.point_ptr(u, v);
+          const float t = kappa * p[2];
+          B[j] = p[0]; B[j + PW] = p[1]; B[j + 2 * PW] = p[2]; B[j + 3 * PW] = t * t;
         }
-        continue;
-      }
-      for (int u = 0; u < W; ++u) {
-        const std::size_t j = jrow + std::size_t(u);
-        if (!f.valid(u, v)) {
-          B[j] = B[j + PW] = B[j + 2 * PW] = 0.0f;
-          B[j + 3 * PW] = -1.0f;  // marks an invalid centre; fails every inlier test as well
-          continue;
-        }
-        const float* p = f.point_ptr(u, v);
-        const float t = kappa * p[2];
-        B[j] = p[0]; B[j + PW] = p[1]; B[j + 2 * PW] = p[2]; B[j + 3 * PW] = t * t;
       }
     }
     int threads = params.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : params.threads;
