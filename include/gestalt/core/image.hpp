@@ -25,6 +25,14 @@ public:
     height_ = height;
     data_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), fill);
   }
+  /// Resizes without filling, for a caller that writes every pixel next: pixels kept from the
+  /// previous size hold stale values until then (new ones are value-initialised).
+  void resize_no_fill(int width, int height) {
+    detail::require(width >= 0 && height >= 0, "Image::resize_no_fill: width and height must be >= 0");
+    width_ = width;
+    height_ = height;
+    data_.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+  }
   void fill(T value) { std::fill(data_.begin(), data_.end(), value); }
 
   int width() const noexcept { return width_; }

@@ -75,9 +75,12 @@ struct NormalsClusterer {
     const int W = f.width(), H = f.height();
     const std::size_t n = f.size();
     // kFree: not yet taken; kLeft: released by a patch below min_patch_size (may be taken again);
-    // kNoNormal: no valid normal (never grown into, handled with the leftovers).
-    constexpr std::int32_t kFree = -1, kLeft = -2, kNoNormal = -4;
-    pm.labels.resize(W, H, kFree);
+    // kNoNormal: no valid normal (never grown into, handled with the leftovers); -1: no point,
+    // already the final label, so no pass at the end turns markers into -1. Every label is
+    // written by the first pass below.
+    constexpr std::int32_t kLeft = -6, kFree = -5, kNoNormal = -4;
+    static_assert(kFree == kLeft + 1, "accept() tests both with one comparison");
+    pm.labels.resize_no_fill(W, H);
     auto& L = pm.labels;
     std::int32_t* const Lp = L.data();
     auto& sc = pm.scratch;
@@ -95,12 +98,13 @@ struct NormalsClusterer {
     std::uint16_t* const bins = sc.bins.data();
     std::uint32_t* const bstart = sc.bucket_start.data();
     const std::uint8_t* const nvalid = nm.valid.data();
+    const std::uint8_t* const fvalid = f.valid_mask().data();
     const float* const curv = nm.curvature.data();
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint32_t b = nvalid[i] ? std::min(kBins - 1, std::uint32_t(curv[i] * (3.0f * kBins))) : kBins;
       bins[i] = std::uint16_t(b);
       ++bstart[b + 1];
-      Lp[i] = nvalid[i] ? kFree : kNoNormal;
+      Lp[i] = nvalid[i] ? kFree : fvalid[i] ? kNoNormal : -1;
     }
     for (std::uint32_t b = 0; b <= kBins; ++b) bstart[b + 1] += bstart[b];
     const std::size_t nseeds = bstart[kBins];
@@ -138,7 +142,7 @@ struct NormalsClusterer {
       // Tests pixel j of the current region and takes it in. Both tests compare squares, so the
       // running normal needs no square root per pixel.
       auto accept = [&](std::uint32_t j) {
-        // Only kFree (-1) and kLeft (-2) may join.
+        // Only kFree and kLeft (= kFree - 1) may join.
         if (std::uint32_t(Lp[j] - kLeft) > 1u) return false;
         const auto pj = f.point(std::size_t(j));
         const float z = pj.z();
@@ -324,8 +328,6 @@ struct NormalsClusterer {
         }
       unknown.resize(dense);
       for (std::size_t i = 0; i < n; ++i) Lp[i] = Lp[i] >= 0 ? remap[std::size_t(Lp[i])] : -1;
-    } else {
-      for (std::size_t i = 0; i < n; ++i) Lp[i] = Lp[i] >= 0 ? Lp[i] : -1;
     }
     finalize_patch_map(f, nm, pm, dense, unknown, params.neighbor_3d_factor);
   }
