@@ -249,3 +249,34 @@ TEST_CASE("normals clustering: quality on the mOSD learn split", "[signal][clust
   CHECK(total.fos() <= 0.05);
   CHECK(total.patches_per_frame() <= 35);
 }
+
+TEST_CASE("signal level: maps reused across frames of other sizes equal fresh ones", "[signal][normals][clustering]") {
+  // The normals keep their scratch border only while the frame's shape stays, and the clusterer
+  // writes its labels without clearing them first: a map that held another frame must still give
+  // exactly what a fresh map gives.
+  SynthParams small;
+  small.width = 321;
+  small.height = 243;
+  const LabeledFrame a = synth_frame(3), b = synth_frame(4, small);
+  DepthAdaptiveNormals ne;
+  NormalsClusterer cl;
+  NormalMap nm;
+  PatchMap pm;
+  for (const LabeledFrame* lf : {&a, &b, &a, &b}) {
+    ne.compute(lf->frame, nm);
+    cl.cluster(lf->frame, nm, pm);
+    NormalMap nm_fresh;
+    PatchMap pm_fresh;
+    ne.compute(lf->frame, nm_fresh);
+    cl.cluster(lf->frame, nm_fresh, pm_fresh);
+    REQUIRE(nm.width == lf->frame.width());
+    CHECK(nm.valid == nm_fresh.valid);
+    CHECK(nm.curvature == nm_fresh.curvature);
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < nm.size(); ++i) differ += !(nm.normals[i] == nm_fresh.normals[i]);
+    CHECK(differ == 0);
+    CHECK(pm.labels.storage() == pm_fresh.labels.storage());
+    CHECK(pm.size() == pm_fresh.size());
+    CHECK(pm.size() > 3);
+  }
+}
