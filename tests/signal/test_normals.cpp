@@ -147,8 +147,8 @@ TEST_CASE("normals: vectorised kernel equals the per-pixel reference on a noisy 
 }
 
 TEST_CASE("normals: threads give bit-identical output, buffers are reused", "[signal][normals]") {
-  // Thread counts that split the rows at different places (blocks of eight centres are solved
-  // in pairs; the pairing must not depend on where a thread's rows start).
+  // Thread counts that split the rows at different places (blocks of 8 or 16 centres are solved
+  // four at a time; the grouping must not depend on where a thread's rows start).
   const LabeledFrame lf = synth_frame(2);
   DepthAdaptiveNormals one;
   NormalMap a, b;

@@ -31,12 +31,11 @@ namespace gestalt {
 
 namespace detail {
 
-/// The normals kernel on blocks of N centres of one row (N = 8 or 16), vectorised with GCC/Clang
-/// vector extensions (SSE2 pairs or quadruples by default; AVX2 + FMA with N = 8 or AVX-512 with
-/// N = 16 where the CPU has them): for each window offset the N neighbours are contiguous in
+/// The normals kernel on blocks of N centres of one row, vectorised with GCC/Clang vector
+/// extensions: N = 8 as SSE2 pairs by default or AVX2 + FMA, N = 16 with AVX-512 (kMerge: the
+/// inlier mask merges the additions). For each window offset the N neighbours are contiguous in
 /// memory, the inlier test becomes a lane mask, and the ten moment sums stay in registers. Each
-/// centre keeps the semantics of its own kernel radius through r <= kr(u). Every lane does the
-/// same arithmetic in the same order whatever N is.
+/// centre keeps the semantics of its own kernel radius through r <= kr(u).
 template <int N, bool kMerge = false>
 struct NormalsKernel {
   typedef float vf __attribute__((vector_size(4 * N)));
@@ -235,8 +234,9 @@ struct NormalsKernel {
   // Smallest eigenpair of the N covariances at once, in float, on the covariance scaled by its
   // trace: entries are O(1), the scaled λ0 is the curvature itself, and the characteristic cubic
   // is λ³ − λ² + c1·λ − c0. Newton from 0 climbs monotonically to λ0 (the cubic is increasing and
-  // concave there), lane-wise, until no lane moves or after kNewtonSteps. Convergence is
-  // quadratic for planar neighbourhoods (λ0 ≪ λ1: 2–3 steps) and slows only where λ0 ≈ λ1 (corners).
+  // concave there), lane-wise, until every lane's step is small (below) or after kNewtonSteps.
+  // Convergence is quadratic for planar neighbourhoods (λ0 ≪ λ1: 2–3 steps) and slows only where
+  // λ0 ≈ λ1 (corners).
   template <int NB>
   static inline __attribute__((always_inline)) void solve(const Input& in, NormalMap& out, const Block* blk) {
     const vf zv = zero();
