@@ -92,30 +92,52 @@ struct NormalsClusterer {
     auto cos_at = [cos_lut](float z) { return cos_lut[std::min(kLut - 1, std::max(0, int(z * 100.0f + 0.5f)))]; };
     // Seeds by increasing curvature: counting sort on 4096 curvature bins, ties by pixel index.
     // One pass computes the bins (kBins marks "no normal", counted in a bucket that is not used).
+    // The image is sorted as two halves at once, each with its own counters (a bin's pixels of
+    // the first half go before those of the second), so that runs of pixels in one bin, common
+    // on smooth surfaces, make two chains of counter updates instead of one.
     constexpr std::uint32_t kBins = 4096;
-    sc.bucket_start.assign(kBins + 2, 0);
+    constexpr std::size_t kStride = kBins + 2;
+    sc.bucket_start.assign(2 * kStride, 0);
     sc.bins.resize(n);
     std::uint16_t* const bins = sc.bins.data();
-    std::uint32_t* const bstart = sc.bucket_start.data();
+    std::uint32_t* const cnt0 = sc.bucket_start.data();
+    std::uint32_t* const cnt1 = cnt0 + kStride;
     const std::uint8_t* const nvalid = nm.valid.data();
     const std::uint8_t* const fvalid = f.valid_mask().data();
     const float* const curv = nm.curvature.data();
-    for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t half = n / 2;
+    auto bin_of = [&](std::size_t i, std::uint32_t* cnt) {
       const std::uint32_t b = nvalid[i] ? std::min(kBins - 1, std::uint32_t(curv[i] * (3.0f * kBins))) : kBins;
       bins[i] = std::uint16_t(b);
-      ++bstart[b + 1];
+      ++cnt[b];
       Lp[i] = nvalid[i] ? kFree : fvalid[i] ? kNoNormal : -1;
+    };
+    for (std::size_t i = 0; i < half; ++i) {
+      bin_of(i, cnt0);
+      bin_of(half + i, cnt1);
     }
-    for (std::uint32_t b = 0; b <= kBins; ++b) bstart[b + 1] += bstart[b];
-    const std::size_t nseeds = bstart[kBins];
+    for (std::size_t i = 2 * half; i < n; ++i) bin_of(i, cnt1);
+    // Counts to start offsets: bin b of the first half, then bin b of the second half.
+    std::uint32_t run = 0;
+    for (std::uint32_t b = 0; b <= kBins; ++b) {
+      const std::uint32_t c0 = cnt0[b], c1 = cnt1[b];
+      cnt0[b] = run;
+      cnt1[b] = run + c0;
+      run += c0 + c1;
+    }
+    const std::size_t nseeds = cnt0[kBins];
     sc.order.resize(n);
     std::uint32_t* const order = sc.order.data();
-    for (std::size_t i = 0; i < n; ++i) order[bstart[bins[i]]++] = std::uint32_t(i);
+    for (std::size_t i = 0; i < half; ++i) {
+      order[cnt0[bins[i]]++] = std::uint32_t(i);
+      order[cnt1[bins[half + i]]++] = std::uint32_t(half + i);
+    }
+    for (std::size_t i = 2 * half; i < n; ++i) order[cnt1[bins[i]]++] = std::uint32_t(i);
     sc.queue.resize(n);
     std::uint32_t* const queue = sc.queue.data();
     const Eigen::Vector3f* const normals = nm.normals.data();
     const float dist_gain = float(params.dist_gain), dist_offset = float(params.dist_offset), dist_floor = float(params.dist_floor);
-    sc.spans.resize(2 * n + 2);  // each accepted run queues at most two spans
+    sc.spans.resize(3 * n + 2);  // each accepted run queues at most three spans
     // Pixels per patch id, kept up to date through the leftovers and the clean-up.
     auto& sizes = sc.sizes;
     sizes.clear();
@@ -161,7 +183,14 @@ struct NormalsClusterer {
         psum += pj;
         return true;
       };
-      auto span = [](int v, int a, int b) { return (std::uint64_t(v) << 32) | (std::uint64_t(a) << 16) | std::uint64_t(b); };
+      // A span: row v, columns [a, b], and the row it was found from (up: v + 1, down: v − 1,
+      // both: a seed's run). Its columns are a run of that parent row, all of them taken by now,
+      // so a run found in the span looks back at the parent row only where it sticks out of
+      // [a, b]: the pixels beneath were tested already and would be rejected again.
+      enum : std::uint64_t { kDown = 1ull << 48, kUp = 2ull << 48 };
+      auto span = [](int v, int a, int b, std::uint64_t dir) {
+        return dir | (std::uint64_t(v) << 32) | (std::uint64_t(a) << 16) | std::uint64_t(b);
+      };
       std::size_t sh = 0, st = 0;
       {
         const int v = int(seed / std::uint32_t(W)), u = int(seed % std::uint32_t(W));
@@ -169,12 +198,13 @@ struct NormalsClusterer {
         int a = u, b = u;
         while (a > 0 && accept(row + std::uint32_t(a - 1))) --a;
         while (b + 1 < W && accept(row + std::uint32_t(b + 1))) ++b;
-        if (v > 0) spans[st++] = span(v - 1, a, b);
-        if (v + 1 < H) spans[st++] = span(v + 1, a, b);
+        if (v > 0) spans[st++] = span(v - 1, a, b, kUp);
+        if (v + 1 < H) spans[st++] = span(v + 1, a, b, kDown);
       }
       while (sh < st) {
         const std::uint64_t sp = spans[sh++];
-        const int v = int(sp >> 32), lo = int((sp >> 16) & 0xffffu), hi = int(sp & 0xffffu);
+        const int v = int((sp >> 32) & 0xffffu), lo = int((sp >> 16) & 0xffffu), hi = int(sp & 0xffffu);
+        const bool down = (sp & kDown) != 0;  // found from row v − 1
         const std::uint32_t row = std::uint32_t(v) * std::uint32_t(W);
         for (int x = lo; x <= hi; ++x) {
           if (!accept(row + std::uint32_t(x))) continue;
@@ -184,8 +214,23 @@ struct NormalsClusterer {
           if (x == lo)
             while (a > 0 && accept(row + std::uint32_t(a - 1))) --a;
           while (b + 1 < W && accept(row + std::uint32_t(b + 1))) ++b;
-          if (v > 0) spans[st++] = span(v - 1, a, b);
-          if (v + 1 < H) spans[st++] = span(v + 1, a, b);
+          // Row above first, then row below, as for a seed; the parent row only outside [lo, hi].
+          if (v > 0) {
+            if (down) {
+              if (a < lo) spans[st++] = span(v - 1, a, lo - 1, kUp);
+              if (b > hi) spans[st++] = span(v - 1, hi + 1, b, kUp);
+            } else {
+              spans[st++] = span(v - 1, a, b, kUp);
+            }
+          }
+          if (v + 1 < H) {
+            if (!down) {
+              if (a < lo) spans[st++] = span(v + 1, a, lo - 1, kDown);
+              if (b > hi) spans[st++] = span(v + 1, hi + 1, b, kDown);
+            } else {
+              spans[st++] = span(v + 1, a, b, kDown);
+            }
+          }
           x = b + 1;
         }
       }
