@@ -65,7 +65,7 @@ struct PatchMap {
     std::vector<std::uint32_t> order, queue, bucket_start;
     std::vector<float> cos_lut;
     std::vector<std::uint16_t> bins;
-    std::vector<std::uint64_t> pair_keys, spans;
+    std::vector<std::uint64_t> pair_keys, spans, runs;
     std::vector<std::uint32_t> counts;
     std::vector<std::uint8_t> unknown, thin;
     std::vector<std::uint32_t> sizes;

@@ -115,6 +115,9 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
   const std::int32_t* const L = pm.labels.data();
   const Eigen::Vector3f* const normals = with_normals ? nm.normals.data() : nullptr;
   const std::uint8_t* const nvalid = with_normals ? nm.valid.data() : nullptr;
+  // Runs of patch pixels, (first pixel << 16) | length, in raster order, for the pixel lists.
+  auto& runs = pm.scratch.runs;
+  runs.clear();
   for (int v = 0; v < H; ++v) {
     const std::size_t row = std::size_t(v) * std::size_t(W);
     for (int u = 0; u < W;) {
@@ -123,6 +126,7 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
       while (e < W && L[row + std::size_t(e)] == l) ++e;
       if (l >= 0) {
         const std::size_t k = std::size_t(l);
+        runs.push_back((std::uint64_t(row + std::size_t(u)) << 16) | std::uint64_t(e - u));
         double* S = &sums[kS * k];
         if (counts[k + 1] == 0) {  // first run of the patch: its first point is the reference
           const auto r = f.point(row + std::size_t(u));
@@ -168,9 +172,11 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
   pm.pixels.resize(counts[num_patches]);
   for (std::size_t k = 0; k < num_patches; ++k) pm.patches[k].first = counts[k];
   std::uint32_t* const pix = pm.pixels.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t l = L[i];
-    if (l >= 0) pix[counts[std::size_t(l)]++] = std::uint32_t(i);
+  for (const std::uint64_t r : runs) {
+    const std::uint32_t first = std::uint32_t(r >> 16), len = std::uint32_t(r & 0xffffu);
+    std::uint32_t* out = pix + counts[std::size_t(L[first])];
+    for (std::uint32_t t = 0; t < len; ++t) out[t] = first + t;
+    counts[std::size_t(L[first])] += len;
   }
   for (std::size_t k = 0; k < num_patches; ++k) {
     Patch& P = pm.patches[k];
