@@ -9,7 +9,7 @@
 #include <gestalt/synth/scene.hpp>
 
 int main(int argc, char** argv) try {
-  gestalt::Segmenter<> seg;  // NormalsClusterer, PlaneSurfaceModel, StructuralRelations, SvmClassifier, FelzenszwalbPartitioner
+  gestalt::Segmenter<> seg;  // NormalsClusterer, PlaneSurfaceModel, StructuralRelations, SvmClassifier, GreedyContractionPartitioner
   seg.classifier.load(argc > 2 ? argv[2] : GESTALT_SOURCE_DIR "/models/structural/structural");
   const gestalt::LabeledFrame lf = argc > 1 ? gestalt::read_pcd_frame(argv[1]) : gestalt::synth_frame(1);
 

@@ -5,8 +5,11 @@ using namespace gestalt;
 
 static_assert(check_partitioner<FelzenszwalbPartitioner>());
 static_assert(check_partitioner<ThresholdPartitioner>());
+static_assert(check_partitioner<GreedyContractionPartitioner>());
+static_assert(check_partitioner<RuntimePartitioner>());
 
-TEMPLATE_TEST_CASE("partitioner conformance", "[partition]", FelzenszwalbPartitioner, ThresholdPartitioner) {
+TEMPLATE_TEST_CASE("partitioner conformance", "[partition]", FelzenszwalbPartitioner, ThresholdPartitioner, GreedyContractionPartitioner,
+                   RuntimePartitioner) {
   TestType p;
   std::vector<int> labels;
   SECTION("two tight groups joined by a weak edge") {
@@ -58,4 +61,81 @@ TEST_CASE("felzenszwalb: the threshold k/|C| shrinks as components grow", "[part
   fh.partition(2, {{0, 1, 0.2}}, {1000, 1000}, labels);
   CHECK(labels[0] != labels[1]);
   CHECK_THROWS_AS(fh.partition(2, {{0, 1, 0.2}}, {}, labels), InvalidArgument);
+}
+
+TEST_CASE("greedy contraction: the edges between two components vote by log-odds", "[partition]") {
+  GreedyContractionPartitioner g;
+  std::vector<int> labels;
+  // 0-1 confident same (P 0.95). Node 2 touches 0 with P 0.9 and 1 with P 0.05, twice as many
+  // "different" log-odds as "same": after 0-1 merge, the pair {0,1}-2 sums log(9) + log(1/19) < 0.
+  g.partition(3, {{0, 1, 0.05}, {0, 2, 0.1}, {1, 2, 0.95}}, {}, labels);
+  CHECK(labels[0] == labels[1]);
+  CHECK(labels[2] != labels[0]);
+  // A plain threshold at P 0.5 merges all three through the 0-2 edge.
+  ThresholdPartitioner t;
+  t.partition(3, {{0, 1, 0.05}, {0, 2, 0.1}, {1, 2, 0.95}}, {}, labels);
+  CHECK(labels == std::vector<int>{0, 0, 0});
+  // Two uncertain "same" edges together outvote one uncertain "different" edge.
+  g.partition(3, {{0, 1, 0.05}, {0, 2, 0.3}, {1, 2, 0.3}}, {}, labels);
+  CHECK(labels == std::vector<int>{0, 0, 0});
+}
+
+TEST_CASE("greedy contraction: prior, fragments, order independence, bad parameters", "[partition]") {
+  GreedyContractionPartitioner g;
+  std::vector<int> labels;
+  // P(same) = 0.8: merged at p0 = 0.5, kept apart at p0 = 0.85.
+  g.partition(2, {{0, 1, 0.2}}, {}, labels);
+  CHECK(labels[0] == labels[1]);
+  g.params.prior = 0.85;
+  g.partition(2, {{0, 1, 0.2}}, {}, labels);
+  CHECK(labels[0] != labels[1]);
+  // A 300-pixel fragment joins the neighbour it disagrees with least once min_pixels > 300.
+  const std::vector<WeightedEdge> e = {{0, 1, 0.9}, {1, 2, 0.6}, {0, 2, 0.99}};
+  const std::vector<double> px = {5000, 300, 4000};
+  g.partition(3, e, px, labels);
+  CHECK(labels == std::vector<int>{0, 1, 2});
+  g.params.min_pixels = 1000;
+  g.partition(3, e, px, labels);
+  CHECK(labels[1] == labels[2]);
+  CHECK(labels[0] != labels[1]);
+  // Without node_pixels, min_pixels has nothing to measure: no absorption.
+  g.partition(3, e, {}, labels);
+  CHECK(labels == std::vector<int>{0, 1, 2});
+  // The result does not depend on the order of the edges.
+  g.params = {};
+  const std::vector<WeightedEdge> chain = {{0, 1, 0.1}, {1, 2, 0.45}, {2, 3, 0.1}, {3, 4, 0.7}, {4, 5, 0.2}, {0, 5, 0.8}, {1, 4, 0.55}};
+  std::vector<int> ref;
+  g.partition(6, chain, {}, ref);
+  std::vector<WeightedEdge> rev(chain.rbegin(), chain.rend());
+  for (auto& x : rev) std::swap(x.a, x.b);
+  g.partition(6, rev, {}, labels);
+  CHECK(labels == ref);
+  // Parallel edges add up: three P = 0.8 edges (3 log 4) beat one P = 0.1 edge (log 1/9).
+  g.partition(2, {{0, 1, 0.2}, {0, 1, 0.2}, {0, 1, 0.2}, {1, 0, 0.9}}, {}, labels);
+  CHECK(labels[0] == labels[1]);
+  g.partition(2, {{0, 1, 0.2}, {1, 0, 0.9}}, {}, labels);
+  CHECK(labels[0] != labels[1]);
+  g.partition(2, {{0, 1, 0.2}, {0, 1, 0.2}, {0, 1, 0.2}, {1, 0, 0.9}}, {}, labels);
+  CHECK(labels[0] == labels[1]);
+  g.params.prior = 1.0;
+  CHECK_THROWS_AS(g.partition(2, {}, {}, labels), InvalidArgument);
+  g.params = {};
+  CHECK_THROWS_AS(g.partition(2, {{0, 1, 0.5, -1.0}}, {}, labels), InvalidArgument);
+}
+
+TEST_CASE("runtime partitioner dispatches to the chosen kind", "[partition]") {
+  RuntimePartitioner r;
+  std::vector<int> labels;
+  const std::vector<WeightedEdge> e = {{0, 1, 0.05}, {0, 2, 0.1}, {1, 2, 0.95}};
+  r.params.kind = RuntimePartitioner::Kind::greedy_contraction;
+  r.partition(3, e, {}, labels);
+  CHECK(labels[2] != labels[0]);
+  r.params.kind = RuntimePartitioner::Kind::threshold;
+  r.partition(3, e, {}, labels);
+  CHECK(labels == std::vector<int>{0, 0, 0});
+  r.params.kind = RuntimePartitioner::Kind::felzenszwalb;
+  std::vector<int> fh;
+  FelzenszwalbPartitioner{}.partition(3, e, {}, fh);
+  r.partition(3, e, {}, labels);
+  CHECK(labels == fh);
 }

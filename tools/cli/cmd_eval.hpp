@@ -145,8 +145,8 @@ inline int eval_objects(const Args& a) {
   StageTimes times;
   Progress progress(files.size());
   Json j;
-  j.begin_object().field("stage", "objects").field("model", a.get("model")).field("partition_k", seg.partitioner.params.k)
-      .field("size_measure", size_measure_name(seg.partitioner));
+  j.begin_object().field("stage", "objects").field("model", a.get("model"));
+  partition_fields(j, seg.partitioner);
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
     const LabeledFrame lf = read_pcd_frame(file);
@@ -210,8 +210,6 @@ inline int cmd_eval(int argc, char** argv) {
                  "median 3D centroid and size error of lifted cuboids and cylinders).");
   a.option("stage", "NAME", "stage to evaluate: presegment, surfaces, objects or shapes", "objects")
       .option("model", "DIR", "model folder (stage objects)", default_model_dir())
-      .option("partition-k", "K", "Felzenszwalb-Huttenlocher k (stage objects; default 1000 with pixels)")
-      .option("size-measure", "M", "|C| in tau = k/|C|: patches or pixels (stage objects; default pixels)")
       .option("data", "DIR", "folder of .pcd scenes with labels (or one file)")
       .option("json", "FILE", "write the report as JSON")
       .option("angle-offset", "RAD", "override the clusterer's epsilon_c")
@@ -221,6 +219,7 @@ inline int cmd_eval(int argc, char** argv) {
       .option("synth", "N", "stage shapes: evaluate on N synthetic scenes (seeds 1..N; classes known exactly) instead of --data")
       .option("categories", "LIST", "stage shapes: only these mOSD categories (e.g. boxes,stacked,cylindric)")
       .option("seed", "N", "stage shapes: random seed of the grouping", "1");
+  add_partition_options(a, " (stage objects)");
   if (!a.parse(argc, argv)) return 0;
   const std::string stage = a.get("stage");
   if (stage == "shapes") return eval_shapes(a);

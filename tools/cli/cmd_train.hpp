@@ -66,9 +66,9 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
                        const std::vector<int>& y,
                        const std::vector<int>& tframe_of, const std::string& json_path) {
   Json j;
-  j.begin_object().field("stage", "objects_leave_one_category_out").field("partition_k", proto.partitioner.params.k)
-      .field("size_measure", size_measure_name(proto.partitioner))
-      .field("C", proto.classifier.params.svm.C).field("gamma", proto.classifier.params.svm.gamma)
+  j.begin_object().field("stage", "objects_leave_one_category_out");
+  partition_fields(j, proto.partitioner);
+  j.field("C", proto.classifier.params.svm.C).field("gamma", proto.classifier.params.svm.gamma)
       .field("training_composites", double(tframes.size() - files.size()));
   j.key("per_category").begin_object();
   std::vector<std::string> cat(files.size());
@@ -81,8 +81,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
     return cat[t.dst] == c && (t.src < 0 || cat[std::size_t(t.src)] == c);
   };
   ObjectScores total, total_pasted;
-  std::printf("leave-one-category-out segmentation (k = %g over %s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n", proto.partitioner.params.k,
-              size_measure_name(proto.partitioner), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %", "overlapF");
+  std::printf("leave-one-category-out segmentation (%s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n", partition_description(proto.partitioner).c_str(), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %", "overlapF");
   for (const auto& [c, unused] : cats) {
     std::vector<Eigen::Index> rows;
     for (std::size_t i = 0; i < y.size(); ++i)
@@ -116,11 +115,18 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   j.end_object().field("frames", double(total.frames)).field("precision", total.precision()).field("recall", total.recall())
       .field("overlap_f", total.mean(total.overlap_f));
   j.key("composites").begin_object().field("frames", double(total_pasted.frames)).field("precision", total_pasted.precision())
-      .field("recall", total_pasted.recall()).field("overlap_f", total_pasted.mean(total_pasted.overlap_f)).end_object().end_object();
+      .field("recall", total_pasted.recall()).field("overlap_f", total_pasted.mean(total_pasted.overlap_f)).end_object();
+  // Frames and composites together: the partition choice is made on this.
+  ObjectScores all = total;
+  all += total_pasted;
+  j.key("frames_and_composites").begin_object().field("frames", double(all.frames)).field("precision", all.precision())
+      .field("recall", all.recall()).field("overlap_f", all.mean(all.overlap_f)).end_object().end_object();
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
   std::printf("%-10s %6zu %7.2f %7.2f %9.3f | %9zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(),
               total.mean(total.overlap_f), total_pasted.frames, 100 * total_pasted.precision(), 100 * total_pasted.recall(),
               total_pasted.mean(total_pasted.overlap_f));
+  std::printf("%-10s %6zu %7.2f %7.2f %9.3f   (held-out frames and composites together)\n", "all", all.frames, 100 * all.precision(),
+              100 * all.recall(), all.mean(all.overlap_f));
 }
 
 /// Composites for training: for every frame, `per_frame` copies with one object of a frame of
@@ -173,12 +179,11 @@ inline int cmd_train(int argc, char** argv) {
       .option("dump", "FILE", "also write the training pairs in libsvm text format (label 1 = same object)")
       .flag("cv-segment", "also report leave-one-category-out segmentation P/R on --data (train on the other categories, segment the held-out one)")
       .option("cv-json", "FILE", "write the --cv-segment report as JSON")
-      .option("partition-k", "K", "Felzenszwalb-Huttenlocher k for --cv-segment (default: the segmenter's, 1000 pixels)")
-      .option("size-measure", "M", "|C| in tau = k/|C| for --cv-segment: patches or pixels (default pixels)")
       .option("augment", "N", "pre-segment every frame with N clusterer angle thresholds around the default (more, more varied pairs)", "3")
       .option("paste", "N", "also train on N copy-paste composites per frame: an object of another frame stood against one of its objects (more touching-object pairs)", "0")
       .option("paste-seed", "N", "seed of the training composites", "1")
       .option("cv-paste", "N", "--cv-segment also scores N composites per frame of the held-out category (their own seed, the same for any --paste)", "2");
+  add_partition_options(a, " for --cv-segment");
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
   const auto files = list_pcd_files(a.get("data"));

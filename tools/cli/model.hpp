@@ -3,18 +3,21 @@
 //   MODEL_DIR/structural.model   libsvm model of P(same object) from the structural relations
 //   MODEL_DIR/structural.scale   svm-scale ranges of the relation features
 //   MODEL_DIR/manifest.txt       relation names in feature order (checked when loading)
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 
 #include "args.hpp"
+#include "json.hpp"
 #include "gestalt/learn/svm_io.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
 
 namespace gestalt::cli {
 
-using DefaultSegmenter = Segmenter<>;
+/// The library's default stages, with the partitioner chosen at run time (--partitioner).
+using DefaultSegmenter = Segmenter<NormalsClusterer, PlaneSurfaceModel, StructuralRelations, SvmClassifier, RuntimePartitioner>;
 
 inline std::string manifest_text() {
   std::string s = "gestalt-model 1\nrelations";
@@ -46,14 +49,76 @@ inline const char* size_measure_name(const FelzenszwalbPartitioner& p) {
   return p.params.size == FelzenszwalbPartitioner::SizeMeasure::pixels ? "pixels" : "patches";
 }
 
-/// --partition-k K and --size-measure patches|pixels, where given, override the segmenter's partition.
+inline const char* partitioner_name(const RuntimePartitioner& p) {
+  switch (p.params.kind) {
+    case RuntimePartitioner::Kind::greedy_contraction: return "greedy";
+    case RuntimePartitioner::Kind::felzenszwalb: return "fh";
+    case RuntimePartitioner::Kind::threshold: return "threshold";
+  }
+  return "?";
+}
+
+/// One line for reports, e.g. "greedy contraction, p0 = 0.85, fragments < 1000 px absorbed".
+inline std::string partition_description(const RuntimePartitioner& p) {
+  char buf[160];
+  switch (p.params.kind) {
+    case RuntimePartitioner::Kind::greedy_contraction:
+      std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g, fragments < %g px absorbed", p.greedy_contraction.params.prior,
+                    p.greedy_contraction.params.min_pixels);
+      break;
+    case RuntimePartitioner::Kind::felzenszwalb:
+      std::snprintf(buf, sizeof buf, "Felzenszwalb-Huttenlocher, k = %g over %s", p.felzenszwalb.params.k, size_measure_name(p.felzenszwalb));
+      break;
+    case RuntimePartitioner::Kind::threshold:
+      std::snprintf(buf, sizeof buf, "connected components of edges with w < %g", p.threshold.params.threshold);
+      break;
+  }
+  return buf;
+}
+
+/// The partition options shared by eval and train, for Args::option.
+inline void add_partition_options(Args& a, const char* where) {
+  const std::string w = where;
+  a.option("partitioner", "NAME", "global decision" + w + ": greedy (correlation clustering by greedy contraction), fh (Felzenszwalb-Huttenlocher) or threshold", "greedy")
+      .option("prior", "P", "greedy: P(same) at which an edge is neutral (default 0.85)")
+      .option("min-pixels", "N", "greedy: components below N pixels join their best neighbour (default 1000)")
+      .option("partition-k", "K", "fh: k in tau = k/|C| (default 1000 with pixels)")
+      .option("size-measure", "M", "fh: |C| in tau = k/|C|: patches or pixels (default pixels)");
+}
+
+/// Applies --partitioner and its parameters, where given, to the segmenter's partition.
 inline void apply_partition_options(const Args& a, DefaultSegmenter& seg) {
-  if (a.has("partition-k")) seg.partitioner.params.k = a.get_double("partition-k");
-  if (!a.has("size-measure")) return;
-  const std::string m = a.get("size-measure");
-  if (m == "pixels") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
-  else if (m == "patches") seg.partitioner.params.size = FelzenszwalbPartitioner::SizeMeasure::patches;
-  else throw UsageError("--size-measure must be patches or pixels");
+  auto& p = seg.partitioner;
+  const std::string kind = a.get("partitioner");
+  if (kind == "greedy") p.params.kind = RuntimePartitioner::Kind::greedy_contraction;
+  else if (kind == "fh") p.params.kind = RuntimePartitioner::Kind::felzenszwalb;
+  else if (kind == "threshold") p.params.kind = RuntimePartitioner::Kind::threshold;
+  else throw UsageError("--partitioner must be greedy, fh or threshold");
+  if (a.has("prior")) {
+    p.greedy_contraction.params.prior = a.get_double("prior");
+    if (!(p.greedy_contraction.params.prior > 0 && p.greedy_contraction.params.prior < 1)) throw UsageError("--prior must be in (0, 1)");
+  }
+  if (a.has("min-pixels")) {
+    p.greedy_contraction.params.min_pixels = a.get_double("min-pixels");
+    if (!(p.greedy_contraction.params.min_pixels >= 0)) throw UsageError("--min-pixels must be >= 0");
+  }
+  if (a.has("partition-k")) {
+    p.felzenszwalb.params.k = a.get_double("partition-k");
+    if (!(p.felzenszwalb.params.k >= 0)) throw UsageError("--partition-k must be >= 0");
+  }
+  if (a.has("size-measure")) {
+    const std::string m = a.get("size-measure");
+    if (m == "pixels") p.felzenszwalb.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
+    else if (m == "patches") p.felzenszwalb.params.size = FelzenszwalbPartitioner::SizeMeasure::patches;
+    else throw UsageError("--size-measure must be patches or pixels");
+  }
+}
+
+/// JSON fields describing the partition.
+inline void partition_fields(Json& j, const RuntimePartitioner& p) {
+  j.field("partitioner", partitioner_name(p)).field("partition", partition_description(p))
+      .field("prior", p.greedy_contraction.params.prior).field("min_pixels", p.greedy_contraction.params.min_pixels)
+      .field("partition_k", p.felzenszwalb.params.k).field("size_measure", size_measure_name(p.felzenszwalb));
 }
 
 /// The model committed with the sources (trained on mOSD learn by `gestalt train`).

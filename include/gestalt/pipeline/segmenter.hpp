@@ -40,24 +40,33 @@ struct StageTimings {
   double normals = 0, clustering = 0, surfaces = 0, relations = 0, classification = 0, partition = 0, total = 0;
 };
 
-/// The partitioner a Segmenter starts with. For Felzenszwalb–Huttenlocher it measures |C| in
-/// pixels with k = 1000: chosen on mOSD learn by leave-one-category-out segmentation
-/// (`gestalt train --cv-segment`), where it beats the seed's k = 0.5 over patches (pooled P/R
-/// 97.31/95.62 % against 91.59/94.81 % with the committed model; docs/results.md): large surfaces
-/// then need a confident edge to merge, small fragments join easily. Other partitioners start with
-/// their own defaults.
+/// The partitioner a Segmenter starts with. The default is greedy contraction (correlation
+/// clustering) with p0 = 0.85 and fragments below 1000 pixels absorbed; Felzenszwalb–Huttenlocher
+/// (the seed's §4.8) starts with |C| in pixels and k = 1000. Both were chosen on mOSD learn by
+/// leave-one-category-out segmentation of the held-out frames and of copy-paste composites of
+/// touching objects (`gestalt train --cv-segment`; docs/results.md): pooled overlap F 0.923
+/// against 0.912, P 94.1 / R 93.7 % against 86.7 / 95.8 %. Felzenszwalb–Huttenlocher grows a
+/// component's tolerance with the largest weight inside it, so one uncertain edge lets
+/// touching objects merge; greedy contraction lets all edges between two components vote.
+/// Other partitioners start with their own defaults.
 template <class Partitioner>
 Partitioner default_partitioner() {
   Partitioner p;
   if constexpr (std::is_same_v<Partitioner, FelzenszwalbPartitioner>) {
     p.params.k = 1000;
     p.params.size = FelzenszwalbPartitioner::SizeMeasure::pixels;
+  } else if constexpr (std::is_same_v<Partitioner, GreedyContractionPartitioner>) {
+    p.params.prior = 0.85;
+    p.params.min_pixels = 1000;
+  } else if constexpr (std::is_same_v<Partitioner, RuntimePartitioner>) {
+    p.greedy_contraction = default_partitioner<GreedyContractionPartitioner>();
+    p.felzenszwalb = default_partitioner<FelzenszwalbPartitioner>();
   }
   return p;
 }
 
 template <class Clusterer = NormalsClusterer, class SurfaceModel = PlaneSurfaceModel, class Relations = StructuralRelations,
-          class Classifier = SvmClassifier, class Partitioner = FelzenszwalbPartitioner>
+          class Classifier = SvmClassifier, class Partitioner = GreedyContractionPartitioner>
 class Segmenter {
   static_assert(check_clusterer<Clusterer>());
   static_assert(check_surface_model<SurfaceModel>());
@@ -139,7 +148,7 @@ public:
       const auto& e = ws.graph.edges[k];
       if (!e.neighbors_3d) continue;
       const double p = classifier.probability(ws.edge_features[k].data(), Relations::size);
-      ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - p, 0.0, 1.0)});
+      ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - p, 0.0, 1.0), double(e.border_3d)});
       ws.edge_index.push_back(int(k));
     }
     auto t2 = clock::now();
