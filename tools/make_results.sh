@@ -13,14 +13,26 @@ $G eval --stage presegment --data "$data/test" --json results-out/presegment_tes
 $G eval --stage surfaces --data "$data/learn" --json results-out/surfaces_learn.json
 $G eval --stage surfaces --data "$data/test" --json results-out/surfaces_test.json
 $G eval --stage objects --data "$data/test" --model models/structural --json results-out/objects_test.json
-# The seed's partition setting (k = 0.5 over patches) on the same frames, for comparison.
-$G eval --stage objects --data "$data/test" --model models/structural --partition-k 0.5 --size-measure patches \
+# The same model with Felzenszwalb-Huttenlocher: k = 1000 over pixels (the default before greedy
+# contraction) and the seed's setting, k = 0.5 over patches.
+$G eval --stage objects --data "$data/test" --model models/structural --partitioner fh --json results-out/objects_test_fh.json
+$G eval --stage objects --data "$data/test" --model models/structural --partitioner fh --partition-k 0.5 --size-measure patches \
   --json results-out/objects_test_seed_k.json
 # Retrains the committed model (must reproduce models/structural) and reports leave-one-category-out
 # segmentation on learn, the basis of the partition choice. C and gamma are fixed (see README: the
 # grid's pair-BER optimum, C 512 / gamma 0.03, merges two stacked objects of learn41 in-sample and
 # segments no better leave-one-category-out: overlap F 0.946 against 0.949).
 $G train --data "$data/learn" --out results-out/model --C 8 --gamma 0.3 --cv-segment --cv-json results-out/loco_learn.json
+# The partition choice: the same leave-one-category-out runs with other partitions.
+$G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --partitioner fh --cv-json results-out/loco_learn_fh.json
+for prior in 0.7 0.8 0.9; do
+  $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --prior $prior \
+    --cv-json results-out/loco_learn_prior$prior.json
+done
+for px in 0 300 3000; do
+  $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --min-pixels $px \
+    --cv-json results-out/loco_learn_minpx$px.json
+done
 # The same with copy-paste composites in the training data (reported, not committed).
 $G train --data "$data/learn" --out results-out/model_paste2 --C 8 --gamma 0.3 --paste 2 --cv-segment --cv-json results-out/loco_learn_paste2.json
 cmp results-out/model/structural.model models/structural/structural.model && echo "models/structural reproduced"

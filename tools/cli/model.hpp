@@ -63,8 +63,11 @@ inline std::string partition_description(const RuntimePartitioner& p) {
   char buf[160];
   switch (p.params.kind) {
     case RuntimePartitioner::Kind::greedy_contraction:
-      std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g, fragments < %g px absorbed", p.greedy_contraction.params.prior,
-                    p.greedy_contraction.params.min_pixels);
+      if (p.greedy_contraction.params.min_pixels > 0)
+        std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g, fragments < %g px absorbed", p.greedy_contraction.params.prior,
+                      p.greedy_contraction.params.min_pixels);
+      else
+        std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g, no fragment absorption", p.greedy_contraction.params.prior);
       break;
     case RuntimePartitioner::Kind::felzenszwalb:
       std::snprintf(buf, sizeof buf, "Felzenszwalb-Huttenlocher, k = %g over %s", p.felzenszwalb.params.k, size_measure_name(p.felzenszwalb));

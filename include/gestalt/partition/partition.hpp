@@ -190,6 +190,20 @@ struct GreedyContractionPartitioner {
     }
     std::vector<int> version(nodes, 0), parent(nodes);
     std::iota(parent.begin(), parent.end(), 0);
+    // Merges component b into a: b's edges move to a, parallel ones adding up.
+    auto contract = [&](int a, int b) {
+      auto& A = adj[std::size_t(a)];
+      auto& B = adj[std::size_t(b)];
+      A.erase(b);
+      for (const auto& [x, cx] : B) {
+        if (x == a) continue;
+        auto& X = adj[std::size_t(x)];
+        X.erase(b);
+        X[a] = (A[x] += cx);
+      }
+      B.clear();
+      parent[std::size_t(b)] = a;
+    };
     // (cost, -min id, -max id, version of a, version of b): the largest cost first, then the
     // smallest ids, so the order does not depend on the heap's internals.
     using Entry = std::tuple<double, int, int, int, int>;
@@ -209,21 +223,10 @@ struct GreedyContractionPartitioner {
       if (version[std::size_t(a)] != va || version[std::size_t(b)] != vb) continue;  // stale
       // Contract the smaller adjacency into the larger; the survivor keeps its id.
       if (adj[std::size_t(a)].size() < adj[std::size_t(b)].size()) std::swap(a, b);
-      auto& A = adj[std::size_t(a)];
-      auto& B = adj[std::size_t(b)];
-      A.erase(b);
-      for (const auto& [x, cx] : B) {
-        if (x == a) continue;
-        auto& X = adj[std::size_t(x)];
-        X.erase(b);
-        const double sum = (A[x] += cx);
-        X[a] = sum;
-      }
-      B.clear();
-      parent[std::size_t(b)] = a;
+      contract(a, b);
       ++version[std::size_t(a)];
       ++version[std::size_t(b)];
-      for (const auto& [x, cx] : A) push(a, x, cx);
+      for (const auto& [x, cx] : adj[std::size_t(a)]) push(a, x, cx);
     }
     auto root = [&](int x) {
       while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)];
@@ -245,17 +248,7 @@ struct GreedyContractionPartitioner {
         double best = -std::numeric_limits<double>::infinity();
         for (const auto& [x, cx] : adj[std::size_t(b)])
           if (cx > best) { best = cx; a = x; }
-        auto& A = adj[std::size_t(a)];
-        auto& B = adj[std::size_t(b)];
-        A.erase(b);
-        for (const auto& [x, cx] : B) {
-          if (x == a) continue;
-          auto& X = adj[std::size_t(x)];
-          X.erase(b);
-          X[a] = (A[x] += cx);
-        }
-        B.clear();
-        parent[std::size_t(b)] = a;
+        contract(a, b);
         px[std::size_t(a)] += px[std::size_t(b)];
         if (px[std::size_t(a)] < params.min_pixels) small.emplace(-px[std::size_t(a)], -a);
       }
