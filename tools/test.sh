@@ -13,7 +13,7 @@ jobs=${GESTALT_JOBS:-2}
 B=${GESTALT_BUILD_ROOT:-$root/build-ci}
 mkdir -p "$B"
 
-step() { echo; echo "=== $* ==="; }
+step() { echo; echo "=== $* ($(date +%T)) ==="; }
 
 step "1/5 main build (Release, OpenCV AUTO, -Werror)"
 cmake -S . -B "$B/main" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WARNINGS_AS_ERRORS=ON -DCMAKE_INSTALL_PREFIX="$B/prefix" >"$B/main.configure.log"

@@ -1,0 +1,73 @@
+// The CLI's partition options: bad values are usage errors (exit code 2) naming the option, and
+// the chosen partition is what the report says it used.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "test_util.hpp"
+
+namespace {
+struct Run {
+  int rc = -1;
+  std::string err;
+};
+Run run_cli(const std::string& args, const std::filesystem::path& dir) {
+  const auto err = dir / "stderr.txt";
+  const std::string cmd = std::string("\"") + GESTALT_CLI + "\" " + args + " >/dev/null 2>\"" + err.string() + "\"";
+  const int status = std::system(cmd.c_str());
+  Run r;
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.err = ss.str();
+  return r;
+}
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST_CASE("cli: partition options are checked and reported", "[cli][partition]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("gestalt_cli_partition_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  REQUIRE(run_cli("synth --seed 3 --out \"" + dir.string() + "\"", dir).rc == 0);
+  const std::string scene = (dir / "synth_3.pcd").string();
+  REQUIRE(std::filesystem::exists(scene));
+  const std::string model = std::string(GESTALT_SOURCE_DIR) + "/models/structural";
+
+  auto bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner bogus", dir);
+  CHECK(bad.rc == 2);
+  CHECK(bad.err.find("--partitioner") != std::string::npos);
+  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --prior 1.5", dir);
+  CHECK(bad.rc == 2);
+  CHECK(bad.err.find("--prior") != std::string::npos);
+  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --min-pixels -3", dir);
+  CHECK(bad.rc == 2);
+  CHECK(bad.err.find("--min-pixels") != std::string::npos);
+  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner fh --size-measure furlongs", dir);
+  CHECK(bad.rc == 2);
+  CHECK(bad.err.find("--size-measure") != std::string::npos);
+
+  const auto json = dir / "r.json";
+  REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --json \"" + json.string() + "\"", dir).rc == 0);
+  std::string j = slurp(json);
+  CHECK(j.find("\"partitioner\":\"greedy\"") != std::string::npos);
+  CHECK(j.find("p0 = 0.85") != std::string::npos);
+  REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner fh --partition-k 0.5 --size-measure patches --json \"" +
+                      json.string() + "\"",
+                  dir).rc == 0);
+  j = slurp(json);
+  CHECK(j.find("\"partitioner\":\"fh\"") != std::string::npos);
+  CHECK(j.find("k = 0.5 over patches") != std::string::npos);
+  std::filesystem::remove_all(dir);
+}
