@@ -21,6 +21,13 @@ for path in sys.argv[2:]:
             name = name.replace("/iterations:1", "")
             runs[name] = b
 
+def reps(prefix):
+    """Repetitions behind the medians of the benchmarks whose names start with prefix."""
+    for name, b in runs.items():
+        if name.startswith(prefix) and "repetitions" in b:
+            return b["repetitions"]
+    return "?"
+
 def ms(name):
     b = runs.get(name)
     if not b:
@@ -40,7 +47,8 @@ if context:
     lines.append(f"Machine: {context.get('num_cpus')} × {context.get('mhz_per_cpu')} MHz, "
                  f"{platform.system()} {platform.machine()}; build: Release (-O3, no -march flags; the normals kernel "
                  f"dispatches at run time to AVX-512 (16 lanes) or AVX2 (8 lanes) where the CPU has them). "
-                 f"Single-threaded unless stated. Medians of 5 repetitions, run in random interleaved order after "
+                 f"Single-threaded unless stated. Medians of {reps('BM_gestalt_normals_cluster/')} repetitions at the signal level "
+                 f"and {reps('BM_gestalt_segment/')} elsewhere, run in random interleaved order after "
                  f"a warm-up; the machine is shared and noisy, so read the ratios (peer measured in the same run).\n")
 lines.append("## Signal level: normals + clustering vs PCL integral-image normals + OMPS\n")
 lines.append("| frame | gestalt normals ms | gestalt clustering ms | gestalt both ms | PCL IINE ms | PCL IINE+OMPS ms | speed-up (PCL / gestalt) |")

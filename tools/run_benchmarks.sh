@@ -8,9 +8,12 @@ cmake --build build-bench -j2 --target bench_signal bench_svm bench_pipeline ben
 mkdir -p bench-out
 # Repetitions run in random interleaved order after a short warm-up, so that a slow phase of
 # this shared machine falls on gestalt and its peer alike rather than on whichever runs first.
-common=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_out_format=json
+interleaved=(--benchmark_report_aggregates_only=true --benchmark_out_format=json
   --benchmark_enable_random_interleaving=true --benchmark_min_warmup_time=0.2)
-build-bench/benchmarks/bench_signal "${common[@]}" --benchmark_out=bench-out/signal.json
+common=(--benchmark_repetitions=5 "${interleaved[@]}")
+# The signal level, the per-frame hot path, gets 15 repetitions: its ratio is what people check
+# first, and slow phases of the machine last long enough to tilt a median of 5.
+build-bench/benchmarks/bench_signal --benchmark_repetitions=15 "${interleaved[@]}" --benchmark_out=bench-out/signal.json
 OMP_NUM_THREADS=1 build-bench/benchmarks/bench_svm --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
   --benchmark_out_format=json --benchmark_out=bench-out/svm.json
 build-bench/benchmarks/bench_pipeline "${common[@]}" --benchmark_out=bench-out/pipeline.json

@@ -31,7 +31,9 @@ if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then 
 total=$((total + $(count "$B/eigen")))
 
 step "3/5 sanitizer build (-fsanitize=address,undefined)"
-cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
+# -g1: line tables and function names are all a sanitizer report needs; full debug info (variable
+# locations) was a large share of this build's time.
+cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
   -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/asan.configure.log"
 cmake --build "$B/asan" -j"$jobs"
 (cd "$B/asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$jobs" --output-on-failure)
