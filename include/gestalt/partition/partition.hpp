@@ -188,8 +188,10 @@ struct GreedyContractionPartitioner {
       adj[std::size_t(e.a)][e.b] += c;
       adj[std::size_t(e.b)][e.a] += c;
     }
-    std::vector<int> version(nodes, 0), parent(nodes);
-    std::iota(parent.begin(), parent.end(), 0);
+    std::vector<int> version(nodes, 0);
+    // Components: a contracted b points at its survivor; find() compresses paths.
+    detail::DisjointSets sets(nodes, std::vector<double>(nodes, 1.0));
+    auto& parent = sets.parent;
     // Merges component b into a: b's edges move to a, parallel ones adding up.
     auto contract = [&](int a, int b) {
       auto& A = adj[std::size_t(a)];
@@ -228,13 +230,9 @@ struct GreedyContractionPartitioner {
       ++version[std::size_t(b)];
       for (const auto& [x, cx] : adj[std::size_t(a)]) push(a, x, cx);
     }
-    auto root = [&](int x) {
-      while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)];
-      return x;
-    };
     if (params.min_pixels > 0 && node_pixels.size() == nodes) {
       std::vector<double> px(nodes, 0.0);
-      for (std::size_t i = 0; i < nodes; ++i) px[std::size_t(root(int(i)))] += node_pixels[i];
+      for (std::size_t i = 0; i < nodes; ++i) px[std::size_t(sets.find(int(i)))] += node_pixels[i];
       // (−pixels, −id): the smallest component first; stale entries are skipped by size.
       std::priority_queue<std::pair<double, int>> small;
       for (std::size_t i = 0; i < nodes; ++i)
@@ -253,15 +251,7 @@ struct GreedyContractionPartitioner {
         if (px[std::size_t(a)] < params.min_pixels) small.emplace(-px[std::size_t(a)], -a);
       }
     }
-    // Dense labels in node order.
-    std::vector<int> id(nodes, -1);
-    labels.assign(nodes, 0);
-    int next = 0;
-    for (std::size_t i = 0; i < nodes; ++i) {
-      const int r = root(int(i));
-      if (id[std::size_t(r)] < 0) id[std::size_t(r)] = next++;
-      labels[i] = id[std::size_t(r)];
-    }
+    sets.dense_labels(labels);  // in node order
   }
 };
 
