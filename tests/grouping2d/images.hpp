@@ -33,16 +33,17 @@ inline Image<float> cube_image() {
   return img;
 }
 
-/// An upright cylinder: body rectangle and top ellipse, in a 320 × 240 image.
-inline Image<float> cylinder_image() {
+/// An upright cylinder: body rectangle and top ellipse (semi-axes 50 and b, top rim at v = 80,
+/// bottom at v = 170), in a 320 × 240 image.
+inline Image<float> cylinder_image(double b = 18) {
   Image<float> img(320, 240, 30.f);
   std::vector<Eigen::Vector2d> body{{110, 80}, {210, 80}, {210, 170}, {110, 170}};
   fill_polygon(img, body, 120.f);
   std::vector<Eigen::Vector2d> bottom, top;
   for (int k = 0; k < 90; ++k) {
     const double t = 2 * M_PI * k / 90;
-    bottom.emplace_back(160 + 50 * std::cos(t), 170 + 18 * std::sin(t));
-    top.emplace_back(160 + 50 * std::cos(t), 80 + 18 * std::sin(t));
+    bottom.emplace_back(160 + 50 * std::cos(t), 170 + b * std::sin(t));
+    top.emplace_back(160 + 50 * std::cos(t), 80 + b * std::sin(t));
   }
   fill_polygon(img, bottom, 120.f);
   fill_polygon(img, top, 220.f);

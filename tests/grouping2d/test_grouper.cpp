@@ -66,6 +66,98 @@ TEST_CASE("grouping: an upright cylinder gives a cylinder from its ellipse and s
   CHECK(best_iou(r, ShapeClass::cylinder, truth) > 0.75);
 }
 
+TEST_CASE("grouping: a box silhouette without inner edges is a cuboid", "[grouping2d]") {
+  // One grey level: the faces never close on their own (no flap), only the outline hexagon.
+  Image<float> img(320, 240, 30.f);
+  const std::vector<Vec2> hex{{90, 70}, {190, 60}, {235, 90}, {235, 170}, {135, 180}, {90, 150}};
+  test::fill_polygon(img, hex, 170.f);
+  for (bool on : {true, false}) {
+    GroupingParams p;
+    p.silhouette_cuboids = on;
+    AnytimeGrouper g(img, p);
+    g.run_steps(200000);
+    CHECK(g.flaps().empty());
+    const double iou = best_iou(g.results(), ShapeClass::cuboid, hex);
+    if (on) {
+      CHECK(iou > 0.9);
+      bool six = false;
+      for (const auto& s : g.candidate_shapes()) six |= s.cls == ShapeClass::cuboid && s.faces == 3 && s.outline.size() == 6;
+      CHECK(six);
+    } else {
+      CHECK(iou < 0.5);
+    }
+  }
+  // A hexagon whose opposite sides are not parallel is no box outline.
+  Image<float> odd(320, 240, 30.f);
+  test::fill_polygon(odd, {{100, 60}, {200, 70}, {240, 130}, {200, 190}, {110, 170}, {80, 120}}, 170.f);
+  AnytimeGrouper g(odd);
+  g.run_steps(200000);
+  REQUIRE(!g.closures().empty());
+  for (const auto& s : g.candidate_shapes()) CHECK(s.cls != ShapeClass::cuboid);
+}
+
+namespace {
+/// The candidate cylinders made from an ellipse alone (the rim search), not from side lines.
+std::vector<Shape> rim_cylinders(const AnytimeGrouper& g) {
+  std::vector<Shape> out;
+  for (const auto& s : g.candidate_shapes())
+    if (s.cls == ShapeClass::cylinder && s.elements.size() == 1) out.push_back(s);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("grouping: the bottom rim of a cylinder is found from edge support alone", "[grouping2d]") {
+  // Top rim at v = 80, bottom at v = 170 (b = 30: with the default 18 our ellipse fit of the
+  // top rim is off by several pixels, too much for the moved rim to meet the bottom edge).
+  const auto img = test::cylinder_image(30);
+  for (bool on : {true, false}) {
+    GroupingParams p;
+    p.rim_cylinders = on;
+    AnytimeGrouper g(img, p);
+    g.run_steps(200000);
+    const auto rims = rim_cylinders(g);
+    if (!on) {
+      CHECK(rims.empty());
+      continue;
+    }
+    REQUIRE(!rims.empty());
+    const auto& c = rims.front();  // from the top ellipse, the first found
+    CHECK(std::abs(c.ellipse.centre.y() - 80) < 3);
+    // Corners: the top vertices, then the bottom ones, 90 px lower.
+    CHECK(std::abs((c.corners[2] - c.corners[0]).y() - 90) < 4);
+    CHECK(std::abs((c.corners[3] - c.corners[1]).y() - 90) < 4);
+    CHECK(std::abs(std::abs((c.corners[1] - c.corners[0]).x()) - 100) < 5);
+  }
+}
+
+TEST_CASE("grouping: an ellipse printed on texture makes no rim cylinder", "[grouping2d]") {
+  // Random 3 x 3 blocks below and around the ellipse: edges everywhere, so any curve finds edge
+  // pixels, but none stands out from the same curve moved aside.
+  Image<float> img(320, 240, 30.f);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> grey(40.f, 200.f);
+  for (int v = 0; v < 240; v += 3)
+    for (int u = 0; u < 320; u += 3) {
+      const float x = grey(rng);
+      for (int dv = 0; dv < 3 && v + dv < 240; ++dv)
+        for (int du = 0; du < 3 && u + du < 320; ++du) img(u + du, v + dv) = x;
+    }
+  std::vector<Vec2> top;
+  for (int k = 0; k < 90; ++k) top.emplace_back(160 + 50 * std::cos(2 * M_PI * k / 90), 80 + 30 * std::sin(2 * M_PI * k / 90));
+  test::fill_polygon(img, top, 250.f);
+  GroupingParams p;
+  p.min_rim_contrast = 0;  // without the contrast test the texture passes for a rim and sides...
+  AnytimeGrouper loose(img, p);
+  loose.run_steps(100000);
+  bool ellipse = false;
+  for (const auto& e : loose.ellipses()) ellipse |= (e.centre - Vec2(160, 80)).norm() < 6 && std::abs(e.a - 50) < 6;
+  REQUIRE(ellipse);
+  CHECK(!rim_cylinders(loose).empty());
+  AnytimeGrouper g(img);  // ...with it, it does not
+  g.run_steps(100000);
+  CHECK(rim_cylinders(g).empty());
+}
+
 TEST_CASE("grouping: a step budget is reproducible per seed and can be continued", "[grouping2d]") {
   const auto img = test::cube_image();
   GroupingParams p;

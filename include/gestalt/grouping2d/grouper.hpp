@@ -61,6 +61,7 @@ struct GroupingParams {
   double min_closure_area = 80;        ///< pixels²
   double min_closure_coverage = 0.6;   ///< share of a closure's contour explained by lines (not gaps)
   double corner_tolerance = 0.2;       ///< share of the shorter side for shared edges
+  bool silhouette_cuboids = true;      ///< a hexagonal closure with three pairs of parallel opposite sides is a cuboid
   bool two_face_cuboids = true;        ///< report a flap as a cuboid with two visible faces...
   double two_face_weight = 0.5;        ///< ...at this share of its significance (three-face cuboids win)
   double third_face_tolerance = 0.3;   ///< share of the longer free flap edge for the predicted far corner of a cuboid
@@ -68,6 +69,9 @@ struct GroupingParams {
   double min_ellipse_support = 0.45;   ///< share of the circumference with edge pixels
   double min_ellipse_axis = 5;         ///< pixels (semi-minor)
   double min_rim_support = 0;          ///< cylinders: share of the far rim's visible half with edge pixels (0 = no check; on mOSD learn a check lost more cylinders than false ones)
+  bool rim_cylinders = true;           ///< cylinders from an ellipse and the edge support of its moved rim and sides (no side lines needed)
+  double min_rim_edge_support = 0.5;   ///< share of the moved near rim, and of each side, with edge pixels
+  double min_rim_contrast = 0.2;       ///< ...and by how much more than the same curves moved 3 px aside
   double cut_corner_share = 0.25;      ///< closure sides shorter than this share of a mean side are cut corners
   double min_run_turn = 2.6;           ///< radians a convex chain run must turn to be fitted with an ellipse
   double vertex_line_angle = 0.45;     ///< radians; lines at ellipse vertices vs the minor axis
@@ -315,6 +319,8 @@ public:
   const std::vector<Closure>& closures() const { return closures_; }
   const std::vector<Rectangle>& rectangles() const { return rects_; }
   const std::vector<Flap>& flaps() const { return flaps_; }
+  /// Every shape hypothesis found so far, unranked and unmasked (processing resolution).
+  const std::vector<Shape>& candidate_shapes() const { return shapes_; }
   const std::vector<SearchLine>& search_lines() const { return sls_; }
   double scale() const { return scale_; }
   int width() const { return W_; }
@@ -839,26 +845,37 @@ private:
     return std::acos(std::min(1.0, c));
   }
 
+  /// Restores one cut corner of a convex polygon meant to have `sides` sides: the shortest side,
+  /// if shorter than cut_corner_share of the mean side, gives way to the intersection of its
+  /// neighbours (a worn or occluded corner). False when there is none to restore.
+  bool restore_cut_corner(std::vector<Vec2>& P, int sides) const {
+    const std::size_t n = P.size();
+    double perim = 0, shortest = 1e300;
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double len = (P[(i + 1) % n] - P[i]).norm();
+      perim += len;
+      if (len < shortest) shortest = len, k = i;
+    }
+    if (shortest > params.cut_corner_share * perim / sides) return false;
+    const Vec2 a0 = P[(k + n - 1) % n], a1 = P[k], b0 = P[(k + 1) % n], b1 = P[(k + 2) % n];
+    Vec2 x;
+    if (!detail::intersect_lines(a0, a1 - a0, b1, b0 - b1, x) || (x - a1).norm() > perim / sides) return false;
+    P[k] = x;
+    P.erase(P.begin() + long((k + 1) % n));
+    return true;
+  }
+
   void on_closure(int ci) {
     const Closure& c = closures_[std::size_t(ci)];
-    // Corners cut off (a short side between two long ones, e.g. a worn or occluded corner) are
-    // restored by intersecting the neighbouring sides.
-    std::vector<Vec2> P = c.polygon;
-    while (P.size() > 4 && P.size() <= 6) {
-      const std::size_t n = P.size();
-      double perim = 0, shortest = 1e300;
-      std::size_t k = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const double len = (P[(i + 1) % n] - P[i]).norm();
-        perim += len;
-        if (len < shortest) shortest = len, k = i;
+    if (params.silhouette_cuboids) {
+      std::vector<Vec2> H = c.polygon;
+      while (H.size() > 6 && H.size() <= 8 && restore_cut_corner(H, 6)) {
       }
-      if (shortest > params.cut_corner_share * perim / 4) break;
-      const Vec2 a0 = P[(k + n - 1) % n], a1 = P[k], b0 = P[(k + 1) % n], b1 = P[(k + 2) % n];
-      Vec2 x;
-      if (!detail::intersect_lines(a0, a1 - a0, b1, b0 - b1, x) || (x - a1).norm() > perim / 4) break;
-      P[k] = x;
-      P.erase(P.begin() + long((k + 1) % n));
+      if (H.size() == 6) cuboid_from_silhouette(ci, H);
+    }
+    std::vector<Vec2> P = c.polygon;
+    while (P.size() > 4 && P.size() <= 6 && restore_cut_corner(P, 4)) {
     }
     if (P.size() != 4) return;
     Rectangle r;
@@ -873,6 +890,20 @@ private:
     rects_.push_back(r);
     const int ri = int(rects_.size()) - 1;
     for (int o = 0; o < ri; ++o) try_flap(ri, o);
+  }
+
+  /// A box seen from above shows three faces whose outline is a hexagon with three pairs of
+  /// parallel opposite sides (exactly so under parallel projection): such a closure is a cuboid
+  /// even where its inner edges are too weak or cluttered to close the faces on their own. Its
+  /// significance is the closure's (one contour), so three closed faces outrank it.
+  void cuboid_from_silhouette(int ci, const std::vector<Vec2>& H) {
+    for (int i = 0; i < 3; ++i)
+      if (angle_between(H[std::size_t(i + 1)] - H[std::size_t(i)], H[std::size_t((i + 4) % 6)] - H[std::size_t(i + 3)]) >= params.parallel_angle)
+        return;
+    const Closure& c = closures_[std::size_t(ci)];
+    std::vector<int> el;
+    for (int l : c.lines) el.push_back(root(l));
+    add_cuboid(H, el, c.significance, 3);
   }
 
   static Vec2 rcentre(const Rectangle& r) { return 0.25 * (r.corners[0] + r.corners[1] + r.corners[2] + r.corners[3]); }
@@ -1185,6 +1216,7 @@ private:
         for (int end = 0; end < 2; ++end)
           if ((lines_[std::size_t(l)].p[end] - V).norm() < 0.25 * e.a + 4) ellipse_junction(at, l, end);
     }
+    if (params.rim_cylinders) cylinder_from_rim(ei);
     if (e.b >= params.sphere_min_axis_ratio * e.a && e.support >= params.sphere_min_support && e.b >= params.min_sphere_share * W_) {
       Shape sp;
       sp.cls = ShapeClass::sphere;
@@ -1194,6 +1226,90 @@ private:
       sp.significance = e.significance;
       shapes_.push_back(std::move(sp));
     }
+  }
+
+  bool edge_near(const Vec2& q) const {
+    const int u = int(std::lround(q.x())), v = int(std::lround(q.y()));
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du)
+        if (edges_.contains(u + du, v + dv) && edges_(u + du, v + dv)) return true;
+    return false;
+  }
+
+  /// An upright cylinder seen from above: the ellipse is its top rim; the bottom rim is the same
+  /// ellipse moved down the image along the minor axis by the projected height h, of which the
+  /// near half is visible, and the sides run from the vertices straight down by h. Edge pixels
+  /// are searched for both: the largest h at which the moved near half and both sides have edge
+  /// support of at least min_rim_edge_support makes a cylinder. This needs no side lines to have
+  /// been grouped (on printed cans and tins they are broken into many pieces) and finds the
+  /// bottom rim even where its arcs never met the ellipse.
+  void cylinder_from_rim(int ei) {
+    if (edges_.empty()) return;
+    const Ellipse e = ellipses_[std::size_t(ei)];
+    Vec2 down = e.minor_axis();
+    if (down.y() < 0) down = -down;
+    if (down.y() < 0.8 || e.b > 0.9 * e.a) return;  // a tilted or round ellipse is no top rim
+    const int n = std::max(16, int(0.5 * e.circumference()));
+    std::vector<Vec2> near;  // the lower half of the rim
+    for (int k = 0; k < 2 * n; ++k) {
+      const Vec2 q = e.point(2 * M_PI * k / (2 * n));
+      if ((q - e.centre).dot(down) > 0) near.push_back(q);
+    }
+    const int h_min = std::max(4, int(std::ceil(0.5 * e.b))), h_max = int(std::min(4 * e.a, double(H_)));
+    if (near.empty() || h_max <= h_min) return;
+    // Edge support of a side (vertex v moved sideways by `off` pixels along the major axis) and
+    // of the near rim moved down by h (and `off` pixels further). Texture has edges everywhere:
+    // a rim or side counts only if it has clearly more support than the same curve moved by
+    // three pixels to either side (contrast), so edges in print do not make cylinders.
+    const Vec2 across = e.major_axis();
+    auto side_support = [&](int v, int h, double off) {
+      int hits = 0;
+      for (int t = 1; t <= h; ++t) hits += edge_near(e.vertex(v) + off * across + double(t) * down);
+      return double(hits) / h;
+    };
+    auto rim_support = [&](double h) {
+      int hits = 0;
+      for (const Vec2& q : near) hits += edge_near(q + h * down);
+      return double(hits) / double(near.size());
+    };
+    auto salient = [&](double on, double off0, double off1) {
+      return on >= params.min_rim_edge_support && on - 0.5 * (off0 + off1) >= params.min_rim_contrast;
+    };
+    // Side support as prefix counts along both sides.
+    std::array<std::vector<int>, 2> side;
+    for (int v = 0; v < 2; ++v) {
+      side[std::size_t(v)].assign(std::size_t(h_max) + 1, 0);
+      for (int h = 1; h <= h_max; ++h) side[std::size_t(v)][std::size_t(h)] = side[std::size_t(v)][std::size_t(h - 1)] + edge_near(e.vertex(v) + double(h) * down);
+    }
+    int best_h = -1;
+    double best_rim = 0;
+    for (int h = h_max; h >= h_min; --h) {
+      const double s0 = double(side[0][std::size_t(h)]) / h, s1 = double(side[1][std::size_t(h)]) / h;
+      if (std::min(s0, s1) < params.min_rim_edge_support) continue;
+      const double rim = rim_support(h);
+      if (!salient(rim, rim_support(h - 3), rim_support(h + 3))) continue;
+      // The sides lie outside the vertices (v = 0 at +a along the major axis).
+      if (!salient(s0, side_support(0, h, -3), side_support(0, h, 3)) || !salient(s1, side_support(1, h, -3), side_support(1, h, 3))) continue;
+      best_h = h;
+      best_rim = rim;
+      break;
+    }
+    if (best_h < 0) return;
+    const Vec2 shift = double(best_h) * down;
+    Shape s;
+    s.cls = ShapeClass::cylinder;
+    s.ellipse = e;
+    s.elements = {-1 - ei};
+    if (!shape_keys_.insert(std::make_pair(int(s.cls), std::vector<int>{-1 - ei, 1 << 30})).second) return;
+    std::vector<Vec2> pts;
+    for (int t = 0; t < 32; ++t) pts.push_back(e.point(2 * M_PI * t / 32));
+    for (int t = 0; t < 32; ++t) pts.push_back(pts[std::size_t(t)] + shift);
+    s.outline = detail::convex_hull(pts);
+    const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
+    s.corners = {V0, V1, V0 + shift, V1 + shift};
+    s.significance = e.significance + best_rim * 0.5 * e.circumference() +
+                     double(side[0][std::size_t(best_h)] + side[1][std::size_t(best_h)]);
+    shapes_.push_back(std::move(s));
   }
 
   void ellipse_junction_body(const SearchLine& A, int m) {
