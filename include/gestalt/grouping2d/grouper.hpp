@@ -1240,9 +1240,11 @@ private:
   /// ellipse moved down the image along the minor axis by the projected height h, of which the
   /// near half is visible, and the sides run from the vertices straight down by h. Edge pixels
   /// are searched for both: the largest h at which the moved near half and both sides have edge
-  /// support of at least min_rim_edge_support makes a cylinder. This needs no side lines to have
-  /// been grouped (on printed cans and tins they are broken into many pieces) and finds the
-  /// bottom rim even where its arcs never met the ellipse.
+  /// pixels along at least min_rim_edge_support of their length, and min_rim_contrast more than
+  /// the same curves moved 3 px aside (texture has edges everywhere; a real rim or side stands
+  /// out), makes a cylinder. This needs no side lines to have been grouped (on printed cans and
+  /// tins they break into many pieces) and finds the bottom rim where its arcs never met the
+  /// ellipse.
   void cylinder_from_rim(int ei) {
     if (edges_.empty()) return;
     const Ellipse e = ellipses_[std::size_t(ei)];
@@ -1257,16 +1259,6 @@ private:
     }
     const int h_min = std::max(4, int(std::ceil(0.5 * e.b))), h_max = int(std::min(4 * e.a, double(H_)));
     if (near.empty() || h_max <= h_min) return;
-    // Edge support of a side (vertex v moved sideways by `off` pixels along the major axis) and
-    // of the near rim moved down by h (and `off` pixels further). Texture has edges everywhere:
-    // a rim or side counts only if it has clearly more support than the same curve moved by
-    // three pixels to either side (contrast), so edges in print do not make cylinders.
-    const Vec2 across = e.major_axis();
-    auto side_support = [&](int v, int h, double off) {
-      int hits = 0;
-      for (int t = 1; t <= h; ++t) hits += edge_near(e.vertex(v) + off * across + double(t) * down);
-      return double(hits) / h;
-    };
     auto rim_support = [&](double h) {
       int hits = 0;
       for (const Vec2& q : near) hits += edge_near(q + h * down);
@@ -1275,21 +1267,24 @@ private:
     auto salient = [&](double on, double off0, double off1) {
       return on >= params.min_rim_edge_support && on - 0.5 * (off0 + off1) >= params.min_rim_contrast;
     };
-    // Side support as prefix counts along both sides.
-    std::array<std::vector<int>, 2> side;
-    for (int v = 0; v < 2; ++v) {
-      side[std::size_t(v)].assign(std::size_t(h_max) + 1, 0);
-      for (int h = 1; h <= h_max; ++h) side[std::size_t(v)][std::size_t(h)] = side[std::size_t(v)][std::size_t(h - 1)] + edge_near(e.vertex(v) + double(h) * down);
-    }
+    // Edge counts along the two sides and along the same lines 3 px to either side (along the
+    // major axis), as prefix sums over the distance below the vertex: side[v][o][h].
+    const Vec2 across = e.major_axis();
+    std::array<std::array<std::vector<int>, 3>, 2> side;
+    for (int v = 0; v < 2; ++v)
+      for (int o = 0; o < 3; ++o) {
+        auto& c = side[std::size_t(v)][std::size_t(o)];
+        c.assign(std::size_t(h_max) + 1, 0);
+        const Vec2 top = e.vertex(v) + double(3 * (o - 1)) * across;
+        for (int h = 1; h <= h_max; ++h) c[std::size_t(h)] = c[std::size_t(h - 1)] + edge_near(top + double(h) * down);
+      }
+    auto share = [&](int v, int o, int h) { return double(side[std::size_t(v)][std::size_t(o)][std::size_t(h)]) / h; };
     int best_h = -1;
     double best_rim = 0;
     for (int h = h_max; h >= h_min; --h) {
-      const double s0 = double(side[0][std::size_t(h)]) / h, s1 = double(side[1][std::size_t(h)]) / h;
-      if (std::min(s0, s1) < params.min_rim_edge_support) continue;
+      if (!salient(share(0, 1, h), share(0, 0, h), share(0, 2, h)) || !salient(share(1, 1, h), share(1, 0, h), share(1, 2, h))) continue;
       const double rim = rim_support(h);
       if (!salient(rim, rim_support(h - 3), rim_support(h + 3))) continue;
-      // The sides lie outside the vertices (v = 0 at +a along the major axis).
-      if (!salient(s0, side_support(0, h, -3), side_support(0, h, 3)) || !salient(s1, side_support(1, h, -3), side_support(1, h, 3))) continue;
       best_h = h;
       best_rim = rim;
       break;
@@ -1300,7 +1295,8 @@ private:
     s.cls = ShapeClass::cylinder;
     s.ellipse = e;
     s.elements = {-1 - ei};
-    if (!shape_keys_.insert(std::make_pair(int(s.cls), std::vector<int>{-1 - ei, 1 << 30})).second) return;
+    // Keyed apart from the ellipse's cylinders with side lines (a marker no primitive index takes).
+    if (!shape_keys_.insert(std::make_pair(int(s.cls), std::vector<int>{-1 - ei, std::numeric_limits<int>::max()})).second) return;
     std::vector<Vec2> pts;
     for (int t = 0; t < 32; ++t) pts.push_back(e.point(2 * M_PI * t / 32));
     for (int t = 0; t < 32; ++t) pts.push_back(pts[std::size_t(t)] + shift);
@@ -1308,7 +1304,7 @@ private:
     const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
     s.corners = {V0, V1, V0 + shift, V1 + shift};
     s.significance = e.significance + best_rim * 0.5 * e.circumference() +
-                     double(side[0][std::size_t(best_h)] + side[1][std::size_t(best_h)]);
+                     double(side[0][1][std::size_t(best_h)] + side[1][1][std::size_t(best_h)]);
     shapes_.push_back(std::move(s));
   }
 
