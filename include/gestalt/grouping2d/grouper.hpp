@@ -1183,14 +1183,7 @@ private:
     // Support: share of the circumference with an edge pixel within one pixel.
     const int n = std::max(16, int(e.circumference()));
     int hits = 0;
-    for (int k = 0; k < n; ++k) {
-      const Vec2 q = e.point(2 * M_PI * k / n);
-      const int u = int(std::lround(q.x())), v = int(std::lround(q.y()));
-      bool any = false;
-      for (int dv = -1; dv <= 1 && !any; ++dv)
-        for (int du = -1; du <= 1 && !any; ++du) any = edges_.contains(u + du, v + dv) && edges_(u + du, v + dv);
-      hits += any;
-    }
+    for (int k = 0; k < n; ++k) hits += edge_near(e.point(2 * M_PI * k / n));
     e.support = double(hits) / n;
     if (e.support < params.min_ellipse_support) return;
     for (const Ellipse& o : ellipses_)  // the same ellipse found again (another run or arc group)
@@ -1228,6 +1221,7 @@ private:
     }
   }
 
+  /// An edge pixel within one pixel (3 × 3) of q.
   bool edge_near(const Vec2& q) const {
     const int u = int(std::lround(q.x())), v = int(std::lround(q.y()));
     for (int dv = -1; dv <= 1; ++dv)
