@@ -33,6 +33,10 @@ for px in 0 300 3000; do
   $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --min-pixels $px \
     --cv-json results-out/loco_learn_minpx$px.json
 done
+for e in 0.5 1; do
+  $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --border-exponent $e \
+    --cv-json results-out/loco_learn_bexp$e.json
+done
 # The same with copy-paste composites in the training data (reported, not committed).
 $G train --data "$data/learn" --out results-out/model_paste2 --C 8 --gamma 0.3 --paste 2 --cv-segment --cv-json results-out/loco_learn_paste2.json
 cmp results-out/model/structural.model models/structural/structural.model && echo "models/structural reproduced"

@@ -18,7 +18,8 @@ sweep = [("defaults", loco)] if loco else []
 for opts, name in (("--partitioner fh", "loco_learn_fh.json"), ("--prior 0.7", "loco_learn_prior0.7.json"),
                    ("--prior 0.8", "loco_learn_prior0.8.json"), ("--prior 0.9", "loco_learn_prior0.9.json"),
                    ("--min-pixels 0", "loco_learn_minpx0.json"), ("--min-pixels 300", "loco_learn_minpx300.json"),
-                   ("--min-pixels 3000", "loco_learn_minpx3000.json")):
+                   ("--min-pixels 3000", "loco_learn_minpx3000.json"), ("--border-exponent 0.5", "loco_learn_bexp0.5.json"),
+                   ("--border-exponent 1", "loco_learn_bexp1.json")):
     r = load(name)
     if r:
         sweep.append((opts, r))

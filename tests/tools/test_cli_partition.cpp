@@ -54,6 +54,9 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
   bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --min-pixels -3", dir);
   CHECK(bad.rc == 2);
   CHECK(bad.err.find("--min-pixels") != std::string::npos);
+  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --border-exponent 3", dir);
+  CHECK(bad.rc == 2);
+  CHECK(bad.err.find("--border-exponent") != std::string::npos);
   bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner fh --size-measure furlongs", dir);
   CHECK(bad.rc == 2);
   CHECK(bad.err.find("--size-measure") != std::string::npos);
@@ -63,6 +66,9 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
   std::string j = slurp(json);
   CHECK(j.find("\"partitioner\":\"greedy\"") != std::string::npos);
   CHECK(j.find("p0 = 0.85") != std::string::npos);
+  CHECK(j.find("\"border_exponent\":0") != std::string::npos);
+  REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --border-exponent 0.5 --json \"" + json.string() + "\"", dir).rc == 0);
+  CHECK(slurp(json).find("(3D border px)^0.5") != std::string::npos);
   REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner fh --partition-k 0.5 --size-measure patches --json \"" +
                       json.string() + "\"",
                   dir).rc == 0);

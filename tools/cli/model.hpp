@@ -62,13 +62,16 @@ inline const char* partitioner_name(const RuntimePartitioner& p) {
 inline std::string partition_description(const RuntimePartitioner& p) {
   char buf[160];
   switch (p.params.kind) {
-    case RuntimePartitioner::Kind::greedy_contraction:
-      if (p.greedy_contraction.params.min_pixels > 0)
-        std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g, fragments < %g px absorbed", p.greedy_contraction.params.prior,
-                      p.greedy_contraction.params.min_pixels);
+    case RuntimePartitioner::Kind::greedy_contraction: {
+      const auto& g = p.greedy_contraction.params;
+      char weight[64] = "";
+      if (g.border_exponent != 0) std::snprintf(weight, sizeof weight, ", evidence x (3D border px)^%g", g.border_exponent);
+      if (g.min_pixels > 0)
+        std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g%s, fragments < %g px absorbed", g.prior, weight, g.min_pixels);
       else
-        std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g, no fragment absorption", p.greedy_contraction.params.prior);
+        std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g%s, no fragment absorption", g.prior, weight);
       break;
+    }
     case RuntimePartitioner::Kind::felzenszwalb:
       std::snprintf(buf, sizeof buf, "Felzenszwalb-Huttenlocher, k = %g over %s", p.felzenszwalb.params.k, size_measure_name(p.felzenszwalb));
       break;
@@ -85,6 +88,7 @@ inline void add_partition_options(Args& a, const char* where) {
   a.option("partitioner", "NAME", "global decision" + w + ": greedy (correlation clustering by greedy contraction), fh (Felzenszwalb-Huttenlocher) or threshold", "greedy")
       .option("prior", "P", "greedy: P(same) at which an edge is neutral (default 0.85)")
       .option("min-pixels", "N", "greedy: components below N pixels join their best neighbour (default 1000)")
+      .option("border-exponent", "E", "greedy: each edge's log-odds count (3D border length in px)^E times, E in [0, 2] (default 0: once)")
       .option("partition-k", "K", "fh: k in tau = k/|C| (default 1000 with pixels)")
       .option("size-measure", "M", "fh: |C| in tau = k/|C|: patches or pixels (default pixels)");
 }
@@ -105,6 +109,11 @@ inline void apply_partition_options(const Args& a, DefaultSegmenter& seg) {
     p.greedy_contraction.params.min_pixels = a.get_double("min-pixels");
     if (!(p.greedy_contraction.params.min_pixels >= 0)) throw UsageError("--min-pixels must be >= 0");
   }
+  if (a.has("border-exponent")) {
+    p.greedy_contraction.params.border_exponent = a.get_double("border-exponent");
+    if (!(p.greedy_contraction.params.border_exponent >= 0 && p.greedy_contraction.params.border_exponent <= 2))
+      throw UsageError("--border-exponent must be in [0, 2]");
+  }
   if (a.has("partition-k")) {
     p.felzenszwalb.params.k = a.get_double("partition-k");
     if (!(p.felzenszwalb.params.k >= 0)) throw UsageError("--partition-k must be >= 0");
@@ -121,6 +130,7 @@ inline void apply_partition_options(const Args& a, DefaultSegmenter& seg) {
 inline void partition_fields(Json& j, const RuntimePartitioner& p) {
   j.field("partitioner", partitioner_name(p)).field("partition", partition_description(p))
       .field("prior", p.greedy_contraction.params.prior).field("min_pixels", p.greedy_contraction.params.min_pixels)
+      .field("border_exponent", p.greedy_contraction.params.border_exponent)
       .field("partition_k", p.felzenszwalb.params.k).field("size_measure", size_measure_name(p.felzenszwalb));
 }
 
