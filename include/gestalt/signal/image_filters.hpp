@@ -36,18 +36,36 @@ inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigm
   const int W = in.width(), H = in.height();
   Image<float> tmp(W, H);
   out.resize(W, H);
-  for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) {
-      float s = 0;
-      for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * in(std::clamp(u + i, 0, W - 1), v);
-      tmp(u, v) = s;
+  if (W == 0 || H == 0) return;
+  // Each output is Σ_i k_i · x_{u+i} summed with i ascending, coordinates clamped to the image.
+  // The loops run over i outside and pixels inside, so the compiler vectorises across pixels
+  // while every pixel keeps exactly that order of operations.
+  const int lo = std::min(r, W), hi = std::max(lo, W - r);  // columns [lo, hi) need no clamping
+  for (int v = 0; v < H; ++v) {
+    const float* const row = &in(0, v);
+    float* const t = &tmp(0, v);
+    for (int u = lo; u < hi; ++u) t[u] = 0;
+    for (int i = -r; i <= r; ++i) {
+      const float ki = k[std::size_t(i + r)];
+      for (int u = lo; u < hi; ++u) t[u] += ki * row[u + i];
     }
-  for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) {
+    auto edge = [&](int u) {
       float s = 0;
-      for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * tmp(u, std::clamp(v + i, 0, H - 1));
-      out(u, v) = s;
+      for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * row[std::clamp(u + i, 0, W - 1)];
+      t[u] = s;
+    };
+    for (int u = 0; u < lo; ++u) edge(u);
+    for (int u = hi; u < W; ++u) edge(u);
+  }
+  for (int v = 0; v < H; ++v) {
+    float* const o = &out(0, v);
+    for (int u = 0; u < W; ++u) o[u] = 0;
+    for (int i = -r; i <= r; ++i) {
+      const float ki = k[std::size_t(i + r)];
+      const float* const src = &tmp(0, std::clamp(v + i, 0, H - 1));
+      for (int u = 0; u < W; ++u) o[u] += ki * src[u];
     }
+  }
 }
 
 /// Canny thresholds on the L2 magnitude of the 3×3 Sobel gradient of a [0, 255] image.
