@@ -136,3 +136,96 @@ TEST_CASE("relation set: a user relation composes with the built-in ones", "[str
     CHECK(v[1] == Approx(std::abs(fx.ss.map.patches[std::size_t(e.a)].centroid.z() - fx.ss.map.patches[std::size_t(e.b)].centroid.z())));
   }
 }
+
+namespace {
+// The Gabor descriptor of §4.7.1 computed the plain way: 2 × 2 means of the grey image, each
+// kernel (sizes 9 … 19 on the half image, six orientations, zero mean, unit L1 norm) applied at
+// the sampled pixels with coordinates clamped to the image, sums in double.
+std::vector<std::array<double, FrameFeatures::kGaborDim>> reference_gabor(const FrameFeatures& ff, const SurfaceSet& s) {
+  const Image<float>& grey = ff.grey;
+  const int W = grey.width(), H = grey.height(), hw = std::max(1, W / 2), hh = std::max(1, H / 2);
+  Image<float> half(hw, hh, 0.f);
+  for (int v = 0; v < hh; ++v)
+    for (int u = 0; u < hw; ++u) {  // mean of the block's pixels inside the image
+      float acc = 0;
+      int cnt = 0;
+      for (int y = 2 * v; y < std::min(2 * v + 2, H); ++y)
+        for (int x = 2 * u; x < std::min(2 * u + 2, W); ++x, ++cnt) acc += grey(x, y);
+      half(u, v) = acc / float(std::max(cnt, 1));
+    }
+  std::vector<std::array<double, FrameFeatures::kGaborDim>> out(s.size());
+  const int sizes[5] = {9, 11, 13, 15, 19};
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const std::uint32_t cnt = s.map.patches[k].count, step = std::max<std::uint32_t>(1, cnt / std::uint32_t(ff.gabor_samples));
+    std::array<double, 30> sum{}, sq{};
+    int m = 0;
+    for (std::uint32_t q = 0; q < cnt; q += step, ++m) {
+      const std::uint32_t i = s.map.pixels[s.map.patches[k].first + q];
+      const int u = int(i % std::uint32_t(W)) / 2, v = int(i / std::uint32_t(W)) / 2;
+      for (int si = 0; si < 5; ++si)
+        for (int o = 0; o < 6; ++o) {
+          const int rad = sizes[si] / 2;
+          const double sigma = sizes[si] / 6.0, lambda = sizes[si] / 3.0, th = o * 3.14159265358979 / 6;
+          std::vector<double> ker;
+          double mean = 0, l1 = 0;
+          for (int y = -rad; y <= rad; ++y)
+            for (int x = -rad; x <= rad; ++x) {
+              const double xp = x * std::cos(th) + y * std::sin(th), yp = -x * std::sin(th) + y * std::cos(th);
+              ker.push_back(std::exp(-(xp * xp + 0.25 * yp * yp) / (2 * sigma * sigma)) * std::cos(2 * 3.14159265358979 * xp / lambda));
+              mean += ker.back();
+            }
+          mean /= double(ker.size());
+          for (double& g : ker) l1 += std::abs(g -= mean);
+          double acc = 0;
+          std::size_t t = 0;
+          for (int y = -rad; y <= rad; ++y)
+            for (int x = -rad; x <= rad; ++x) acc += ker[t++] / l1 * half(std::clamp(u + x, 0, hw - 1), std::clamp(v + y, 0, hh - 1));
+          sum[std::size_t(si * 6 + o)] += std::abs(acc);
+          sq[std::size_t(si * 6 + o)] += acc * acc;
+        }
+    }
+    for (std::size_t j = 0; j < 30; ++j) {
+      const double mean = sum[j] / m;
+      out[k][2 * j] = mean;
+      out[k][2 * j + 1] = std::sqrt(std::max(0.0, sq[j] / m - mean * mean));
+    }
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("Gabor descriptors equal the plain convolution, at the image border and on odd sizes", "[structural][relations]") {
+  // A fronto-parallel wall filling the frame, striped and checkered in two halves, so patches
+  // reach every image border and the samples' kernels run off the image.
+  for (const auto& [W, H] : {std::pair{101, 77}, std::pair{64, 48}, std::pair{33, 20}}) {
+    RgbdFrame f = RgbdFrame::allocate(W, H);
+    for (int v = 0; v < H; ++v)
+      for (int u = 0; u < W; ++u) {
+        f.set_point(u, v, Eigen::Vector3f(float(u - W / 2) / 525.f, float(v - H / 2) / 525.f, 1.0f));
+        const int g = u < W / 2 ? ((u / 3) % 2 ? 220 : 30) : (((u / 4 + v / 4) % 2) ? 180 : 60);
+        f.set_color(u, v, Rgb8{std::uint8_t(g), std::uint8_t(g), std::uint8_t(g)});
+      }
+    f.update_validity();
+    NormalMap nm;
+    PatchMap pm;
+    SurfaceSet ss;
+    DepthAdaptiveNormals().compute(f, nm);
+    NormalsClusterer cl;
+    cl.params.min_patch_size = 20;
+    cl.cluster(f, nm, pm);
+    PlaneSurfaceModel().fit(f, nm, pm, ss);
+    REQUIRE(ss.size() >= 1);
+    FrameFeatures ff;
+    ff.gabor_samples = 200;
+    ff.compute(features::gabor, f, ss);
+    const auto ref = reference_gabor(ff, ss);
+    REQUIRE(ff.gabor.size() == ref.size());
+    double largest = 0;
+    for (std::size_t k = 0; k < ref.size(); ++k)
+      for (std::size_t j = 0; j < ref[k].size(); ++j) {
+        CHECK(double(ff.gabor[k][j]) == Approx(ref[k][j]).epsilon(1e-4).margin(1e-3));
+        largest = std::max(largest, ref[k][j]);
+      }
+    CHECK(largest > 10);  // the stripes respond strongly: the comparison is not between zeros
+  }
+}

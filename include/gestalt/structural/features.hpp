@@ -92,42 +92,54 @@ struct FrameFeatures {
 private:
   // Gabor filters at the kernel sizes 17, 21, 25, 31, 37 px of the full image, applied to a
   // half-resolution grey image with half-size kernels (9, 11, 13, 15, 19): σ = size / 6,
-  // wavelength λ = size / 3, aspect 0.5, zero mean, unit L1 norm.
+  // wavelength λ = size / 3, aspect 0.5, zero mean, unit L1 norm. The six orientations of a size
+  // are stored interleaved per tap (eight floats, the last two zero), so one sample's six
+  // responses are two 4-float multiply-adds per tap.
+  typedef float v4f __attribute__((vector_size(16)));
   struct GaborBank {
-    std::array<std::array<std::vector<float>, 6>, 5> k;
+    std::array<std::vector<v4f>, 5> w;  ///< [size]: 2 vectors per tap, taps row by row
     std::array<int, 5> r;
     GaborBank() {
       const int sizes[5] = {9, 11, 13, 15, 19};
       for (int si = 0; si < 5; ++si) {
-        const int rad = sizes[si] / 2;
+        const int rad = sizes[si] / 2, side = 2 * rad + 1;
         r[std::size_t(si)] = rad;
         const double sigma = sizes[si] / 6.0, lambda = sizes[si] / 3.0, gamma = 0.5;
+        std::vector<float> ker(std::size_t(side * side));
+        auto& W = w[std::size_t(si)];
+        W.assign(std::size_t(2 * side * side), v4f{0, 0, 0, 0});
         for (int o = 0; o < 6; ++o) {
           const double th = o * 3.14159265358979 / 6;
-          auto& ker = k[std::size_t(si)][std::size_t(o)];
-          ker.resize(std::size_t((2 * rad + 1) * (2 * rad + 1)));
           double mean = 0;
           for (int y = -rad; y <= rad; ++y)
             for (int x = -rad; x <= rad; ++x) {
               const double xp = x * std::cos(th) + y * std::sin(th), yp = -x * std::sin(th) + y * std::cos(th);
               const double g = std::exp(-(xp * xp + gamma * gamma * yp * yp) / (2 * sigma * sigma)) * std::cos(2 * 3.14159265358979 * xp / lambda);
-              ker[std::size_t((y + rad) * (2 * rad + 1) + (x + rad))] = float(g);
+              ker[std::size_t((y + rad) * side + (x + rad))] = float(g);
               mean += g;
             }
           mean /= double(ker.size());
           double l1 = 0;
           for (auto& v : ker) l1 += std::abs(v -= float(mean));
-          for (auto& v : ker) v = float(v / l1);
+          for (std::size_t t = 0; t < ker.size(); ++t) W[2 * t + std::size_t(o / 4)][o % 4] = float(ker[t] / l1);
         }
       }
     }
   };
+  /// Border of the half-resolution image: the largest half-size kernel radius (9), plus one for
+  /// the samples of an odd-sized frame's last column or row, which lie just past the half image.
+  static constexpr int kGaborPad = 10;
+  std::vector<float> gabor_half_;  ///< half-resolution grey, border replicated by kGaborPad
 
   void compute_gabor(const SurfaceSet& s) {
     static const GaborBank bank;
     const int W = grey.width(), H = grey.height();
     const int hw = std::max(1, W / 2), hh = std::max(1, H / 2);
-    Image<float> half(hw, hh, 0.f);
+    // Half-resolution grey (2 × 2 means) with a replicated border, so that no tap needs a bounds
+    // test: the taps of a sample near the image border read the nearest image value.
+    const int P = kGaborPad, stride = hw + 2 * P;
+    gabor_half_.resize(std::size_t(stride) * std::size_t(hh + 2 * P));
+    float* const half = gabor_half_.data();
     for (int v = 0; v < hh; ++v)
       for (int u = 0; u < hw; ++u) {
         float acc = 0;
@@ -135,8 +147,16 @@ private:
         for (int dv = 0; dv < 2; ++dv)
           for (int du = 0; du < 2; ++du)
             if (2 * u + du < W && 2 * v + dv < H) { acc += grey(2 * u + du, 2 * v + dv); ++cnt; }
-        half(u, v) = acc / float(std::max(cnt, 1));
+        half[std::size_t(v + P) * std::size_t(stride) + std::size_t(u + P)] = acc / float(std::max(cnt, 1));
       }
+    for (int v = 0; v < hh + 2 * P; ++v) {
+      float* const row = half + std::size_t(v) * std::size_t(stride);
+      if (v < P || v >= hh + P) std::copy_n(half + std::size_t(std::clamp(v, P, hh + P - 1)) * std::size_t(stride) + P, hw, row + P);
+      for (int u = 0; u < P; ++u) {
+        row[u] = row[P];
+        row[hw + P + u] = row[hw + P - 1];
+      }
+    }
     gabor.assign(s.size(), {});
     for (std::size_t k = 0; k < s.size(); ++k) {
       const std::uint32_t cnt = s.map.patches[k].count;
@@ -148,17 +168,18 @@ private:
         const std::uint32_t i = s.map.pixels[s.map.patches[k].first + q];
         const int u = int(i % std::uint32_t(W)) / 2, v = int(i / std::uint32_t(W)) / 2;
         for (int si = 0; si < 5; ++si) {
-          const int rad = bank.r[std::size_t(si)];
-          for (int o = 0; o < 6; ++o) {
-            const auto& ker = bank.k[std::size_t(si)][std::size_t(o)];
-            double acc = 0;
-            for (int y = -rad; y <= rad; ++y) {
-              const int yy = std::clamp(v + y, 0, hh - 1);
-              const float* row = &half(0, yy);
-              const float* kr = &ker[std::size_t((y + rad) * (2 * rad + 1))];
-              for (int x = -rad; x <= rad; ++x) acc += kr[x + rad] * row[std::clamp(u + x, 0, hw - 1)];
+          const int rad = bank.r[std::size_t(si)], side = 2 * rad + 1;
+          const v4f* w = bank.w[std::size_t(si)].data();
+          v4f a0{0, 0, 0, 0}, a1{0, 0, 0, 0};
+          for (int y = 0; y < side; ++y) {
+            const float* row = half + std::size_t(v + P - rad + y) * std::size_t(stride) + std::size_t(u + P - rad);
+            for (int x = 0; x < side; ++x, w += 2) {
+              a0 += w[0] * row[x];
+              a1 += w[1] * row[x];
             }
-            const double resp = std::abs(acc);
+          }
+          for (int o = 0; o < 6; ++o) {
+            const double resp = std::abs(double(o < 4 ? a0[o] : a1[o - 4]));
             sum[std::size_t(si * 6 + o)] += resp;
             sq[std::size_t(si * 6 + o)] += resp * resp;
           }
