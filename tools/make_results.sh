@@ -16,6 +16,8 @@ $G eval --stage objects --data "$data/test" --model models/structural --json res
 # The same model with Felzenszwalb-Huttenlocher: k = 1000 over pixels (the default before greedy
 # contraction) and the seed's setting, k = 0.5 over patches.
 $G eval --stage objects --data "$data/test" --model models/structural --partitioner fh --json results-out/objects_test_fh.json
+# The same model without the depth-step edges (2D neighbours that are not 3D neighbours).
+$G eval --stage objects --data "$data/test" --model models/structural --depth-step-p 0 --json results-out/objects_test_nostep.json
 $G eval --stage objects --data "$data/test" --model models/structural --partitioner fh --partition-k 0.5 --size-measure patches \
   --json results-out/objects_test_seed_k.json
 # Retrains the committed model (must reproduce models/structural) and reports leave-one-category-out
@@ -37,9 +39,15 @@ for e in 0.5 1; do
   $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --border-exponent $e \
     --cv-json results-out/loco_learn_bexp$e.json
 done
+# Depth-step edges left out, or with a fixed P instead of each fold's estimate.
+for p in 0 0.1 0.5; do
+  $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --depth-step-p $p \
+    --cv-json results-out/loco_learn_step$p.json
+done
 # The same with copy-paste composites in the training data (reported, not committed).
 $G train --data "$data/learn" --out results-out/model_paste2 --C 8 --gamma 0.3 --paste 2 --cv-segment --cv-json results-out/loco_learn_paste2.json
-cmp results-out/model/structural.model models/structural/structural.model && echo "models/structural reproduced"
+cmp results-out/model/structural.model models/structural/structural.model && cmp results-out/model/manifest.txt models/structural/manifest.txt &&
+  echo "models/structural reproduced"
 if cmake --build build -j2 --target lccp_eval >/dev/null 2>&1; then
   build/benchmarks/lccp_eval "$data/test" results-out/lccp_test.json
 fi

@@ -13,13 +13,15 @@ pre_l, pre_t, surf, obj, lccp = (load(n) for n in ("presegment_learn.json", "pre
 seed_k, loco = load("objects_test_seed_k.json"), load("loco_learn.json")
 loco_paste = load("loco_learn_paste2.json")
 fh = load("objects_test_fh.json")
+nostep = load("objects_test_nostep.json")
 # Leave-one-category-out runs behind the partition choice (tools/make_results.sh), default first.
 sweep = [("defaults", loco)] if loco else []
 for opts, name in (("--partitioner fh", "loco_learn_fh.json"), ("--prior 0.7", "loco_learn_prior0.7.json"),
                    ("--prior 0.8", "loco_learn_prior0.8.json"), ("--prior 0.9", "loco_learn_prior0.9.json"),
                    ("--min-pixels 0", "loco_learn_minpx0.json"), ("--min-pixels 300", "loco_learn_minpx300.json"),
                    ("--min-pixels 3000", "loco_learn_minpx3000.json"), ("--border-exponent 0.5", "loco_learn_bexp0.5.json"),
-                   ("--border-exponent 1", "loco_learn_bexp1.json")):
+                   ("--border-exponent 1", "loco_learn_bexp1.json"), ("--depth-step-p 0: depth steps left out", "loco_learn_step0.json"),
+                   ("--depth-step-p 0.1", "loco_learn_step0.1.json"), ("--depth-step-p 0.5", "loco_learn_step0.5.json")):
     r = load(name)
     if r:
         sweep.append((opts, r))
@@ -62,6 +64,9 @@ if obj:
                  f"{r['boundary_f']:.3f} | {r['objects_f75']:.3f} |")
     L.append(f"| **all** | {obj['frames']:.0f} | **{100*obj['precision']:.2f}** | **{100*obj['recall']:.2f}** | {obj['overlap_f']:.3f} | "
              f"{obj['boundary_f']:.3f} | {obj['objects_f75']:.3f} |")
+    if nostep:
+        L.append(f"| (same model, depth steps left out: `--depth-step-p 0`) | {nostep['frames']:.0f} | {100*nostep['precision']:.2f} | "
+                 f"{100*nostep['recall']:.2f} | {nostep['overlap_f']:.3f} | {nostep['boundary_f']:.3f} | {nostep['objects_f75']:.3f} |")
     if fh:
         L.append(f"| (same model, Felzenszwalb–Huttenlocher k = 1000 over pixels) | {fh['frames']:.0f} | {100*fh['precision']:.2f} | "
                  f"{100*fh['recall']:.2f} | {fh['overlap_f']:.3f} | {fh['boundary_f']:.3f} | {fh['objects_f75']:.3f} |")
@@ -86,6 +91,14 @@ if obj:
             if a:
                 b = "**" if r is loco else ""
                 L.append(f"| {b}{r.get('partition', '?')}{b} ({opts}) | {a['frames']:.0f} | {100*a['precision']:.2f} | {100*a['recall']:.2f} | {b}{a['overlap_f']:.3f}{b} |")
+        if loco.get("depth_step_pairs"):
+            n, k = loco["depth_step_pairs"], loco["depth_step_pairs_same"]
+            L.append(f"\nDepth steps: 2D neighbours that are not 3D neighbours (their points differ in depth all along the border) "
+                     f"enter the partition as edges of P(same) = the share of such pairs on one object in the training frames, "
+                     f"(same + 1) / (pairs + 2); on all of learn ({k:.0f} of {n:.0f}) that is {(k + 1) / (n + 2):.4f}, which "
+                     "`gestalt train` prints and records in the model's manifest.txt. Leave-one-category-out estimates it "
+                     "from each fold's training categories. Without them the greedy contraction can join two objects through one "
+                     "short 3D contact although one stands in front of the other along a long border.")
         L.append("\nPer held-out category, default partition:\n")
         L.append("| held-out learn category | frames | P % | R % | overlap F | its composites | P % | R % | overlap F |")
         L.append("|---|---|---|---|---|---|---|---|---|")

@@ -170,7 +170,8 @@ TEST_CASE("segmenter: with MDL surfaces a bent table is still the support", "[pi
 }
 
 TEST_CASE("segmenter: every weighted edge names its patch-graph edge", "[pipeline][slow]") {
-  const Seg& seg = synthetic_segmenter();
+  Seg seg = synthetic_segmenter();
+  seg.params.depth_step_same = 0;  // 3D neighbours only
   Seg::Workspace ws;
   seg.segment(synth_frame(2).frame, ws);
   REQUIRE(!ws.weighted.empty());
@@ -203,4 +204,71 @@ TEST_CASE("segmenter: training pairs restricted to one object are exactly its pa
   std::vector<int> y_none;
   append_training_pairs(s, lf.frame, lf.labels, ws, none, y_none, 999);
   CHECK(none.empty());
+}
+
+TEST_CASE("segmenter: depth steps enter the partition as edges of P(same) = depth_step_same", "[pipeline][slow]") {
+  Seg seg = synthetic_segmenter();
+  Seg::Workspace ws;
+  std::size_t steps_seen = 0;
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+    const LabeledFrame lf = synth_frame(seed);
+    seg.params.depth_step_same = 0;
+    seg.segment(lf.frame, ws);
+    std::vector<double> w3(ws.graph.edges.size(), -1.0);
+    for (std::size_t k = 0; k < ws.weighted.size(); ++k) w3[std::size_t(ws.edge_index[k])] = ws.weighted[k].w;
+    seg.params.depth_step_same = 0.3;
+    seg.segment(lf.frame, ws);
+    // Now every 2D neighbour pair is an edge: 3D neighbours as before, the others with w = 0.7.
+    REQUIRE(ws.weighted.size() == ws.graph.edges.size());
+    for (std::size_t k = 0; k < ws.weighted.size(); ++k) {
+      const auto& e = ws.graph.edges[std::size_t(ws.edge_index[k])];
+      CHECK(e.a == ws.weighted[k].a);
+      CHECK(e.b == ws.weighted[k].b);
+      if (e.neighbors_3d) {
+        CHECK(ws.weighted[k].w == w3[std::size_t(ws.edge_index[k])]);
+      } else {
+        CHECK(w3[std::size_t(ws.edge_index[k])] == -1.0);
+        CHECK(ws.weighted[k].w == Approx(0.7));
+        ++steps_seen;
+      }
+    }
+  }
+  REQUIRE(steps_seen > 0);  // the scenes have depth steps, so the checks above were exercised
+}
+
+TEST_CASE("segmenter: depth-step pairs are counted by their ground-truth objects", "[pipeline]") {
+  Seg seg;
+  Seg::Workspace ws;
+  std::size_t seen = 0;
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const LabeledFrame lf = synth_frame(seed);
+    seg.compute_relations(lf.frame, ws);
+    const SurfaceSet& S = ws.result.surfaces;
+    std::size_t steps = 0;
+    for (const auto& e : ws.graph.edges) steps += e.neighbors_3d ? 0 : 1;
+    // Every surface its own object: no depth-step pair is on one object.
+    LabelImage own(lf.labels.width(), lf.labels.height(), 0u);
+    for (std::size_t k = 0; k < S.size(); ++k)
+      for (auto it = S.map.begin(k); it != S.map.end(k); ++it) own[*it] = std::uint32_t(20 + 10 * k);
+    const DepthStepCounts c_own = count_depth_step_pairs(ws, own);
+    CHECK(c_own.total == steps);
+    CHECK(c_own.same == 0);
+    // One object everywhere: all are.
+    LabelImage one(lf.labels.width(), lf.labels.height(), 20u);
+    const DepthStepCounts c_one = count_depth_step_pairs(ws, one);
+    CHECK(c_one.total == steps);
+    CHECK(c_one.same == steps);
+    // Table only: no labelled pair; unlabelled: none either.
+    CHECK(count_depth_step_pairs(ws, LabelImage(lf.labels.width(), lf.labels.height(), 1u)).total == 0);
+    CHECK(count_depth_step_pairs(ws, LabelImage(lf.labels.width(), lf.labels.height(), 0u)).total == 0);
+    // The real labels: between the two.
+    const DepthStepCounts c = count_depth_step_pairs(ws, lf.labels);
+    CHECK(c.same <= c.total);
+    CHECK(c.total <= steps);
+    seen += steps;
+    CHECK_THROWS_AS(count_depth_step_pairs(ws, LabelImage(3, 3, 0u)), InvalidArgument);
+  }
+  REQUIRE(seen > 0);
+  CHECK(depth_step_estimate({}) == 0.5);
+  CHECK(depth_step_estimate({31, 148}) == Approx(32.0 / 150.0));
 }

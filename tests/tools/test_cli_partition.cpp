@@ -57,6 +57,9 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
   bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --border-exponent 3", dir);
   CHECK(bad.rc == 2);
   CHECK(bad.err.find("--border-exponent") != std::string::npos);
+  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --depth-step-p 1", dir);
+  CHECK(bad.rc == 2);
+  CHECK(bad.err.find("--depth-step-p") != std::string::npos);
   bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner fh --size-measure furlongs", dir);
   CHECK(bad.rc == 2);
   CHECK(bad.err.find("--size-measure") != std::string::npos);
@@ -67,6 +70,23 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
   CHECK(j.find("\"partitioner\":\"greedy\"") != std::string::npos);
   CHECK(j.find("p0 = 0.85") != std::string::npos);
   CHECK(j.find("\"border_exponent\":0") != std::string::npos);
+  // The committed model records the depth-step P its trainer estimated; --depth-step-p overrides it.
+  CHECK(j.find("\"depth_step_same\":0.2133") != std::string::npos);
+  CHECK(j.find("depth steps P = 0.213") != std::string::npos);
+  REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --depth-step-p 0 --json \"" + json.string() + "\"", dir).rc == 0);
+  CHECK(slurp(json).find("\"depth_step_same\":0,") != std::string::npos);
+  CHECK(slurp(json).find("depth steps") == std::string::npos);
+  // A model folder whose manifest has a line the loader does not know is rejected, naming it.
+  const auto bad_model = dir / "model";
+  std::filesystem::create_directories(bad_model);
+  for (const char* f : {"structural.model", "structural.scale"}) std::filesystem::copy_file(model + "/" + f, bad_model / f);
+  {
+    std::ofstream m(bad_model / "manifest.txt");
+    m << slurp(model + "/manifest.txt") << "depth_step_same 7\n";
+  }
+  bad = run_cli("eval --data \"" + scene + "\" --model \"" + bad_model.string() + "\"", dir);
+  CHECK(bad.rc != 0);
+  CHECK(bad.err.find("depth_step_same 7") != std::string::npos);
   REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --border-exponent 0.5 --json \"" + json.string() + "\"", dir).rc == 0);
   CHECK(slurp(json).find("(3D border px)^0.5") != std::string::npos);
   REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner fh --partition-k 0.5 --size-measure patches --json \"" +

@@ -146,7 +146,7 @@ inline int eval_objects(const Args& a) {
   Progress progress(files.size());
   Json j;
   j.begin_object().field("stage", "objects").field("model", a.get("model"));
-  partition_fields(j, seg.partitioner);
+  partition_fields(j, seg.partitioner, seg.params.depth_step_same);
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
     const LabeledFrame lf = read_pcd_frame(file);

@@ -64,10 +64,17 @@ inline LabeledFrame materialize(const TrainingFrame& t, const std::vector<Labele
 inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, const std::vector<LabeledFrame>& frames,
                        const std::vector<TrainingFrame>& tframes, const std::vector<TrainingFrame>& scored, const FeatureMatrix& X,
                        const std::vector<int>& y,
-                       const std::vector<int>& tframe_of, const std::string& json_path) {
+                       const std::vector<int>& tframe_of, const std::vector<DepthStepCounts>& steps, bool fixed_step,
+                       const std::string& json_path) {
   Json j;
   j.begin_object().field("stage", "objects_leave_one_category_out");
-  partition_fields(j, proto.partitioner);
+  const double step_shown = fixed_step || proto.params.depth_step_same == 0 ? proto.params.depth_step_same : -1.0;
+  partition_fields(j, proto.partitioner, step_shown);
+  {
+    DepthStepCounts all;
+    for (const auto& c : steps) all += c;
+    j.field("depth_step_pairs", double(all.total)).field("depth_step_pairs_same", double(all.same));
+  }
   j.field("C", proto.classifier.params.svm.C).field("gamma", proto.classifier.params.svm.gamma)
       .field("training_composites", double(tframes.size() - files.size()));
   j.key("per_category").begin_object();
@@ -81,7 +88,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
     return cat[t.dst] == c && (t.src < 0 || cat[std::size_t(t.src)] == c);
   };
   ObjectScores total, total_pasted;
-  std::printf("leave-one-category-out segmentation (%s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n", partition_description(proto.partitioner).c_str(), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %", "overlapF");
+  std::printf("leave-one-category-out segmentation (%s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n", partition_description(proto.partitioner, step_shown).c_str(), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %", "overlapF");
   for (const auto& [c, unused] : cats) {
     std::vector<Eigen::Index> rows;
     for (std::size_t i = 0; i < y.size(); ++i)
@@ -94,6 +101,11 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
     }
     DefaultSegmenter seg = proto;
     seg.classifier.train(Xs, ys);
+    // The depth-step P from the training frames of this fold, as the trainer would estimate it.
+    DepthStepCounts sc_steps;
+    for (std::size_t t = 0; t < tframes.size(); ++t)
+      if (!involves(tframes[t], c)) sc_steps += steps[t];
+    if (!fixed_step && seg.params.depth_step_same > 0) seg.params.depth_step_same = depth_step_estimate(sc_steps);
     DefaultSegmenter::Workspace ws;
     ObjectScores sc, sp;
     for (std::size_t i = 0; i < files.size(); ++i)
@@ -210,6 +222,7 @@ inline int cmd_train(int argc, char** argv) {
   std::vector<StructuralRelations::Vector> rows;
   std::vector<int> y;
   std::vector<int> tframe_of;  // training frame of every row
+  std::vector<DepthStepCounts> steps(tframes.size());  // depth-step pairs of every training frame
   Progress progress(tframes.size());
   for (std::size_t t = 0; t < tframes.size(); ++t) {
     std::uint32_t pasted = 0;  // of a composite, only the pairs of the pasted object are new
@@ -220,6 +233,7 @@ inline int cmd_train(int argc, char** argv) {
       const double step = 0.1 * double((k + 1) / 2) * (k % 2 ? -1 : 1);
       variant.clusterer.params.angle_offset = seg.clusterer.params.angle_offset + (k == 0 ? 0.0 : step);
       append_training_pairs(variant, lf.frame, lf.labels, ws, rows, y, pasted);
+      if (k == 0) steps[t] = count_depth_step_pairs(ws, lf.labels, pasted);
     }
     tframe_of.resize(y.size(), int(t));
     progress.step(std::filesystem::path(files[tframes[t].dst]).filename().string() + (tframes[t].src >= 0 ? " + pasted object" : ""));
@@ -233,6 +247,13 @@ inline int cmd_train(int argc, char** argv) {
   const std::size_t pos = std::size_t(std::count(y.begin(), y.end(), 1));
   std::printf("training pairs: %zu (%zu positive, %zu negative) from %zu frames and %zu composites\n", y.size(), pos, y.size() - pos,
               files.size(), tframes.size() - files.size());
+  {
+    DepthStepCounts all;
+    for (const auto& c : steps) all += c;
+    seg.params.depth_step_same = depth_step_estimate(all);
+    std::printf("depth-step pairs (2D but not 3D neighbours): %zu, %zu on one object: depth_step_same = (%zu + 1) / (%zu + 2) = %.4g\n",
+                all.total, all.same, all.same, all.total, seg.params.depth_step_same);
+  }
   if (a.has("dump")) {
     std::ofstream out(a.get("dump"));
     if (!out) throw IoError(a.get("dump"), "cannot open for writing");
@@ -271,7 +292,7 @@ inline int cmd_train(int argc, char** argv) {
     const long n_cv = a.get_int("cv-paste");
     if (n_cv < 0 || n_cv > 20) throw UsageError("--cv-paste must be in [0, 20]");
     const auto scored = make_composites(files, frames, n_cv, 0xC0FFEEull);
-    cv_segment(cv, files, frames, tframes, scored, X, y, tframe_of, a.has("cv-json") ? a.get("cv-json") : std::string());
+    cv_segment(cv, files, frames, tframes, scored, X, y, tframe_of, steps, a.has("depth-step-p"), a.has("cv-json") ? a.get("cv-json") : std::string());
   }
   seg.classifier.train(X, y);
   save_model(seg, a.get("out"));

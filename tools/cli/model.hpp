@@ -4,6 +4,7 @@
 //   MODEL_DIR/structural.scale   svm-scale ranges of the relation features
 //   MODEL_DIR/manifest.txt       relation names in feature order (checked when loading)
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -30,15 +31,30 @@ inline void save_model(const DefaultSegmenter& seg, const std::string& dir) {
   std::filesystem::create_directories(dir, ec);
   if (ec) throw IoError(dir, "cannot create model folder: " + ec.message());
   seg.classifier.save(dir + "/structural");
-  detail::write_text_file(dir + "/manifest.txt", manifest_text());
+  char step[64];
+  std::snprintf(step, sizeof step, "depth_step_same %.4g\n", seg.params.depth_step_same);
+  detail::write_text_file(dir + "/manifest.txt", manifest_text() + step);
 }
 
 inline void load_model(DefaultSegmenter& seg, const std::string& dir) {
   const std::string manifest = dir + "/manifest.txt";
   const std::string text = detail::read_text_file(manifest);
-  if (text != manifest_text())
+  const std::string head = manifest_text();
+  if (text.compare(0, head.size(), head) != 0)
     throw IoError(manifest, "model was trained for other relations than this build's StructuralRelations (expected: " +
                                 manifest_text().substr(manifest_text().find("relations")) + ")");
+  // Further lines: `key value` settings the trainer estimated (older folders have none).
+  std::istringstream rest(text.substr(head.size()));
+  std::string line;
+  while (std::getline(rest, line)) {
+    if (line.empty()) continue;
+    std::istringstream ls(line);
+    std::string key;
+    double value = 0;
+    if (!(ls >> key >> value) || key != "depth_step_same" || !(value >= 0 && value < 1))
+      throw IoError(manifest, "unknown or invalid line '" + line + "' (expected: depth_step_same P, P in [0, 1))");
+    seg.params.depth_step_same = value;
+  }
   seg.classifier.load(dir + "/structural");
   if (seg.classifier.dim() != StructuralRelations::size)
     throw IoError(dir + "/structural.model", "has " + std::to_string(seg.classifier.dim()) + " features, the relation set has " +
@@ -59,8 +75,9 @@ inline const char* partitioner_name(const RuntimePartitioner& p) {
 }
 
 /// One line for reports, e.g. "greedy contraction, p0 = 0.85, fragments < 1000 px absorbed".
-inline std::string partition_description(const RuntimePartitioner& p) {
-  char buf[160];
+/// step: the Segmenter's depth_step_same (0: depth steps left out; < 0: estimated per fold).
+inline std::string partition_description(const RuntimePartitioner& p, double step) {
+  char buf[200];
   switch (p.params.kind) {
     case RuntimePartitioner::Kind::greedy_contraction: {
       const auto& g = p.greedy_contraction.params;
@@ -70,6 +87,8 @@ inline std::string partition_description(const RuntimePartitioner& p) {
         std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g%s, fragments < %g px absorbed", g.prior, weight, g.min_pixels);
       else
         std::snprintf(buf, sizeof buf, "greedy contraction, p0 = %g%s, no fragment absorption", g.prior, weight);
+      if (step > 0) std::snprintf(buf + std::strlen(buf), sizeof buf - std::strlen(buf), ", depth steps P = %.3g", step);
+      if (step < 0) std::snprintf(buf + std::strlen(buf), sizeof buf - std::strlen(buf), ", depth steps P from each fold's training data");
       break;
     }
     case RuntimePartitioner::Kind::felzenszwalb:
@@ -89,6 +108,7 @@ inline void add_partition_options(Args& a, const char* where) {
       .option("prior", "P", "greedy: P(same) at which an edge is neutral (default 0.85)")
       .option("min-pixels", "N", "greedy: components below N pixels join their best neighbour (default 1000)")
       .option("border-exponent", "E", "greedy: each edge's log-odds count (3D border length in px)^E times, E in [0, 2] (default 0: once)")
+      .option("depth-step-p", "P", "2D neighbours without a 3D border enter the partition as edges of P(same) = P, in [0, 1) (default 0: left out)")
       .option("partition-k", "K", "fh: k in tau = k/|C| (default 1000 with pixels)")
       .option("size-measure", "M", "fh: |C| in tau = k/|C|: patches or pixels (default pixels)");
 }
@@ -114,6 +134,10 @@ inline void apply_partition_options(const Args& a, DefaultSegmenter& seg) {
     if (!(p.greedy_contraction.params.border_exponent >= 0 && p.greedy_contraction.params.border_exponent <= 2))
       throw UsageError("--border-exponent must be in [0, 2]");
   }
+  if (a.has("depth-step-p")) {
+    seg.params.depth_step_same = a.get_double("depth-step-p");
+    if (!(seg.params.depth_step_same >= 0 && seg.params.depth_step_same < 1)) throw UsageError("--depth-step-p must be in [0, 1)");
+  }
   if (a.has("partition-k")) {
     p.felzenszwalb.params.k = a.get_double("partition-k");
     if (!(p.felzenszwalb.params.k >= 0)) throw UsageError("--partition-k must be >= 0");
@@ -127,8 +151,9 @@ inline void apply_partition_options(const Args& a, DefaultSegmenter& seg) {
 }
 
 /// JSON fields describing the partition.
-inline void partition_fields(Json& j, const RuntimePartitioner& p) {
-  j.field("partitioner", partitioner_name(p)).field("partition", partition_description(p))
+inline void partition_fields(Json& j, const RuntimePartitioner& p, double step) {
+  j.field("partitioner", partitioner_name(p)).field("partition", partition_description(p, step))
+      .field("depth_step_same", step)
       .field("prior", p.greedy_contraction.params.prior).field("min_pixels", p.greedy_contraction.params.min_pixels)
       .field("border_exponent", p.greedy_contraction.params.border_exponent)
       .field("partition_k", p.felzenszwalb.params.k).field("size_measure", size_measure_name(p.felzenszwalb));

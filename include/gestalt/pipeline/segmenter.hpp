@@ -82,6 +82,11 @@ public:
     double support_max_rms = 0.01;        ///< ...with plane RMS below this (metres) is the support plane
     double support_max_angle = 0.26;      ///< surfaces of the support segment within this angle (radians)...
     double support_max_distance = 0.02;   ///< ...and distance (metres) of the support plane belong to it
+    /// 2D neighbours that are not 3D neighbours (a depth step all along their border) enter the
+    /// partition as edges of this P(same), evidence against joining them (0: left out). The
+    /// default is the share of such pairs on one object in mOSD learn, as `gestalt train` counts
+    /// it (count_depth_step_pairs, depth_step_estimate); a model folder records its own.
+    double depth_step_same = 0.21;
   };
 
   DepthAdaptiveNormals normals;
@@ -151,6 +156,13 @@ public:
       ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - p, 0.0, 1.0), double(e.border_3d)});
       ws.edge_index.push_back(int(k));
     }
+    if (params.depth_step_same > 0)
+      for (std::size_t k = 0; k < ws.graph.edges.size(); ++k) {
+        const auto& e = ws.graph.edges[k];
+        if (e.neighbors_3d) continue;
+        ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - params.depth_step_same, 0.0, 1.0), 0.0});
+        ws.edge_index.push_back(int(k));
+      }
     auto t2 = clock::now();
     ws.node_pixels.resize(S.size());
     for (std::size_t k = 0; k < S.size(); ++k) ws.node_pixels[k] = S.map.patches[k].count;
@@ -307,16 +319,14 @@ private:
 /// or unlabelled surfaces, are skipped. Appends rows to X (as a vector of vectors) and y. With
 /// only_object > 0, only pairs with a surface of that object are taken (the pasted object of a
 /// composite, see learn/composite.hpp: the rest of the frame repeats its source).
-template <class Seg>
-void append_training_pairs(const Seg& seg, const RgbdFrame& f, const LabelImage& gt, typename Seg::Workspace& ws,
-                           std::vector<typename Seg::RelationVector>& X, std::vector<int>& y, std::uint32_t only_object = 0) {
-  detail::require(gt.width() == f.width() && gt.height() == f.height(), "append_training_pairs: labels and frame differ in size");
-  seg.compute_relations(f, ws);
-  const SurfaceSet& S = ws.result.surfaces;
-  std::vector<std::uint32_t> owner(S.size(), 0);
+namespace detail {
+/// The majority mOSD object id of every surface (0: unlabelled, 1: table, >= 2: objects).
+inline void surface_owners(const SurfaceSet& S, const LabelImage& gt, std::vector<std::uint32_t>& owner) {
+  owner.assign(S.size(), 0);
+  std::vector<std::uint32_t> count;
   for (std::size_t k = 0; k < S.size(); ++k) {
     std::uint32_t best = 0, best_n = 0;
-    std::vector<std::uint32_t> count;
+    count.clear();
     for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {
       const std::uint32_t g = gt_object_id(gt[*it]);
       if (g >= count.size()) count.resize(g + 1, 0);
@@ -324,16 +334,62 @@ void append_training_pairs(const Seg& seg, const RgbdFrame& f, const LabelImage&
     }
     owner[k] = best;
   }
+}
+/// Whether a pair of surface owners is labelled for training (see append_training_pairs).
+inline bool labelled_pair(std::uint32_t a, std::uint32_t b, std::uint32_t only_object) {
+  if (a == 0 || b == 0) return false;
+  if (a == 1 && b == 1) return false;
+  return only_object == 0 || a == only_object || b == only_object;
+}
+}  // namespace detail
+
+template <class Seg>
+void append_training_pairs(const Seg& seg, const RgbdFrame& f, const LabelImage& gt, typename Seg::Workspace& ws,
+                           std::vector<typename Seg::RelationVector>& X, std::vector<int>& y, std::uint32_t only_object = 0) {
+  detail::require(gt.width() == f.width() && gt.height() == f.height(), "append_training_pairs: labels and frame differ in size");
+  seg.compute_relations(f, ws);
+  std::vector<std::uint32_t> owner;
+  detail::surface_owners(ws.result.surfaces, gt, owner);
   for (std::size_t k = 0; k < ws.graph.edges.size(); ++k) {
     const auto& e = ws.graph.edges[k];
     if (!e.neighbors_3d) continue;
     const std::uint32_t a = owner[std::size_t(e.a)], b = owner[std::size_t(e.b)];
-    if (a == 0 || b == 0) continue;
-    if (a == 1 && b == 1) continue;
-    if (only_object > 0 && a != only_object && b != only_object) continue;
+    if (!detail::labelled_pair(a, b, only_object)) continue;
     X.push_back(ws.edge_features[k]);
     y.push_back(a == b && a >= 2 ? 1 : 0);
   }
 }
+
+/// Counts of the depth-step pairs of one frame whose relations ws holds (after compute_relations
+/// or append_training_pairs on that frame): 2D neighbours that are not 3D neighbours, labelled
+/// by the rules of append_training_pairs; `same` of the `total` lie on one object.
+struct DepthStepCounts {
+  std::size_t same = 0, total = 0;
+  DepthStepCounts& operator+=(const DepthStepCounts& o) {
+    same += o.same;
+    total += o.total;
+    return *this;
+  }
+};
+template <class Workspace>
+DepthStepCounts count_depth_step_pairs(const Workspace& ws, const LabelImage& gt, std::uint32_t only_object = 0) {
+  const SurfaceSet& S = ws.result.surfaces;
+  detail::require(gt.width() == S.map.labels.width() && gt.height() == S.map.labels.height(),
+                  "count_depth_step_pairs: labels and the workspace's frame differ in size");
+  std::vector<std::uint32_t> owner;
+  detail::surface_owners(S, gt, owner);
+  DepthStepCounts c;
+  for (const auto& e : ws.graph.edges) {
+    if (e.neighbors_3d) continue;
+    const std::uint32_t a = owner[std::size_t(e.a)], b = owner[std::size_t(e.b)];
+    if (!detail::labelled_pair(a, b, only_object)) continue;
+    ++c.total;
+    c.same += a == b ? 1 : 0;
+  }
+  return c;
+}
+/// Segmenter::Params::depth_step_same from counts: the share on one object, smoothed as
+/// (same + 1) / (total + 2) so that few pairs give a value near 1/2, never 0 or 1.
+inline double depth_step_estimate(const DepthStepCounts& c) { return (double(c.same) + 1.0) / (double(c.total) + 2.0); }
 
 }  // namespace gestalt
