@@ -76,6 +76,9 @@ if obj:
     if lccp:
         L.append(f"| PCL supervoxels + LCCP (same frames, same evaluator) | {lccp['frames']:.0f} | {100*lccp['precision']:.2f} | "
                  f"{100*lccp['recall']:.2f} | {lccp['overlap_f']:.3f} | {lccp['boundary_f']:.3f} | {lccp['objects_f75']:.3f} |")
+    if nostep:
+        L.append("\nWithout depth-step edges, per category P / R %: " + "; ".join(
+            f"{cat} {100*r['precision']:.2f} / {100*r['recall']:.2f}" for cat, r in sorted(nostep["per_category"].items())) + ".")
     ms = obj["ms_median"]
     L.append(f"\nMedian ms per frame: " + ", ".join(f"{k} {v:.2f}" for k, v in ms.items()) +
              (f"; LCCP {lccp['ms_median']['total']:.1f}" if lccp else "") + ".")
@@ -128,6 +131,8 @@ if obj:
             if a and b:
                 L.append(f"\nHeld-out frames and composites together: overlap F {a['overlap_f']:.4f} with composites in training, "
                          f"{b['overlap_f']:.4f} without; the committed model is trained without them.")
-    L.append("\nSeed on OSD: P 90.85 %, R 93.88 % (Ückermann: P 94.91 %, R 88.79 %); target here P ≥ 93 %, R ≥ 94 %.\n")
+    L.append("\nSeed on OSD: P 90.85 %, R 93.88 % (Ückermann: P 94.91 %, R 88.79 %); target here P ≥ 93 %, R ≥ 94 %. "
+             "The seed's per-category values (its Table 4.7) are not quoted: the thesis is not available here, and OSD's "
+             "scenes differ from mOSD's.\n")
 open(out, "w").write("\n".join(L) + "\n")
 print(f"wrote {out}")

@@ -234,6 +234,11 @@ TEST_CASE("segmenter: depth steps enter the partition as edges of P(same) = dept
     }
   }
   REQUIRE(steps_seen > 0);  // the scenes have depth steps, so the checks above were exercised
+  Seg::Workspace ws2;
+  for (double bad : {-0.1, 1.0, std::nan("")}) {
+    seg.params.depth_step_same = bad;
+    CHECK_THROWS_AS(seg.segment(synth_frame(1).frame, ws2), InvalidArgument);
+  }
 }
 
 TEST_CASE("segmenter: depth-step pairs are counted by their ground-truth objects", "[pipeline]") {

@@ -2,7 +2,8 @@
 // The default segmenter of the CLI and its model folder:
 //   MODEL_DIR/structural.model   libsvm model of P(same object) from the structural relations
 //   MODEL_DIR/structural.scale   svm-scale ranges of the relation features
-//   MODEL_DIR/manifest.txt       relation names in feature order (checked when loading)
+//   MODEL_DIR/manifest.txt       relation names in feature order (checked when loading), then the
+//                                trainer's depth_step_same estimate (Segmenter::Params)
 #include <cstdio>
 #include <cstring>
 #include <filesystem>

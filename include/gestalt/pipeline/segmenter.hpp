@@ -84,9 +84,10 @@ public:
     double support_max_distance = 0.02;   ///< ...and distance (metres) of the support plane belong to it
     /// 2D neighbours that are not 3D neighbours (a depth step all along their border) enter the
     /// partition as edges of this P(same), evidence against joining them (0: left out). The
-    /// default is the share of such pairs on one object in mOSD learn, as `gestalt train` counts
-    /// it (count_depth_step_pairs, depth_step_estimate); a model folder records its own.
-    double depth_step_same = 0.21;
+    /// default is the share of such pairs on one object in mOSD learn as `gestalt train` counts
+    /// it, (31 + 1) / (148 + 2) (count_depth_step_pairs, depth_step_estimate); a model folder
+    /// records its own.
+    double depth_step_same = 0.2133;
   };
 
   DepthAdaptiveNormals normals;
@@ -143,6 +144,8 @@ public:
     if (classifier.dim() != Relations::size)
       throw InvalidArgument("Segmenter: classifier expects " + std::to_string(classifier.dim()) + " features but the RelationSet has " +
                             std::to_string(Relations::size) + " (model trained for another set of relations?)");
+    if (!(params.depth_step_same >= 0 && params.depth_step_same < 1))
+      throw InvalidArgument("Segmenter::Params::depth_step_same must be in [0, 1), got " + std::to_string(params.depth_step_same));
     auto t0 = clock::now();
     compute_relations(f, ws);
     auto t1 = clock::now();
