@@ -45,24 +45,18 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
   REQUIRE(std::filesystem::exists(scene));
   const std::string model = std::string(GESTALT_SOURCE_DIR) + "/models/structural";
 
-  auto bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner bogus", dir);
-  CHECK(bad.rc == 2);
-  CHECK(bad.err.find("--partitioner") != std::string::npos);
-  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --prior 1.5", dir);
-  CHECK(bad.rc == 2);
-  CHECK(bad.err.find("--prior") != std::string::npos);
-  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --min-pixels -3", dir);
-  CHECK(bad.rc == 2);
-  CHECK(bad.err.find("--min-pixels") != std::string::npos);
-  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --border-exponent 3", dir);
-  CHECK(bad.rc == 2);
-  CHECK(bad.err.find("--border-exponent") != std::string::npos);
-  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --depth-step-p 1", dir);
-  CHECK(bad.rc == 2);
-  CHECK(bad.err.find("--depth-step-p") != std::string::npos);
-  bad = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --partitioner fh --size-measure furlongs", dir);
-  CHECK(bad.rc == 2);
-  CHECK(bad.err.find("--size-measure") != std::string::npos);
+  // A bad value is a usage error (exit code 2) whose message names the option.
+  auto usage_error = [&](const std::string& opts, const std::string& option) {
+    const Run r = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" " + opts, dir);
+    CHECK(r.rc == 2);
+    CHECK(r.err.find(option) != std::string::npos);
+  };
+  usage_error("--partitioner bogus", "--partitioner");
+  usage_error("--prior 1.5", "--prior");
+  usage_error("--min-pixels -3", "--min-pixels");
+  usage_error("--border-exponent 3", "--border-exponent");
+  usage_error("--depth-step-p 1", "--depth-step-p");
+  usage_error("--partitioner fh --size-measure furlongs", "--size-measure");
 
   const auto json = dir / "r.json";
   REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --json \"" + json.string() + "\"", dir).rc == 0);
@@ -84,7 +78,7 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
     std::ofstream m(bad_model / "manifest.txt");
     m << slurp(model + "/manifest.txt") << "depth_step_same 7\n";
   }
-  bad = run_cli("eval --data \"" + scene + "\" --model \"" + bad_model.string() + "\"", dir);
+  const Run bad = run_cli("eval --data \"" + scene + "\" --model \"" + bad_model.string() + "\"", dir);
   CHECK(bad.rc != 0);
   CHECK(bad.err.find("depth_step_same 7") != std::string::npos);
   REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --border-exponent 0.5 --json \"" + json.string() + "\"", dir).rc == 0);

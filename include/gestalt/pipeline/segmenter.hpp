@@ -163,7 +163,7 @@ public:
       for (std::size_t k = 0; k < ws.graph.edges.size(); ++k) {
         const auto& e = ws.graph.edges[k];
         if (e.neighbors_3d) continue;
-        ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - params.depth_step_same, 0.0, 1.0), 0.0});
+        ws.weighted.push_back({e.a, e.b, 1.0 - params.depth_step_same, 0.0});  // in (0, 1]: checked above
         ws.edge_index.push_back(int(k));
       }
     auto t2 = clock::now();
