@@ -4,6 +4,7 @@
 /// total-least-squares planes, 2D/3D adjacency). Shared by every Clusterer.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 #include "gestalt/core/error.hpp"
@@ -92,6 +93,8 @@ inline void set_patch_plane(Patch& P, const double C[6]) {
 /// closer than factor·z count as 3D neighbours (0.007 in §4.7).
 inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm, std::size_t num_patches,
                                const std::vector<std::uint8_t>& unknown, double neighbor_3d_factor = 0.007) {
+  typedef double v2d __attribute__((vector_size(16)));
+  typedef float v2f __attribute__((vector_size(8)));
   const int W = f.width(), H = f.height();
   const std::size_t n = f.size();
   const bool with_normals = nm.valid.size() == n;
@@ -133,18 +136,30 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
           S[0] = r.x(); S[1] = r.y(); S[2] = r.z();
         }
         const double rx = S[0], ry = S[1], rz = S[2];
-        double px = 0, py = 0, pz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+        // The sums in pairs of doubles: (x, y), (xx, xy), (xz, yz), (yy, zz), and z alone. Every
+        // sum gets the same operations in the same order as one double each would, so the
+        // result is that of plain scalar code, with about half the instructions.
+        const v2d r01 = {rx, ry};
+        v2d p01 = {0, 0}, xx_xy = {0, 0}, xz_yz = {0, 0}, yy_zz = {0, 0};
+        double pz = 0;
         float nx = 0, ny = 0, nz = 0;
         for (int x = u; x < e; ++x) {
           const std::size_t i = row + std::size_t(x);
           const float* p = f.point_ptr(x, v);
-          const double dx = double(p[0]) - rx, dy = double(p[1]) - ry, dz = double(p[2]) - rz;
-          px += dx; py += dy; pz += dz;
-          xx += dx * dx; xy += dx * dy; xz += dx * dz; yy += dy * dy; yz += dy * dz; zz += dz * dz;
+          v2f q;
+          std::memcpy(&q, p, sizeof q);
+          const v2d d01 = __builtin_convertvector(q, v2d) - r01;  // (dx, dy)
+          const double dz = double(p[2]) - rz;
+          p01 += d01;
+          pz += dz;
+          const v2d dxx = {d01[0], d01[0]}, dzz = {dz, dz}, dyz = {d01[1], dz};
+          xx_xy += dxx * d01;
+          xz_yz += d01 * dzz;
+          yy_zz += dyz * dyz;
           if (nvalid && nvalid[i]) { nx += normals[i].x(); ny += normals[i].y(); nz += normals[i].z(); }
         }
-        S[3] += px; S[4] += py; S[5] += pz; S[6] += nx; S[7] += ny; S[8] += nz;
-        S[9] += xx; S[10] += xy; S[11] += xz; S[12] += yy; S[13] += yz; S[14] += zz;
+        S[3] += p01[0]; S[4] += p01[1]; S[5] += pz; S[6] += nx; S[7] += ny; S[8] += nz;
+        S[9] += xx_xy[0]; S[10] += xx_xy[1]; S[11] += xz_yz[0]; S[12] += yy_zz[0]; S[13] += xz_yz[1]; S[14] += yy_zz[1];
         counts[k + 1] += std::uint32_t(e - u);
         Patch& P = pm.patches[k];
         P.u_min = std::min(P.u_min, u); P.u_max = std::max(P.u_max, e - 1);
