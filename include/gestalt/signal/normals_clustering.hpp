@@ -245,8 +245,17 @@ struct NormalsClusterer {
     std::vector<std::uint8_t>& unknown = unknown_flags_(pm);
     unknown.assign(num, 0);
     // Leftover valid pixels (no valid normal, or in a released patch): connected components.
+    // Such pixels still carry a marker below −1 (kNoNormal or kLeft; -1 is a pixel without a
+    // point), so the scan skips eight labels at a time while none is below −1.
     for (std::size_t s = 0; s < n; ++s) {
-      if (!f.valid(s) || L[s] >= 0) continue;
+      while (s + 8 <= n) {
+        bool any = false;
+        for (std::size_t k = 0; k < 8; ++k) any |= Lp[s + k] < -1;
+        if (any) break;
+        s += 8;
+      }
+      if (s >= n) break;
+      if (L[s] >= -1 || !f.valid(s)) continue;
       std::size_t head = 0, tail = 0;
       constexpr std::int32_t mark = -3;  // pixels of the component being collected
       sc.queue[tail++] = std::uint32_t(s);
