@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <map>
 #include <numeric>
 #include <set>
 
@@ -279,4 +280,61 @@ TEST_CASE("signal level: maps reused across frames of other sizes equal fresh on
     CHECK(pm.size() == pm_fresh.size());
     CHECK(pm.size() > 3);
   }
+}
+
+TEST_CASE("normals clustering: pixels without a normal form an unknown patch or join their neighbour", "[signal][clusterer]") {
+  SynthParams p;
+  p.min_objects = p.max_objects = 0;
+  p.holes = false;
+  const LabeledFrame lf = synth_frame(4, p);
+  DepthAdaptiveNormals ne;
+  NormalMap nm;
+  ne.compute(lf.frame, nm);
+  // A 20 x 20 block (400 pixels, at least min_unknown_size) and a 3 x 3 block (9 pixels, fewer)
+  // of table pixels lose their normals.
+  auto block = [&](int u0, int v0, int s) {
+    std::vector<std::size_t> px;
+    for (int v = v0; v < v0 + s; ++v)
+      for (int u = u0; u < u0 + s; ++u) {
+        const std::size_t i = std::size_t(v) * std::size_t(lf.frame.width()) + std::size_t(u);
+        REQUIRE(lf.frame.valid(i));
+        REQUIRE(nm.valid[i]);
+        nm.valid[i] = 0;
+        px.push_back(i);
+      }
+    return px;
+  };
+  const auto big = block(300, 300, 20), small = block(200, 350, 3);
+  NormalsClusterer cl;
+  PatchMap pm;
+  cl.cluster(lf.frame, nm, pm);
+  check_patch_map_invariants(lf.frame, pm);
+  const std::int32_t kb = pm.labels[big.front()];
+  REQUIRE(kb >= 0);
+  for (std::size_t i : big) REQUIRE(pm.labels[i] == kb);
+  CHECK(pm.patches[std::size_t(kb)].unknown);
+  CHECK(pm.patches[std::size_t(kb)].count == big.size());
+  // The small block joins the neighbouring patch it has most 4-neighbour contacts with (ties:
+  // the lower id), a grown (not unknown) table patch.
+  const int W = lf.frame.width();
+  std::map<std::int32_t, int> contacts;
+  for (std::size_t i : small)
+    for (std::size_t j : {i - 1, i + 1, i - std::size_t(W), i + std::size_t(W)})
+      if (std::find(small.begin(), small.end(), j) == small.end()) ++contacts[pm.labels[j]];
+  std::int32_t expect = -1;
+  int most = 0;
+  for (const auto& [k, c] : contacts)
+    if (c > most) most = c, expect = k;  // map order: the lower id wins ties
+  const std::int32_t ks = pm.labels[small.front()];
+  CHECK(ks == expect);
+  CHECK(ks != kb);
+  for (std::size_t i : small) REQUIRE(pm.labels[i] == ks);
+  CHECK_FALSE(pm.patches[std::size_t(ks)].unknown);
+  // Without the leftover pass's size rule (min_unknown_size 1) the small block is a patch of its own.
+  cl.params.min_unknown_size = 1;
+  cl.cluster(lf.frame, nm, pm);
+  const std::int32_t k1 = pm.labels[small.front()];
+  for (std::size_t i : small) REQUIRE(pm.labels[i] == k1);
+  CHECK(pm.patches[std::size_t(k1)].unknown);
+  CHECK(pm.patches[std::size_t(k1)].count == small.size());
 }
