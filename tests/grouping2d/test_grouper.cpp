@@ -66,6 +66,44 @@ TEST_CASE("grouping: an upright cylinder gives a cylinder from its ellipse and s
   CHECK(best_iou(r, ShapeClass::cylinder, truth) > 0.75);
 }
 
+TEST_CASE("grouping: with the support plane known, cylinders need a rim shaped like a horizontal circle on it", "[grouping2d]") {
+  // The top rim has axes 50 and 30 (ratio 0.6; the fit gives about 0.61) around (160, 80).
+  const auto img = test::cylinder_image(30);
+  Intrinsics K;
+  K.fx = K.fy = 300;
+  K.cx = 159.5;
+  K.cy = 119.5;
+  const Eigen::Vector3d ray = Eigen::Vector3d((160 - K.cx) / K.fx, (80 - K.cy) / K.fy, 1).normalized();
+  // An "up" at which a horizontal circle there is seen with axis ratio c = |ray . up|.
+  const Eigen::Vector3d side = ray.cross(Eigen::Vector3d::UnitX()).normalized();
+  auto up_for = [&](double c) { return Eigen::Vector3d(-c * ray + std::sqrt(1 - c * c) * side); };
+  // Cylinders made from the top rim (the bottom one's view ray differs).
+  auto top_cylinders = [&](const std::optional<Eigen::Vector3d>& up) {
+    GroupingParams p;
+    if (up) p.upright = GroupingParams::Upright{K, *up};
+    AnytimeGrouper g(img, p);
+    g.run_steps(200000);
+    std::size_t n = 0;
+    for (const auto& s : g.candidate_shapes()) n += s.cls == ShapeClass::cylinder && s.ellipse.centre.y() < 120 ? 1 : 0;
+    return n;
+  };
+  const std::size_t without = top_cylinders(std::nullopt);
+  REQUIRE(without > 0);
+  CHECK(top_cylinders(up_for(0.6)) == without);  // the rim fits: every cylinder stays
+  CHECK(top_cylinders(up_for(0.5)) == without);  // 0.61 is within 30 % of 0.5
+  CHECK(top_cylinders(up_for(0.45)) == 0);       // but not of 0.45
+  CHECK(top_cylinders(up_for(0.95)) == 0);       // seen from above the rim would be nearly round
+  GroupingParams bad;
+  bad.upright = GroupingParams::Upright{K, Eigen::Vector3d::Zero()};
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+  bad.upright = GroupingParams::Upright{K, up_for(0.6)};
+  bad.upright_tolerance = 0;
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+  bad.upright_tolerance = 0.3;
+  bad.upright->K.fx = 0;
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+}
+
 TEST_CASE("grouping: a box silhouette without inner edges is a cuboid", "[grouping2d]") {
   // One grey level: the faces never close on their own (no flap), only the outline hexagon.
   Image<float> img(320, 240, 30.f);

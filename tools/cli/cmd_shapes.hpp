@@ -65,6 +65,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .option("steps", "N", "step budget instead of a time budget (reproducible)")
       .option("roi", "X,Y,W,H", "attention region (pixels)")
       .option("plane", "NX,NY,NZ,D", "support plane n.X + d = 0 in camera coordinates (instead of estimating it from depth)")
+      .flag("no-upright", "do not require cylinder and cone rims to fit the support plane (used by default when it is known)")
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
@@ -120,6 +121,7 @@ inline int cmd_shapes(int argc, char** argv) {
     plane = grouping2d::estimate_support_plane(*frame);
   }
   const Intrinsics K = frame ? frame->intrinsics : Intrinsics::kinect();
+  if (plane && !a.has("no-upright")) gp.upright = grouping2d::GroupingParams::Upright{K, plane->n};
   const auto t0 = std::chrono::steady_clock::now();
   grouping2d::AnytimeGrouper g(color, gp);
   if (a.has("steps")) {
@@ -203,6 +205,7 @@ inline int eval_shapes(const Args& a) {
   for (std::size_t k = 0; k < budgets.size(); ++k)
     if (budgets[k] < 0 || (k && budgets[k] < budgets[k - 1])) throw UsageError("--budget-ms: budgets must be >= 0 and ascending");
   const bool roi = a.has("roi-from-gt");
+  const bool upright = !a.has("no-upright");
   std::vector<std::string> files;
   long synth = 0;
   if (a.has("synth")) {
@@ -279,6 +282,7 @@ inline int eval_shapes(const Args& a) {
     std::size_t detected_last = 0;
     for (const auto& run : runs) {
       grouping2d::GroupingParams p = gp;
+      if (plane && upright) p.upright = grouping2d::GroupingParams::Upright{F.lf.frame.intrinsics, plane->n};
       std::vector<GtObject> objs = F.objects;
       if (roi) {
         const GtObject& o = F.objects[run[0]];
@@ -342,7 +346,7 @@ inline int eval_shapes(const Args& a) {
     j.end_object();
   };
   Json j;
-  j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("frames", double(frames))
+  j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("frames", double(frames))
       .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed));
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
   j.key("budgets").begin_array();

@@ -23,6 +23,7 @@
 
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/image.hpp"
+#include "gestalt/core/intrinsics.hpp"
 #include "gestalt/grouping2d/detail/geometry.hpp"
 #include "gestalt/grouping2d/edge_chains.hpp"
 #include "gestalt/grouping2d/ellipse_fit.hpp"
@@ -79,6 +80,18 @@ struct GroupingParams {
   double sphere_min_support = 0.6;
   std::optional<Roi> attention;        ///< Gaussian attention, sigma = attention_sigma_share × width
   double attention_sigma_share = 0.25;
+  /// The camera and the support plane's normal, when known (from the camera pose, or estimated
+  /// from the depth image): the intrinsics of the input image and the plane's "up" in camera
+  /// coordinates. Cylinders and cones stand upright on the plane, so their rim is a horizontal
+  /// circle, imaged as an ellipse whose minor-to-major axis ratio is about |cos| of the angle
+  /// between the view ray through its centre and the normal. A rim whose ratio is off by more
+  /// than upright_tolerance of that value makes no cylinder or cone.
+  struct Upright {
+    Intrinsics K;
+    Eigen::Vector3d up{0, -1, 0};
+  };
+  std::optional<Upright> upright;
+  double upright_tolerance = 0.3;      ///< relative; chosen on mOSD learn (0.2 … 0.5 tried)
 };
 
 /// A junction between two primitives. For line junctions a/b are line indices and ea/eb their
@@ -347,6 +360,23 @@ private:
     if (p.attention)
       gestalt::detail::require(std::isfinite(p.attention->x) && std::isfinite(p.attention->y) && p.attention->width >= 0 && p.attention->height >= 0,
                       "GroupingParams::attention: ROI must be finite with width, height >= 0");
+    if (p.upright) {
+      p.upright->K.validate();
+      gestalt::detail::require(p.upright->up.allFinite() && p.upright->up.norm() > 0, "GroupingParams::upright: up must be a non-zero finite vector");
+      gestalt::detail::require(p.upright_tolerance > 0 && std::isfinite(p.upright_tolerance), "GroupingParams::upright_tolerance must be > 0");
+    }
+  }
+
+  /// With GroupingParams::upright: whether ellipse e (processing coordinates) has the axis ratio
+  /// of a horizontal circle on the support plane seen from the camera.
+  bool upright_rim(const Ellipse& e) const {
+    if (!params.upright) return true;
+    if (!(e.a > 0)) return false;
+    const Intrinsics& K = params.upright->K;
+    const Vec2 c = to_input(e.centre);
+    const Eigen::Vector3d ray = Eigen::Vector3d((c.x() - K.cx) / K.fx, (c.y() - K.cy) / K.fy, 1.0).normalized();
+    const double expect = std::abs(ray.dot(params.upright->up.normalized()));
+    return std::abs(e.b / e.a - expect) <= params.upright_tolerance * expect;
   }
 
   bool past_deadline() const { return deadline_ != Clock::time_point::max() && Clock::now() >= deadline_; }
@@ -1242,6 +1272,7 @@ private:
   void cylinder_from_rim(int ei) {
     if (edges_.empty()) return;
     const Ellipse e = ellipses_[std::size_t(ei)];
+    if (!upright_rim(e)) return;
     Vec2 down = e.minor_axis();
     if (down.y() < 0) down = -down;
     if (down.y() < 0.8 || e.b > 0.9 * e.a) return;  // a tilted or round ellipse is no top rim
@@ -1337,6 +1368,7 @@ private:
   void extended_ellipse(int ei, int jid) {
     const Junction J = junctions_[std::size_t(jid)];
     const Ellipse e = ellipses_[std::size_t(ei)];
+    if (!upright_rim(e)) return;
     for (int k : ellipse_junctions_[std::size_t(ei)]) {
       const Junction& K = junctions_[std::size_t(k)];
       if (K.ea == J.ea || K.side != J.side) continue;
