@@ -38,6 +38,13 @@ void check_patch_map_invariants(const RgbdFrame& f, const PatchMap& pm) {
     if (e > 0) CHECK((pm.adjacency[e - 1].a < a.a || (pm.adjacency[e - 1].a == a.a && pm.adjacency[e - 1].b < a.b)));
   }
 }
+/// A synthetic table without objects or holes.
+LabeledFrame bare_table_frame() {
+  SynthParams p;
+  p.min_objects = p.max_objects = 0;
+  p.holes = false;
+  return synth_frame(4, p);
+}
 }  // namespace
 
 TEMPLATE_TEST_CASE("clusterer conformance: complete, consistent patch maps", "[signal][clusterer]", NormalsClusterer, DepthEdgeClusterer) {
@@ -127,10 +134,7 @@ TEST_CASE("merge_patches equals finalize_patch_map on the relabelled map", "[sig
 }
 
 TEMPLATE_TEST_CASE("clusterer conformance: a bare table is one patch", "[signal][clusterer]", NormalsClusterer, DepthEdgeClusterer) {
-  SynthParams p;
-  p.min_objects = p.max_objects = 0;
-  p.holes = false;
-  const LabeledFrame lf = synth_frame(4, p);
+  const LabeledFrame lf = bare_table_frame();
   TestType cl;
   DepthAdaptiveNormals ne;
   NormalMap nm;
@@ -283,10 +287,7 @@ TEST_CASE("signal level: maps reused across frames of other sizes equal fresh on
 }
 
 TEST_CASE("normals clustering: pixels without a normal form an unknown patch or join their neighbour", "[signal][clusterer]") {
-  SynthParams p;
-  p.min_objects = p.max_objects = 0;
-  p.holes = false;
-  const LabeledFrame lf = synth_frame(4, p);
+  const LabeledFrame lf = bare_table_frame();
   DepthAdaptiveNormals ne;
   NormalMap nm;
   ne.compute(lf.frame, nm);
