@@ -104,6 +104,36 @@ TEST_CASE("grouping: with the support plane known, cylinders need a rim shaped l
   CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
 }
 
+TEST_CASE("grouping: with a support region, shapes must stand on it", "[grouping2d]") {
+  // The cube's bottom outline point is (135, 180).
+  Image<float> img(320, 240, 30.f);
+  const auto hex = test::draw_cube(img);
+  auto best = [&](const std::vector<Vec2>& region, double margin) {
+    GroupingParams p;
+    p.support_region = region;
+    p.support_margin = margin;
+    AnytimeGrouper g(img, p);
+    g.run_steps(200000);
+    return best_iou(g.results(), ShapeClass::cuboid, hex);
+  };
+  const std::vector<Vec2> table{{0, 150}, {320, 150}, {320, 240}, {0, 240}};
+  const std::vector<Vec2> near{{0, 200}, {320, 200}, {320, 240}, {0, 240}};  // 20 px below the cube
+  CHECK(best({}, 8) > 0.85);
+  CHECK(best(table, 8) > 0.85);
+  CHECK(best(near, 8) == 0.0);
+  CHECK(best(near, 25) > 0.85);
+  GroupingParams bad;
+  bad.support_region = {{0, 0}, {10, 10}};
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+  bad.support_region = {{0, 0}, {10, 10}, {20, 20}};
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+  bad.support_region = {{0, 0}, {10, 0}, {0, std::nan("")}};
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+  bad.support_region = table;
+  bad.support_margin = -1;
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+}
+
 TEST_CASE("grouping: a box silhouette without inner edges is a cuboid", "[grouping2d]") {
   // One grey level: the faces never close on their own (no flap), only the outline hexagon.
   Image<float> img(320, 240, 30.f);

@@ -93,3 +93,22 @@ TEST_CASE("support plane estimate fits the table of a synthetic scene", "[groupi
   const RgbdFrame empty = RgbdFrame::allocate(8, 8);
   CHECK_FALSE(estimate_support_plane(empty));
 }
+
+TEST_CASE("support region: where the table plane is seen in the image", "[grouping2d]") {
+  const LabeledFrame lf = synth_frame(3);
+  const auto P = estimate_support_plane(lf.frame);
+  REQUIRE(P);
+  const std::vector<Vec2> region = support_region(lf.frame, *P);
+  REQUIRE(region.size() >= 3);
+  std::size_t table = 0, inside = 0;
+  for (int v = 0; v < lf.frame.height(); v += 4)
+    for (int u = 0; u < lf.frame.width(); u += 4) {
+      const bool in = gestalt::grouping2d::detail::point_in_polygon(region, Vec2(u, v));
+      if (lf.labels(u, v) == 1) table += 1, inside += in ? 1 : 0;
+    }
+  REQUIRE(table > 100);
+  CHECK(double(inside) / double(table) > 0.95);
+  // A plane a metre further away is seen nowhere.
+  CHECK(support_region(lf.frame, SupportPlane{P->n, P->d + 1.0}).empty());
+  CHECK_THROWS_AS(support_region(lf.frame, *P, 0.0), Error);
+}

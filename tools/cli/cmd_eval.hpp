@@ -217,6 +217,7 @@ inline int cmd_eval(int argc, char** argv) {
       .option("budget-ms", "LIST", "stage shapes: ascending budgets in ms, polled from one anytime run", "50,100,150,200,300,500,1000")
       .flag("roi-from-gt", "stage shapes: one run per object with attention on its ground-truth box")
       .flag("no-upright", "stage shapes: do not require cylinder and cone rims to fit the support plane estimated from depth")
+      .flag("no-support-region", "stage shapes: report shapes off the support plane's region in the image too")
       .option("synth", "N", "stage shapes: evaluate on N synthetic scenes (seeds 1..N; classes known exactly) instead of --data")
       .option("categories", "LIST", "stage shapes: only these mOSD categories (e.g. boxes,stacked,cylindric)")
       .option("seed", "N", "stage shapes: random seed of the grouping", "1");

@@ -66,6 +66,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .option("roi", "X,Y,W,H", "attention region (pixels)")
       .option("plane", "NX,NY,NZ,D", "support plane n.X + d = 0 in camera coordinates (instead of estimating it from depth)")
       .flag("no-upright", "do not require cylinder and cone rims to fit the support plane (used by default when it is known)")
+      .flag("no-support-region", "report shapes off the support plane's region too (by default, with depth, shapes must stand on it)")
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
@@ -122,6 +123,7 @@ inline int cmd_shapes(int argc, char** argv) {
   }
   const Intrinsics K = frame ? frame->intrinsics : Intrinsics::kinect();
   if (plane && !a.has("no-upright")) gp.upright = grouping2d::GroupingParams::Upright{K, plane->n};
+  if (plane && frame && !a.has("no-support-region")) gp.support_region = grouping2d::support_region(*frame, *plane);
   const auto t0 = std::chrono::steady_clock::now();
   grouping2d::AnytimeGrouper g(color, gp);
   if (a.has("steps")) {
@@ -147,7 +149,8 @@ inline int cmd_shapes(int argc, char** argv) {
   j.begin_object().field("input", a.has("INPUT") ? a.get("INPUT") : name).field("width", double(color.width())).field("height", double(color.height()))
       .field("ms", ms).field("steps", double(r.steps)).field("exhausted", r.exhausted).field("lines", double(r.lines)).field("arcs", double(r.arcs))
       .field("ellipses", double(r.ellipses)).field("junctions", double(r.junctions)).field("closures", double(r.closures.size()))
-      .field("rectangles", double(r.rectangles.size())).field("support_plane_found", plane.has_value());
+      .field("rectangles", double(r.rectangles.size())).field("support_plane_found", plane.has_value())
+      .field("upright", gp.upright.has_value()).field("support_region", !gp.support_region.empty());
   j.key("shapes").begin_array();
   std::printf("%s: %zu shapes in %.1f ms (%zu steps; %zu lines, %zu arcs, %zu ellipses, %zu junctions, %zu closures, %zu rectangles)\n", name.c_str(),
               r.shapes.size(), ms, r.steps, r.lines, r.arcs, r.ellipses, r.junctions, r.closures.size(), r.rectangles.size());
@@ -206,6 +209,7 @@ inline int eval_shapes(const Args& a) {
     if (budgets[k] < 0 || (k && budgets[k] < budgets[k - 1])) throw UsageError("--budget-ms: budgets must be >= 0 and ascending");
   const bool roi = a.has("roi-from-gt");
   const bool upright = !a.has("no-upright");
+  const bool on_support = !a.has("no-support-region");
   std::vector<std::string> files;
   long synth = 0;
   if (a.has("synth")) {
@@ -273,6 +277,7 @@ inline int eval_shapes(const Args& a) {
     ++frames;
     const Image<Rgb8> color = color_image(F.lf.frame);
     const auto plane = grouping2d::estimate_support_plane(F.lf.frame);
+    const std::vector<grouping2d::Vec2> region = plane ? grouping2d::support_region(F.lf.frame, *plane) : std::vector<grouping2d::Vec2>{};
     // Without ROI one run scores all objects; with ROI one run per object scores that object.
     std::vector<std::vector<std::size_t>> runs;
     if (roi)
@@ -283,6 +288,7 @@ inline int eval_shapes(const Args& a) {
     for (const auto& run : runs) {
       grouping2d::GroupingParams p = gp;
       if (plane && upright) p.upright = grouping2d::GroupingParams::Upright{F.lf.frame.intrinsics, plane->n};
+      if (plane && on_support) p.support_region = region;
       std::vector<GtObject> objs = F.objects;
       if (roi) {
         const GtObject& o = F.objects[run[0]];
@@ -346,7 +352,7 @@ inline int eval_shapes(const Args& a) {
     j.end_object();
   };
   Json j;
-  j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("frames", double(frames))
+  j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
       .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed));
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
   j.key("budgets").begin_array();

@@ -92,6 +92,13 @@ struct GroupingParams {
   };
   std::optional<Upright> upright;
   double upright_tolerance = 0.3;      ///< relative; chosen on mOSD learn (0.2 … 0.5 tried)
+  /// Where the support surface is seen, in input-image pixels (their convex hull counts): from
+  /// the plane's inliers in a depth image (support_region in lift.hpp) or a known workspace
+  /// projected into the image. When set, shapes must stand on it: a shape whose bottom outline
+  /// point (largest image row) lies more than support_margin pixels outside the region is not
+  /// reported, e.g. furniture behind the table. Empty: no check.
+  std::vector<Vec2> support_region;
+  double support_margin = 8;           ///< pixels; covers the sampling of a region from depth
 };
 
 /// A junction between two primitives. For line junctions a/b are line indices and ea/eb their
@@ -274,9 +281,15 @@ public:
     r.junctions = junctions_.size();
     r.steps = steps_;
     r.exhausted = exhausted();
-    // Shapes: rank by attention-weighted significance, then mask.
+    // Shapes: those standing on the support region (if given), ranked by attention-weighted
+    // significance, then masked.
+    const std::vector<Vec2> region = params.support_region.empty() ? std::vector<Vec2>{} : detail::convex_hull(params.support_region);
     std::vector<std::pair<double, int>> order;
-    for (int i = 0; i < int(shapes_.size()); ++i) order.emplace_back(-weighted(shapes_[std::size_t(i)].significance, centroid(shapes_[std::size_t(i)].outline)), i);
+    for (int i = 0; i < int(shapes_.size()); ++i) {
+      const Shape& s = shapes_[std::size_t(i)];
+      if (!region.empty() && !stands_on(region, s)) continue;
+      order.emplace_back(-weighted(s.significance, centroid(s.outline)), i);
+    }
     std::sort(order.begin(), order.end());
     std::set<int> used;
     std::vector<const Shape*> kept;
@@ -365,6 +378,12 @@ private:
       gestalt::detail::require(p.upright->up.allFinite() && p.upright->up.norm() > 0, "GroupingParams::upright: up must be a non-zero finite vector");
       gestalt::detail::require(p.upright_tolerance > 0 && std::isfinite(p.upright_tolerance), "GroupingParams::upright_tolerance must be > 0");
     }
+    if (!p.support_region.empty()) {
+      for (const Vec2& q : p.support_region) gestalt::detail::require(q.allFinite(), "GroupingParams::support_region: points must be finite");
+      gestalt::detail::require(detail::convex_hull(p.support_region).size() >= 3 && std::abs(detail::polygon_area(detail::convex_hull(p.support_region))) > 0,
+                               "GroupingParams::support_region: needs at least three points not on one line (or none)");
+      gestalt::detail::require(p.support_margin >= 0 && std::isfinite(p.support_margin), "GroupingParams::support_margin must be >= 0");
+    }
   }
 
   /// With GroupingParams::upright: whether ellipse e (processing coordinates) has the axis ratio
@@ -377,6 +396,16 @@ private:
     const Eigen::Vector3d ray = Eigen::Vector3d((c.x() - K.cx) / K.fx, (c.y() - K.cy) / K.fy, 1.0).normalized();
     const double expect = std::abs(ray.dot(params.upright->up.normalized()));
     return std::abs(e.b / e.a - expect) <= params.upright_tolerance * expect;
+  }
+
+  /// Whether shape s (processing coordinates) has its bottom outline point on the support
+  /// region (input coordinates, convex) or within support_margin of it.
+  bool stands_on(const std::vector<Vec2>& region, const Shape& s) const {
+    if (s.outline.empty()) return false;
+    Vec2 bottom = s.outline.front();
+    for (const Vec2& q : s.outline)
+      if (q.y() > bottom.y()) bottom = q;
+    return detail::distance_outside(region, to_input(bottom)) <= params.support_margin;
   }
 
   bool past_deadline() const { return deadline_ != Clock::time_point::max() && Clock::now() >= deadline_; }

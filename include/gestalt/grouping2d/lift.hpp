@@ -250,4 +250,19 @@ inline std::optional<SupportPlane> estimate_support_plane(const RgbdFrame& f, do
   return SupportPlane{n, d};
 }
 
+/// Where plane P is seen in depth frame f: the convex hull (pixels) of the valid points within
+/// inlier_m metres of it, sampled every step pixels (0: as estimate_support_plane samples).
+/// For GroupingParams::support_region; empty when fewer than three points are on the plane.
+inline std::vector<Vec2> support_region(const RgbdFrame& f, const SupportPlane& P, double inlier_m = 0.01, int step = 0) {
+  gestalt::detail::require(inlier_m > 0 && std::isfinite(inlier_m) && step >= 0, "support_region: need inlier_m > 0 and step >= 0");
+  if (step == 0) step = std::max(1, std::min(f.width(), f.height()) / 120);
+  std::vector<Vec2> px;
+  for (int v = 0; v < f.height(); v += step)
+    for (int u = 0; u < f.width(); u += step)
+      if (f.valid(u, v) && std::abs(P.distance(f.point(u, v).cast<double>())) < inlier_m) px.emplace_back(u, v);
+  std::vector<Vec2> hull = detail::convex_hull(std::move(px));
+  if (hull.size() < 3) hull.clear();
+  return hull;
+}
+
 }  // namespace gestalt::grouping2d

@@ -53,6 +53,19 @@ inline bool point_in_polygon(const std::vector<Eigen::Vector2d>& p, const Eigen:
   return in;
 }
 
+/// Distance from q to polygon p when q lies outside it (0 inside or on it).
+inline double distance_outside(const std::vector<Eigen::Vector2d>& p, const Eigen::Vector2d& q) {
+  if (p.empty()) return 0;
+  if (p.size() >= 3 && point_in_polygon(p, q)) return 0;
+  double best = (p.front() - q).norm();
+  for (std::size_t i = 0, n = p.size(); i < n; ++i) {
+    const Eigen::Vector2d a = p[i], d = p[(i + 1) % n] - a;
+    const double t = d.squaredNorm() > 0 ? std::clamp((q - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    best = std::min(best, (a + t * d - q).norm());
+  }
+  return best;
+}
+
 /// Fills the polygon into a mask of the given size (pixel centres inside → 1), scanline.
 inline void rasterize_polygon(const std::vector<Eigen::Vector2d>& p, int width, int height, Image<std::uint8_t>& mask) {
   mask.resize(width, height, 0);
