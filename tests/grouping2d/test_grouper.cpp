@@ -345,6 +345,26 @@ TEST_CASE("grouping on given lines: collinearities, L-junctions and a closure of
   CHECK(std::abs(gd::polygon_area(r.closures.front().polygon)) == Approx(100 * 100).epsilon(0.02));
 }
 
+TEST_CASE("grouping on given lines: a face closes through a T-junction on a longer line", "[grouping2d]") {
+  // The top line runs on past the face's right side, which meets it in a T: the face's closure
+  // needs the top line's left half, which shares the top line's left end and its L-junction.
+  auto line = [](Vec2 a, Vec2 b) {
+    Line l;
+    l.p[0] = a;
+    l.p[1] = b;
+    return l;
+  };
+  std::vector<Line> L{line({40, 40}, {260, 40}), line({150, 46}, {150, 140}), line({144, 146}, {46, 146}), line({40, 140}, {40, 46})};
+  AnytimeGrouper g(L, 300, 200);
+  g.run_steps(1000000);
+  bool t = false;
+  for (const auto& j : g.junctions()) t |= j.kind == Junction::Kind::t_junction && j.b == 0;
+  CHECK(t);
+  double best = 0;
+  for (const auto& c : g.closures()) best = std::max(best, gd::convex_iou(gd::convex_hull(c.polygon), {{40, 40}, {150, 40}, {150, 146}, {40, 146}}));
+  CHECK(best > 0.9);
+}
+
 TEST_CASE("polygon helpers: hull, IoU of convex polygons", "[grouping2d]") {
   const std::vector<Vec2> a{{0, 0}, {10, 0}, {10, 10}, {0, 10}}, b{{5, 0}, {15, 0}, {15, 10}, {5, 10}};
   CHECK(gd::convex_iou(a, b) == Approx(50.0 / 150.0));

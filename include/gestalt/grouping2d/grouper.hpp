@@ -473,6 +473,9 @@ private:
     rng_.seed(params.seed);
     parent_.assign(lines_.size(), -1);
     line_junctions_.assign(lines_.size() * 2, {});
+    end_rep_.resize(lines_.size() * 2);
+    end_members_.assign(lines_.size() * 2, {});
+    for (int n = 0; n < int(end_rep_.size()); ++n) end_rep_[std::size_t(n)] = n, end_members_[std::size_t(n)] = {n};
     for (int i = 0; i < int(lines_.size()); ++i) draw_body(i);
     for (int i = 0; i < int(lines_.size()); ++i) {
       const Line& l = lines_[std::size_t(i)];
@@ -666,8 +669,8 @@ private:
     junctions_.push_back(j);
     const int id = int(junctions_.size()) - 1;
     if (j.kind == Junction::Kind::collinearity || j.kind == Junction::Kind::l_junction) {
-      line_junctions_[std::size_t(2 * j.a + j.ea)].push_back(id);
-      line_junctions_[std::size_t(2 * j.b + j.eb)].push_back(id);
+      line_junctions_[std::size_t(end_rep_[std::size_t(2 * j.a + j.ea)])].push_back(id);
+      line_junctions_[std::size_t(end_rep_[std::size_t(2 * j.b + j.eb)])].push_back(id);
     }
     return id;
   }
@@ -765,12 +768,24 @@ private:
     }
   }
 
+  /// A half of line `parent` (split at a T-junction). The end it shares with the parent is the
+  /// same line end for junctions and closures: what meets the parent there meets the half too.
   int add_virtual_line(const Line& l, int parent) {
+    const int h = int(lines_.size());
+    for (int e = 0; e < 2; ++e) {
+      const int n = 2 * h + e;
+      const bool shared = l.p[e] == lines_[std::size_t(parent)].p[e];
+      const int r = shared ? end_rep_[std::size_t(2 * parent + e)] : n;
+      end_rep_.push_back(r);
+      end_members_.emplace_back();
+      if (shared) end_members_[std::size_t(r)].push_back(n);
+      else end_members_[std::size_t(n)] = {n};
+    }
     lines_.push_back(l);
     parent_.push_back(parent);
     line_junctions_.emplace_back();
     line_junctions_.emplace_back();
-    return int(lines_.size()) - 1;
+    return h;
   }
 
   void on_line_junction(int id) {
@@ -819,29 +834,34 @@ private:
       }
       if (depth[std::size_t(node)] >= params.max_closure_lines) continue;
       const int line = node / 2, exit_end = 1 - node % 2;
-      for (int k : line_junctions_[std::size_t(2 * line + exit_end)]) {
+      const int exit_rep = end_rep_[std::size_t(2 * line + exit_end)];
+      for (int k : line_junctions_[std::size_t(exit_rep)]) {
         if (k == jid) continue;
         const Junction& K = junctions_[std::size_t(k)];
-        int next;
+        int other;
         int turn;
-        if (K.a == line && K.ea == exit_end) {
-          next = 2 * K.b + K.eb;
+        if (end_rep_[std::size_t(2 * K.a + K.ea)] == exit_rep) {
+          other = 2 * K.b + K.eb;
           turn = K.turn;
         } else {
-          next = 2 * K.a + K.ea;
+          other = 2 * K.a + K.ea;
           turn = -K.turn;
         }
         if (turn != 0 && turn != sense) continue;
-        if (next / 2 == J.b && next != start) continue;
-        const double tr = turned[std::size_t(node)] + turning_angle(line, exit_end, next / 2, next % 2);
-        if (tr * sense < -0.3 || std::abs(tr) > full + 0.4) continue;  // turned back, or more than once around
-        const double nd = d + K.gap + 1;
-        if (nd < dist[std::size_t(next)]) {
-          dist[std::size_t(next)] = nd;
-          prev[std::size_t(next)] = {node, k};
-          depth[std::size_t(next)] = depth[std::size_t(node)] + 1;
-          turned[std::size_t(next)] = tr;
-          pq.push({nd, next});
+        // Go on along the line the junction names, or along any half of it sharing that end.
+        for (int next : end_members_[std::size_t(end_rep_[std::size_t(other)])]) {
+          if (next / 2 == line) continue;
+          if (next / 2 == J.b && next != start) continue;
+          const double tr = turned[std::size_t(node)] + turning_angle(line, exit_end, next / 2, next % 2);
+          if (tr * sense < -0.3 || std::abs(tr) > full + 0.4) continue;  // turned back, or more than once around
+          const double nd = d + K.gap + 1;
+          if (nd < dist[std::size_t(next)]) {
+            dist[std::size_t(next)] = nd;
+            prev[std::size_t(next)] = {node, k};
+            depth[std::size_t(next)] = depth[std::size_t(node)] + 1;
+            turned[std::size_t(next)] = tr;
+            pq.push({nd, next});
+          }
         }
       }
     }
@@ -1472,7 +1492,9 @@ private:
   Image<std::int32_t> head_;
   std::vector<Vote> votes_;
   std::vector<Junction> junctions_;
-  std::vector<std::vector<int>> line_junctions_;  // by 2 * line + end
+  std::vector<std::vector<int>> line_junctions_;  // by 2 * line + end (of the end's group representative)
+  std::vector<int> end_rep_;                      // by 2 * line + end: the group of ends at one point (a line and its T-split halves)
+  std::vector<std::vector<int>> end_members_;     // by representative: the line ends of its group
   std::vector<std::vector<int>> ellipse_junctions_;
   std::set<std::tuple<int, int, int, int, int>> junction_keys_;
   std::vector<Closure> closures_;
