@@ -104,6 +104,43 @@ TEST_CASE("grouping: with the support plane known, cylinders need a rim shaped l
   CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
 }
 
+TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agree with them", "[grouping2d]") {
+  Image<float> img(320, 240, 30.f);
+  test::draw_cube(img);
+  test::draw_cube(img, {150, 110}, 0.5);  // a second, smaller cube
+  AnytimeGrouper g(img);
+  g.run_steps(400000);
+  const auto& C = g.candidate_shapes();
+  REQUIRE(C.size() > 2);
+  // Shape::agreeing against its definition, counted by brute force.
+  auto mean = [](const std::vector<Vec2>& p) {
+    Vec2 c(0, 0);
+    for (const auto& q : p) c += q;
+    return Vec2(c / double(p.size()));
+  };
+  int most = 0;
+  for (const auto& a : C) {
+    const double A = std::abs(gd::polygon_area(a.outline));
+    int n = 0;
+    for (const auto& b : C) {
+      const double B = std::abs(gd::polygon_area(b.outline));
+      n += a.cls == b.cls && std::abs(A - B) <= 0.3 * A && (mean(a.outline) - mean(b.outline)).squaredNorm() <= 0.0225 * A ? 1 : 0;
+    }
+    CHECK(a.agreeing == n);
+    most = std::max(most, n);
+  }
+  CHECK(most > 1);
+  // The reported score is significance × agreeing^agreement_weight.
+  const auto r = g.results();
+  REQUIRE(!r.shapes.empty());
+  double best = 0;
+  for (const auto& a : C) best = std::max(best, a.significance * std::pow(double(a.agreeing), g.params.agreement_weight));
+  CHECK(r.shapes.front().significance == Approx(best));
+  GroupingParams bad;
+  bad.agreement_weight = -1;
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+}
+
 TEST_CASE("grouping: with a support region, shapes must stand on it", "[grouping2d]") {
   // The cube's bottom outline point is (135, 180).
   Image<float> img(320, 240, 30.f);

@@ -19,6 +19,7 @@
 #include <random>
 #include <set>
 #include <tuple>
+#include <unordered_map>
 #include <vector>
 
 #include "gestalt/core/error.hpp"
@@ -54,7 +55,12 @@ struct GroupingParams {
   double collinear_offset = 3;         ///< pixels of lateral offset allowed, plus 10 % of the gap
   double l_min_angle = 0.35;           ///< radians; lines closer to parallel make no L-junction
   double max_gap_share = 1.0;          ///< junction gaps beyond this share of the line length (+5 px) are not junctions
-  double min_relative_significance = 0.5;  ///< shapes below this share of the best one's significance are not reported
+  double min_relative_significance = 0.4;  ///< shapes below this share of the best one's ranking score are not reported (0.3 … 0.6 tried on mOSD learn)
+  /// Shapes rank by significance × agreeing^agreement_weight, where agreeing counts the
+  /// hypotheses (itself included) of the same class with centroid within 15 % of √area and area
+  /// within 30 %: a shape that many groupings of different primitives arrive at outranks a lone
+  /// one. 0 ranks by significance alone; 0.25 chosen on mOSD learn (0, 0.1, 0.25, 0.5 tried).
+  double agreement_weight = 0.25;
   double max_shape_overlap = 0.3;      ///< a shape overlapping a more significant one by more IoU is masked
   double min_sphere_share = 0.02;      ///< spheres need a semi-minor axis of at least this share of the width
   double parallel_angle = 0.26;        ///< radians; "parallel" for rectangles, cylinders, cuboid arms
@@ -159,7 +165,8 @@ struct Shape {
   std::vector<Vec2> corners;
   Ellipse ellipse;  ///< cylinder, cone and sphere
   int faces = 0;    ///< cuboid: visible faces found (3, or 2 for a flap whose third face is hidden)
-  double significance = 0;
+  double significance = 0;  ///< in results(): the ranking score (with agreement and attention)
+  int agreeing = 1;         ///< hypotheses of the same class at about the same place and size, itself included
   std::vector<int> elements;
 };
 
@@ -288,7 +295,7 @@ public:
     for (int i = 0; i < int(shapes_.size()); ++i) {
       const Shape& s = shapes_[std::size_t(i)];
       if (!region.empty() && !stands_on(region, s)) continue;
-      order.emplace_back(-weighted(s.significance, centroid(s.outline)), i);
+      order.emplace_back(-weighted(s.significance * std::pow(double(s.agreeing), params.agreement_weight), centroid(s.outline)), i);
     }
     std::sort(order.begin(), order.end());
     std::set<int> used;
@@ -369,6 +376,7 @@ private:
     gestalt::detail::require(p.rank_share > 0 && std::isfinite(p.rank_share), "GroupingParams::rank_share must be > 0");
     gestalt::detail::require(p.max_width == 0 || p.max_width >= 16, "GroupingParams::max_width must be 0 (no limit) or >= 16");
     gestalt::detail::require(p.max_closure_lines >= 3, "GroupingParams::max_closure_lines must be >= 3");
+    gestalt::detail::require(p.agreement_weight >= 0 && std::isfinite(p.agreement_weight), "GroupingParams::agreement_weight must be >= 0");
     gestalt::detail::require(p.attention_sigma_share > 0, "GroupingParams::attention_sigma_share must be > 0");
     if (p.attention)
       gestalt::detail::require(std::isfinite(p.attention->x) && std::isfinite(p.attention->y) && p.attention->width >= 0 && p.attention->height >= 0,
@@ -1034,8 +1042,10 @@ private:
     const Vec2 r0 = R.corners[std::size_t(i)], d = R.corners[std::size_t((i + 1) % 4)] - r0;
     const double sa = detail::cross2(d, rcentre(R) - r0), sb = detail::cross2(d, rcentre(Q) - r0);
     if (sa * sb >= 0) return;  // on the same side: overlapping, not a flap
-    for (const Flap& F : flaps_)
-      if ((F.r0 == a && F.r1 == b) || (F.r0 == b && F.r1 == a)) return;
+    if (!flap_of_.emplace(std::minmax(a, b), int(flaps_.size())).second) return;
+    rect_flaps_.resize(rects_.size());
+    rect_flaps_[std::size_t(a)].push_back(int(flaps_.size()));
+    rect_flaps_[std::size_t(b)].push_back(int(flaps_.size()));
     flaps_.push_back({a, b, i, j, R.significance + Q.significance});
     if (params.two_face_cuboids) {
       std::vector<Vec2> pts(R.corners.begin(), R.corners.end());
@@ -1050,21 +1060,25 @@ private:
 
   void on_flap(int f) {
     const Flap F = flaps_[std::size_t(f)];
-    // Three faces pairwise sharing edges.
-    for (int g = 0; g < f; ++g) {
+    // Three faces pairwise sharing edges: earlier flaps G sharing a rectangle with F, and a
+    // flap between their other rectangles.
+    std::vector<int> sharing;
+    for (int r : {F.r0, F.r1})
+      for (int g : rect_flaps_[std::size_t(r)])
+        if (g < f) sharing.push_back(g);
+    std::sort(sharing.begin(), sharing.end());
+    sharing.erase(std::unique(sharing.begin(), sharing.end()), sharing.end());
+    for (int g : sharing) {
       const Flap& G = flaps_[std::size_t(g)];
-      int other = -1, common = -1;
+      int common = -1;
       for (int x : {F.r0, F.r1})
         for (int y : {G.r0, G.r1})
           if (x == y) common = x;
       if (common < 0) continue;
       const int fa = F.r0 == common ? F.r1 : F.r0, ga = G.r0 == common ? G.r1 : G.r0;
       if (fa == ga) continue;
-      for (int h = 0; h < f; ++h) {
-        const Flap& Hf = flaps_[std::size_t(h)];
-        if ((Hf.r0 == fa && Hf.r1 == ga) || (Hf.r0 == ga && Hf.r1 == fa)) other = h;
-      }
-      if (other < 0) continue;
+      const auto it = flap_of_.find(std::minmax(fa, ga));
+      if (it == flap_of_.end() || it->second >= f) continue;
       std::vector<Vec2> pts;
       std::vector<int> el;
       double sig = 0;
@@ -1135,6 +1149,49 @@ private:
     s.faces = faces;
     s.elements = std::move(el);
     s.significance = sig;
+    add_shape(std::move(s));
+  }
+
+  /// Adds a shape hypothesis and counts agreement (Shape::agreeing) between it and those
+  /// already found, through a grid over (class, area bin, centroid cell).
+  void add_shape(Shape s) {
+    const int id = int(shapes_.size());
+    const double A = std::abs(detail::polygon_area(s.outline));
+    const Vec2 c = centroid(s.outline);
+    s.agreeing = 1;
+    if (A > 0 && c.allFinite()) {
+      constexpr double kBase = 1.3;  // area bins: [1.3^k, 1.3^(k+1))
+      auto bin = [&](double a) { return int(std::floor(std::log(a) / std::log(kBase))); };
+      auto cell_of = [&](int j) { return 0.15 * std::sqrt(std::pow(kBase, j + 1)); };
+      auto key = [&](int j, long cx, long cy) {
+        return (std::uint64_t(int(s.cls)) << 61) | (std::uint64_t(j + 64) & 0x7f) << 54 | (std::uint64_t(cx + (1L << 26)) & 0x7ffffff) << 27 |
+               (std::uint64_t(cy + (1L << 26)) & 0x7ffffff);
+      };
+      const int k = bin(A);
+      // At most kMaxScan earlier shapes are compared: a bound on the cost per shape where
+      // hypotheses pile up by the ten thousand (mOSD frames reach about 16000 in all).
+      constexpr int kMaxScan = 1 << 16;
+      int scanned = 0;
+      for (int j = k - 2; j <= k + 2 && scanned < kMaxScan; ++j) {
+        const double cell = cell_of(j), R = 0.15 * std::sqrt(std::max(A, std::pow(kBase, j + 1)));
+        const long cx = long(std::floor(c.x() / cell)), cy = long(std::floor(c.y() / cell)), r = long(std::ceil(R / cell));
+        for (long x = cx - r; x <= cx + r; ++x)
+          for (long y = cy - r; y <= cy + r; ++y) {
+            const auto it = agree_grid_.find(key(j, x, y));
+            if (it == agree_grid_.end()) continue;
+            for (int o : it->second) {
+              if (++scanned > kMaxScan) break;
+              const double B = shape_area_[std::size_t(o)], d2 = (c - shape_centre_[std::size_t(o)]).squaredNorm(), dA = std::abs(A - B);
+              if (dA <= 0.3 * A && d2 <= 0.0225 * A) ++s.agreeing;  // centroid within 0.15 √A
+              if (dA <= 0.3 * B && d2 <= 0.0225 * B) ++shapes_[std::size_t(o)].agreeing;
+            }
+          }
+      }
+      const double cell = cell_of(k);
+      agree_grid_[key(k, long(std::floor(c.x() / cell)), long(std::floor(c.y() / cell)))].push_back(id);
+    }
+    shape_area_.push_back(A);
+    shape_centre_.push_back(c);
     shapes_.push_back(std::move(s));
   }
 
@@ -1296,7 +1353,7 @@ private:
       for (int k = 0; k < 32; ++k) sp.outline.push_back(e.point(2 * M_PI * k / 32));
       sp.elements = {-1 - ei};
       sp.significance = e.significance;
-      shapes_.push_back(std::move(sp));
+      add_shape(std::move(sp));
     }
   }
 
@@ -1379,7 +1436,7 @@ private:
     s.corners = {V0, V1, V0 + shift, V1 + shift};
     s.significance = e.significance + best_rim * 0.5 * e.circumference() +
                      double(side[0][1][std::size_t(best_h)] + side[1][1][std::size_t(best_h)]);
-    shapes_.push_back(std::move(s));
+    add_shape(std::move(s));
   }
 
   void ellipse_junction_body(const SearchLine& A, int m) {
@@ -1472,7 +1529,7 @@ private:
       if (!shape_keys_.insert(std::make_pair(int(s.cls), el)).second) continue;
       s.outline = detail::convex_hull(pts);
       s.significance = e.significance + L0.length() + L1.length();
-      shapes_.push_back(std::move(s));
+      add_shape(std::move(s));
     }
   }
 
@@ -1501,8 +1558,13 @@ private:
   std::set<std::vector<int>> closure_keys_, ellipse_keys_;
   std::vector<Rectangle> rects_;
   std::vector<Flap> flaps_;
+  std::map<std::pair<int, int>, int> flap_of_;   // (smaller, larger) rectangle -> flap
+  std::vector<std::vector<int>> rect_flaps_;     // by rectangle: its flaps
   std::vector<Shape> shapes_;
   std::set<std::pair<int, std::vector<int>>> shape_keys_;
+  std::vector<double> shape_area_;                               // by shape
+  std::vector<Vec2> shape_centre_;                               // by shape (mean of the outline points)
+  std::unordered_map<std::uint64_t, std::vector<int>> agree_grid_;  // shapes by (class, area bin, centroid cell)
   std::mt19937_64 rng_;
   std::size_t steps_ = 0;
 };
