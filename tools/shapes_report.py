@@ -73,9 +73,11 @@ def main():
              "centre of the object's points' box in the lifted shape's axes (standing on the estimated table plane),",
              "over class-aware detections of cuboids and cylinders. Upright-rim test (default where the support plane",
              "is estimated from depth): a cylinder or cone needs a rim whose axis ratio is within 30 % of a horizontal",
-             "circle's on that plane (GroupingParams::upright); rows marked off ran with --no-upright.", "", "![detection and precision against budget](shapes_budget.svg)", ""]
+             "circle's on that plane (GroupingParams::upright); rows marked off ran with --no-upright. Support region (default",
+             "likewise): a shape whose bottom outline point lies more than 8 px outside the image region where that plane is",
+             "seen is not reported (GroupingParams::support_region); rows marked off ran with --no-support-region.", "", "![detection and precision against budget](shapes_budget.svg)", ""]
     for label, path, j in series:
-        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}.", "",
+        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}.", "",
                   "| budget ms | objects | detection % | precision % | detection any class % | precision any class % | lifted | centroid error cm | size error cm |",
                   "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for b in j["budgets"]:

@@ -108,15 +108,17 @@ TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agre
   Image<float> img(320, 240, 30.f);
   test::draw_cube(img);
   test::draw_cube(img, {150, 110}, 0.5);  // a second, smaller cube
-  AnytimeGrouper g(img);
+  GroupingParams p;
+  p.agreement_weight = 0.25;
+  AnytimeGrouper g(img, p);
   g.run_steps(400000);
   const auto& C = g.candidate_shapes();
   REQUIRE(C.size() > 2);
   // Shape::agreeing against its definition, counted by brute force.
-  auto mean = [](const std::vector<Vec2>& p) {
+  auto mean = [](const std::vector<Vec2>& poly) {
     Vec2 c(0, 0);
-    for (const auto& q : p) c += q;
-    return Vec2(c / double(p.size()));
+    for (const auto& q : poly) c += q;
+    return Vec2(c / double(poly.size()));
   };
   int most = 0;
   for (const auto& a : C) {

@@ -55,12 +55,14 @@ struct GroupingParams {
   double collinear_offset = 3;         ///< pixels of lateral offset allowed, plus 10 % of the gap
   double l_min_angle = 0.35;           ///< radians; lines closer to parallel make no L-junction
   double max_gap_share = 1.0;          ///< junction gaps beyond this share of the line length (+5 px) are not junctions
-  double min_relative_significance = 0.4;  ///< shapes below this share of the best one's ranking score are not reported (0.3 … 0.6 tried on mOSD learn)
+  double min_relative_significance = 0.5;  ///< shapes below this share of the best one's ranking score are not reported
   /// Shapes rank by significance × agreeing^agreement_weight, where agreeing counts the
   /// hypotheses (itself included) of the same class with centroid within 15 % of √area and area
-  /// within 30 %: a shape that many groupings of different primitives arrive at outranks a lone
-  /// one. 0 ranks by significance alone; 0.25 chosen on mOSD learn (0, 0.1, 0.25, 0.5 tried).
-  double agreement_weight = 0.25;
+  /// within 30 %: a shape that many groupings arrive at outranks a lone one. Off by default (0):
+  /// 0.25 (with min_relative_significance 0.4) raised detection and precision on mOSD learn but
+  /// lost a third of the detections on the synthetic scenes, where texture piles up agreeing
+  /// false hypotheses (docs/grouping2d.md).
+  double agreement_weight = 0;
   double max_shape_overlap = 0.3;      ///< a shape overlapping a more significant one by more IoU is masked
   double min_sphere_share = 0.02;      ///< spheres need a semi-minor axis of at least this share of the width
   double parallel_angle = 0.26;        ///< radians; "parallel" for rectangles, cylinders, cuboid arms
