@@ -1,0 +1,47 @@
+// The CLI's shapes command: the support plane estimated from depth gives the upright-rim test and
+// the support region, each of which its flag switches off; the JSON says which were used.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <unistd.h>
+
+#include "test_util.hpp"
+
+namespace {
+int run(const std::string& args) {
+  const std::string cmd = std::string("\"") + GESTALT_CLI + "\" " + args + " >/dev/null 2>&1";
+  return std::system(cmd.c_str());
+}
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+std::size_t count(const std::string& s, const std::string& what) {
+  std::size_t n = 0;
+  for (auto k = s.find(what); k != std::string::npos; k = s.find(what, k + 1)) ++n;
+  return n;
+}
+}  // namespace
+
+TEST_CASE("cli: shapes uses the support plane for the upright-rim test and the support region", "[cli][grouping2d]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("gestalt_cli_shapes_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto shapes = [&](const std::string& opts) {
+    REQUIRE(run("shapes --steps 30000 " + opts + " --out \"" + dir.string() + "\"") == 0);
+    return slurp(dir / "synth_1_shapes.json");
+  };
+  const std::string on = shapes("");
+  CHECK(on.find("\"support_plane_found\":true") != std::string::npos);
+  CHECK(on.find("\"upright\":true") != std::string::npos);
+  CHECK(on.find("\"support_region\":true") != std::string::npos);
+  const std::string off = shapes("--no-support-region --no-upright");
+  CHECK(off.find("\"upright\":false") != std::string::npos);
+  CHECK(off.find("\"support_region\":false") != std::string::npos);
+  CHECK(count(off, "\"class\":") >= 1);
+  std::filesystem::remove_all(dir);
+}
