@@ -18,6 +18,12 @@ double best_iou(const GroupingResult& r, ShapeClass cls, const std::vector<Vec2>
     if (s.cls == cls) best = std::max(best, gd::convex_iou(gd::convex_hull(s.outline), gd::convex_hull(truth)));
   return best;
 }
+Line line(Vec2 a, Vec2 b) {
+  Line l;
+  l.p[0] = a;
+  l.p[1] = b;
+  return l;
+}
 }  // namespace
 
 TEST_CASE("grouping: a bright rectangle gives a closure and a rectangle at its corners", "[grouping2d]") {
@@ -361,12 +367,6 @@ TEST_CASE("grouping: bad parameters are rejected with gestalt::Error", "[groupin
 
 TEST_CASE("grouping on given lines: collinearities, L-junctions and a closure of patch contours", "[grouping2d]") {
   // A square of four lines with small gaps at the corners, its top side in two collinear pieces.
-  auto line = [](Vec2 a, Vec2 b) {
-    Line l;
-    l.p[0] = a;
-    l.p[1] = b;
-    return l;
-  };
   std::vector<Line> L{line({55, 50}, {95, 50}), line({105, 50}, {145, 50}), line({150, 55}, {150, 145}), line({145, 150}, {55, 150}),
                       line({50, 145}, {50, 55})};
   AnytimeGrouper g(L, 200, 200);
@@ -387,12 +387,6 @@ TEST_CASE("grouping on given lines: collinearities, L-junctions and a closure of
 TEST_CASE("grouping on given lines: a face closes through a T-junction on a longer line", "[grouping2d]") {
   // The top line runs on past the face's right side, which meets it in a T: the face's closure
   // needs the top line's left half, which shares the top line's left end and its L-junction.
-  auto line = [](Vec2 a, Vec2 b) {
-    Line l;
-    l.p[0] = a;
-    l.p[1] = b;
-    return l;
-  };
   std::vector<Line> L{line({40, 40}, {260, 40}), line({150, 46}, {150, 140}), line({144, 146}, {46, 146}), line({40, 140}, {40, 46})};
   AnytimeGrouper g(L, 300, 200);
   g.run_steps(1000000);
