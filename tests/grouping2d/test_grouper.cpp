@@ -144,6 +144,11 @@ TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agre
   double best = 0;
   for (const auto& a : C) best = std::max(best, a.significance * std::pow(double(a.agreeing), g.params.agreement_weight));
   CHECK(r.shapes.front().significance == Approx(best));
+  // Without the weight nothing is counted (the count would only cost steps).
+  AnytimeGrouper g0(img, GroupingParams{});
+  g0.run_steps(400000);
+  REQUIRE(g0.candidate_shapes().size() > 2);
+  for (const auto& a : g0.candidate_shapes()) CHECK(a.agreeing == 1);
   GroupingParams bad;
   bad.agreement_weight = -1;
   CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);

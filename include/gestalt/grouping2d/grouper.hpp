@@ -168,7 +168,9 @@ struct Shape {
   Ellipse ellipse;  ///< cylinder, cone and sphere
   int faces = 0;    ///< cuboid: visible faces found (3, or 2 for a flap whose third face is hidden)
   double significance = 0;  ///< in results(): the ranking score (with agreement and attention)
-  int agreeing = 1;         ///< hypotheses of the same class at about the same place and size, itself included
+  /// Hypotheses of the same class at about the same place and size, itself included. Counted
+  /// only when GroupingParams::agreement_weight > 0 (otherwise 1: the count costs steps).
+  int agreeing = 1;
   std::vector<int> elements;
 };
 
@@ -390,7 +392,8 @@ private:
     }
     if (!p.support_region.empty()) {
       for (const Vec2& q : p.support_region) gestalt::detail::require(q.allFinite(), "GroupingParams::support_region: points must be finite");
-      gestalt::detail::require(detail::convex_hull(p.support_region).size() >= 3 && std::abs(detail::polygon_area(detail::convex_hull(p.support_region))) > 0,
+      const auto hull = detail::convex_hull(p.support_region);
+      gestalt::detail::require(hull.size() >= 3 && std::abs(detail::polygon_area(hull)) > 0,
                                "GroupingParams::support_region: needs at least three points not on one line (or none)");
       gestalt::detail::require(p.support_margin >= 0 && std::isfinite(p.support_margin), "GroupingParams::support_margin must be >= 0");
     }
@@ -1154,14 +1157,15 @@ private:
     add_shape(std::move(s));
   }
 
-  /// Adds a shape hypothesis and counts agreement (Shape::agreeing) between it and those
-  /// already found, through a grid over (class, area bin, centroid cell).
+  /// Adds a shape hypothesis and, when agreement is weighted, counts agreement
+  /// (Shape::agreeing) between it and those already found, through a grid over
+  /// (class, area bin, centroid cell).
   void add_shape(Shape s) {
     const int id = int(shapes_.size());
     const double A = std::abs(detail::polygon_area(s.outline));
     const Vec2 c = centroid(s.outline);
     s.agreeing = 1;
-    if (A > 0 && c.allFinite()) {
+    if (params.agreement_weight > 0 && A > 0 && c.allFinite()) {
       constexpr double kBase = 1.3;  // area bins: [1.3^k, 1.3^(k+1))
       auto bin = [&](double a) { return int(std::floor(std::log(a) / std::log(kBase))); };
       auto cell_of = [&](int j) { return 0.15 * std::sqrt(std::pow(kBase, j + 1)); };
