@@ -52,6 +52,71 @@ TEST_CASE("lifting: a projected box comes back with its centroid and size", "[gr
   CHECK(std::abs(L->axes.col(2).dot(up)) == Approx(1.0));
 }
 
+TEST_CASE("lifting: boxes at any turn, and outlines with a cut corner", "[grouping2d]") {
+  // The ground corners come from the hexagon's sides that run along the imaged vertical, not
+  // from the lowest image point: when a face is seen nearly frontally, its two bottom corners
+  // are about as low in the image and the lowest one is often not the corner between them.
+  const Intrinsics K = Intrinsics::kinect();
+  const SupportPlane P = table_plane();
+  const Eigen::Vector3d up = P.n, ax = Eigen::Vector3d::UnitX(), ay = P.n.cross(ax).normalized();
+  const double sx = 0.16, sy = 0.07, sz = 0.22;  // a cereal box
+  for (const double turn : {0.08, 0.2, 0.5, 0.8, 1.1, 1.4, 1.5, 1.9, 2.4, 2.9}) {
+    for (const double x0 : {-0.15, 0.0, 0.15}) {
+      CAPTURE(turn, x0);
+      const Eigen::Vector3d base = on_plane(P, x0, 0.05);
+      const double c = std::cos(turn), s = std::sin(turn);
+      const Eigen::Vector3d e1 = c * ax + s * ay, e2 = -s * ax + c * ay;
+      std::vector<Vec2> img;
+      for (int i = 0; i < 8; ++i) img.push_back(K.project(base + ((i & 1) ? sx : 0) * e1 + ((i & 2) ? sy : 0) * e2 + ((i & 4) ? sz : 0) * up));
+      Shape sh;
+      sh.cls = ShapeClass::cuboid;
+      sh.faces = 3;
+      sh.outline = grouping2d::detail::convex_hull(img);
+      if (sh.outline.size() != 6) continue;  // a face seen edge-on
+      const Eigen::Vector3d truth = base + 0.5 * sx * e1 + 0.5 * sy * e2 + 0.5 * sz * up;
+      const auto L = lift_shape(sh, K, P);
+      REQUIRE(L);
+      CHECK((L->centroid - truth).norm() < 0.005);
+      CHECK(L->size.z() == Approx(sz).margin(0.005));
+      // A corner cut off by a 4 px chamfer makes a heptagon; it is lifted as the hexagon, where
+      // the hexagon's corners are clear (each over 3 px off the line through its neighbours;
+      // a face seen nearly edge-on makes one that is not, and the cut may take it instead).
+      bool clear = true;
+      for (std::size_t i = 0; i < 6; ++i) {
+        const Vec2 p0 = sh.outline[(i + 5) % 6], p1 = sh.outline[i], p2 = sh.outline[(i + 1) % 6];
+        clear = clear && std::abs(grouping2d::detail::cross2(p2 - p0, p1 - p0)) / (p2 - p0).norm() > 3;
+      }
+      if (!clear) continue;
+      const Vec2 q = sh.outline[2], a = sh.outline[1], b = sh.outline[3];
+      std::vector<Vec2> cut = sh.outline;
+      cut[2] = q + 4.0 * (a - q).normalized();
+      cut.insert(cut.begin() + 3, q + 4.0 * (b - q).normalized());
+      sh.outline = grouping2d::detail::convex_hull(cut);
+      REQUIRE(sh.outline.size() == 7);
+      const auto Lc = lift_shape(sh, K, P);
+      REQUIRE(Lc);
+      CHECK((Lc->centroid - truth).norm() < 0.01);
+    }
+  }
+}
+
+TEST_CASE("reduce_convex restores a cut corner and drops a spurious vertex", "[grouping2d]") {
+  namespace gd = grouping2d::detail;
+  // A square with its corner (10, 10) cut: the cut side is replaced by the corner again.
+  const std::vector<Vec2> cut{{0, 0}, {10, 0}, {10, 8}, {8, 10}, {0, 10}};
+  const auto sq = gd::reduce_convex(cut, 4);
+  REQUIRE(sq.size() == 4);
+  CHECK(std::abs(gd::polygon_area(sq)) == Approx(100.0));
+  CHECK(std::any_of(sq.begin(), sq.end(), [](const Vec2& v) { return (v - Vec2(10, 10)).norm() < 1e-9; }));
+  // A vertex that barely bends a side is dropped.
+  const std::vector<Vec2> bump{{0, 0}, {5, -0.2}, {10, 0}, {10, 10}, {0, 10}};
+  const auto sq2 = gd::reduce_convex(bump, 4);
+  REQUIRE(sq2.size() == 4);
+  CHECK(std::abs(gd::polygon_area(sq2)) == Approx(100.0));
+  CHECK(gd::reduce_convex(sq2, 4) == sq2);
+  CHECK(gd::reduce_convex(sq2, 1).size() == 3);
+}
+
 TEST_CASE("lifting: a sphere resting on the plane", "[grouping2d]") {
   const Intrinsics K = Intrinsics::kinect();
   const SupportPlane P = table_plane();

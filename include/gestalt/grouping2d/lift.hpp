@@ -2,10 +2,12 @@
 /// \file lift.hpp
 /// 3D lifting of 2D shapes (seed §3.7): with the camera intrinsics and the plane the objects stand
 /// on, the view rays of a shape's lowest junctions are intersected with the plane, which fixes the
-/// footprint; heights come from the vertical lines above the footprint that pass closest to the
-/// view rays of the upper junctions. Returns pose and size of cuboids, upright cylinders and
+/// footprint (for a cuboid: the corners below its outer vertical edges, detail::box_outline);
+/// heights come from the vertical lines above the footprint that pass closest to the view rays
+/// of the upper junctions. Returns pose and size of cuboids, upright cylinders and
 /// cones, and spheres resting on the plane.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -17,6 +19,7 @@
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/intrinsics.hpp"
+#include "gestalt/grouping2d/detail/upright.hpp"
 #include "gestalt/grouping2d/grouper.hpp"
 
 namespace gestalt::grouping2d {
@@ -46,68 +49,56 @@ struct LiftedShape {
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
 };
 
-namespace detail {
-
-/// Intersection of the view ray through pixel q with the plane; nullopt when the ray is parallel
-/// to it or meets it behind the camera.
-inline std::optional<Eigen::Vector3d> ray_plane(const Intrinsics& K, const Vec2& q, const SupportPlane& P) {
-  const Eigen::Vector3d r = K.ray(q.x(), q.y());
-  const double den = P.n.dot(r);
-  if (std::abs(den) < 1e-9) return std::nullopt;
-  const double t = -P.d / den;
-  if (!(t > 0) || !std::isfinite(t)) return std::nullopt;
-  return Eigen::Vector3d(t * r);
-}
-
-/// Height h ≥ 0 of the point G + h·n closest to the view ray through pixel q.
-inline double height_above(const Intrinsics& K, const Eigen::Vector3d& G, const Eigen::Vector3d& n, const Vec2& q) {
-  const Eigen::Vector3d r = K.ray(q.x(), q.y()).normalized();
-  // Closest points of lines G + h n and t r: solve the 2×2 normal equations.
-  const double a = n.dot(n), b = n.dot(r), c = r.dot(r), dd = n.dot(G), e = r.dot(G);
-  const double den = a * c - b * b;
-  if (std::abs(den) < 1e-12) return 0;
-  const double h = (b * e - c * dd) / den;
-  return std::max(0.0, h);
-}
-
-}  // namespace detail
-
 /// Lifts a shape (coordinates of the image the intrinsics describe) onto the support plane;
-/// nullopt when its geometry does not allow it (rays missing the plane, an outline that is not a
-/// hexagon for a cuboid, an inverted cone).
+/// nullopt when its geometry does not allow it (rays missing the plane, a cuboid outline without
+/// two vertical edges between a ground and a top chain, an inverted cone). A cuboid needs no
+/// particular Shape::faces: its outline tells whether two or three faces are seen.
 inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K, const SupportPlane& P) {
   gestalt::detail::require(P.n.allFinite() && std::abs(P.n.norm() - 1) < 1e-6 && std::isfinite(P.d),
                            "lift_shape: plane normal must be a finite unit vector and d finite");
   LiftedShape L;
   L.cls = s.cls;
   const Eigen::Vector3d up = P.n;
-  if (s.cls == ShapeClass::cuboid && s.faces == 2) {
-    // Two faces (top and front): the lowest outline edge stands on the plane, the two top
-    // corners behind it lie on the plane raised by the height.
-    const auto& H = s.outline;
-    const int n = int(H.size());
-    if (n < 5) return std::nullopt;
-    int i = 0;
-    for (int k = 1; k < n; ++k)
-      if (H[std::size_t(k)].y() > H[std::size_t(i)].y()) i = k;
-    auto at = [&](int k) { return H[std::size_t(((k % n) + n) % n)]; };
-    const bool next_lower = at(i + 1).y() >= at(i - 1).y();
-    const int j = next_lower ? i + 1 : i - 1, ki = next_lower ? i - 1 : i + 1, kj = next_lower ? j + 1 : j - 1;
-    const auto gi = detail::ray_plane(K, at(i), P), gj = detail::ray_plane(K, at(j), P);
-    if (!gi || !gj) return std::nullopt;
-    const double h = 0.5 * (detail::height_above(K, *gi, up, at(ki)) + detail::height_above(K, *gj, up, at(kj)));
-    Eigen::Vector3d e1 = *gj - *gi;
-    e1 -= up * up.dot(e1);
-    if (!(e1.norm() > 1e-4 && h > 1e-4)) return std::nullopt;
+  if (s.cls == ShapeClass::cuboid) {
+    // The outline splits into a ground chain, two vertical edges and a top chain
+    // (detail::box_outline); an outline with a corner too many (a hull point off a rounded
+    // corner) is reduced first.
+    const std::vector<Vec2> H = s.outline.size() > 6 ? detail::reduce_convex(s.outline, 6) : s.outline;
+    const auto B = detail::box_outline(H, K, up);
+    if (!B) return std::nullopt;
+    auto at = [&](int i) { return H[std::size_t(i)]; };
+    std::vector<Eigen::Vector3d> g;
+    for (int i : B->ground) {
+      const auto x = detail::ray_plane(K, at(i), P.n, P.d);
+      if (!x) return std::nullopt;
+      g.push_back(*x);
+    }
+    const double h = 0.5 * (detail::height_above(K, g.front(), up, at(B->top.front())) + detail::height_above(K, g.back(), up, at(B->top.back())));
+    if (!(h > 1e-4)) return std::nullopt;
+    auto flat = [&](Eigen::Vector3d v) { return Eigen::Vector3d(v - up * up.dot(v)); };
+    if (g.size() == 3) {
+      // Three faces seen: the ground corner between the vertical edges and its two neighbours.
+      const Eigen::Vector3d e1 = flat(g[0] - g[1]), e2 = flat(g[2] - g[1]);
+      if (!(e1.norm() > 1e-4 && e2.norm() > 1e-4)) return std::nullopt;
+      L.axes.col(0) = e1.normalized();
+      L.axes.col(1) = up.cross(L.axes.col(0)).normalized();
+      L.axes.col(2) = up;
+      L.centroid = g[1] + 0.5 * (e1 + e2) + 0.5 * h * up;
+      L.size = {e1.norm(), std::abs(e2.dot(L.axes.col(1))), h};
+      return L;
+    }
+    // Top and front face seen: the front's bottom edge stands on the plane, the top face's back
+    // corners lie on the plane raised by the height.
+    const Eigen::Vector3d e1 = flat(g[1] - g[0]);
+    if (!(e1.norm() > 1e-4)) return std::nullopt;
     const SupportPlane raised{P.n, P.d - h};
     Eigen::Vector3d perp = up.cross(e1).normalized();
     double depth = 0;
     int m = 0;
-    for (int k = 0; k < n; ++k) {
-      if (k == ((i % n) + n) % n || k == ((j % n) + n) % n || k == ((ki % n) + n) % n || k == ((kj % n) + n) % n) continue;
-      const auto t = detail::ray_plane(K, H[std::size_t(k)], raised);
+    for (std::size_t k = 1; k + 1 < B->top.size(); ++k) {
+      const auto t = detail::ray_plane(K, at(B->top[k]), raised.n, raised.d);
       if (!t) continue;
-      depth += perp.dot(*t - (*gi + h * up));
+      depth += perp.dot(*t - (g[0] + h * up));
       ++m;
     }
     if (m == 0) return std::nullopt;
@@ -117,30 +108,8 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
     L.axes.col(0) = e1.normalized();
     L.axes.col(1) = perp;
     L.axes.col(2) = up;
-    L.centroid = 0.5 * (*gi + *gj) + 0.5 * depth * perp + 0.5 * h * up;
+    L.centroid = 0.5 * (g[0] + g[1]) + 0.5 * depth * perp + 0.5 * h * up;
     L.size = {e1.norm(), depth, h};
-    return L;
-  }
-  if (s.cls == ShapeClass::cuboid) {
-    const auto& H = s.outline;
-    if (H.size() != 6) return std::nullopt;
-    int low = 0;
-    for (int i = 1; i < 6; ++i)
-      if (H[std::size_t(i)].y() > H[std::size_t(low)].y()) low = i;
-    auto at = [&](int k) { return H[std::size_t(((low + k) % 6 + 6) % 6)]; };
-    const auto g0 = detail::ray_plane(K, at(0), P), g1 = detail::ray_plane(K, at(-1), P), g2 = detail::ray_plane(K, at(1), P);
-    if (!g0 || !g1 || !g2) return std::nullopt;
-    const double h1 = detail::height_above(K, *g1, up, at(-2)), h2 = detail::height_above(K, *g2, up, at(2));
-    Eigen::Vector3d e1 = *g1 - *g0, e2 = *g2 - *g0;
-    e1 -= up * up.dot(e1);
-    e2 -= up * up.dot(e2);
-    const double h = 0.5 * (h1 + h2);
-    if (!(e1.norm() > 1e-4 && e2.norm() > 1e-4 && h > 1e-4)) return std::nullopt;
-    L.centroid = *g0 + 0.5 * (e1 + e2) + 0.5 * h * up;
-    L.axes.col(0) = e1.normalized();
-    L.axes.col(1) = up.cross(e1).normalized();
-    L.axes.col(2) = up;
-    L.size = {e1.norm(), std::abs(e2.dot(L.axes.col(1))), h};
     return L;
   }
   if (s.cls == ShapeClass::cylinder || s.cls == ShapeClass::cone) {
@@ -162,7 +131,7 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
       if (apex.y() > 0.5 * (V0.y() + V1.y())) return std::nullopt;  // apex below the base: not standing
       tops = {apex};
     }
-    const auto g0 = detail::ray_plane(K, B0, P), g1 = detail::ray_plane(K, B1, P);
+    const auto g0 = detail::ray_plane(K, B0, P.n, P.d), g1 = detail::ray_plane(K, B1, P.n, P.d);
     if (!g0 || !g1) return std::nullopt;
     const Eigen::Vector3d c = 0.5 * (*g0 + *g1);
     const double diameter = (*g1 - *g0).norm();

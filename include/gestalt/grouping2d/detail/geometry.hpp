@@ -103,6 +103,44 @@ inline bool intersect_lines(const Eigen::Vector2d& p, const Eigen::Vector2d& d, 
   return true;
 }
 
+/// Convex polygon p reduced to k ≥ 3 vertices, one vertex at a time, by whichever change moves
+/// the area least: dropping a vertex (cutting off its triangle) or replacing a side by the
+/// meeting point of its neighbours (restoring a cut corner, only where that point lies beyond
+/// the side). A hull with one vertex too many, e.g. a box outline with a rounded corner, gets its
+/// polygon back.
+inline std::vector<Eigen::Vector2d> reduce_convex(std::vector<Eigen::Vector2d> p, std::size_t k) {
+  k = std::max<std::size_t>(k, 3);
+  while (p.size() > k) {
+    const std::size_t n = p.size();
+    auto at = [&](std::size_t i) -> const Eigen::Vector2d& { return p[i % n]; };
+    double best = 1e300;
+    std::size_t where = 0;
+    bool merge = false;
+    Eigen::Vector2d meet(0, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      // Drop vertex i + 1.
+      const double drop = 0.5 * std::abs(cross2(at(i + 1) - at(i), at(i + 2) - at(i)));
+      if (drop < best) best = drop, where = i + 1, merge = false;
+      // Replace side (i + 1, i + 2) by the meeting point of sides (i, i + 1) and (i + 2, i + 3).
+      Eigen::Vector2d x;
+      const Eigen::Vector2d d = at(i + 1) - at(i), e = at(i + 3) - at(i + 2);
+      if (intersect_lines(at(i), d, at(i + 2), e, x) && d.dot(x - at(i + 1)) > 0 && e.dot(at(i + 2) - x) > 0) {
+        const double grow = 0.5 * std::abs(cross2(at(i + 2) - at(i + 1), x - at(i + 1)));
+        if (grow < best) best = grow, where = i + 1, merge = true, meet = x;
+      }
+    }
+    const std::size_t a = where % n;
+    if (merge) {
+      const std::size_t b = (where + 1) % n;
+      p[a] = meet;
+      p.erase(p.begin() + std::ptrdiff_t(b));
+    } else {
+      p.erase(p.begin() + std::ptrdiff_t(a));
+    }
+  }
+  return p;
+}
+
 /// Area of the intersection of two convex polygons (Sutherland–Hodgman clipping).
 inline double convex_intersection_area(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b) {
   if (a.size() < 3 || b.size() < 3) return 0;
