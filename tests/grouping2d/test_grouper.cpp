@@ -154,6 +154,31 @@ TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agre
   CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
 }
 
+TEST_CASE("grouping: two boxes side by side share their common border line", "[grouping2d]") {
+  // The first cube's right edge (235, 90)-(235, 170) runs on as the second cube's left edge
+  // (235, 100)-(235, 180): both cuboids use that line, on either side of it, and both are
+  // reported; with shared_border_overlap 0 any shared line masks, and one cube is lost.
+  Image<float> img(480, 240, 30.f);
+  const auto h1 = test::draw_cube(img);
+  const auto h2 = test::draw_cube(img, {145, 30});
+  auto found = [&](double share) {
+    GroupingParams p;
+    p.shared_border_overlap = share;
+    AnytimeGrouper g(img, p);
+    g.run_steps(1000000);
+    const auto r = g.results();
+    int n = 0;
+    for (const auto* hex : {&h1, &h2})
+      n += std::any_of(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, *hex) > 0.8; }) ? 1 : 0;
+    return n;
+  };
+  CHECK(found(0.1) == 2);
+  CHECK(found(0.0) == 1);
+  GroupingParams bad;
+  bad.shared_border_overlap = 1.5;
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+}
+
 TEST_CASE("grouping: with a support region, shapes must stand on it", "[grouping2d]") {
   // The cube's bottom outline point is (135, 180).
   Image<float> img(320, 240, 30.f);

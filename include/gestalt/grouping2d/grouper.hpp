@@ -64,6 +64,11 @@ struct GroupingParams {
   /// false hypotheses (docs/grouping2d.md).
   double agreement_weight = 0;
   double max_shape_overlap = 0.3;      ///< a shape overlapping a more significant one by more IoU is masked
+  /// A shape sharing an element (line, ellipse) with a more significant one is masked, unless
+  /// their outlines overlap by at most this share of the smaller outline's area: then the shared
+  /// line is the common border of two neighbouring objects, on either side of it (1 = shared
+  /// elements never mask by themselves; 0 = any shared element masks).
+  double shared_border_overlap = 0.1;
   double min_sphere_share = 0.02;      ///< spheres need a semi-minor axis of at least this share of the width
   double parallel_angle = 0.26;        ///< radians; "parallel" for rectangles, cylinders, cuboid arms
   int max_closure_lines = 14;
@@ -302,18 +307,32 @@ public:
       order.emplace_back(-weighted(s.significance * std::pow(double(s.agreeing), params.agreement_weight), centroid(s.outline)), i);
     }
     std::sort(order.begin(), order.end());
-    std::set<int> used;
+    std::map<int, std::vector<int>> used;  // element -> kept shapes (indices into kept) using it
     std::vector<const Shape*> kept;
     const double top = order.empty() ? 0.0 : -order.front().first;
     for (const auto& [neg, i] : order) {
       const Shape& s = shapes_[std::size_t(i)];
       if (-neg < params.min_relative_significance * top) break;
-      if (std::any_of(s.elements.begin(), s.elements.end(), [&](int e) { return used.count(e) > 0; })) continue;
+      // A shared element masks, unless the two shapes lie on either side of it (a common
+      // border of neighbouring objects: their outlines overlap by at most
+      // shared_border_overlap of the smaller one).
+      if (std::any_of(s.elements.begin(), s.elements.end(), [&](int e) {
+            const auto it = used.find(e);
+            if (it == used.end()) return false;
+            for (int k : it->second) {
+              if (params.shared_border_overlap <= 0) return true;
+              const Shape& o = *kept[std::size_t(k)];
+              const double inter = detail::convex_intersection_area(o.outline, s.outline);
+              if (inter > params.shared_border_overlap * std::min(std::abs(detail::polygon_area(o.outline)), std::abs(detail::polygon_area(s.outline)))) return true;
+            }
+            return false;
+          }))
+        continue;
       // One hypothesis per object: a shape overlapping a more significant one is masked too.
       if (std::any_of(kept.begin(), kept.end(), [&](const Shape* k) { return detail::convex_iou(k->outline, s.outline) > params.max_shape_overlap; }))
         continue;
+      for (int e : s.elements) used[e].push_back(int(kept.size()));
       kept.push_back(&s);
-      used.insert(s.elements.begin(), s.elements.end());
       Shape out = s;
       out.significance = -neg;
       to_input(out.outline);
@@ -381,6 +400,7 @@ private:
     gestalt::detail::require(p.max_width == 0 || p.max_width >= 16, "GroupingParams::max_width must be 0 (no limit) or >= 16");
     gestalt::detail::require(p.max_closure_lines >= 3, "GroupingParams::max_closure_lines must be >= 3");
     gestalt::detail::require(p.agreement_weight >= 0 && std::isfinite(p.agreement_weight), "GroupingParams::agreement_weight must be >= 0");
+    gestalt::detail::require(p.shared_border_overlap >= 0 && p.shared_border_overlap <= 1, "GroupingParams::shared_border_overlap must be in [0, 1]");
     gestalt::detail::require(p.attention_sigma_share > 0, "GroupingParams::attention_sigma_share must be > 0");
     if (p.attention)
       gestalt::detail::require(std::isfinite(p.attention->x) && std::isfinite(p.attention->y) && p.attention->width >= 0 && p.attention->height >= 0,
