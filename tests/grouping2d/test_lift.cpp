@@ -78,6 +78,17 @@ TEST_CASE("lifting: boxes at any turn, and outlines with a cut corner", "[groupi
       REQUIRE(L);
       CHECK((L->centroid - truth).norm() < 0.005);
       CHECK(L->size.z() == Approx(sz).margin(0.005));
+      // Top and front face seen (two ground corners on the outline): lifted alike as a flap.
+      int ground_on_outline = 0;
+      for (const Vec2& q : sh.outline)
+        for (int i = 0; i < 4; ++i) ground_on_outline += (q - img[std::size_t(i)]).norm() < 1e-9 ? 1 : 0;
+      if (ground_on_outline == 2) {
+        Shape flap = sh;
+        flap.faces = 2;
+        const auto Lf = lift_shape(flap, K, P);
+        REQUIRE(Lf);
+        CHECK((Lf->centroid - truth).norm() < 0.005);
+      }
       // A corner cut off by a 4 px chamfer makes a heptagon; it is lifted as the hexagon, where
       // the hexagon's corners are clear (each over 3 px off the line through its neighbours;
       // a face seen nearly edge-on makes one that is not, and the cut may take it instead).

@@ -64,7 +64,10 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
     // (detail::box_outline); an outline with a corner too many (a hull point off a rounded
     // corner) is reduced first.
     const std::vector<Vec2> H = s.outline.size() > 6 ? detail::reduce_convex(s.outline, 6) : s.outline;
-    const auto B = detail::box_outline(H, K, up);
+    // A two-face cuboid (a flap) is taken as top and front face, whose ground chain is one
+    // edge, where its outline allows it.
+    auto B = s.faces == 2 ? detail::box_outline(H, K, up, 1) : std::nullopt;
+    if (!B) B = detail::box_outline(H, K, up);
     if (!B) return std::nullopt;
     auto at = [&](int i) { return H[std::size_t(i)]; };
     std::vector<Eigen::Vector3d> g;

@@ -59,9 +59,10 @@ struct BoxOutline {
 /// Finds the two outer vertical edges of a box's outline H (5 or 6 corners) on the plane with up
 /// n: the pair of non-adjacent sides that run most nearly along the imaged vertical
 /// (vertical_direction) and split H into a ground chain of one edge and a top chain of two or
-/// three (top and front face seen), or two and two (three faces seen). nullopt when no pair
-/// of sides does.
-inline std::optional<BoxOutline> box_outline(const std::vector<Vec2d>& H, const Intrinsics& K, const Eigen::Vector3d& n) {
+/// three (top and front face seen), or two and two (three faces seen, or two side faces).
+/// ground_edges > 0 admits only splits with that many ground edges. nullopt when no pair of
+/// sides does.
+inline std::optional<BoxOutline> box_outline(const std::vector<Vec2d>& H, const Intrinsics& K, const Eigen::Vector3d& n, int ground_edges = 0) {
   const int N = int(H.size());
   if (N < 5 || N > 6) return std::nullopt;
   auto idx = [N](int i) { return ((i % N) + N) % N; };
@@ -98,6 +99,7 @@ inline std::optional<BoxOutline> box_outline(const std::vector<Vec2d>& H, const 
       std::reverse(o.top.begin(), o.top.end());
       const std::size_t ng = o.ground.size() - 1, nt = o.top.size() - 1;
       if (!((ng == 1 && (nt == 2 || nt == 3)) || (ng == 2 && nt == 2))) continue;
+      if (ground_edges > 0 && int(ng) != ground_edges) continue;
       const double sum = off[std::size_t(i)] + off[std::size_t(j)];
       if (sum < best_off) best_off = sum, best = std::move(o);
     }
