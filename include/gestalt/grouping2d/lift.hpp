@@ -7,7 +7,6 @@
 /// of the upper junctions. Returns pose and size of cuboids, upright cylinders and
 /// cones, and spheres resting on the plane.
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <optional>
 #include <random>
