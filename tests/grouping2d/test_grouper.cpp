@@ -138,12 +138,27 @@ TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agre
     most = std::max(most, n);
   }
   CHECK(most > 1);
-  // The reported score is significance × agreeing^agreement_weight.
+  // The reported score is (significance × size^area_weight)^(1 / (1 + area_weight)) ×
+  // agreeing^agreement_weight, size = outline area / image area.
   const auto r = g.results();
   REQUIRE(!r.shapes.empty());
+  auto score = [&](const Shape& a, double aw) {
+    const double size = std::abs(gd::polygon_area(a.outline)) / (320.0 * 240.0);
+    return std::pow(a.significance * std::pow(size, aw), 1 / (1 + aw)) * std::pow(double(a.agreeing), g.params.agreement_weight);
+  };
   double best = 0;
-  for (const auto& a : C) best = std::max(best, a.significance * std::pow(double(a.agreeing), g.params.agreement_weight));
+  for (const auto& a : C) best = std::max(best, score(a, g.params.area_weight));
   CHECK(r.shapes.front().significance == Approx(best));
+  // With area_weight 0 the score is significance × agreeing^agreement_weight alone.
+  GroupingParams p0 = p;
+  p0.area_weight = 0;
+  AnytimeGrouper ga(img, p0);
+  ga.run_steps(400000);
+  best = 0;
+  for (const auto& a : ga.candidate_shapes()) best = std::max(best, a.significance * std::pow(double(a.agreeing), p0.agreement_weight));
+  REQUIRE(!ga.results().shapes.empty());
+  CHECK(ga.results().shapes.front().significance == Approx(best));
+  CHECK(best != Approx(r.shapes.front().significance));
   // Without the weight nothing is counted (the count would only cost steps).
   AnytimeGrouper g0(img, GroupingParams{});
   g0.run_steps(400000);
@@ -152,17 +167,28 @@ TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agre
   GroupingParams bad;
   bad.agreement_weight = -1;
   CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+  bad = GroupingParams{};
+  bad.area_weight = std::nan("");
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+  bad = GroupingParams{};
+  bad.min_relative_significance = 1.5;
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
 }
 
 TEST_CASE("grouping: two boxes side by side share their common border line", "[grouping2d]") {
   // The first cube's right edge (235, 90)-(235, 170) runs on as the second cube's left edge
   // (235, 100)-(235, 180): both cuboids use that line, on either side of it, and both are
   // reported; with shared_border_overlap 0 any shared line masks, and one cube is lost.
+  // Ranked by significance alone (area_weight 0): with size in the score, a cuboid whose far
+  // corner was predicted onto an L-junction of the other cube outranks the first one, and
+  // masks it by overlap (IoU 0.8 with it), whatever the shared-border rule.
   Image<float> img(480, 240, 30.f);
   const auto h1 = test::draw_cube(img);
   const auto h2 = test::draw_cube(img, {145, 30});
   auto found = [&](double share) {
     GroupingParams p;
+    p.area_weight = 0;
+    p.min_relative_significance = 0.5;
     p.shared_border_overlap = share;
     AnytimeGrouper g(img, p);
     g.run_steps(1000000);

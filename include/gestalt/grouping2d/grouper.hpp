@@ -55,7 +55,7 @@ struct GroupingParams {
   double collinear_offset = 3;         ///< pixels of lateral offset allowed, plus 10 % of the gap
   double l_min_angle = 0.35;           ///< radians; lines closer to parallel make no L-junction
   double max_gap_share = 1.0;          ///< junction gaps beyond this share of the line length (+5 px) are not junctions
-  double min_relative_significance = 0.5;  ///< shapes below this share of the best one's ranking score are not reported
+  double min_relative_significance = 0.45;  ///< shapes below this share of the best one's ranking score are not reported (chosen on mOSD learn with area_weight 1; 0.5 with 0)
   /// Shapes rank by significance × agreeing^agreement_weight, where agreeing counts the
   /// hypotheses (itself included) of the same class with centroid within 15 % of √area and area
   /// within 30 %: a shape that many groupings arrive at outranks a lone one. Off by default (0):
@@ -63,6 +63,14 @@ struct GroupingParams {
   /// lost a third of the detections on the synthetic scenes, where texture piles up agreeing
   /// false hypotheses (docs/grouping2d.md).
   double agreement_weight = 0;
+  /// ...with significance first weighed by size: (significance × (outline area / image area)^area_weight)^(1 / (1 + area_weight)).
+  /// Significance grows with the length of a shape's lines; an object's outline encloses far
+  /// more area than the print, labels and reflections on it, which close just as well. The root
+  /// keeps the score a length, so that min_relative_significance and attention act on it as on
+  /// significance. On mOSD learn at 200 ms, weight 1 (with min_relative_significance 0.45)
+  /// raised precision from 66 to 85 % at about the same detection (docs/grouping2d.md).
+  /// 0 ranks by significance alone.
+  double area_weight = 1.0;
   double max_shape_overlap = 0.3;      ///< a shape overlapping a more significant one by more IoU is masked
   /// A shape sharing an element (line, ellipse) with a more significant one is masked, unless
   /// their outlines overlap by at most this share of the smaller outline's area: then the shared
@@ -304,7 +312,9 @@ public:
     for (int i = 0; i < int(shapes_.size()); ++i) {
       const Shape& s = shapes_[std::size_t(i)];
       if (!region.empty() && !stands_on(region, s)) continue;
-      order.emplace_back(-weighted(s.significance * std::pow(double(s.agreeing), params.agreement_weight), centroid(s.outline)), i);
+      const double size = std::abs(detail::polygon_area(s.outline)) / (double(W_) * double(H_));
+      const double sized = std::pow(s.significance * std::pow(size, params.area_weight), 1 / (1 + params.area_weight));
+      order.emplace_back(-weighted(sized * std::pow(double(s.agreeing), params.agreement_weight), centroid(s.outline)), i);
     }
     std::sort(order.begin(), order.end());
     std::map<int, std::vector<int>> used;  // element -> kept shapes (indices into kept) using it
@@ -400,6 +410,8 @@ private:
     gestalt::detail::require(p.max_width == 0 || p.max_width >= 16, "GroupingParams::max_width must be 0 (no limit) or >= 16");
     gestalt::detail::require(p.max_closure_lines >= 3, "GroupingParams::max_closure_lines must be >= 3");
     gestalt::detail::require(p.agreement_weight >= 0 && std::isfinite(p.agreement_weight), "GroupingParams::agreement_weight must be >= 0");
+    gestalt::detail::require(p.area_weight >= 0 && std::isfinite(p.area_weight), "GroupingParams::area_weight must be >= 0");
+    gestalt::detail::require(p.min_relative_significance >= 0 && p.min_relative_significance <= 1, "GroupingParams::min_relative_significance must be in [0, 1]");
     gestalt::detail::require(p.shared_border_overlap >= 0 && p.shared_border_overlap <= 1, "GroupingParams::shared_border_overlap must be in [0, 1]");
     gestalt::detail::require(p.attention_sigma_share > 0, "GroupingParams::attention_sigma_share must be > 0");
     if (p.attention)
