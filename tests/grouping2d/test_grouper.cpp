@@ -175,6 +175,31 @@ TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agre
   CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
 }
 
+TEST_CASE("grouping: a shape lying inside a more significant one is masked", "[grouping2d]") {
+  // A small cube printed on the front face of a large one (a picture on a box): with
+  // max_shape_containment 0.8 only the large cube is reported; with 1 the small one is too.
+  Image<float> img(560, 420, 30.f);
+  const auto big = test::draw_cube(img, {0, 0}, 2.0);
+  const auto small = test::draw_cube(img, {290, 200}, 0.5);
+  auto found = [&](double containment, const std::vector<Vec2>& hex) {
+    GroupingParams p;
+    p.min_relative_significance = 0;  // not the relative cut: masking alone
+    p.max_shape_containment = containment;
+    AnytimeGrouper g(img, p);
+    g.run_steps(2000000);
+    REQUIRE(g.exhausted());
+    const auto r = g.results();
+    return std::any_of(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, hex) > 0.7; });
+  };
+  CHECK(found(0.8, big));
+  CHECK_FALSE(found(0.8, small));
+  CHECK(found(1.0, big));
+  CHECK(found(1.0, small));
+  GroupingParams bad;
+  bad.max_shape_containment = -0.1;
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+}
+
 TEST_CASE("grouping: two boxes side by side share their common border line", "[grouping2d]") {
   // The first cube's right edge (235, 90)-(235, 170) runs on as the second cube's left edge
   // (235, 100)-(235, 180): both cuboids use that line, on either side of it, and both are

@@ -55,7 +55,7 @@ struct GroupingParams {
   double collinear_offset = 3;         ///< pixels of lateral offset allowed, plus 10 % of the gap
   double l_min_angle = 0.35;           ///< radians; lines closer to parallel make no L-junction
   double max_gap_share = 1.0;          ///< junction gaps beyond this share of the line length (+5 px) are not junctions
-  double min_relative_significance = 0.45;  ///< shapes below this share of the best one's ranking score are not reported (chosen on mOSD learn with area_weight 1; 0.5 with 0)
+  double min_relative_significance = 0.3;  ///< shapes below this share of the best one's ranking score are not reported (chosen on mOSD learn with area_weight 1 and max_shape_containment 0.8; 0.5 with neither)
   /// Shapes rank by significance × agreeing^agreement_weight, where agreeing counts the
   /// hypotheses (itself included) of the same class with centroid within 15 % of √area and area
   /// within 30 %: a shape that many groupings arrive at outranks a lone one. Off by default (0):
@@ -72,6 +72,10 @@ struct GroupingParams {
   /// 0 ranks by significance alone.
   double area_weight = 1.0;
   double max_shape_overlap = 0.3;      ///< a shape overlapping a more significant one by more IoU is masked
+  /// A shape lying more than this share of its area inside a more significant one is masked:
+  /// it is a part of that object, or print on it (1 = off; IoU alone misses a small label on a
+  /// large box).
+  double max_shape_containment = 0.8;
   /// A shape sharing an element (line, ellipse) with a more significant one is masked, unless
   /// their outlines overlap by at most this share of the smaller outline's area: then the shared
   /// line is the common border of two neighbouring objects, on either side of it (1 = shared
@@ -341,6 +345,12 @@ public:
       // One hypothesis per object: a shape overlapping a more significant one is masked too.
       if (std::any_of(kept.begin(), kept.end(), [&](const Shape* k) { return detail::convex_iou(k->outline, s.outline) > params.max_shape_overlap; }))
         continue;
+      if (params.max_shape_containment < 1) {
+        const double area = std::abs(detail::polygon_area(s.outline));
+        if (std::any_of(kept.begin(), kept.end(),
+                        [&](const Shape* k) { return detail::convex_intersection_area(k->outline, s.outline) > params.max_shape_containment * area; }))
+          continue;
+      }
       for (int e : s.elements) used[e].push_back(int(kept.size()));
       kept.push_back(&s);
       Shape out = s;
@@ -413,6 +423,7 @@ private:
     gestalt::detail::require(p.area_weight >= 0 && std::isfinite(p.area_weight), "GroupingParams::area_weight must be >= 0");
     gestalt::detail::require(p.min_relative_significance >= 0 && p.min_relative_significance <= 1, "GroupingParams::min_relative_significance must be in [0, 1]");
     gestalt::detail::require(p.shared_border_overlap >= 0 && p.shared_border_overlap <= 1, "GroupingParams::shared_border_overlap must be in [0, 1]");
+    gestalt::detail::require(p.max_shape_containment >= 0 && p.max_shape_containment <= 1, "GroupingParams::max_shape_containment must be in [0, 1]");
     gestalt::detail::require(p.attention_sigma_share > 0, "GroupingParams::attention_sigma_share must be > 0");
     if (p.attention)
       gestalt::detail::require(std::isfinite(p.attention->x) && std::isfinite(p.attention->y) && p.attention->width >= 0 && p.attention->height >= 0,
