@@ -184,15 +184,16 @@ struct Shape {
   std::vector<Vec2> corners;
   Ellipse ellipse;  ///< cylinder, cone and sphere
   int faces = 0;    ///< cuboid: visible faces found (3, or 2 for a flap whose third face is hidden)
-  double significance = 0;  ///< in results(): the ranking score (with agreement and attention)
+  double significance = 0;  ///< in results(): the ranking score (weighed by size, with agreement and attention)
   /// Hypotheses of the same class at about the same place and size, itself included. Counted
   /// only when GroupingParams::agreement_weight > 0 (otherwise 1: the count costs steps).
   int agreeing = 1;
   std::vector<int> elements;
 };
 
-/// A snapshot of the grouping: shapes ranked by (attention-weighted) significance, masked so
-/// that no two share a primitive; the closures and rectangles likewise; counts of everything.
+/// A snapshot of the grouping: shapes ranked by (size- and attention-weighted) significance,
+/// masked so that no two share a primitive and none lies inside another; the closures and
+/// rectangles ranked by significance and masked likewise; counts of everything.
 struct GroupingResult {
   std::vector<Shape> shapes;
   std::vector<Closure> closures;
