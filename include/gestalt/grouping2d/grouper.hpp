@@ -314,16 +314,18 @@ public:
     // significance, then masked.
     const std::vector<Vec2> region = params.support_region.empty() ? std::vector<Vec2>{} : detail::convex_hull(params.support_region);
     std::vector<std::pair<double, int>> order;
+    std::vector<double> area(shapes_.size(), 0.0);  // outline areas (processing pixels)
     for (int i = 0; i < int(shapes_.size()); ++i) {
       const Shape& s = shapes_[std::size_t(i)];
       if (!region.empty() && !stands_on(region, s)) continue;
-      const double size = std::abs(detail::polygon_area(s.outline)) / (double(W_) * double(H_));
+      area[std::size_t(i)] = std::abs(detail::polygon_area(s.outline));
+      const double size = area[std::size_t(i)] / (double(W_) * double(H_));
       const double sized = std::pow(s.significance * std::pow(size, params.area_weight), 1 / (1 + params.area_weight));
       order.emplace_back(-weighted(sized * std::pow(double(s.agreeing), params.agreement_weight), centroid(s.outline)), i);
     }
     std::sort(order.begin(), order.end());
     std::map<int, std::vector<int>> used;  // element -> kept shapes (indices into kept) using it
-    std::vector<const Shape*> kept;
+    std::vector<int> kept;                 // indices into shapes_
     const double top = order.empty() ? 0.0 : -order.front().first;
     for (const auto& [neg, i] : order) {
       const Shape& s = shapes_[std::size_t(i)];
@@ -336,24 +338,23 @@ public:
             if (it == used.end()) return false;
             for (int k : it->second) {
               if (params.shared_border_overlap <= 0) return true;
-              const Shape& o = *kept[std::size_t(k)];
-              const double inter = detail::convex_intersection_area(o.outline, s.outline);
-              if (inter > params.shared_border_overlap * std::min(std::abs(detail::polygon_area(o.outline)), std::abs(detail::polygon_area(s.outline)))) return true;
+              const int o = kept[std::size_t(k)];
+              const double inter = detail::convex_intersection_area(shapes_[std::size_t(o)].outline, s.outline);
+              if (inter > params.shared_border_overlap * std::min(area[std::size_t(o)], area[std::size_t(i)])) return true;
             }
             return false;
           }))
         continue;
       // One hypothesis per object: a shape overlapping a more significant one is masked too.
-      if (std::any_of(kept.begin(), kept.end(), [&](const Shape* k) { return detail::convex_iou(k->outline, s.outline) > params.max_shape_overlap; }))
+      if (std::any_of(kept.begin(), kept.end(), [&](int k) { return detail::convex_iou(shapes_[std::size_t(k)].outline, s.outline) > params.max_shape_overlap; }))
         continue;
-      if (params.max_shape_containment < 1) {
-        const double area = std::abs(detail::polygon_area(s.outline));
-        if (std::any_of(kept.begin(), kept.end(),
-                        [&](const Shape* k) { return detail::convex_intersection_area(k->outline, s.outline) > params.max_shape_containment * area; }))
-          continue;
-      }
+      // ...and so is one lying inside a more significant one (a part of it, or print on it).
+      if (params.max_shape_containment < 1 && std::any_of(kept.begin(), kept.end(), [&](int k) {
+            return detail::convex_intersection_area(shapes_[std::size_t(k)].outline, s.outline) > params.max_shape_containment * area[std::size_t(i)];
+          }))
+        continue;
       for (int e : s.elements) used[e].push_back(int(kept.size()));
-      kept.push_back(&s);
+      kept.push_back(i);
       Shape out = s;
       out.significance = -neg;
       to_input(out.outline);
