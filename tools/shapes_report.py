@@ -71,20 +71,23 @@ def main():
              "centred in that box. Budgets are polled from one anytime run per image (edge detection included; a budget",
              "shorter than the edge detection gets nothing). Lifting: median distance between the lifted centroid and the",
              "centre of the object's points' box in the lifted shape's axes (standing on the estimated table plane),",
-             "over class-aware detections of cuboids and cylinders. Upright-rim test (default where the support plane",
+             "over class-aware detections of cuboids and cylinders; cuboids are refined against their outline",
+             "(LiftOptions::refine_iterations), and the plain-lift column gives the same shapes lifted by the ray-plane",
+             "intersections alone (cylinders are not refined: the same in both). Upright-rim test (default where the support plane",
              "is estimated from depth): a cylinder or cone needs a rim whose axis ratio is within 30 % of a horizontal",
              "circle's on that plane (GroupingParams::upright); rows marked off ran with --no-upright. Support region (default",
              "likewise): a shape whose bottom outline point lies more than 8 px outside the image region where that plane is",
              "seen is not reported (GroupingParams::support_region); rows marked off ran with --no-support-region.", "", "![detection and precision against budget](shapes_budget.svg)", ""]
     for label, path, j in series:
         lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}.", "",
-                  "| budget ms | objects | detection % | precision % | detection any class % | precision any class % | lifted | centroid error cm | size error cm |",
-                  "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+                  "| budget ms | objects | detection % | precision % | detection any class % | precision any class % | lifted | centroid error cm | size error cm | plain-lift centroid error cm |",
+                  "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for b in j["budgets"]:
             ce = b.get("centroid_error_m")
             se = b.get("size_error_m")
+            pe = b.get("centroid_error_plain_lift_m")
             lines.append(f"| {b['budget_ms']:g} | {int(b['objects'])} | {pct(b['detection_rate'])} | {pct(b['precision'])} | "
-                         f"{pct(b['detection_rate_any_class'])} | {pct(b['precision_any_class'])} | {int(b['lifted'])} | {cm(ce)} | {cm(se)} |")
+                         f"{pct(b['detection_rate_any_class'])} | {pct(b['precision_any_class'])} | {int(b['lifted'])} | {cm(ce)} | {cm(se)} | {cm(pe)} |")
         last = j["budgets"][-1]
         lines += ["", f"Per category at {last['budget_ms']:g} ms:", "", "| category | objects | detection % | precision % |", "|---|---:|---:|---:|"]
         for c, s in sorted(last["per_category"].items()):

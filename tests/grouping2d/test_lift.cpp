@@ -111,6 +111,76 @@ TEST_CASE("lifting: boxes at any turn, and outlines with a cut corner", "[groupi
   }
 }
 
+TEST_CASE("lifting: refinement against the whole outline corrects a misplaced corner", "[grouping2d]") {
+  // The plain lift takes the footprint from the ends of the ground chain (the bottoms of the
+  // outer vertical edges) and the height from the top corners above them: an error in one of
+  // those moves the whole box, though the other corners still show where it is. Refined against
+  // the whole outline the box comes back closer. Each ground end in turn is moved 6 px towards
+  // the outline's centre (where a box meets its shadow, its corner is often found short) in
+  // views all round the box. An error in a corner the plain lift does not use is spread by the
+  // refinement instead (a few millimetres here), which is why the measured gain on detected
+  // outlines is the argument for it (docs/grouping2d.md).
+  const Intrinsics K = Intrinsics::kinect();
+  const SupportPlane P = table_plane();
+  const Eigen::Vector3d up = P.n, ax = Eigen::Vector3d::UnitX(), ay = P.n.cross(ax).normalized();
+  const double sx = 0.16, sy = 0.07, sz = 0.22;
+  std::vector<double> plain_err, refined_err;
+  for (double turn = 0.1; turn < 6.2; turn += 0.3) {
+    const Eigen::Vector3d base = on_plane(P, 0.02, 0.05);
+    const double c = std::cos(turn), s = std::sin(turn);
+    const Eigen::Vector3d e1 = c * ax + s * ay, e2 = -s * ax + c * ay;
+    std::vector<Vec2> img;
+    for (int i = 0; i < 8; ++i) img.push_back(K.project(base + ((i & 1) ? sx : 0) * e1 + ((i & 2) ? sy : 0) * e2 + ((i & 4) ? sz : 0) * up));
+    const std::vector<Vec2> hull = grouping2d::detail::convex_hull(img);
+    if (hull.size() != 6) continue;
+    const auto B = grouping2d::detail::box_outline(hull, K, up);
+    REQUIRE(B);
+    const Eigen::Vector3d truth = base + 0.5 * sx * e1 + 0.5 * sy * e2 + 0.5 * sz * up;
+    Vec2 mid(0, 0);
+    for (const Vec2& q : hull) mid += q / 6.0;
+    for (const int end : {B->ground.front(), B->ground.back()}) {
+      Shape sh;
+      sh.cls = ShapeClass::cuboid;
+      sh.faces = 3;
+      sh.outline = hull;
+      const std::size_t k = std::size_t(end);
+      sh.outline[k] += 6.0 * (mid - hull[k]).normalized();
+      const auto plain = lift_shape(sh, K, P, LiftOptions{0});
+      const auto refined = lift_shape(sh, K, P);
+      REQUIRE(plain);
+      REQUIRE(refined);
+      plain_err.push_back((plain->centroid - truth).norm());
+      refined_err.push_back((refined->centroid - truth).norm());
+      // Still a box standing on the plane.
+      CHECK(std::abs(P.distance(refined->centroid) - 0.5 * refined->size.z()) < 1e-9);
+      CHECK(std::abs(refined->axes.col(2).dot(up)) == Approx(1.0));
+    }
+  }
+  REQUIRE(plain_err.size() >= 12);
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  CAPTURE(median(plain_err), median(refined_err));
+  CHECK(median(refined_err) < 0.7 * median(plain_err));
+  // Without error in the outline the refinement keeps the exact lift.
+  Shape exact;
+  exact.cls = ShapeClass::cuboid;
+  exact.faces = 3;
+  {
+    const Eigen::Vector3d base = on_plane(P, 0.02, 0.05);
+    std::vector<Vec2> img;
+    const double c = std::cos(0.6), s = std::sin(0.6);
+    const Eigen::Vector3d e1 = c * ax + s * ay, e2 = -s * ax + c * ay;
+    for (int i = 0; i < 8; ++i) img.push_back(K.project(base + ((i & 1) ? sx : 0) * e1 + ((i & 2) ? sy : 0) * e2 + ((i & 4) ? sz : 0) * up));
+    exact.outline = grouping2d::detail::convex_hull(img);
+    const auto L = lift_shape(exact, K, P);
+    REQUIRE(L);
+    CHECK((L->centroid - (base + 0.5 * sx * e1 + 0.5 * sy * e2 + 0.5 * sz * up)).norm() < 0.002);
+  }
+  CHECK_THROWS_AS(lift_shape(exact, K, P, LiftOptions{-1}), Error);
+}
+
 TEST_CASE("reduce_convex restores a cut corner and drops a spurious vertex", "[grouping2d]") {
   namespace gd = grouping2d::detail;
   // A square with its corner (10, 10) cut: the cut side is replaced by the corner again.

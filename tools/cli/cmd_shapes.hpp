@@ -67,6 +67,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .option("plane", "NX,NY,NZ,D", "support plane n.X + d = 0 in camera coordinates (instead of estimating it from depth)")
       .flag("no-upright", "do not require cylinder and cone rims to fit the support plane (used by default when it is known)")
       .flag("no-support-region", "report shapes off the support plane's region too (by default, with depth, shapes must stand on it)")
+      .flag("no-lift-refine", "lift cuboids by the ray-plane intersections alone, without refining them against their outline")
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
@@ -162,7 +163,7 @@ inline int cmd_shapes(int argc, char** argv) {
       j.key("ellipse").begin_object().field("u", s.ellipse.centre.x()).field("v", s.ellipse.centre.y()).field("a", s.ellipse.a).field("b", s.ellipse.b)
           .field("angle", s.ellipse.angle).end_object();
     std::optional<grouping2d::LiftedShape> L;
-    if (plane) L = grouping2d::lift_shape(s, K, *plane);
+    if (plane) L = grouping2d::lift_shape(s, K, *plane, a.has("no-lift-refine") ? grouping2d::LiftOptions{0} : grouping2d::LiftOptions{});
     if (L) {
       j.key("lifted").begin_object();
       json_vec3(j, "centroid_m", L->centroid);
@@ -235,6 +236,7 @@ inline int eval_shapes(const Args& a) {
     ShapeScore total;
     std::map<std::string, ShapeScore> per_cat;
     std::vector<double> centroid_err, size_err;
+    std::vector<double> plain_centroid_err, plain_size_err;  // the same shapes lifted without refinement
     std::size_t lift_tried = 0;
   };
   std::vector<Acc> acc(budgets.size());
@@ -320,11 +322,15 @@ inline int eval_shapes(const Args& a) {
           if (sh.cls != grouping2d::ShapeClass::cuboid && sh.cls != grouping2d::ShapeClass::cylinder) continue;
           ++acc[b].lift_tried;
           const auto L = grouping2d::lift_shape(sh, F.lf.frame.intrinsics, *plane);
-          if (!L) continue;
+          const auto L0 = grouping2d::lift_shape(sh, F.lf.frame.intrinsics, *plane, grouping2d::LiftOptions{0});
+          if (!L || !L0) continue;
           const auto e = lift_error(*L, *plane, F.lf.frame, F.lf.labels, objs[o].id);
-          if (!e) continue;
+          const auto e0 = lift_error(*L0, *plane, F.lf.frame, F.lf.labels, objs[o].id);
+          if (!e || !e0) continue;
           acc[b].centroid_err.push_back(e->centroid_m);
           acc[b].size_err.push_back(e->size_m);
+          acc[b].plain_centroid_err.push_back(e0->centroid_m);
+          acc[b].plain_size_err.push_back(e0->size_m);
         }
       }
     }
@@ -342,6 +348,7 @@ inline int eval_shapes(const Args& a) {
     j.field("budget_ms", budgets[b]);
     put(j, A.total);
     j.field("centroid_error_m", median_of(A.centroid_err)).field("size_error_m", median_of(A.size_err))
+        .field("centroid_error_plain_lift_m", median_of(A.plain_centroid_err)).field("size_error_plain_lift_m", median_of(A.plain_size_err))
         .field("lifted", double(A.centroid_err.size())).field("lift_attempted", double(A.lift_tried));
     j.key("per_category").begin_object();
     for (const auto& [c, s] : A.per_cat) {

@@ -4,7 +4,9 @@
 /// on, the view rays of a shape's lowest junctions are intersected with the plane, which fixes the
 /// footprint (for a cuboid: the corners below its outer vertical edges, detail::box_outline);
 /// heights come from the vertical lines above the footprint that pass closest to the view rays
-/// of the upper junctions. Returns pose and size of cuboids, upright cylinders and
+/// of the upper junctions. A cuboid so lifted is then refined against its whole outline: the
+/// box standing on the plane whose projected silhouette overlaps the outline most
+/// (LiftOptions::refine_iterations). Returns pose and size of cuboids, upright cylinders and
 /// cones, and spheres resting on the plane.
 #include <algorithm>
 #include <cmath>
@@ -48,13 +50,167 @@ struct LiftedShape {
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
 };
 
+/// How lift_shape works beyond the ray–plane intersections.
+struct LiftOptions {
+  /// Nelder–Mead iterations refining a lifted cuboid against its outline (0: no refinement,
+  /// the plain ray–plane lift of the seed).
+  int refine_iterations = 400;
+};
+
+namespace detail {
+
+/// A box lifted from the split B of its outline H (box_outline) onto plane P: the ground
+/// chain's corners on the plane, the height from the top corners above the ends of the ground
+/// chain. nullopt when a ray misses the plane or the box comes out flat.
+inline std::optional<LiftedShape> lift_box(const std::vector<Vec2>& H, const BoxOutline& B, const Intrinsics& K, const SupportPlane& P) {
+  LiftedShape L;
+  L.cls = ShapeClass::cuboid;
+  const Eigen::Vector3d up = P.n;
+  auto at = [&](int i) { return H[std::size_t(i)]; };
+  std::vector<Eigen::Vector3d> g;
+  for (int i : B.ground) {
+    const auto x = ray_plane(K, at(i), P.n, P.d);
+    if (!x) return std::nullopt;
+    g.push_back(*x);
+  }
+  const double h = 0.5 * (height_above(K, g.front(), up, at(B.top.front())) + height_above(K, g.back(), up, at(B.top.back())));
+  if (!(h > 1e-4)) return std::nullopt;
+  auto flat = [&](Eigen::Vector3d v) { return Eigen::Vector3d(v - up * up.dot(v)); };
+  if (g.size() == 3) {
+    // Three faces seen: the ground corner between the vertical edges and its two neighbours.
+    const Eigen::Vector3d e1 = flat(g[0] - g[1]), e2 = flat(g[2] - g[1]);
+    if (!(e1.norm() > 1e-4 && e2.norm() > 1e-4)) return std::nullopt;
+    L.axes.col(0) = e1.normalized();
+    L.axes.col(1) = up.cross(L.axes.col(0)).normalized();
+    L.axes.col(2) = up;
+    L.centroid = g[1] + 0.5 * (e1 + e2) + 0.5 * h * up;
+    L.size = {e1.norm(), std::abs(e2.dot(L.axes.col(1))), h};
+    return L;
+  }
+  // Top and front face seen: the front's bottom edge stands on the plane, the top face's back
+  // corners lie on the plane raised by the height.
+  const Eigen::Vector3d e1 = flat(g[1] - g[0]);
+  if (!(e1.norm() > 1e-4)) return std::nullopt;
+  const SupportPlane raised{P.n, P.d - h};
+  Eigen::Vector3d perp = up.cross(e1).normalized();
+  double depth = 0;
+  int m = 0;
+  for (std::size_t k = 1; k + 1 < B.top.size(); ++k) {
+    const auto t = ray_plane(K, at(B.top[k]), raised.n, raised.d);
+    if (!t) continue;
+    depth += perp.dot(*t - (g[0] + h * up));
+    ++m;
+  }
+  if (m == 0) return std::nullopt;
+  depth /= m;
+  if (depth < 0) perp = -perp, depth = -depth;
+  if (!(depth > 1e-4)) return std::nullopt;
+  L.axes.col(0) = e1.normalized();
+  L.axes.col(1) = perp;
+  L.axes.col(2) = up;
+  L.centroid = 0.5 * (g[0] + g[1]) + 0.5 * depth * perp + 0.5 * h * up;
+  L.size = {e1.norm(), depth, h};
+  return L;
+}
+
+/// The image outline (convex hull of the projected corners) of a lifted box; empty when a
+/// corner is not in front of the camera.
+inline std::vector<Vec2> box_silhouette(const LiftedShape& L, const Intrinsics& K) {
+  std::vector<Vec2> px;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d X = L.centroid + L.axes.col(0) * (((i & 1) ? 0.5 : -0.5) * L.size.x()) +
+                              L.axes.col(1) * (((i & 2) ? 0.5 : -0.5) * L.size.y()) + L.axes.col(2) * (((i & 4) ? 0.5 : -0.5) * L.size.z());
+    if (!(X.z() > 1e-6)) return {};
+    px.push_back(K.project(X));
+  }
+  return convex_hull(std::move(px));
+}
+
+/// Nelder–Mead minimisation of f from x0 with initial steps `step` (a simplex of N + 1 points),
+/// for `iters` iterations; returns the best point found (x0 when nothing beats it).
+template <int N, class F>
+Eigen::Matrix<double, N, 1> nelder_mead(const Eigen::Matrix<double, N, 1>& x0, const Eigen::Matrix<double, N, 1>& step, F&& f, int iters) {
+  using V = Eigen::Matrix<double, N, 1>;
+  std::vector<V> xs(std::size_t(N + 1), x0);
+  std::vector<double> fs(std::size_t(N + 1));
+  for (int i = 0; i < N; ++i) xs[std::size_t(i + 1)][i] += step[i];
+  for (std::size_t i = 0; i <= std::size_t(N); ++i) fs[i] = f(xs[i]);
+  std::vector<std::size_t> ord(std::size_t(N + 1));
+  for (int it = 0; it < iters; ++it) {
+    for (std::size_t i = 0; i < ord.size(); ++i) ord[i] = i;
+    std::sort(ord.begin(), ord.end(), [&](std::size_t p, std::size_t q) { return fs[p] < fs[q]; });
+    const std::size_t b = ord[0], w = ord[std::size_t(N)], sw = ord[std::size_t(N - 1)];
+    V c = V::Zero();
+    for (std::size_t k = 0; k < std::size_t(N); ++k) c += xs[ord[k]];
+    c /= double(N);
+    const V xr = c + (c - xs[w]);
+    const double fr = f(xr);
+    if (fr < fs[b]) {
+      const V xe = c + 2 * (c - xs[w]);
+      const double fe = f(xe);
+      if (fe < fr) xs[w] = xe, fs[w] = fe;
+      else xs[w] = xr, fs[w] = fr;
+    } else if (fr < fs[sw]) {
+      xs[w] = xr, fs[w] = fr;
+    } else {
+      const V xc = c + 0.5 * (xs[w] - c);
+      const double fc = f(xc);
+      if (fc < fs[w]) {
+        xs[w] = xc, fs[w] = fc;
+      } else {
+        for (std::size_t k = 0; k <= std::size_t(N); ++k)
+          if (k != b) xs[k] = xs[b] + 0.5 * (xs[k] - xs[b]), fs[k] = f(xs[k]);
+      }
+    }
+  }
+  std::size_t b = 0;
+  for (std::size_t k = 1; k <= std::size_t(N); ++k)
+    if (fs[k] < fs[b]) b = k;
+  return fs[b] < f(x0) ? xs[b] : x0;
+}
+
+/// The lifted box standing on plane P, refined so that its silhouette (box_silhouette) matches
+/// outline O: footprint centre, turn and log sizes, minimising 1 − IoU (nelder_mead).
+inline LiftedShape refine_box(const LiftedShape& L0, const std::vector<Vec2>& O, const Intrinsics& K, const SupportPlane& P, int iters = 400) {
+  const Eigen::Vector3d up = P.n, a0 = L0.axes.col(0), a1 = L0.axes.col(1);
+  const Eigen::Vector3d base0 = L0.centroid - 0.5 * L0.size.z() * up;
+  using V6 = Eigen::Matrix<double, 6, 1>;
+  auto make = [&](const V6& x) {
+    LiftedShape L = L0;
+    const double c = std::cos(x[2]), s = std::sin(x[2]);
+    L.axes.col(0) = c * a0 + s * a1;
+    L.axes.col(1) = up.cross(L.axes.col(0)).normalized();
+    L.size = {std::exp(x[3]), std::exp(x[4]), std::exp(x[5])};
+    L.centroid = base0 + x[0] * a0 + x[1] * a1 + 0.5 * L.size.z() * up;
+    return L;
+  };
+  auto cost = [&](const V6& x) {
+    const auto sil = box_silhouette(make(x), K);
+    return sil.size() < 3 ? 2.0 : 1.0 - convex_iou(sil, O);
+  };
+  V6 x0, step;
+  x0 << 0, 0, 0, std::log(std::max(L0.size.x(), 1e-3)), std::log(std::max(L0.size.y(), 1e-3)), std::log(std::max(L0.size.z(), 1e-3));
+  const double step_m = 0.1 * std::max({L0.size.x(), L0.size.y(), 0.01});
+  step << step_m, step_m, 0.2, 0.2, 0.2, 0.2;
+  return make(nelder_mead<6>(x0, step, cost, iters));
+}
+
+}  // namespace detail
+
 /// Lifts a shape (coordinates of the image the intrinsics describe) onto the support plane;
 /// nullopt when its geometry does not allow it (rays missing the plane, a cuboid outline without
 /// two vertical edges between a ground and a top chain, an inverted cone). A cuboid needs no
 /// particular Shape::faces: its outline tells whether two or three faces are seen.
-inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K, const SupportPlane& P) {
+///
+/// The lowest corners fix a cuboid's footprint and the top corners above its vertical edges its
+/// height, but the other corners of the outline are not used, so an error in one corner moves
+/// the box. With LiftOptions::refine_iterations > 0 (the default) the box is then refined:
+/// footprint centre, turn and sizes are changed (Nelder–Mead) to maximise the IoU of its
+/// projected silhouette with the whole outline, the box still standing on the plane.
+inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K, const SupportPlane& P, const LiftOptions& opt = {}) {
   gestalt::detail::require(P.n.allFinite() && std::abs(P.n.norm() - 1) < 1e-6 && std::isfinite(P.d),
                            "lift_shape: plane normal must be a finite unit vector and d finite");
+  gestalt::detail::require(opt.refine_iterations >= 0, "lift_shape: LiftOptions::refine_iterations must be >= 0");
   LiftedShape L;
   L.cls = s.cls;
   const Eigen::Vector3d up = P.n;
@@ -68,51 +224,9 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
     auto B = s.faces == 2 ? detail::box_outline(H, K, up, 1) : std::nullopt;
     if (!B) B = detail::box_outline(H, K, up);
     if (!B) return std::nullopt;
-    auto at = [&](int i) { return H[std::size_t(i)]; };
-    std::vector<Eigen::Vector3d> g;
-    for (int i : B->ground) {
-      const auto x = detail::ray_plane(K, at(i), P.n, P.d);
-      if (!x) return std::nullopt;
-      g.push_back(*x);
-    }
-    const double h = 0.5 * (detail::height_above(K, g.front(), up, at(B->top.front())) + detail::height_above(K, g.back(), up, at(B->top.back())));
-    if (!(h > 1e-4)) return std::nullopt;
-    auto flat = [&](Eigen::Vector3d v) { return Eigen::Vector3d(v - up * up.dot(v)); };
-    if (g.size() == 3) {
-      // Three faces seen: the ground corner between the vertical edges and its two neighbours.
-      const Eigen::Vector3d e1 = flat(g[0] - g[1]), e2 = flat(g[2] - g[1]);
-      if (!(e1.norm() > 1e-4 && e2.norm() > 1e-4)) return std::nullopt;
-      L.axes.col(0) = e1.normalized();
-      L.axes.col(1) = up.cross(L.axes.col(0)).normalized();
-      L.axes.col(2) = up;
-      L.centroid = g[1] + 0.5 * (e1 + e2) + 0.5 * h * up;
-      L.size = {e1.norm(), std::abs(e2.dot(L.axes.col(1))), h};
-      return L;
-    }
-    // Top and front face seen: the front's bottom edge stands on the plane, the top face's back
-    // corners lie on the plane raised by the height.
-    const Eigen::Vector3d e1 = flat(g[1] - g[0]);
-    if (!(e1.norm() > 1e-4)) return std::nullopt;
-    const SupportPlane raised{P.n, P.d - h};
-    Eigen::Vector3d perp = up.cross(e1).normalized();
-    double depth = 0;
-    int m = 0;
-    for (std::size_t k = 1; k + 1 < B->top.size(); ++k) {
-      const auto t = detail::ray_plane(K, at(B->top[k]), raised.n, raised.d);
-      if (!t) continue;
-      depth += perp.dot(*t - (g[0] + h * up));
-      ++m;
-    }
-    if (m == 0) return std::nullopt;
-    depth /= m;
-    if (depth < 0) perp = -perp, depth = -depth;
-    if (!(depth > 1e-4)) return std::nullopt;
-    L.axes.col(0) = e1.normalized();
-    L.axes.col(1) = perp;
-    L.axes.col(2) = up;
-    L.centroid = 0.5 * (g[0] + g[1]) + 0.5 * depth * perp + 0.5 * h * up;
-    L.size = {e1.norm(), depth, h};
-    return L;
+    auto Lb = detail::lift_box(H, *B, K, P);
+    if (Lb && opt.refine_iterations > 0) Lb = detail::refine_box(*Lb, s.outline, K, P, opt.refine_iterations);
+    return Lb;
   }
   if (s.cls == ShapeClass::cylinder || s.cls == ShapeClass::cone) {
     if (s.corners.size() < 3) return std::nullopt;
