@@ -181,6 +181,84 @@ TEST_CASE("lifting: refinement against the whole outline corrects a misplaced co
   CHECK_THROWS_AS(lift_shape(exact, K, P, LiftOptions{-1}), Error);
 }
 
+namespace {
+// The outline (convex hull of the projected corners) of a box with its base's corner at `base`.
+Shape projected_box(const Intrinsics& K, const Eigen::Vector3d& base, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2, const Eigen::Vector3d& up,
+                    const Eigen::Vector3d& size) {
+  std::vector<Vec2> img;
+  for (int i = 0; i < 8; ++i)
+    img.push_back(K.project(base + ((i & 1) ? size.x() : 0) * e1 + ((i & 2) ? size.y() : 0) * e2 + ((i & 4) ? size.z() : 0) * up));
+  Shape sh;
+  sh.cls = ShapeClass::cuboid;
+  sh.faces = 3;
+  sh.outline = grouping2d::detail::convex_hull(img);
+  return sh;
+}
+}  // namespace
+
+TEST_CASE("lifting together: a box on a box stands on its top, a box behind one on the table", "[grouping2d]") {
+  const Intrinsics K = Intrinsics::kinect();
+  const SupportPlane P = table_plane();
+  const Eigen::Vector3d up = P.n, ax = Eigen::Vector3d::UnitX(), ay = P.n.cross(ax).normalized();
+  const double c = std::cos(0.5), s = std::sin(0.5);
+  const Eigen::Vector3d e1 = c * ax + s * ay, e2 = -s * ax + c * ay;
+  // A wide low box on the table and a small box standing on the middle of its top.
+  const Eigen::Vector3d lower_size(0.24, 0.16, 0.08), upper_size(0.08, 0.06, 0.10);
+  const Eigen::Vector3d lower_base = on_plane(P, -0.05, 0.0);
+  const Eigen::Vector3d upper_base = lower_base + 0.08 * e1 + 0.05 * e2 + lower_size.z() * up;
+  const Shape lower = projected_box(K, lower_base, e1, e2, up, lower_size);
+  const Shape upper = projected_box(K, upper_base, e1, e2, up, upper_size);
+  REQUIRE(lower.outline.size() == 6);
+  REQUIRE(upper.outline.size() == 6);
+  const Eigen::Vector3d upper_truth = upper_base + 0.5 * upper_size.x() * e1 + 0.5 * upper_size.y() * e2 + 0.5 * upper_size.z() * up;
+  const Eigen::Vector3d lower_truth = lower_base + 0.5 * lower_size.x() * e1 + 0.5 * lower_size.y() * e2 + 0.5 * lower_size.z() * up;
+  for (const bool upper_first : {true, false}) {
+    CAPTURE(upper_first);
+    const std::vector<Shape> shapes = upper_first ? std::vector<Shape>{upper, lower} : std::vector<Shape>{lower, upper};
+    const std::size_t iu = upper_first ? 0 : 1, il = 1 - iu;
+    LiftOptions stack;
+    stack.stacking = true;
+    const auto L = lift_shapes(shapes, K, P, stack);
+    REQUIRE(L.size() == 2);
+    REQUIRE(L[iu]);
+    REQUIRE(L[il]);
+    CHECK(L[il]->support == -1);
+    CHECK(L[iu]->support == int(il));
+    CHECK((L[iu]->centroid - upper_truth).norm() < 0.01);
+    CHECK(L[iu]->size.z() == Approx(upper_size.z()).margin(0.01));
+    CHECK((L[il]->centroid - lower_truth).norm() < 0.005);
+    // Lifted alone, the upper box lands on the table, far off.
+    const auto alone = lift_shape(upper, K, P);
+    REQUIRE(alone);
+    CHECK((alone->centroid - upper_truth).norm() > 0.03);
+    // Without stacking (the default), lift_shapes lifts each onto the plane.
+    const auto F = lift_shapes(shapes, K, P);
+    REQUIRE(F[iu]);
+    CHECK(F[iu]->support == -1);
+    CHECK((F[iu]->centroid - alone->centroid).norm() < 1e-12);
+  }
+  // A tall box standing on the table behind the lower box, its bottom hidden by it: the lowest
+  // point of what is seen lies on the lower box's outline, not inside it, and it is not stacked.
+  const Eigen::Vector3d behind_base = lower_base + 0.04 * e1 + (lower_size.y() + 0.12) * e2;
+  const Shape behind_full = projected_box(K, behind_base, e1, e2, up, Eigen::Vector3d(0.12, 0.06, 0.30));
+  // What is seen of it: its hull clipped below by the lower box's outline, i.e. the part of the
+  // outline above the lower box's top.
+  double lower_top_v = 1e300;
+  for (const Vec2& q : lower.outline) lower_top_v = std::min(lower_top_v, q.y());
+  std::vector<Vec2> seen;
+  for (const Vec2& q : behind_full.outline) seen.push_back(q.y() > lower_top_v ? Vec2(q.x(), lower_top_v) : q);
+  Shape behind = behind_full;
+  behind.outline = grouping2d::detail::convex_hull(seen);
+  LiftOptions stack;
+  stack.stacking = true;
+  const auto B = lift_shapes(std::vector<Shape>{lower, behind}, K, P, stack);
+  REQUIRE(B[1]);
+  CHECK(B[1]->support == -1);
+  LiftOptions bad;
+  bad.stacking_margin_px = -1;
+  CHECK_THROWS_AS(lift_shapes(std::vector<Shape>{lower}, K, P, bad), Error);
+}
+
 TEST_CASE("reduce_convex restores a cut corner and drops a spurious vertex", "[grouping2d]") {
   namespace gd = grouping2d::detail;
   // A square with its corner (10, 10) cut: the cut side is replaced by the corner again.

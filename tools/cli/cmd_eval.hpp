@@ -218,6 +218,7 @@ inline int cmd_eval(int argc, char** argv) {
       .flag("roi-from-gt", "stage shapes: one run per object with attention on its ground-truth box")
       .flag("no-upright", "stage shapes: do not require cylinder and cone rims to fit the support plane estimated from depth")
       .flag("no-support-region", "stage shapes: report shapes off the support plane's region in the image too")
+      .flag("stacking", "stage shapes: let a shape stand on the top of a lifted box below it (LiftOptions::stacking)")
       .option("synth", "N", "stage shapes: evaluate on N synthetic scenes (seeds 1..N; classes known exactly) instead of --data")
       .option("categories", "LIST", "stage shapes: only these mOSD categories (e.g. boxes,stacked,cylindric)")
       .option("seed", "N", "stage shapes: random seed of the grouping", "1");

@@ -68,6 +68,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .flag("no-upright", "do not require cylinder and cone rims to fit the support plane (used by default when it is known)")
       .flag("no-support-region", "report shapes off the support plane's region too (by default, with depth, shapes must stand on it)")
       .flag("no-lift-refine", "lift cuboids by the ray-plane intersections alone, without refining them against their outline")
+      .flag("stacking", "let a shape stand on the top of a lifted box below it instead of the support plane (LiftOptions::stacking)")
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
@@ -152,20 +153,26 @@ inline int cmd_shapes(int argc, char** argv) {
       .field("ellipses", double(r.ellipses)).field("junctions", double(r.junctions)).field("closures", double(r.closures.size()))
       .field("rectangles", double(r.rectangles.size())).field("support_plane_found", plane.has_value())
       .field("upright", gp.upright.has_value()).field("support_region", !gp.support_region.empty());
+  grouping2d::LiftOptions lift_opt;
+  if (a.has("no-lift-refine")) lift_opt.refine_iterations = 0;
+  lift_opt.stacking = a.has("stacking");
+  std::vector<std::optional<grouping2d::LiftedShape>> lifted(r.shapes.size());
+  if (plane) lifted = grouping2d::lift_shapes(r.shapes, K, *plane, lift_opt);
   j.key("shapes").begin_array();
   std::printf("%s: %zu shapes in %.1f ms (%zu steps; %zu lines, %zu arcs, %zu ellipses, %zu junctions, %zu closures, %zu rectangles)\n", name.c_str(),
               r.shapes.size(), ms, r.steps, r.lines, r.arcs, r.ellipses, r.junctions, r.closures.size(), r.rectangles.size());
-  for (const auto& s : r.shapes) {
+  for (std::size_t si = 0; si < r.shapes.size(); ++si) {
+    const grouping2d::Shape& s = r.shapes[si];
     j.begin_object().field("class", shape_name(s.cls)).field("significance", s.significance);
     json_points(j, "outline", s.outline);
     json_points(j, "corners", s.corners);
     if (s.cls != grouping2d::ShapeClass::cuboid)
       j.key("ellipse").begin_object().field("u", s.ellipse.centre.x()).field("v", s.ellipse.centre.y()).field("a", s.ellipse.a).field("b", s.ellipse.b)
           .field("angle", s.ellipse.angle).end_object();
-    std::optional<grouping2d::LiftedShape> L;
-    if (plane) L = grouping2d::lift_shape(s, K, *plane, a.has("no-lift-refine") ? grouping2d::LiftOptions{0} : grouping2d::LiftOptions{});
+    const std::optional<grouping2d::LiftedShape>& L = lifted[si];
     if (L) {
       j.key("lifted").begin_object();
+      j.field("support", double(L->support));
       json_vec3(j, "centroid_m", L->centroid);
       json_vec3(j, "size_m", L->size);
       json_vec3(j, "up", L->axes.col(2));
@@ -177,6 +184,7 @@ inline int cmd_shapes(int argc, char** argv) {
     if (L)
       std::printf("  centroid (%.3f, %.3f, %.3f) m  size %.3f x %.3f x %.3f m", L->centroid.x(), L->centroid.y(), L->centroid.z(), L->size.x(),
                   L->size.y(), L->size.z());
+    if (L && L->support >= 0) std::printf("  on shape %d", L->support);
     std::printf("\n");
   }
   j.end_array().end_object();
@@ -211,6 +219,8 @@ inline int eval_shapes(const Args& a) {
   const bool roi = a.has("roi-from-gt");
   const bool upright = !a.has("no-upright");
   const bool on_support = !a.has("no-support-region");
+  grouping2d::LiftOptions lift_opt;
+  lift_opt.stacking = a.has("stacking");
   std::vector<std::string> files;
   long synth = 0;
   if (a.has("synth")) {
@@ -236,8 +246,8 @@ inline int eval_shapes(const Args& a) {
     ShapeScore total;
     std::map<std::string, ShapeScore> per_cat;
     std::vector<double> centroid_err, size_err;
-    std::vector<double> plain_centroid_err, plain_size_err;  // the same shapes lifted without refinement
-    std::size_t lift_tried = 0;
+    std::vector<double> plain_centroid_err, plain_size_err;  // the same shapes lifted alone onto the plane, without refinement
+    std::size_t lift_tried = 0, stacked = 0;
   };
   std::vector<Acc> acc(budgets.size());
   std::size_t frames = 0;
@@ -315,13 +325,15 @@ inline int eval_shapes(const Args& a) {
         acc[b].total += s;
         acc[b].per_cat[F.category] += s;
         if (b + 1 == budgets.size()) detected_last += s.detected;
+        std::vector<std::optional<grouping2d::LiftedShape>> lifted;
+        if (plane) lifted = grouping2d::lift_shapes(snaps[b].shapes, F.lf.frame.intrinsics, *plane, lift_opt);
         for (std::size_t o = 0; o < objs.size(); ++o) {
           const int si = s.object_shape[o];
           if (si < 0 || !plane) continue;
           const auto& sh = snaps[b].shapes[std::size_t(si)];
           if (sh.cls != grouping2d::ShapeClass::cuboid && sh.cls != grouping2d::ShapeClass::cylinder) continue;
           ++acc[b].lift_tried;
-          const auto L = grouping2d::lift_shape(sh, F.lf.frame.intrinsics, *plane);
+          const auto& L = lifted[std::size_t(si)];
           const auto L0 = grouping2d::lift_shape(sh, F.lf.frame.intrinsics, *plane, grouping2d::LiftOptions{0});
           if (!L || !L0) continue;
           const auto e = lift_error(*L, *plane, F.lf.frame, F.lf.labels, objs[o].id);
@@ -331,6 +343,7 @@ inline int eval_shapes(const Args& a) {
           acc[b].size_err.push_back(e->size_m);
           acc[b].plain_centroid_err.push_back(e0->centroid_m);
           acc[b].plain_size_err.push_back(e0->size_m);
+          acc[b].stacked += L->support >= 0 ? 1 : 0;
         }
       }
     }
@@ -348,7 +361,7 @@ inline int eval_shapes(const Args& a) {
     j.field("budget_ms", budgets[b]);
     put(j, A.total);
     j.field("centroid_error_m", median_of(A.centroid_err)).field("size_error_m", median_of(A.size_err))
-        .field("centroid_error_plain_lift_m", median_of(A.plain_centroid_err)).field("size_error_plain_lift_m", median_of(A.plain_size_err))
+        .field("centroid_error_plain_lift_m", median_of(A.plain_centroid_err)).field("stacked", double(A.stacked)).field("size_error_plain_lift_m", median_of(A.plain_size_err))
         .field("lifted", double(A.centroid_err.size())).field("lift_attempted", double(A.lift_tried));
     j.key("per_category").begin_object();
     for (const auto& [c, s] : A.per_cat) {
@@ -360,7 +373,7 @@ inline int eval_shapes(const Args& a) {
   };
   Json j;
   j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
-      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed));
+      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
   j.key("budgets").begin_array();
   for (std::size_t b = 0; b < budgets.size(); ++b) {

@@ -48,6 +48,8 @@ struct LiftedShape {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  /// lift_shapes: the index of the cuboid this shape stands on; −1 when it stands on the plane.
+  int support = -1;
 };
 
 /// How lift_shape works beyond the ray–plane intersections.
@@ -55,6 +57,14 @@ struct LiftOptions {
   /// Nelder–Mead iterations refining a lifted cuboid against its outline (0: no refinement,
   /// the plain ray–plane lift of the seed).
   int refine_iterations = 400;
+  /// lift_shapes: let a shape stand on the top face of a lifted cuboid below it (a box on a
+  /// box) instead of the plane, where that is what the image shows. Off by default: a false
+  /// cuboid spanning two objects gives a false support (docs/grouping2d.md).
+  bool stacking = false;
+  /// lift_shapes: how far (pixels) inside the supporting cuboid's outline the lowest point of a
+  /// shape on top must lie. An object behind a box, its bottom hidden by the box, shows its
+  /// lowest point on that box's outline, not inside it.
+  double stacking_margin_px = 4;
 };
 
 namespace detail {
@@ -281,6 +291,66 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
   L.axes.col(0) = up.unitOrthogonal();
   L.axes.col(1) = up.cross(L.axes.col(0));
   return L;
+}
+
+/// Lifts the shapes of one image together (lift_shape each), so that one can stand on another:
+/// with LiftOptions::stacking (off by default) a shape whose lowest outline point lies more than
+/// stacking_margin_px inside a lifted cuboid's outline is lifted again onto the plane raised to
+/// that cuboid's top, and kept there when its footprint centre lies over the top face (it
+/// would not stand otherwise); of several such cuboids the one with the highest top wins, and
+/// LiftedShape::support names it. Shapes are taken lowest in the image first, so a support is
+/// itself already lifted (a stack of three). Returns one entry per shape, nullopt where
+/// lift_shape gives none.
+inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Shape>& shapes, const Intrinsics& K, const SupportPlane& P,
+                                                           const LiftOptions& opt = {}) {
+  gestalt::detail::require(std::isfinite(opt.stacking_margin_px) && opt.stacking_margin_px >= 0,
+                           "lift_shapes: LiftOptions::stacking_margin_px must be finite and >= 0");
+  std::vector<std::optional<LiftedShape>> out(shapes.size());
+  std::vector<double> lowest(shapes.size(), -1e300);  // image v of each outline's lowest point
+  std::vector<Vec2> low_pt(shapes.size(), Vec2::Zero());
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    out[i] = lift_shape(shapes[i], K, P, opt);
+    for (const Vec2& q : shapes[i].outline)
+      if (q.y() > lowest[i]) lowest[i] = q.y(), low_pt[i] = q;
+  }
+  if (!opt.stacking) return out;
+  std::vector<std::size_t> order(shapes.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return lowest[a] > lowest[b]; });
+  // Distance of q from the boundary of polygon O when inside it (negative outside).
+  auto depth_inside = [](const std::vector<Vec2>& O, const Vec2& q) {
+    if (O.size() < 3 || !detail::point_in_polygon(O, q)) return -1.0;
+    double best = 1e300;
+    for (std::size_t i = 0, n = O.size(); i < n; ++i) {
+      const Vec2 a = O[i], d = O[(i + 1) % n] - a;
+      const double t = d.squaredNorm() > 0 ? std::clamp((q - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+      best = std::min(best, (a + t * d - q).norm());
+    }
+    return best;
+  };
+  std::vector<bool> done(shapes.size(), false);
+  for (const std::size_t a : order) {
+    done[a] = true;
+    if (!out[a] || shapes[a].outline.empty()) continue;
+    double best_top = 0;
+    std::optional<LiftedShape> best;
+    for (std::size_t b = 0; b < shapes.size(); ++b) {
+      if (b == a || !done[b] || !out[b] || shapes[b].cls != ShapeClass::cuboid) continue;
+      if (depth_inside(shapes[b].outline, low_pt[a]) <= opt.stacking_margin_px) continue;
+      const LiftedShape& B = *out[b];
+      const double top = P.distance(B.centroid) + 0.5 * B.size.z();
+      if (!(top > best_top) || top >= P.d) continue;  // not above the best so far, or not below the camera
+      auto L = lift_shape(shapes[a], K, SupportPlane{P.n, P.d - top}, opt);
+      if (!L) continue;
+      const Eigen::Vector3d c = L->centroid - B.centroid;
+      if (std::abs(c.dot(B.axes.col(0))) > 0.5 * B.size.x() || std::abs(c.dot(B.axes.col(1))) > 0.5 * B.size.y()) continue;
+      L->support = int(b);
+      best_top = top;
+      best = std::move(L);
+    }
+    if (best) out[a] = std::move(best);
+  }
+  return out;
 }
 
 /// The dominant plane of a depth frame by RANSAC (seeded, deterministic): the plane with most
