@@ -145,6 +145,7 @@ Eigen::Matrix<double, N, 1> nelder_mead(const Eigen::Matrix<double, N, 1>& x0, c
   std::vector<double> fs(std::size_t(N + 1));
   for (int i = 0; i < N; ++i) xs[std::size_t(i + 1)][i] += step[i];
   for (std::size_t i = 0; i <= std::size_t(N); ++i) fs[i] = f(xs[i]);
+  const double f0 = fs[0];
   std::vector<std::size_t> ord(std::size_t(N + 1));
   for (int it = 0; it < iters; ++it) {
     for (std::size_t i = 0; i < ord.size(); ++i) ord[i] = i;
@@ -176,7 +177,7 @@ Eigen::Matrix<double, N, 1> nelder_mead(const Eigen::Matrix<double, N, 1>& x0, c
   std::size_t b = 0;
   for (std::size_t k = 1; k <= std::size_t(N); ++k)
     if (fs[k] < fs[b]) b = k;
-  return fs[b] < f(x0) ? xs[b] : x0;
+  return fs[b] < f0 ? xs[b] : x0;
 }
 
 /// The lifted box standing on plane P, refined so that its silhouette (box_silhouette) matches
@@ -319,14 +320,7 @@ inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Sha
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return lowest[a] > lowest[b]; });
   // Distance of q from the boundary of polygon O when inside it (negative outside).
   auto depth_inside = [](const std::vector<Vec2>& O, const Vec2& q) {
-    if (O.size() < 3 || !detail::point_in_polygon(O, q)) return -1.0;
-    double best = 1e300;
-    for (std::size_t i = 0, n = O.size(); i < n; ++i) {
-      const Vec2 a = O[i], d = O[(i + 1) % n] - a;
-      const double t = d.squaredNorm() > 0 ? std::clamp((q - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
-      best = std::min(best, (a + t * d - q).norm());
-    }
-    return best;
+    return O.size() >= 3 && detail::point_in_polygon(O, q) ? detail::distance_to_boundary(O, q) : -1.0;
   };
   std::vector<bool> done(shapes.size(), false);
   for (const std::size_t a : order) {

@@ -53,10 +53,8 @@ inline bool point_in_polygon(const std::vector<Eigen::Vector2d>& p, const Eigen:
   return in;
 }
 
-/// Distance from q to polygon p when q lies outside it (0 inside or on it).
-inline double distance_outside(const std::vector<Eigen::Vector2d>& p, const Eigen::Vector2d& q) {
-  if (p.empty()) return 0;
-  if (p.size() >= 3 && point_in_polygon(p, q)) return 0;
+/// Distance from q to the boundary (the closed chain of sides) of a non-empty polygon p.
+inline double distance_to_boundary(const std::vector<Eigen::Vector2d>& p, const Eigen::Vector2d& q) {
   double best = (p.front() - q).norm();
   for (std::size_t i = 0, n = p.size(); i < n; ++i) {
     const Eigen::Vector2d a = p[i], d = p[(i + 1) % n] - a;
@@ -64,6 +62,13 @@ inline double distance_outside(const std::vector<Eigen::Vector2d>& p, const Eige
     best = std::min(best, (a + t * d - q).norm());
   }
   return best;
+}
+
+/// Distance from q to polygon p when q lies outside it (0 inside or on it).
+inline double distance_outside(const std::vector<Eigen::Vector2d>& p, const Eigen::Vector2d& q) {
+  if (p.empty()) return 0;
+  if (p.size() >= 3 && point_in_polygon(p, q)) return 0;
+  return distance_to_boundary(p, q);
 }
 
 /// Fills the polygon into a mask of the given size (pixel centres inside → 1), scanline.
