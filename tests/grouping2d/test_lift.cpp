@@ -118,7 +118,7 @@ TEST_CASE("lifting: refinement against the whole outline corrects a misplaced co
   // the whole outline the box comes back closer. Each ground end in turn is moved 6 px towards
   // the outline's centre (where a box meets its shadow, its corner is often found short) in
   // views all round the box. An error in a corner the plain lift does not use is spread by the
-  // refinement instead (a few millimetres here), which is why the measured gain on detected
+  // refinement instead (2-10 mm with the lowest corner moved, in a variant of this test), which is why the measured gain on detected
   // outlines is the argument for it (docs/grouping2d.md).
   const Intrinsics K = Intrinsics::kinect();
   const SupportPlane P = table_plane();
