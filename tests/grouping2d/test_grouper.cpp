@@ -200,6 +200,38 @@ TEST_CASE("grouping: a shape lying inside a more significant one is masked", "[g
   CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
 }
 
+TEST_CASE("grouping: a shape the check rejects is not reported and masks nothing", "[grouping2d]") {
+  // The cube printed on a large one's face is masked by the large cube (containment); when a
+  // check rejects the large cube, the printed one is reported in its place.
+  Image<float> img(560, 420, 30.f);
+  const auto big = test::draw_cube(img, {0, 0}, 2.0);
+  const auto small = test::draw_cube(img, {290, 200}, 0.5);
+  GroupingParams p;
+  p.min_relative_significance = 0;
+  AnytimeGrouper g(img, p);
+  g.run_steps(2000000);
+  REQUIRE(g.exhausted());
+  auto has = [](const GroupingResult& r, const std::vector<Vec2>& hex) {
+    return std::any_of(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, hex) > 0.7; });
+  };
+  const GroupingResult all = g.results();
+  CHECK(has(all, big));
+  CHECK_FALSE(has(all, small));
+  std::size_t calls = 0;
+  bool indices_ok = true;
+  const GroupingResult r = g.results([&](std::size_t i, const Shape& s) {
+    ++calls;
+    indices_ok = indices_ok && i < g.candidate_shapes().size() && g.candidate_shapes()[i].cls == s.cls;
+    return !(s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, big) > 0.7);
+  });
+  CHECK(indices_ok);
+  CHECK(calls >= r.shapes.size());
+  CHECK_FALSE(has(r, big));
+  CHECK(has(r, small));
+  CHECK(g.results([](std::size_t, const Shape&) { return false; }).shapes.empty());
+  CHECK(g.results([](std::size_t, const Shape&) { return true; }).shapes.size() == all.shapes.size());
+}
+
 TEST_CASE("grouping: two boxes side by side share their common border line", "[grouping2d]") {
   // The first cube's right edge (235, 90)-(235, 170) runs on as the second cube's left edge
   // (235, 100)-(235, 180): both cuboids use that line, on either side of it, and both are

@@ -1,5 +1,9 @@
 #include <catch2/catch.hpp>
 
+#include <limits>
+#include <map>
+#include <optional>
+
 #include "gestalt/grouping2d/detail/geometry.hpp"
 #include "gestalt/grouping2d/lift.hpp"
 #include "gestalt/synth/scene.hpp"
@@ -335,4 +339,103 @@ TEST_CASE("support region: where the table plane is seen in the image", "[groupi
   // A plane a metre further away is seen nowhere.
   CHECK(support_region(lf.frame, SupportPlane{P->n, P->d + 1.0}).empty());
   CHECK_THROWS_AS(support_region(lf.frame, *P, 0.0), Error);
+}
+
+TEST_CASE("depth check: an object's outline shows depth boundaries, print on it and the bare table do not", "[grouping2d]") {
+  const LabeledFrame lf = synth_frame(3);
+  const auto P = estimate_support_plane(lf.frame);
+  REQUIRE(P);
+  // Each object's mask pixels (labels >= 20, object id label / 10).
+  std::map<std::uint32_t, std::vector<Vec2>> px;
+  std::vector<Vec2> table;
+  for (int v = 0; v < lf.frame.height(); ++v)
+    for (int u = 0; u < lf.frame.width(); ++u) {
+      if (lf.labels(u, v) >= 20) px[lf.labels(u, v) / 10].emplace_back(u, v);
+      if (lf.labels(u, v) == 1) table.emplace_back(u, v);
+    }
+  REQUIRE(px.size() >= 2);
+  DepthCheck check(lf.frame, *P);
+  std::size_t n = 0, outlines_pass = 0, prints_pass = 0;
+  for (const auto& [id, pts] : px) {
+    if (pts.size() < 2000) continue;
+    Shape obj;
+    obj.cls = ShapeClass::cuboid;
+    obj.outline = gestalt::grouping2d::detail::convex_hull(pts);
+    // "Print": a 14 px square on one flat face of the object (the 24 px square around its
+    // centre all on the object, its centre and corners on one plane within 4 mm).
+    auto X = [&](int u, int v) { return lf.frame.point(u, v).cast<double>().eval(); };
+    auto on_object = [&](int u, int v) {
+      return u >= 0 && v >= 0 && u < lf.frame.width() && v < lf.frame.height() && lf.labels(u, v) / 10 == id && lf.labels(u, v) >= 20 && lf.frame.valid(u, v);
+    };
+    std::optional<Vec2> c;
+    for (std::size_t k = 0; k < pts.size() && !c; k += 7) {
+      const int u = int(pts[k].x()), v = int(pts[k].y()), r = 12;
+      bool all = true;
+      for (int dv = -r; dv <= r && all; dv += 2)
+        for (int du = -r; du <= r && all; du += 2) all = on_object(u + du, v + dv);
+      if (!all) continue;
+      const Eigen::Vector3d a = X(u - r, v - r), b = X(u + r, v - r), d = X(u - r, v + r);
+      const Eigen::Vector3d nrm = (b - a).cross(d - a).normalized();
+      if (std::abs(nrm.dot(X(u, v) - a)) < 0.004 && std::abs(nrm.dot(X(u + r, v + r) - a)) < 0.004) c = Vec2(u, v);
+    }
+    if (!c) continue;
+    Shape print = obj;
+    print.outline = {*c + Vec2(-7, -7), *c + Vec2(7, -7), *c + Vec2(7, 7), *c + Vec2(-7, 7)};
+    const double co = check.contrast(obj), cp = check.contrast(print);
+    INFO("object " << id << ": outline contrast " << co << ", print contrast " << cp);
+    CHECK(co > 0.5);
+    CHECK(cp < check.options().min_contrast);
+    ++n;
+    outlines_pass += check(2 * n, obj) ? 1 : 0;
+    prints_pass += check(2 * n + 1, print) ? 1 : 0;
+  }
+  REQUIRE(n >= 2);
+  CHECK(outlines_pass == n);
+  CHECK(prints_pass == 0);
+  // A square on the bare table far from every object.
+  REQUIRE(!table.empty());
+  Shape bare;
+  bare.cls = ShapeClass::cuboid;
+  for (const Vec2& q : table) {
+    bool clear = true;
+    for (int dv = -25; dv <= 25 && clear; dv += 5)
+      for (int du = -25; du <= 25 && clear; du += 5) {
+        const int u = int(q.x()) + du, v = int(q.y()) + dv;
+        clear = u >= 0 && v >= 0 && u < lf.frame.width() && v < lf.frame.height() && lf.labels(u, v) == 1;
+      }
+    if (!clear) continue;
+    bare.outline = {q + Vec2(-20, -20), q + Vec2(20, -20), q + Vec2(20, 20), q + Vec2(-20, 20)};
+    break;
+  }
+  REQUIRE(bare.outline.size() == 4);
+  CHECK(check.contrast(bare) < 0.1);
+  CHECK_FALSE(check(1000, bare));
+  // Where depth is missing around most of an outline, the check cannot tell and the shape
+  // passes; with min_valid_share 0 it is judged on what is left (here nothing: rejected).
+  {
+    const std::vector<Vec2>& O = bare.outline;
+    RgbdFrame holey = lf.frame;
+    const Eigen::Vector3f nan = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+    for (int v = int(O[0].y()) - 10; v <= int(O[2].y()) + 10; ++v)
+      for (int u = int(O[0].x()) - 10; u <= int(O[2].x()) + 10; ++u) holey.set_point(u, v, nan);
+    holey.update_validity();
+    DepthCheck blind(holey, *P);
+    CHECK(blind.samples(bare).taken > 0);
+    CHECK(blind.samples(bare).valid == 0);
+    CHECK(blind.accepts(bare));
+    DepthCheckOptions strict;
+    strict.min_valid_share = 0;
+    CHECK_FALSE(DepthCheck(holey, *P, strict).accepts(bare));
+    CHECK_FALSE(check.accepts(bare));  // the same square where the table's depth is seen
+  }
+  // Degenerate outlines and bad options.
+  CHECK(check.contrast(Shape{}) == 0);
+  CHECK_FALSE(check.accepts(Shape{}));
+  DepthCheckOptions bad;
+  bad.min_contrast = 1.5;
+  CHECK_THROWS_AS(DepthCheck(lf.frame, *P, bad), Error);
+  bad = DepthCheckOptions{};
+  bad.offset_px = 0;
+  CHECK_THROWS_AS(DepthCheck(lf.frame, *P, bad), Error);
+  CHECK_THROWS_AS(DepthCheck(lf.frame, SupportPlane{Eigen::Vector3d::Zero(), 1}), Error);
 }

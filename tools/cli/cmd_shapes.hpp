@@ -69,6 +69,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .flag("no-support-region", "report shapes off the support plane's region too (by default, with depth, shapes must stand on it)")
       .flag("no-lift-refine", "lift cuboids by the ray-plane intersections alone, without refining them against their outline")
       .flag("stacking", "let a shape stand on the top of a lifted box below it instead of the support plane (LiftOptions::stacking)")
+      .flag("no-depth-check", "report shapes whose outline shows no depth boundary too (by default, with depth, they are dropped: grouping2d::DepthCheck)")
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
@@ -138,8 +139,9 @@ inline int cmd_shapes(int argc, char** argv) {
     const double used = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     g.run_for(budget - used);
   }
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  const grouping2d::GroupingResult r = g.results();
+  const bool depth_check = plane && frame && !a.has("no-depth-check");
+  const grouping2d::GroupingResult r = depth_check ? g.results(grouping2d::DepthCheck(*frame, *plane)) : g.results();
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();  // the poll included
   const std::string dir = a.get("out");
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -152,7 +154,8 @@ inline int cmd_shapes(int argc, char** argv) {
       .field("ms", ms).field("steps", double(r.steps)).field("exhausted", r.exhausted).field("lines", double(r.lines)).field("arcs", double(r.arcs))
       .field("ellipses", double(r.ellipses)).field("junctions", double(r.junctions)).field("closures", double(r.closures.size()))
       .field("rectangles", double(r.rectangles.size())).field("support_plane_found", plane.has_value())
-      .field("upright", gp.upright.has_value()).field("support_region", !gp.support_region.empty());
+      .field("upright", gp.upright.has_value()).field("support_region", !gp.support_region.empty())
+      .field("depth_check", depth_check);
   grouping2d::LiftOptions lift_opt;
   if (a.has("no-lift-refine")) lift_opt.refine_iterations = 0;
   lift_opt.stacking = a.has("stacking");
@@ -221,6 +224,10 @@ inline int eval_shapes(const Args& a) {
   const bool on_support = !a.has("no-support-region");
   grouping2d::LiftOptions lift_opt;
   lift_opt.stacking = a.has("stacking");
+  const bool depth_check = !a.has("no-depth-check");
+  grouping2d::DepthCheckOptions dc_opt;
+  dc_opt.min_contrast = a.get_double("depth-contrast");
+  if (!(dc_opt.min_contrast >= 0 && dc_opt.min_contrast <= 1)) throw UsageError("--depth-contrast must be in [0, 1]");
   std::vector<std::string> files;
   long synth = 0;
   if (a.has("synth")) {
@@ -242,6 +249,10 @@ inline int eval_shapes(const Args& a) {
   const long seed = a.get_int("seed");
   if (seed < 0) throw UsageError("--seed must be >= 0");
   gp.seed = std::uint64_t(seed);
+  if (a.has("min-relative-significance")) {
+    gp.min_relative_significance = a.get_double("min-relative-significance");
+    if (!(gp.min_relative_significance >= 0 && gp.min_relative_significance <= 1)) throw UsageError("--min-relative-significance must be in [0, 1]");
+  }
   struct Acc {
     ShapeScore total;
     std::map<std::string, ShapeScore> per_cat;
@@ -307,7 +318,11 @@ inline int eval_shapes(const Args& a) {
         p.attention = grouping2d::Roi{double(o.u0), double(o.v0), double(o.u1 - o.u0 + 1), double(o.v1 - o.v0 + 1)};
         objs = {o};
       }
-      const auto snaps = grouping2d::detect_shapes_anytime(color, budgets, p);
+      std::vector<grouping2d::GroupingResult> snaps;
+      if (depth_check && plane)
+        snaps = grouping2d::detect_shapes_anytime(color, budgets, p, nullptr, grouping2d::DepthCheck(F.lf.frame, *plane, dc_opt));
+      else
+        snaps = grouping2d::detect_shapes_anytime(color, budgets, p);
       for (std::size_t b = 0; b < budgets.size(); ++b) {
         ShapeScore s = score_shapes(snaps[b].shapes, objs, F.lf.labels);
         if (roi) {
@@ -373,7 +388,9 @@ inline int eval_shapes(const Args& a) {
   };
   Json j;
   j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
-      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking);
+      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking)
+      .field("depth_check", depth_check);
+  if (depth_check) j.field("depth_contrast", dc_opt.min_contrast);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
   j.key("budgets").begin_array();
   for (std::size_t b = 0; b < budgets.size(); ++b) {

@@ -302,6 +302,16 @@ public:
 
   /// The best results so far, ranked and masked (see GroupingResult).
   GroupingResult results() const {
+    return results([](std::size_t, const Shape&) { return true; });
+  }
+
+  /// The same, with a check of each shape before it is kept: accept(index, shape) gets the
+  /// candidate's index in candidate_shapes() and the shape in input-image pixels, and a shape it
+  /// rejects is not reported and masks nothing (e.g. DepthCheck in lift.hpp). It is called in
+  /// ranking order, only for shapes not already masked, and min_relative_significance is then
+  /// relative to the best accepted shape.
+  template <class Accept>
+  GroupingResult results(Accept&& accept) const {
     GroupingResult r;
     r.scale = scale_;
     r.lines = lines_.size();
@@ -326,10 +336,10 @@ public:
     std::sort(order.begin(), order.end());
     std::map<int, std::vector<int>> used;  // element -> kept shapes (indices into kept) using it
     std::vector<int> kept;                 // indices into shapes_
-    const double top = order.empty() ? 0.0 : -order.front().first;
+    double top = -1;  // the best accepted shape's score
     for (const auto& [neg, i] : order) {
       const Shape& s = shapes_[std::size_t(i)];
-      if (-neg < params.min_relative_significance * top) break;
+      if (top >= 0 && -neg < params.min_relative_significance * top) break;
       // A shared element masks, unless the two shapes lie on either side of it (a common
       // border of neighbouring objects: their outlines overlap by at most
       // shared_border_overlap of the smaller one).
@@ -353,8 +363,6 @@ public:
             return detail::convex_intersection_area(shapes_[std::size_t(k)].outline, s.outline) > params.max_shape_containment * area[std::size_t(i)];
           }))
         continue;
-      for (int e : s.elements) used[e].push_back(int(kept.size()));
-      kept.push_back(i);
       Shape out = s;
       out.significance = -neg;
       to_input(out.outline);
@@ -364,6 +372,10 @@ public:
         out.ellipse.a *= scale_;
         out.ellipse.b *= scale_;
       }
+      if (!accept(std::size_t(i), static_cast<const Shape&>(out))) continue;
+      if (top < 0) top = -neg;
+      for (int e : s.elements) used[e].push_back(int(kept.size()));
+      kept.push_back(i);
       r.shapes.push_back(std::move(out));
     }
     auto masked = [&](auto& src, auto lines_of, auto& dst) {
@@ -1648,11 +1660,12 @@ GroupingResult detect_shapes(const Image<Pixel>& image, double budget_ms, const 
 namespace gestalt::grouping2d {
 
 /// Runs one grouping of a grey (Image<float>, [0, 255]) or colour (Image<Rgb8>) image and polls it at each of the (ascending) budgets, in milliseconds of the
-/// grouping's own work (edge detection included, the polling itself excluded): result k is what
-/// a caller stopping at budgets[k] would get. The grouper is returned for overlays.
-template <class Pixel>
+/// grouping's own work (edge detection and the polls included): result k is what a caller
+/// stopping at budgets[k] would get (the time of earlier polls counts against later budgets). accept checks each
+/// shape before it is kept (AnytimeGrouper::results). The grouper is returned for overlays.
+template <class Pixel, class Accept>
 std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, const std::vector<double>& budgets, const GroupingParams& p,
-                                                         std::optional<AnytimeGrouper>* keep = nullptr) {
+                                                  std::optional<AnytimeGrouper>* keep, Accept&& accept) {
   for (std::size_t k = 0; k < budgets.size(); ++k)
     gestalt::detail::require(std::isfinite(budgets[k]) && budgets[k] >= 0 && (k == 0 || budgets[k] >= budgets[k - 1]),
                              "detect_shapes_anytime: budgets must be finite, >= 0 and ascending");
@@ -1669,14 +1682,19 @@ std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, con
       out.emplace_back();
       continue;
     }
-    if (b > work) {
-      const auto t = clock::now();
-      g->run_for(b - work);
-      work += std::chrono::duration<double, std::milli>(clock::now() - t).count();
-    }
-    out.push_back(g->results());
+    const auto t = clock::now();
+    if (b > work) g->run_for(b - work);
+    out.push_back(g->results(accept));
+    work += std::chrono::duration<double, std::milli>(clock::now() - t).count();
   }
   return out;
+}
+
+/// The same without a check: every shape is considered.
+template <class Pixel>
+std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, const std::vector<double>& budgets, const GroupingParams& p,
+                                                  std::optional<AnytimeGrouper>* keep = nullptr) {
+  return detect_shapes_anytime(image, budgets, p, keep, [](std::size_t, const Shape&) { return true; });
 }
 
 }  // namespace gestalt::grouping2d

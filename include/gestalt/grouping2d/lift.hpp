@@ -7,7 +7,8 @@
 /// of the upper junctions. A cuboid so lifted is then refined against its whole outline: the
 /// box standing on the plane whose projected silhouette overlaps the outline most
 /// (LiftOptions::refine_iterations). Returns pose and size of cuboids, upright cylinders and
-/// cones, and spheres resting on the plane.
+/// cones, and spheres resting on the plane. With a depth frame of the same view, DepthCheck
+/// keeps only the shapes whose outline shows depth boundaries (AnytimeGrouper::results).
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -346,6 +347,118 @@ inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Sha
   }
   return out;
 }
+
+/// Options of DepthCheck.
+struct DepthCheckOptions {
+  /// Outline samples are taken every step_px pixels along the outline, and depth is read
+  /// offset_px inside and outside it.
+  double step_px = 3, offset_px = 4;
+  /// A sample shows an object boundary when the point outside is at least depth_jump_m farther
+  /// from the camera than the point inside, or at least height_jump_m lower above the plane.
+  double depth_jump_m = 0.03, height_jump_m = 0.01;
+  /// A shape is accepted when at least this share of its (valid) outline samples shows a
+  /// boundary.
+  double min_contrast = 0.2;
+  /// ...or when fewer than this share of its outline samples have valid depth on both sides:
+  /// where depth is missing (black or shiny surfaces, out of range) it cannot speak against a
+  /// shape.
+  double min_valid_share = 0.25;
+};
+
+/// Checks 2D shapes against the depth of the same view (an RGB-D frame whose colour image was
+/// grouped): an object's outline is where depth steps down behind it (to the background) or
+/// to the plane it stands on. Print, labels and reflections on a box close into rectangles and
+/// cuboids as well as the box does, but their outline runs across one surface, and a cuboid
+/// spanning two boxes runs across their faces for much of its length. The check needs no
+/// lifting, so a badly lifted true shape (an occluded ground edge, a box on a box) is not lost;
+/// where depth is missing along most of an outline it cannot tell, and the shape passes.
+/// Pass it to AnytimeGrouper::results (or detect_shapes_anytime): rejected shapes are not
+/// reported and mask nothing. It caches its verdict per candidate index, so one check serves
+/// every poll of one grouper; the frame must outlive it.
+class DepthCheck {
+public:
+  DepthCheck(const RgbdFrame& frame, const SupportPlane& plane, const DepthCheckOptions& opt = {})
+      : frame_(&frame), plane_(plane), opt_(opt) {
+    gestalt::detail::require(opt.step_px > 0 && std::isfinite(opt.step_px) && opt.offset_px > 0 && std::isfinite(opt.offset_px),
+                             "DepthCheck: step_px and offset_px must be > 0");
+    gestalt::detail::require(opt.depth_jump_m > 0 && std::isfinite(opt.depth_jump_m) && opt.height_jump_m > 0 && std::isfinite(opt.height_jump_m),
+                             "DepthCheck: depth_jump_m and height_jump_m must be > 0");
+    gestalt::detail::require(opt.min_contrast >= 0 && opt.min_contrast <= 1, "DepthCheck: min_contrast must be in [0, 1]");
+    gestalt::detail::require(opt.min_valid_share >= 0 && opt.min_valid_share <= 1, "DepthCheck: min_valid_share must be in [0, 1]");
+    gestalt::detail::require(plane.n.allFinite() && std::abs(plane.n.norm() - 1) < 1e-6 && std::isfinite(plane.d),
+                             "DepthCheck: plane normal must be a finite unit vector and d finite");
+  }
+
+  /// Outline samples of a shape: how many were taken, how many had valid depth on both sides,
+  /// and how many of those show an object boundary.
+  struct Samples {
+    std::size_t taken = 0, valid = 0, boundary = 0;
+  };
+
+  /// The outline samples of s (input-image pixels).
+  Samples samples(const Shape& s) const {
+    Samples r;
+    const std::vector<Vec2>& O = s.outline;
+    if (O.size() < 3) return r;
+    const double sense = detail::polygon_area(O) > 0 ? 1.0 : -1.0;
+    for (std::size_t k = 0; k < O.size(); ++k) {
+      const Vec2 a = O[k], b = O[(k + 1) % O.size()];
+      const double len = (b - a).norm();
+      if (!(len > 0)) continue;
+      const Vec2 t = (b - a) / len;
+      Vec2 out = sense * Vec2(t.y(), -t.x());
+      for (double x = 0.5 * opt_.step_px; x < len; x += opt_.step_px) {
+        const Vec2 q = a + x * t;
+        if (detail::point_in_polygon(O, q + opt_.offset_px * out)) out = -out;  // the sense of a degenerate outline
+        ++r.taken;
+        Eigen::Vector3d Xi, Xo;
+        if (!point(q - opt_.offset_px * out, Xi) || !point(q + opt_.offset_px * out, Xo)) continue;
+        ++r.valid;
+        r.boundary += (Xo.norm() - Xi.norm() >= opt_.depth_jump_m) || (plane_.distance(Xi) - plane_.distance(Xo) >= opt_.height_jump_m);
+      }
+    }
+    return r;
+  }
+
+  /// The share of the outline samples of s that show an object boundary, among those with
+  /// valid depth on both sides; 0 when there are none.
+  double contrast(const Shape& s) const {
+    const Samples r = samples(s);
+    return r.valid ? double(r.boundary) / double(r.valid) : 0.0;
+  }
+
+  /// Whether s passes: its contrast reaches min_contrast, or too few of its samples have
+  /// valid depth to tell (min_valid_share). A degenerate outline (fewer than three points)
+  /// does not pass.
+  bool accepts(const Shape& s) const {
+    const Samples r = samples(s);
+    if (r.taken == 0) return false;
+    if (double(r.valid) < opt_.min_valid_share * double(r.taken)) return true;  // too little depth to tell
+    return r.valid > 0 && double(r.boundary) >= opt_.min_contrast * double(r.valid);
+  }
+
+  /// accepts(s) for candidate `index` (its shape s in input-image pixels), cached per index.
+  bool operator()(std::size_t index, const Shape& s) {
+    if (index >= verdict_.size()) verdict_.resize(index + 1, -1);
+    if (verdict_[index] < 0) verdict_[index] = accepts(s) ? 1 : 0;
+    return verdict_[index] == 1;
+  }
+
+  const DepthCheckOptions& options() const { return opt_; }
+
+private:
+  bool point(const Vec2& q, Eigen::Vector3d& X) const {
+    const long u = std::lround(q.x()), v = std::lround(q.y());
+    if (u < 0 || v < 0 || u >= frame_->width() || v >= frame_->height() || !frame_->valid(int(u), int(v))) return false;
+    X = frame_->point(int(u), int(v)).cast<double>();
+    return true;
+  }
+
+  const RgbdFrame* frame_;
+  SupportPlane plane_;
+  DepthCheckOptions opt_;
+  std::vector<signed char> verdict_;
+};
 
 /// The dominant plane of a depth frame by RANSAC (seeded, deterministic): the plane with most
 /// valid points within inlier_m metres, refined by least squares on its inliers, oriented so the
