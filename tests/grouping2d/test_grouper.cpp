@@ -356,6 +356,36 @@ TEST_CASE("grouping: the bottom rim of a cylinder is found from edge support alo
   }
 }
 
+TEST_CASE("grouping: a rim cylinder with one side hidden needs min_rim_sides 1", "[grouping2d]") {
+  // Random 3 x 3 blocks over the right side (u = 206..229, v = 92..166: a handle or a
+  // neighbour's texture) leave that side no edge that stands out; the left side, the top rim
+  // and the bottom rim are intact.
+  auto img = test::cylinder_image(30);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> grey(40.f, 200.f);
+  for (int v = 92; v < 167; v += 3)
+    for (int u = 206; u < 230; u += 3) {
+      const float x = grey(rng);
+      for (int dv = 0; dv < 3; ++dv)
+        for (int du = 0; du < 3; ++du) img(u + du, v + dv) = x;
+    }
+  auto found = [&](int sides) {
+    GroupingParams p;
+    p.min_rim_sides = sides;
+    AnytimeGrouper g(img, p);
+    g.run_steps(200000);
+    const auto rims = rim_cylinders(g);
+    return std::any_of(rims.begin(), rims.end(), [](const Shape& c) {
+      return std::abs(c.ellipse.centre.y() - 80) < 4 && std::abs((c.corners[2] - c.corners[0]).y() - 90) < 5;
+    });
+  };
+  CHECK_FALSE(found(2));
+  CHECK(found(1));
+  GroupingParams bad;
+  bad.min_rim_sides = 3;
+  CHECK_THROWS_AS(AnytimeGrouper(img, bad), Error);
+}
+
 TEST_CASE("grouping: an ellipse printed on texture makes no rim cylinder", "[grouping2d]") {
   // Random 3 x 3 blocks below and around the ellipse: edges everywhere, so any curve finds edge
   // pixels, but none stands out from the same curve moved aside.

@@ -98,6 +98,10 @@ struct GroupingParams {
   bool rim_cylinders = true;           ///< cylinders from an ellipse and the edge support of its moved rim and sides (no side lines needed)
   double min_rim_edge_support = 0.5;   ///< share of the moved near rim, and of each side, with edge pixels
   double min_rim_contrast = 0.2;       ///< ...and by how much more than the same curves moved 3 px aside
+  /// How many of the two sides of a rim cylinder must pass that test (the moved near rim always
+  /// must): 1, because a handle, a label's edge or a neighbouring object often hides one side (on
+  /// mOSD learn at 1000 ms, 2 found 47.4 % of the cylindric objects and 1 found 65.8 %).
+  int min_rim_sides = 1;
   double cut_corner_share = 0.25;      ///< closure sides shorter than this share of a mean side are cut corners
   double min_run_turn = 2.6;           ///< radians a convex chain run must turn to be fitted with an ellipse
   double vertex_line_angle = 0.45;     ///< radians; lines at ellipse vertices vs the minor axis
@@ -433,6 +437,7 @@ private:
     gestalt::detail::require(p.rank_share > 0 && std::isfinite(p.rank_share), "GroupingParams::rank_share must be > 0");
     gestalt::detail::require(p.max_width == 0 || p.max_width >= 16, "GroupingParams::max_width must be 0 (no limit) or >= 16");
     gestalt::detail::require(p.max_closure_lines >= 3, "GroupingParams::max_closure_lines must be >= 3");
+    gestalt::detail::require(p.min_rim_sides >= 0 && p.min_rim_sides <= 2, "GroupingParams::min_rim_sides must be 0, 1 or 2");
     gestalt::detail::require(p.agreement_weight >= 0 && std::isfinite(p.agreement_weight), "GroupingParams::agreement_weight must be >= 0");
     gestalt::detail::require(p.area_weight >= 0 && std::isfinite(p.area_weight), "GroupingParams::area_weight must be >= 0");
     gestalt::detail::require(p.min_relative_significance >= 0 && p.min_relative_significance <= 1, "GroupingParams::min_relative_significance must be in [0, 1]");
@@ -1435,7 +1440,7 @@ private:
   /// are searched for both: the largest h at which the moved near half and both sides have edge
   /// pixels along at least min_rim_edge_support of their length, and min_rim_contrast more than
   /// the same curves moved 3 px aside (texture has edges everywhere; a real rim or side stands
-  /// out), makes a cylinder. This needs no side lines to have been grouped (on printed cans and
+  /// out), makes a cylinder; of the sides, min_rim_sides must pass. This needs no side lines to have been grouped (on printed cans and
   /// tins they break into many pieces) and finds the bottom rim where its arcs never met the
   /// ellipse.
   void cylinder_from_rim(int ei) {
@@ -1476,7 +1481,8 @@ private:
     int best_h = -1;
     double best_rim = 0;
     for (int h = h_max; h >= h_min; --h) {
-      if (!salient(share(0, 1, h), share(0, 0, h), share(0, 2, h)) || !salient(share(1, 1, h), share(1, 0, h), share(1, 2, h))) continue;
+      const int sides = int(salient(share(0, 1, h), share(0, 0, h), share(0, 2, h))) + int(salient(share(1, 1, h), share(1, 0, h), share(1, 2, h)));
+      if (sides < params.min_rim_sides) continue;
       const double rim = rim_support(h);
       if (!salient(rim, rim_support(h - 3), rim_support(h + 3))) continue;
       best_h = h;
