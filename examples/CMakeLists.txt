@@ -1,4 +1,4 @@
-foreach(ex segment_frame custom_relation)
+foreach(ex segment_frame custom_relation detect_shapes)
   add_executable(example_${ex} ${ex}.cpp)
   target_link_libraries(example_${ex} PRIVATE gestalt gestalt_warnings)
   target_compile_definitions(example_${ex} PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -65,3 +65,10 @@ foreach(src ${_compile_fail})
   string(REPLACE "// expect: " "" _expect "${_expect}")
   set_tests_properties(compile_fail.${name} PROPERTIES WILL_FAIL OFF PASS_REGULAR_EXPRESSION "${_expect}")
 endforeach()
+
+# The shapes example on the embedded synthetic scene: it must find and lift at least one shape
+# (a 1000 ms budget: on 640 x 480 frames the result is complete by about 200 ms).
+if(TARGET example_detect_shapes)
+  add_test(NAME example.detect_shapes COMMAND example_detect_shapes "" 1000)
+  set_tests_properties(example.detect_shapes PROPERTIES PASS_REGULAR_EXPRESSION "centroid [-0-9.]+ [-0-9.]+ [-0-9.]+ m")
+endif()
