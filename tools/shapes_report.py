@@ -94,9 +94,19 @@ def main():
             lines.append(f"| {b['budget_ms']:g} | {int(b['objects'])} | {pct(b['detection_rate'])} | {pct(b['precision'])} | "
                          f"{pct(b['detection_rate_any_class'])} | {pct(b['precision_any_class'])} | {int(b['lifted'])} | {cm(ce)} | {cm(se)} | {cm(pe)} |")
         last = j["budgets"][-1]
-        lines += ["", f"Per category at {last['budget_ms']:g} ms:", "", "| category | objects | detection % | precision % |", "|---|---:|---:|---:|"]
+        reach = j.get("candidate_detection_rate_per_category", {})
+        lines += ["", f"Per category at {last['budget_ms']:g} ms (some candidate: the share of objects that some hypothesis matches before the",
+                  "support region, ranking, masking and the depth check, the detection a perfect selection would reach):", "",
+                  "| category | objects | detection % | precision % | some candidate % |", "|---|---:|---:|---:|---:|"]
         for c, s in sorted(last["per_category"].items()):
-            lines.append(f"| {c} | {int(s['objects'])} | {pct(s['detection_rate'])} | {pct(s['precision'])} |")
+            r = reach.get(c)
+            lines.append(f"| {c} | {int(s['objects'])} | {pct(s['detection_rate'])} | {pct(s['precision'])} | {pct(r) if r is not None else '-'} |")
+        if "candidate_detection_rate" in j:
+            lines.append(f"| all | {int(last['objects'])} | {pct(last['detection_rate'])} | {pct(last['precision'])} | {pct(j['candidate_detection_rate'])} |")
+        per_class = last.get("centroid_error_m_per_class", {})
+        if per_class:
+            parts = [f"{c}s {cm(v['median'])} cm over {int(v['lifted'])}" for c, v in sorted(per_class.items())]
+            lines += ["", f"Lifted centroid error (median) at {last['budget_ms']:g} ms by class: " + ", ".join(parts) + "."]
         lines.append("")
     with open(md, "w") as f:
         f.write("\n".join(lines))

@@ -45,3 +45,23 @@ TEST_CASE("cli: shapes uses the support plane for the upright-rim test and the s
   CHECK(count(off, "\"class\":") >= 1);
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("cli: eval --stage shapes reports the candidates' reach, at least the detection", "[cli][grouping2d]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("gestalt_cli_shapes_eval_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto json = dir / "e.json";
+  REQUIRE(run("eval --stage shapes --synth 3 --budget-ms 100,400 --json \"" + json.string() + "\"") == 0);
+  const std::string j = slurp(json);
+  // The first occurrences are the top level's (the last budget's) figures.
+  auto number = [&](const std::string& key) {
+    const auto k = j.find("\"" + key + "\":");
+    REQUIRE(k != std::string::npos);
+    return std::stod(j.substr(k + key.size() + 3));
+  };
+  const double reach = number("candidate_detection_rate"), det = number("detection_rate");
+  CHECK(reach > 0);
+  CHECK(reach <= 1);
+  CHECK(reach >= det);  // reported shapes are candidates
+  CHECK(j.find("\"candidate_detection_rate_per_category\":{\"synthetic\":") != std::string::npos);
+  std::filesystem::remove_all(dir);
+}

@@ -259,8 +259,11 @@ inline int eval_shapes(const Args& a) {
     std::vector<double> centroid_err, size_err;
     std::vector<double> plain_centroid_err, plain_size_err;  // the same shapes lifted alone onto the plane, without refinement
     std::size_t lift_tried = 0, stacked = 0;
+    std::map<std::string, std::vector<double>> centroid_err_per_class;  // cuboid, cylinder
   };
   std::vector<Acc> acc(budgets.size());
+  std::size_t reachable = 0;  // objects some candidate matches at the last budget
+  std::map<std::string, std::size_t> reachable_per_cat;
   std::size_t frames = 0;
   const std::size_t n_items = synth ? std::size_t(synth) : files.size();
   Progress progress(n_items);
@@ -319,10 +322,22 @@ inline int eval_shapes(const Args& a) {
         objs = {o};
       }
       std::vector<grouping2d::GroupingResult> snaps;
+      std::optional<grouping2d::AnytimeGrouper> grouper;
       if (depth_check && plane)
-        snaps = grouping2d::detect_shapes_anytime(color, budgets, p, nullptr, grouping2d::DepthCheck(F.lf.frame, *plane, dc_opt));
+        snaps = grouping2d::detect_shapes_anytime(color, budgets, p, &grouper, grouping2d::DepthCheck(F.lf.frame, *plane, dc_opt));
       else
-        snaps = grouping2d::detect_shapes_anytime(color, budgets, p);
+        snaps = grouping2d::detect_shapes_anytime(color, budgets, p, &grouper);
+      // What a perfect selection would reach at the last budget: objects that some candidate
+      // (unranked and unmasked, before the support region and the depth check) matches.
+      if (grouper) {
+        std::vector<grouping2d::Shape> cands = grouper->candidate_shapes();
+        for (auto& c : cands)
+          for (auto& q : c.outline) q *= grouper->scale();
+        const std::vector<bool> reached = objects_reached(cands, objs, F.lf.labels);
+        const auto n = std::size_t(std::count(reached.begin(), reached.end(), true));
+        reachable += n;
+        reachable_per_cat[F.category] += n;
+      }
       for (std::size_t b = 0; b < budgets.size(); ++b) {
         ShapeScore s = score_shapes(snaps[b].shapes, objs, F.lf.labels);
         if (roi) {
@@ -355,6 +370,7 @@ inline int eval_shapes(const Args& a) {
           const auto e0 = lift_error(*L0, *plane, F.lf.frame, F.lf.labels, objs[o].id);
           if (!e || !e0) continue;
           acc[b].centroid_err.push_back(e->centroid_m);
+          acc[b].centroid_err_per_class[to_string(sh.cls)].push_back(e->centroid_m);
           acc[b].size_err.push_back(e->size_m);
           acc[b].plain_centroid_err.push_back(e0->centroid_m);
           acc[b].plain_size_err.push_back(e0->size_m);
@@ -378,6 +394,9 @@ inline int eval_shapes(const Args& a) {
     j.field("centroid_error_m", median_of(A.centroid_err)).field("size_error_m", median_of(A.size_err))
         .field("centroid_error_plain_lift_m", median_of(A.plain_centroid_err)).field("stacked", double(A.stacked)).field("size_error_plain_lift_m", median_of(A.plain_size_err))
         .field("lifted", double(A.centroid_err.size())).field("lift_attempted", double(A.lift_tried));
+    j.key("centroid_error_m_per_class").begin_object();
+    for (const auto& [c, e] : A.centroid_err_per_class) j.key(c).begin_object().field("median", median_of(e)).field("lifted", double(e.size())).end_object();
+    j.end_object();
     j.key("per_category").begin_object();
     for (const auto& [c, s] : A.per_cat) {
       j.key(c).begin_object();
@@ -392,6 +411,13 @@ inline int eval_shapes(const Args& a) {
       .field("depth_check", depth_check);
   if (depth_check) j.field("depth_contrast", dc_opt.min_contrast);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
+  // The share of objects that some candidate (before the support region, ranking, masking and the depth check)
+  // matches class-aware at the last budget: the detection a perfect selection would reach.
+  const auto rate = [](std::size_t n, std::size_t of) { return of ? double(n) / double(of) : 0.0; };
+  j.field("candidate_detection_rate", rate(reachable, acc.back().total.objects));
+  j.key("candidate_detection_rate_per_category").begin_object();
+  for (const auto& [c, s] : acc.back().per_cat) j.field(c, rate(reachable_per_cat[c], s.objects));
+  j.end_object();
   j.key("budgets").begin_array();
   for (std::size_t b = 0; b < budgets.size(); ++b) {
     j.begin_object();
@@ -408,7 +434,9 @@ inline int eval_shapes(const Args& a) {
                 100 * s.detection_rate_any_class(), 100 * s.precision_any_class(), median_of(acc[b].centroid_err));
   }
   for (const auto& [c, s] : acc.back().per_cat)
-    std::printf("  %-10s objects %3zu  detect %5.1f %%  precision %5.1f %%\n", c.c_str(), s.objects, 100 * s.detection_rate(), 100 * s.precision());
+    std::printf("  %-10s objects %3zu  detect %5.1f %%  precision %5.1f %%  some candidate %5.1f %%\n", c.c_str(), s.objects, 100 * s.detection_rate(), 100 * s.precision(),
+                100 * rate(reachable_per_cat[c], s.objects));
+  std::printf("  some candidate matches %.1f %% of the objects at %g ms (a perfect selection's detection)\n", 100 * rate(reachable, acc.back().total.objects), budgets.back());
   if (a.has("json")) {
     std::ofstream f(a.get("json"));
     if (!f) throw IoError(a.get("json"), "cannot open for writing");

@@ -77,6 +77,62 @@ inline std::vector<std::vector<double>> shape_object_iou(const std::vector<group
   return iou;
 }
 
+/// Per object: whether some shape of its expected class (any class where none is expected) has
+/// IoU >= min_iou with it. Run over the unranked candidates (AnytimeGrouper::candidate_shapes,
+/// in input-image pixels) it gives the detection a perfect selection would reach: what ranking,
+/// masking and checks lose against what the grouping never hypothesised. Pixels count as in
+/// shape_object_iou (the outline's scanline fill).
+inline std::vector<bool> objects_reached(const std::vector<grouping2d::Shape>& shapes, const std::vector<GtObject>& objects, const LabelImage& labels,
+                                         double min_iou = 0.5) {
+  std::vector<bool> reached(objects.size(), false);
+  const int W = labels.width(), H = labels.height();
+  std::vector<double> xs;
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    const GtObject& ob = objects[o];
+    const double P = double(ob.pixels);
+    for (const auto& sh : shapes) {
+      if (reached[o]) break;
+      if (ob.expected && *ob.expected != sh.cls) continue;
+      const auto& p = sh.outline;
+      if (p.size() < 3) continue;
+      double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+      for (const auto& q : p) x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
+      // Bounds first: the intersection is at most the pixels of the boxes' overlap (IoU <= I / P),
+      // and the IoU at most the ratio of the areas; the filled pixels differ from the polygon's
+      // area by less than its perimeter (+ 4).
+      double A = std::abs(grouping2d::detail::polygon_area(p)), perimeter = 4;
+      for (std::size_t i = 0, n = p.size(), j = n - 1; i < n; j = i++) perimeter += (p[i] - p[j]).norm();
+      const double bw = std::min(x1, double(ob.u1)) - std::max(x0, double(ob.u0)) + 1;
+      const double bh = std::min(y1, double(ob.v1)) - std::max(y0, double(ob.v0)) + 1;
+      if (bw <= 0 || bh <= 0 || bw * bh < min_iou * P) continue;
+      if (A + perimeter < min_iou * P || P < min_iou * (A - perimeter)) continue;
+      std::size_t area = 0, inter = 0;
+      const int v0 = std::max(0, int(std::ceil(y0))), v1 = std::min(H - 1, int(std::floor(y1)));
+      for (int v = v0; v <= v1; ++v) {
+        xs.clear();
+        const double y = v;
+        for (std::size_t i = 0, n = p.size(), j = n - 1; i < n; j = i++) {
+          const auto& a = p[j];
+          const auto& b = p[i];
+          if ((a.y() > y) != (b.y() > y)) xs.push_back(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+        }
+        std::sort(xs.begin(), xs.end());
+        for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
+          const int u0 = std::max(0, int(std::ceil(xs[k]))), u1 = std::min(W - 1, int(std::floor(xs[k + 1])));
+          for (int u = u0; u <= u1; ++u) {
+            ++area;
+            const std::uint32_t L = labels(u, v);
+            if (L >= 20 && L / 10 == ob.id) ++inter;
+          }
+        }
+      }
+      const double uni = double(area) + P - double(inter);
+      if (uni > 0 && double(inter) >= min_iou * uni) reached[o] = true;
+    }
+  }
+  return reached;
+}
+
 /// Detection counts of one set of shapes on one frame.
 struct ShapeScore {
   std::size_t objects = 0, detected = 0, detected_any_class = 0;
