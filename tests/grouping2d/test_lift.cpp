@@ -1,11 +1,14 @@
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <limits>
 #include <map>
 #include <optional>
 
 #include "gestalt/grouping2d/detail/geometry.hpp"
+#include "gestalt/grouping2d/ellipse_fit.hpp"
 #include "gestalt/grouping2d/lift.hpp"
+#include "gestalt/io/png.hpp"
 #include "gestalt/synth/scene.hpp"
 
 using namespace gestalt;
@@ -438,4 +441,66 @@ TEST_CASE("depth check: an object's outline shows depth boundaries, print on it 
   bad.offset_px = 0;
   CHECK_THROWS_AS(DepthCheck(lf.frame, *P, bad), Error);
   CHECK_THROWS_AS(DepthCheck(lf.frame, SupportPlane{Eigen::Vector3d::Zero(), 1}), Error);
+}
+
+TEST_CASE("circle_from_ellipse: the image of a circle on a plane gives back its centre and radius", "[grouping2d]") {
+  const Intrinsics K = Intrinsics::kinect();
+  const SupportPlane P = table_plane();
+  const Eigen::Vector3d up = P.n, ax = Eigen::Vector3d::UnitX(), ay = up.cross(ax).normalized();
+  for (const auto& [x, y, h, r] : std::vector<std::array<double, 4>>{{0.0, 0.0, 0.15, 0.05}, {-0.2, 0.1, 0.05, 0.04}, {0.25, -0.15, 0.3, 0.08}}) {
+    // A top rim at height h above the table: its plane is n·X = −(d − h).
+    const Eigen::Vector3d C = on_plane(P, x, y) + h * up;
+    std::vector<Vec2> pts;
+    for (int k = 0; k < 90; ++k) {
+      const double t = 2 * M_PI * k / 90;
+      pts.push_back(K.project(C + r * (std::cos(t) * ax + std::sin(t) * ay)));
+    }
+    Ellipse e;
+    REQUIRE(fit_ellipse(pts, e));
+    const auto c = grouping2d::detail::circle_from_ellipse(K, e.centre, e.a, e.b, e.angle, up);
+    REQUIRE(c);
+    const double t = P.d - h;  // scale of the plane n·X = −1 to the rim's plane
+    CHECK((t * c->centre - C).norm() < 1e-4);
+    CHECK(t * c->radius == Approx(r).epsilon(1e-3));
+    // The back-projected ellipse centre is not the circle's centre: perspective shifts it.
+    const auto naive = grouping2d::detail::ray_plane(K, e.centre, up, t);
+    REQUIRE(naive);
+    CHECK((*naive - C).norm() > 1e-4);
+  }
+  CHECK_FALSE(grouping2d::detail::circle_from_ellipse(K, Vec2(320, 240), 0, 10, 0, up));
+  CHECK_FALSE(grouping2d::detail::circle_from_ellipse(K, Vec2(320, 240), 20, 10, 0, Eigen::Vector3d::Zero()));
+}
+
+TEST_CASE("grouping: a tall cylinder's bottom rim is predicted in perspective, and lifts to its true pose", "[grouping2d]") {
+  // Synthetic scene 22: a cylinder (r 4.7 cm, 14.8 cm tall) whose bottom rim, moved down the
+  // image as the top rim, does not fit its edges; the image-space test found it 6 cm tall.
+  const SynthScene scene = make_synth_scene(22);
+  const LabeledFrame lf = render_synth_scene(scene, 22);
+  const auto P = estimate_support_plane(lf.frame);
+  REQUIRE(P);
+  const SynthObject* cyl = nullptr;
+  for (const auto& o : scene.objects)
+    if (o.kind == SynthObject::Kind::cylinder) cyl = &o;
+  REQUIRE(cyl);
+  const Eigen::Vector3d truth = scene.to_camera(cyl->center);
+  GroupingParams p;
+  p.upright = GroupingParams::Upright{lf.frame.intrinsics, P->n};
+  auto best_lift = [&](bool perspective) {
+    p.perspective_rim = perspective;
+    AnytimeGrouper g(color_image(lf.frame), p);
+    g.run_steps(5000);  // the rim's ellipse and its cylinder are found early
+    double best = 1e9, height = 0;
+    for (const auto& s : g.candidate_shapes()) {
+      if (s.cls != ShapeClass::cylinder) continue;
+      const auto L = lift_shape(s, lf.frame.intrinsics, *P);
+      if (L && (L->centroid - truth).norm() < best) best = (L->centroid - truth).norm(), height = L->size.z();
+    }
+    return std::make_pair(best, height);
+  };
+  const auto [err, height] = best_lift(true);
+  CHECK(err < 0.01);
+  CHECK(height == Approx(2 * cyl->size.z()).margin(0.01));
+  const auto [err_flat, height_flat] = best_lift(false);
+  CHECK(err < err_flat);  // the image-space model is the worse fit here
+  (void)height_flat;
 }

@@ -86,7 +86,6 @@ inline std::vector<bool> objects_reached(const std::vector<grouping2d::Shape>& s
                                          double min_iou = 0.5) {
   std::vector<bool> reached(objects.size(), false);
   const int W = labels.width(), H = labels.height();
-  std::vector<double> xs;
   for (std::size_t o = 0; o < objects.size(); ++o) {
     const GtObject& ob = objects[o];
     const double P = double(ob.pixels);
@@ -107,25 +106,11 @@ inline std::vector<bool> objects_reached(const std::vector<grouping2d::Shape>& s
       if (bw <= 0 || bh <= 0 || bw * bh < min_iou * P) continue;
       if (A + perimeter < min_iou * P || P < min_iou * (A - perimeter)) continue;
       std::size_t area = 0, inter = 0;
-      const int v0 = std::max(0, int(std::ceil(y0))), v1 = std::min(H - 1, int(std::floor(y1)));
-      for (int v = v0; v <= v1; ++v) {
-        xs.clear();
-        const double y = v;
-        for (std::size_t i = 0, n = p.size(), j = n - 1; i < n; j = i++) {
-          const auto& a = p[j];
-          const auto& b = p[i];
-          if ((a.y() > y) != (b.y() > y)) xs.push_back(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
-        }
-        std::sort(xs.begin(), xs.end());
-        for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
-          const int u0 = std::max(0, int(std::ceil(xs[k]))), u1 = std::min(W - 1, int(std::floor(xs[k + 1])));
-          for (int u = u0; u <= u1; ++u) {
-            ++area;
-            const std::uint32_t L = labels(u, v);
-            if (L >= 20 && L / 10 == ob.id) ++inter;
-          }
-        }
-      }
+      grouping2d::detail::for_each_pixel_in_polygon(p, W, H, [&](int u, int v) {
+        ++area;
+        const std::uint32_t L = labels(u, v);
+        if (L >= 20 && L / 10 == ob.id) ++inter;
+      });
       const double uni = double(area) + P - double(inter);
       if (uni > 0 && double(inter) >= min_iou * uni) reached[o] = true;
     }

@@ -26,6 +26,7 @@
 #include "gestalt/core/image.hpp"
 #include "gestalt/core/intrinsics.hpp"
 #include "gestalt/grouping2d/detail/geometry.hpp"
+#include "gestalt/grouping2d/detail/upright.hpp"
 #include "gestalt/grouping2d/edge_chains.hpp"
 #include "gestalt/grouping2d/ellipse_fit.hpp"
 #include "gestalt/grouping2d/segments.hpp"
@@ -98,6 +99,10 @@ struct GroupingParams {
   bool rim_cylinders = true;           ///< cylinders from an ellipse and the edge support of its moved rim and sides (no side lines needed)
   double min_rim_edge_support = 0.5;   ///< share of the moved near rim, and of each side, with edge pixels
   double min_rim_contrast = 0.2;       ///< ...and by how much more than the same curves moved 3 px aside
+  /// With upright known: predict a rim cylinder's bottom rim and sides in perspective from the
+  /// top rim's circle on planes of the support plane's normal, rather than as the top rim moved
+  /// down the image (which misses tall cylinders, whose bottom rim is wider in the image).
+  bool perspective_rim = true;
   /// How many of the two sides of a rim cylinder must pass that test (the moved near rim always
   /// must): 1, because a handle, a label's edge or a neighbouring object often hides one side (on
   /// mOSD learn at 1000 ms, 2 found 47.4 % of the cylindric objects and 1 found 65.8 %).
@@ -1450,6 +1455,7 @@ private:
     Vec2 down = e.minor_axis();
     if (down.y() < 0) down = -down;
     if (down.y() < 0.8 || e.b > 0.9 * e.a) return;  // a tilted or round ellipse is no top rim
+    if (params.upright && params.perspective_rim && cylinder_from_rim_perspective(ei)) return;
     const int n = std::max(16, int(0.5 * e.circumference()));
     std::vector<Vec2> near;  // the lower half of the rim
     for (int k = 0; k < 2 * n; ++k) {
@@ -1506,6 +1512,157 @@ private:
     s.significance = e.significance + best_rim * 0.5 * e.circumference() +
                      double(side[0][1][std::size_t(best_h)] + side[1][1][std::size_t(best_h)]);
     add_shape(std::move(s));
+  }
+
+  /// cylinder_from_rim where the support plane's normal is known (GroupingParams::upright): the
+  /// bottom rim and the sides are predicted in perspective instead of as the top rim moved down
+  /// the image. The top rim is the circle of centre C and radius r on a plane n·X = −1 (any scale
+  /// gives the same image); a cylinder of height k (in units of that plane's distance) has its
+  /// bottom rim at C − k·n, whose near half is seen, and its sides through C ± r·lat and
+  /// C − k·n ± r·lat, lat horizontal and across the view. The tallest k whose near bottom half
+  /// and min_rim_sides sides pass the tests of cylinder_from_rim makes the cylinder, with the
+  /// sides' bottom ends as corners (so that lifting gets the rim's true ground points). Returns
+  /// whether it made a cylinder; where not (no height passes, or the model cannot be set up) the
+  /// image-space test runs: on mOSD learn the perspective model alone lost a quarter of the
+  /// cylindric objects, whose estimated plane normal or shape (pots, mugs) it fits less well.
+  bool cylinder_from_rim_perspective(int ei) {
+    const Ellipse& e = ellipses_[std::size_t(ei)];
+    const Intrinsics& K = params.upright->K;
+    const Eigen::Vector3d up = params.upright->up.normalized();
+    const double sc = scale_;
+    const auto circle = detail::circle_from_ellipse(K, to_input(e.centre), e.a * sc, e.b * sc, e.angle, up);
+    if (!circle) return false;
+    const Eigen::Vector3d C = circle->centre;
+    const double r = circle->radius;
+    Eigen::Vector3d w = C - up * up.dot(C);  // horizontal, from the camera's foot towards the rim
+    if (w.norm() < 1e-9) return false;
+    w.normalize();
+    const Eigen::Vector3d lat = up.cross(w).normalized();
+    const double inv = 1 / sc;
+    // Processing-image pixel of camera point X; false behind the camera.
+    auto proj = [&](const Eigen::Vector3d& X, Vec2& q) {
+      if (!(X.z() > 1e-9)) return false;
+      q = (K.project(X).array() + 0.5) * inv - 0.5;
+      return q.allFinite();
+    };
+    Vec2 c0;
+    if (!proj(C, c0)) return false;
+    const int n = std::max(16, int(0.5 * e.circumference()));
+    std::vector<Eigen::Vector3d> near_offsets, all_offsets;  // bottom rim points relative to its centre
+    for (int k = 0; k < 2 * n; ++k) {
+      const double t = 2 * M_PI * k / (2 * n);
+      const Eigen::Vector3d o = r * (std::cos(t) * w + std::sin(t) * lat);
+      all_offsets.push_back(o);
+      if (o.dot(w) < 0) near_offsets.push_back(o);
+    }
+    // Heights k, largest first, about one pixel apart at the bottom centre, between the pixel
+    // bounds of cylinder_from_rim.
+    const double h_min = std::max(4.0, std::ceil(0.5 * e.b)), h_max = std::min(4 * e.a, double(H_));
+    std::vector<double> ks;
+    {
+      double k = 0;
+      Vec2 q;
+      for (int guard = 0; guard < 100000; ++guard) {
+        const double eps = 1e-4;
+        Vec2 q1;
+        if (!proj(C - k * up, q) || !proj(C - (k + eps) * up, q1)) break;
+        const double px = (q - c0).norm();
+        if (px > h_max) break;
+        if (px >= h_min) ks.push_back(k);
+        const double rate = (q1 - q).norm() / eps;
+        if (!(rate > 1e-9)) break;
+        k += 1 / rate;
+      }
+    }
+    if (ks.empty()) return false;
+    std::reverse(ks.begin(), ks.end());
+    auto salient = [&](double on, double off0, double off1) {
+      return on >= params.min_rim_edge_support && on - 0.5 * (off0 + off1) >= params.min_rim_contrast;
+    };
+    // Sides: image lines from the top tangent points towards the vertical vanishing point, as
+    // prefix sums of edge hits along them and 3 px to either side.
+    std::array<Vec2, 2> top, dir;
+    for (int v = 0; v < 2; ++v) {
+      Vec2 q0, q1;
+      const Eigen::Vector3d T = C + (v == 0 ? 1.0 : -1.0) * r * lat;
+      if (!proj(T, q0) || !proj(T - ks.front() * up, q1) || (q1 - q0).norm() < 1) return false;
+      top[std::size_t(v)] = q0;
+      dir[std::size_t(v)] = (q1 - q0).normalized();
+    }
+    const int L = int(std::ceil(h_max * 1.5)) + 2;
+    std::array<std::array<std::vector<int>, 3>, 2> side;
+    for (int v = 0; v < 2; ++v) {
+      const Vec2 across(-dir[std::size_t(v)].y(), dir[std::size_t(v)].x());
+      for (int o = 0; o < 3; ++o) {
+        auto& c = side[std::size_t(v)][std::size_t(o)];
+        c.assign(std::size_t(L) + 1, 0);
+        const Vec2 t0 = top[std::size_t(v)] + double(3 * (o - 1)) * across;
+        for (int h = 1; h <= L; ++h) c[std::size_t(h)] = c[std::size_t(h - 1)] + edge_near(t0 + double(h) * dir[std::size_t(v)]);
+      }
+    }
+    auto side_len = [&](int v, double k) {
+      Vec2 q;
+      const Eigen::Vector3d T = C + (v == 0 ? 1.0 : -1.0) * r * lat;
+      if (!proj(T - k * up, q)) return -1;
+      return std::min(L, int(std::lround((q - top[std::size_t(v)]).norm())));
+    };
+    auto share = [&](int v, int o, int h) { return h > 0 ? double(side[std::size_t(v)][std::size_t(o)][std::size_t(h)]) / h : 0.0; };
+    // The near bottom half at height k, moved by `off` pixels down the image.
+    auto rim_support = [&](double k, double off) {
+      const Eigen::Vector3d B = C - k * up;
+      Vec2 b0, b1;
+      if (!proj(B, b0) || !proj(B - 0.01 * up, b1)) return 0.0;
+      const Vec2 down_img = (b1 - b0).normalized();
+      int hits = 0, total = 0;
+      for (const auto& o : near_offsets) {
+        Vec2 q;
+        if (!proj(B + o, q)) continue;
+        ++total;
+        hits += edge_near(q + off * down_img);
+      }
+      return total ? double(hits) / double(total) : 0.0;
+    };
+    double best_k = -1, best_rim = 0;
+    std::array<int, 2> best_len{0, 0};
+    for (double k : ks) {
+      const int l0 = side_len(0, k), l1 = side_len(1, k);
+      if (l0 <= 0 || l1 <= 0) continue;
+      const int sides = int(salient(share(0, 1, l0), share(0, 0, l0), share(0, 2, l0))) + int(salient(share(1, 1, l1), share(1, 0, l1), share(1, 2, l1)));
+      if (sides < params.min_rim_sides) continue;
+      const double rim = rim_support(k, 0);
+      if (!salient(rim, rim_support(k, -3), rim_support(k, 3))) continue;
+      best_k = k;
+      best_rim = rim;
+      best_len = {l0, l1};
+      break;
+    }
+    if (best_k < 0) return false;
+    Shape s;
+    s.cls = ShapeClass::cylinder;
+    s.ellipse = e;
+    s.elements = {-1 - ei};
+    if (!shape_keys_.insert(std::make_pair(int(s.cls), std::vector<int>{-1 - ei, std::numeric_limits<int>::max()})).second) return false;
+    std::vector<Vec2> pts;
+    for (int t = 0; t < 32; ++t) pts.push_back(e.point(2 * M_PI * t / 32));
+    const Eigen::Vector3d B = C - best_k * up;
+    for (const auto& o : all_offsets) {
+      Vec2 q;
+      if (proj(B + o, q)) pts.push_back(q);
+    }
+    s.outline = detail::convex_hull(pts);
+    // Corners: the vertices, then the bottom ends of the sides below them.
+    const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
+    std::array<Vec2, 2> foot;
+    for (int v = 0; v < 2; ++v) {
+      Vec2 q;
+      if (!proj(C + (v == 0 ? 1.0 : -1.0) * r * lat - best_k * up, q)) return false;
+      foot[std::size_t(v)] = q;
+    }
+    const bool swap = (top[0] - V0).norm() + (top[1] - V1).norm() > (top[0] - V1).norm() + (top[1] - V0).norm();
+    s.corners = {V0, V1, swap ? foot[1] : foot[0], swap ? foot[0] : foot[1]};
+    s.significance = e.significance + best_rim * 0.5 * e.circumference() + double(side[0][1][std::size_t(best_len[0])] + side[1][1][std::size_t(best_len[1])]);
+    add_shape(std::move(s));
+    return true;
   }
 
   void ellipse_junction_body(const SearchLine& A, int m) {

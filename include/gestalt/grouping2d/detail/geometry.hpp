@@ -71,9 +71,10 @@ inline double distance_outside(const std::vector<Eigen::Vector2d>& p, const Eige
   return distance_to_boundary(p, q);
 }
 
-/// Fills the polygon into a mask of the given size (pixel centres inside → 1), scanline.
-inline void rasterize_polygon(const std::vector<Eigen::Vector2d>& p, int width, int height, Image<std::uint8_t>& mask) {
-  mask.resize(width, height, 0);
+/// Calls f(u, v) for every pixel of a width × height image inside polygon p (scanline fill:
+/// pixel centres at integer coordinates, even-odd rule).
+template <class F>
+inline void for_each_pixel_in_polygon(const std::vector<Eigen::Vector2d>& p, int width, int height, F&& f) {
   if (p.size() < 3) return;
   double ymin = 1e300, ymax = -1e300;
   for (const auto& q : p) {
@@ -93,9 +94,15 @@ inline void rasterize_polygon(const std::vector<Eigen::Vector2d>& p, int width, 
     std::sort(xs.begin(), xs.end());
     for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
       const int u0 = std::max(0, int(std::ceil(xs[k]))), u1 = std::min(width - 1, int(std::floor(xs[k + 1])));
-      for (int u = u0; u <= u1; ++u) mask(u, v) = 1;
+      for (int u = u0; u <= u1; ++u) f(u, v);
     }
   }
+}
+
+/// Fills the polygon into a mask of the given size (pixel centres inside → 1), scanline.
+inline void rasterize_polygon(const std::vector<Eigen::Vector2d>& p, int width, int height, Image<std::uint8_t>& mask) {
+  mask.resize(width, height, 0);
+  for_each_pixel_in_polygon(p, width, height, [&](int u, int v) { mask(u, v) = 1; });
 }
 
 /// Intersection of the infinite lines p + s·d and q + t·e; false when (nearly) parallel.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include "gestalt/core/intrinsics.hpp"
 #include "gestalt/grouping2d/detail/geometry.hpp"
@@ -37,6 +38,52 @@ inline double height_above(const Intrinsics& K, const Eigen::Vector3d& G, const 
   if (std::abs(den) < 1e-12) return 0;
   const double h = (b * e - c * dd) / den;
   return std::max(0.0, h);
+}
+
+/// A circle in 3D (camera frame): centre and radius.
+struct Circle3 {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double radius = 0;
+};
+
+/// The circle whose image is the ellipse (centre c, semi-axes a ≥ b, major axis at `angle`,
+/// input-image pixels), lying in the plane n·X = −1 (unit normal n pointing towards the camera):
+/// the back-projected cone cut by that plane. Any parallel plane n·X = −t holds the same circle
+/// scaled by t. The cut is taken as a circle (its mean radius) since n is only estimated.
+/// nullopt when the cut is no ellipse (the plane is seen edge-on, or the ellipse degenerate).
+inline std::optional<Circle3> circle_from_ellipse(const Intrinsics& K, const Vec2d& c, double a, double b, double angle, const Eigen::Vector3d& n) {
+  if (!(a > 0 && b > 0) || !c.allFinite() || !n.allFinite() || n.norm() < 1e-9) return std::nullopt;
+  const Eigen::Vector3d un = n.normalized();
+  Eigen::Matrix2d R;
+  R << std::cos(angle), -std::sin(angle), std::sin(angle), std::cos(angle);
+  const Eigen::Matrix2d A2 = R * Eigen::Vector2d(1 / (a * a), 1 / (b * b)).asDiagonal() * R.transpose();
+  Eigen::Matrix3d C;  // the image conic: p^T C p = 0 for p = (u, v, 1)
+  C.topLeftCorner<2, 2>() = A2;
+  C.topRightCorner<2, 1>() = -A2 * c;
+  C.bottomLeftCorner<1, 2>() = (-A2 * c).transpose();
+  C(2, 2) = c.dot(A2 * c) - 1;
+  Eigen::Matrix3d Km;
+  Km << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
+  const Eigen::Matrix3d Q = Km.transpose() * C * Km;  // the cone of rays: X^T Q X = 0
+  const Eigen::Vector3d e1 = un.unitOrthogonal(), e2 = un.cross(e1), X0 = -un;
+  Eigen::Matrix3d T;
+  T.col(0) = e1;
+  T.col(1) = e2;
+  T.col(2) = X0;
+  const Eigen::Matrix3d M = T.transpose() * Q * T;  // the cut in plane coordinates (x, y, 1)
+  const Eigen::Matrix2d A = M.topLeftCorner<2, 2>();
+  const Eigen::Vector2d bv = M.topRightCorner<2, 1>();
+  if (std::abs(A.determinant()) < 1e-300) return std::nullopt;
+  const Eigen::Vector2d x0 = -A.inverse() * bv;
+  const double f0 = bv.dot(x0) + M(2, 2);
+  const Eigen::Vector2d lam = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(A).eigenvalues();
+  const double s0 = -f0 / lam(0), s1 = -f0 / lam(1);
+  if (!(s0 > 0 && s1 > 0) || !std::isfinite(s0 * s1)) return std::nullopt;
+  Circle3 out;
+  out.centre = X0 + x0(0) * e1 + x0(1) * e2;
+  out.radius = std::pow(s0 * s1, 0.25);
+  if (!(out.centre.z() > 0) || !out.centre.allFinite()) return std::nullopt;
+  return out;
 }
 
 /// Image direction (unit) in which the plane's up n points at pixel q: a vertical line through
