@@ -150,7 +150,8 @@ TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agre
   for (const auto& a : C) best = std::max(best, score(a, g.params.area_weight));
   CHECK(r.shapes.front().significance == Approx(best));
   // With area_weight 0 the score is significance × agreeing^agreement_weight alone.
-  GroupingParams p0 = p;
+  GroupingParams p0;  // built afresh: GCC 12 warns (maybe-uninitialized) on copying the empty optional upright
+  p0.agreement_weight = p.agreement_weight;
   p0.area_weight = 0;
   AnytimeGrouper ga(img, p0);
   ga.run_steps(400000);
