@@ -1469,9 +1469,6 @@ private:
       for (const Vec2& q : near) hits += edge_near(q + h * down);
       return double(hits) / double(near.size());
     };
-    auto salient = [&](double on, double off0, double off1) {
-      return on >= params.min_rim_edge_support && on - 0.5 * (off0 + off1) >= params.min_rim_contrast;
-    };
     // Edge counts along the two sides and along the same lines 3 px to either side (along the
     // major axis), as prefix sums over the distance below the vertex: side[v][o][h].
     const Vec2 across = e.major_axis();
@@ -1487,31 +1484,49 @@ private:
     int best_h = -1;
     double best_rim = 0;
     for (int h = h_max; h >= h_min; --h) {
-      const int sides = int(salient(share(0, 1, h), share(0, 0, h), share(0, 2, h))) + int(salient(share(1, 1, h), share(1, 0, h), share(1, 2, h)));
+      const int sides = int(rim_salient(share(0, 1, h), share(0, 0, h), share(0, 2, h))) + int(rim_salient(share(1, 1, h), share(1, 0, h), share(1, 2, h)));
       if (sides < params.min_rim_sides) continue;
       const double rim = rim_support(h);
-      if (!salient(rim, rim_support(h - 3), rim_support(h + 3))) continue;
+      if (!rim_salient(rim, rim_support(h - 3), rim_support(h + 3))) continue;
       best_h = h;
       best_rim = rim;
       break;
     }
     if (best_h < 0) return;
     const Vec2 shift = double(best_h) * down;
+    std::vector<Vec2> bottom;
+    for (int t = 0; t < 32; ++t) bottom.push_back(e.point(2 * M_PI * t / 32) + shift);
+    const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
+    add_rim_cylinder(ei, bottom, {V0, V1, V0 + shift, V1 + shift},
+                     best_rim * 0.5 * e.circumference() + double(side[0][1][std::size_t(best_h)] + side[1][1][std::size_t(best_h)]));
+  }
+
+  /// Whether a rim or side curve with edge share `on` stands out: at least min_rim_edge_support,
+  /// and min_rim_contrast more than the mean of the same curve moved aside (off0, off1).
+  bool rim_salient(double on, double off0, double off1) const {
+    return on >= params.min_rim_edge_support && on - 0.5 * (off0 + off1) >= params.min_rim_contrast;
+  }
+
+  /// Adds the cylinder of top rim ellipse ei found by cylinder_from_rim(_perspective): its outline
+  /// the convex hull of the top rim and the bottom rim points, its corners the top vertices and
+  /// the sides' bottom ends, its significance the ellipse's plus `support` (the rim's and sides'
+  /// edge pixels). One per ellipse, keyed apart from the ellipse's cylinders with side lines (a
+  /// marker no primitive index takes); returns false when the ellipse already has one.
+  bool add_rim_cylinder(int ei, const std::vector<Vec2>& bottom, std::vector<Vec2> corners, double support) {
+    const Ellipse& e = ellipses_[std::size_t(ei)];
+    if (!shape_keys_.insert(std::make_pair(int(ShapeClass::cylinder), std::vector<int>{-1 - ei, std::numeric_limits<int>::max()})).second)
+      return false;
     Shape s;
     s.cls = ShapeClass::cylinder;
     s.ellipse = e;
     s.elements = {-1 - ei};
-    // Keyed apart from the ellipse's cylinders with side lines (a marker no primitive index takes).
-    if (!shape_keys_.insert(std::make_pair(int(s.cls), std::vector<int>{-1 - ei, std::numeric_limits<int>::max()})).second) return;
-    std::vector<Vec2> pts;
+    std::vector<Vec2> pts = bottom;
     for (int t = 0; t < 32; ++t) pts.push_back(e.point(2 * M_PI * t / 32));
-    for (int t = 0; t < 32; ++t) pts.push_back(pts[std::size_t(t)] + shift);
     s.outline = detail::convex_hull(pts);
-    const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
-    s.corners = {V0, V1, V0 + shift, V1 + shift};
-    s.significance = e.significance + best_rim * 0.5 * e.circumference() +
-                     double(side[0][1][std::size_t(best_h)] + side[1][1][std::size_t(best_h)]);
+    s.corners = std::move(corners);
+    s.significance = e.significance + support;
     add_shape(std::move(s));
+    return true;
   }
 
   /// cylinder_from_rim where the support plane's normal is known (GroupingParams::upright): the
@@ -1576,9 +1591,6 @@ private:
     }
     if (ks.empty()) return false;
     std::reverse(ks.begin(), ks.end());
-    auto salient = [&](double on, double off0, double off1) {
-      return on >= params.min_rim_edge_support && on - 0.5 * (off0 + off1) >= params.min_rim_contrast;
-    };
     // Sides: image lines from the top tangent points towards the vertical vanishing point, as
     // prefix sums of edge hits along them and 3 px to either side.
     std::array<Vec2, 2> top, dir;
@@ -1627,41 +1639,31 @@ private:
     for (double k : ks) {
       const int l0 = side_len(0, k), l1 = side_len(1, k);
       if (l0 <= 0 || l1 <= 0) continue;
-      const int sides = int(salient(share(0, 1, l0), share(0, 0, l0), share(0, 2, l0))) + int(salient(share(1, 1, l1), share(1, 0, l1), share(1, 2, l1)));
+      const int sides = int(rim_salient(share(0, 1, l0), share(0, 0, l0), share(0, 2, l0))) + int(rim_salient(share(1, 1, l1), share(1, 0, l1), share(1, 2, l1)));
       if (sides < params.min_rim_sides) continue;
       const double rim = rim_support(k, 0);
-      if (!salient(rim, rim_support(k, -3), rim_support(k, 3))) continue;
+      if (!rim_salient(rim, rim_support(k, -3), rim_support(k, 3))) continue;
       best_k = k;
       best_rim = rim;
       best_len = {l0, l1};
       break;
     }
     if (best_k < 0) return false;
-    Shape s;
-    s.cls = ShapeClass::cylinder;
-    s.ellipse = e;
-    s.elements = {-1 - ei};
-    if (!shape_keys_.insert(std::make_pair(int(s.cls), std::vector<int>{-1 - ei, std::numeric_limits<int>::max()})).second) return false;
-    std::vector<Vec2> pts;
-    for (int t = 0; t < 32; ++t) pts.push_back(e.point(2 * M_PI * t / 32));
+    // Corners: the vertices, then the bottom ends of the sides below them (projected before the
+    // cylinder is keyed, so a failed projection leaves the ellipse to the image-space test).
+    const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
+    std::array<Vec2, 2> foot;
+    for (int v = 0; v < 2; ++v)
+      if (!proj(C + (v == 0 ? 1.0 : -1.0) * r * lat - best_k * up, foot[std::size_t(v)])) return false;
+    std::vector<Vec2> bottom;
     const Eigen::Vector3d B = C - best_k * up;
     for (const auto& o : all_offsets) {
       Vec2 q;
-      if (proj(B + o, q)) pts.push_back(q);
-    }
-    s.outline = detail::convex_hull(pts);
-    // Corners: the vertices, then the bottom ends of the sides below them.
-    const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
-    std::array<Vec2, 2> foot;
-    for (int v = 0; v < 2; ++v) {
-      Vec2 q;
-      if (!proj(C + (v == 0 ? 1.0 : -1.0) * r * lat - best_k * up, q)) return false;
-      foot[std::size_t(v)] = q;
+      if (proj(B + o, q)) bottom.push_back(q);
     }
     const bool swap = (top[0] - V0).norm() + (top[1] - V1).norm() > (top[0] - V1).norm() + (top[1] - V0).norm();
-    s.corners = {V0, V1, swap ? foot[1] : foot[0], swap ? foot[0] : foot[1]};
-    s.significance = e.significance + best_rim * 0.5 * e.circumference() + double(side[0][1][std::size_t(best_len[0])] + side[1][1][std::size_t(best_len[1])]);
-    add_shape(std::move(s));
+    add_rim_cylinder(ei, bottom, {V0, V1, swap ? foot[1] : foot[0], swap ? foot[0] : foot[1]},
+                     best_rim * 0.5 * e.circumference() + double(side[0][1][std::size_t(best_len[0])] + side[1][1][std::size_t(best_len[1])]));
     return true;
   }
 
