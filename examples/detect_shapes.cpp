@@ -1,5 +1,5 @@
 // Detect cuboids, cylinders, cones and spheres in one RGB-D frame by anytime 2D grouping, check
-// them against depth and lift them onto the table plane.
+// them against depth and lift them onto the table plane (or what depth shows they stand on).
 //   example_detect_shapes [FILE.pcd or ""] [BUDGET_MS]
 // Without FILE the embedded synthetic scene is used; the budget defaults to 200 ms.
 #include <cstdio>
@@ -37,12 +37,14 @@ int main(int argc, char** argv) try {
   // With depth, keep only shapes whose outline shows depth boundaries (print on a box does not).
   const GroupingResult r = plane ? g.results(DepthCheck(lf.frame, *plane)) : g.results();
   std::printf("%zu shapes after %zu steps (%s)\n", r.shapes.size(), r.steps, plane ? "support plane found" : "no support plane: not lifted");
-  const auto lifted = plane ? lift_shapes(r.shapes, lf.frame.intrinsics, *plane) : std::vector<std::optional<LiftedShape>>(r.shapes.size());
+  // Each shape is lifted onto the plane, or onto the surface depth shows under it (a box on a box).
+  const auto lifted = plane ? lift_shapes(r.shapes, lf.frame, *plane) : std::vector<std::optional<LiftedShape>>(r.shapes.size());
   for (std::size_t k = 0; k < r.shapes.size(); ++k) {
     std::printf("%-8s significance %7.1f", to_string(r.shapes[k].cls), r.shapes[k].significance);
     if (const auto& L = lifted[k])
       std::printf("  centroid %.3f %.3f %.3f m  size %.3f x %.3f x %.3f m", L->centroid.x(), L->centroid.y(), L->centroid.z(), L->size.x(), L->size.y(),
                   L->size.z());
+    if (lifted[k] && lifted[k]->support_height > 0) std::printf("  on a surface %.3f m above the table", lifted[k]->support_height);
     std::printf("\n");
   }
   return 0;

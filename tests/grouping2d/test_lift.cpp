@@ -504,3 +504,97 @@ TEST_CASE("grouping: a tall cylinder's bottom rim is predicted in perspective, a
   CHECK(err < err_flat);  // the image-space model is the worse fit here
   (void)height_flat;
 }
+
+TEST_CASE("support_height: a box standing on a box is lifted onto the lower box's top, a box on the table onto the table", "[grouping2d]") {
+  // Each box's outline is the hull of its projected corners, depth is the rendered frame's. The
+  // upper box's support comes from depth whether or not the lower box was detected; on the
+  // plane alone it would be lifted far behind, onto the table. A box cut off above its bottom
+  // has its own face below it and stays on the plane.
+  auto corners = [](const SynthScene& scene, const SynthObject& o, const Intrinsics& K) {
+    const double c = std::cos(o.yaw), s = std::sin(o.yaw);
+    std::vector<Vec2> img;
+    for (int i = 0; i < 8; ++i) {
+      const Eigen::Vector3d q((i & 1) ? o.size.x() : -o.size.x(), (i & 2) ? o.size.y() : -o.size.y(), (i & 4) ? o.size.z() : -o.size.z());
+      img.push_back(K.project(scene.to_camera(o.center + Eigen::Vector3d(c * q.x() - s * q.y(), s * q.x() + c * q.y(), q.z()))));
+    }
+    return img;
+  };
+  auto cuboid = [](const std::vector<Vec2>& img) {
+    Shape sh;
+    sh.cls = ShapeClass::cuboid;
+    sh.faces = 3;
+    sh.outline = grouping2d::detail::convex_hull(img);
+    return sh;
+  };
+  {
+    SynthScene scene = make_synth_scene(1);  // its camera; the objects are set here
+    SynthObject lower, upper, alone;
+    lower.size = {0.10, 0.08, 0.03}, lower.center = {0, 0.02, 0.03}, lower.yaw = 0.4;
+    upper.size = {0.04, 0.035, 0.04}, upper.center = {0, 0.03, 0.06 + 0.04}, upper.yaw = 0.4, upper.color = {40, 70, 200};
+    alone.size = {0.04, 0.04, 0.05}, alone.center = {0.25, 0, 0.05}, alone.yaw = -0.3, alone.color = {40, 160, 60};
+    scene.objects = {lower, upper, alone};
+    const LabeledFrame lf = render_synth_scene(scene, 1);
+    const Eigen::Vector4d pc = scene.table_plane_camera();
+    const SupportPlane P{pc.head<3>(), pc.w()};
+    const Intrinsics& K = lf.frame.intrinsics;
+    const std::vector<Shape> shapes{cuboid(corners(scene, lower, K)), cuboid(corners(scene, upper, K)), cuboid(corners(scene, alone, K))};
+    CHECK(support_height(shapes[0], lf.frame, P) == 0);
+    CHECK(support_height(shapes[1], lf.frame, P) == Approx(0.06).margin(0.008));
+    CHECK(support_height(shapes[2], lf.frame, P) == 0);
+    const auto L = lift_shapes(shapes, lf.frame, P);
+    const auto L0 = lift_shapes(shapes, K, P);
+    REQUIRE(L.size() == 3);
+    REQUIRE((L[1] && L0[1] && L[0] && L0[0] && L[2] && L0[2]));
+    const Eigen::Vector3d truth = scene.to_camera(upper.center);
+    CHECK(L[1]->support_height == Approx(0.06).margin(0.008));
+    CHECK((L[1]->centroid - truth).norm() < 0.015);
+    CHECK((L0[1]->centroid - truth).norm() > 0.05);  // onto the table: far behind
+    CHECK(L[1]->size.z() == Approx(0.08).margin(0.01));
+    for (int k : {0, 2}) {
+      CHECK(L[std::size_t(k)]->support_height == 0);
+      CHECK((L[std::size_t(k)]->centroid - L0[std::size_t(k)]->centroid).norm() < 1e-9);
+    }
+    // The upper half of the box alone on the table: its own face is below it, so it stays.
+    std::vector<Vec2> img = corners(scene, alone, K), upper_half;
+    for (int i = 4; i < 8; ++i) upper_half.push_back(img[std::size_t(i)]), upper_half.push_back(0.5 * (img[std::size_t(i)] + img[std::size_t(i & 3)]));
+    CHECK(support_height(cuboid(upper_half), lf.frame, P) == 0);
+  }
+  // The generated stacked scenes mostly stack flush (the upper box no wider than the lower):
+  // the lower box's front face is below, no horizontal surface, so those stay on the plane, but
+  // no box is ever put at a wrong height.
+  std::size_t stacked = 0;
+  for (std::uint64_t seed = 1; seed <= 60; ++seed) {
+    const SynthScene scene = make_synth_scene(seed);
+    if (scene.layout != SynthScene::Layout::stacked) continue;
+    const LabeledFrame lf = render_synth_scene(scene, seed);
+    const Eigen::Vector4d pc = scene.table_plane_camera();
+    const SupportPlane P{pc.head<3>(), pc.w()};
+    for (const SynthObject& o : scene.objects) {
+      if (o.kind != SynthObject::Kind::box) continue;
+      const double base = o.center.z() - o.size.z();  // world z is up, the table at z = 0
+      const double h = support_height(cuboid(corners(scene, o, lf.frame.intrinsics)), lf.frame, P);
+      CAPTURE(seed, base, h);
+      if (base > 0.02) {
+        ++stacked;
+        CHECK((h == 0 || h == Approx(base).margin(0.01)));
+      } else {
+        CHECK(h == 0);
+      }
+    }
+  }
+  CHECK(stacked >= 3);
+  // Degenerate outlines give 0; bad options throw.
+  const LabeledFrame lf = synth_frame(3);
+  const auto P = estimate_support_plane(lf.frame);
+  REQUIRE(P);
+  CHECK(support_height(Shape{}, lf.frame, *P) == 0);
+  Shape nan_shape;
+  nan_shape.outline = {Vec2(0, 0), Vec2(std::numeric_limits<double>::quiet_NaN(), 5), Vec2(5, 5)};
+  CHECK(support_height(nan_shape, lf.frame, *P) == 0);
+  DepthSupportOptions bad;
+  bad.offset_px = 0;
+  CHECK_THROWS_AS(support_height(nan_shape, lf.frame, *P, bad), Error);
+  bad = DepthSupportOptions{};
+  bad.band_share = -1;
+  CHECK_THROWS_AS(support_height(nan_shape, lf.frame, *P, bad), Error);
+}

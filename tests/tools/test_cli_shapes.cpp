@@ -43,6 +43,9 @@ TEST_CASE("cli: shapes uses the support plane for the upright-rim test and the s
   CHECK(off.find("\"upright\":false") != std::string::npos);
   CHECK(off.find("\"support_region\":false") != std::string::npos);
   CHECK(count(off, "\"class\":") >= 1);
+  // Lifted shapes say how high above the plane they stand (0 on it).
+  CHECK(count(on, "\"lifted\":") >= 1);
+  CHECK(count(on, "\"support_height_m\":") == count(on, "\"lifted\":"));
   std::filesystem::remove_all(dir);
 }
 
@@ -63,5 +66,13 @@ TEST_CASE("cli: eval --stage shapes reports the candidates' reach, at least the 
   CHECK(reach <= 1);
   CHECK(reach >= det);  // reported shapes are candidates
   CHECK(j.find("\"candidate_detection_rate_per_category\":{\"synthetic\":") != std::string::npos);
+  // Depth support is on by default; what it raised is among what was lifted.
+  CHECK(j.find("\"depth_support\":true") != std::string::npos);
+  CHECK(number("raised") >= 0);
+  CHECK(number("raised") <= number("lifted"));
+  REQUIRE(run("eval --stage shapes --synth 3 --budget-ms 100,400 --no-depth-support --json \"" + json.string() + "\"") == 0);
+  const std::string j2 = slurp(json);
+  CHECK(j2.find("\"depth_support\":false") != std::string::npos);
+  CHECK(j2.find("\"raised\":0,") != std::string::npos);
   std::filesystem::remove_all(dir);
 }

@@ -219,6 +219,7 @@ inline int cmd_eval(int argc, char** argv) {
       .flag("no-upright", "stage shapes: do not require cylinder and cone rims to fit the support plane estimated from depth")
       .flag("no-support-region", "stage shapes: report shapes off the support plane's region in the image too")
       .flag("stacking", "stage shapes: let a shape stand on the top of a lifted box below it (LiftOptions::stacking)")
+      .flag("no-depth-support", "stage shapes: lift every shape onto the table plane itself, not onto the surface depth shows under it (grouping2d::support_height)")
       .flag("no-depth-check", "stage shapes: report shapes whose outline shows no depth boundary too (by default they are dropped, grouping2d::DepthCheck)")
       .option("depth-contrast", "X", "stage shapes: share of an outline that must show a depth boundary (DepthCheckOptions::min_contrast)", "0.2")
       .option("min-relative-significance", "X", "stage shapes: GroupingParams::min_relative_significance (default: the library's)")

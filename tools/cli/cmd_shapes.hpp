@@ -69,6 +69,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .flag("no-support-region", "report shapes off the support plane's region too (by default, with depth, shapes must stand on it)")
       .flag("no-lift-refine", "lift cuboids by the ray-plane intersections alone, without refining them against their outline")
       .flag("stacking", "let a shape stand on the top of a lifted box below it instead of the support plane (LiftOptions::stacking)")
+      .flag("no-depth-support", "with depth, lift every shape onto the support plane itself, not onto the surface depth shows under it (support_height)")
       .flag("no-depth-check", "report shapes whose outline shows no depth boundary too (by default, with depth, they are dropped: grouping2d::DepthCheck)")
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
@@ -160,7 +161,11 @@ inline int cmd_shapes(int argc, char** argv) {
   if (a.has("no-lift-refine")) lift_opt.refine_iterations = 0;
   lift_opt.stacking = a.has("stacking");
   std::vector<std::optional<grouping2d::LiftedShape>> lifted(r.shapes.size());
-  if (plane) lifted = grouping2d::lift_shapes(r.shapes, K, *plane, lift_opt);
+  const bool depth_support = plane && frame && !lift_opt.stacking && !a.has("no-depth-support");
+  if (depth_support)
+    lifted = grouping2d::lift_shapes(r.shapes, *frame, *plane, lift_opt);
+  else if (plane)
+    lifted = grouping2d::lift_shapes(r.shapes, K, *plane, lift_opt);
   j.key("shapes").begin_array();
   std::printf("%s: %zu shapes in %.1f ms (%zu steps; %zu lines, %zu arcs, %zu ellipses, %zu junctions, %zu closures, %zu rectangles)\n", name.c_str(),
               r.shapes.size(), ms, r.steps, r.lines, r.arcs, r.ellipses, r.junctions, r.closures.size(), r.rectangles.size());
@@ -175,7 +180,7 @@ inline int cmd_shapes(int argc, char** argv) {
     const std::optional<grouping2d::LiftedShape>& L = lifted[si];
     if (L) {
       j.key("lifted").begin_object();
-      j.field("support", double(L->support));
+      j.field("support", double(L->support)).field("support_height_m", L->support_height);
       json_vec3(j, "centroid_m", L->centroid);
       json_vec3(j, "size_m", L->size);
       json_vec3(j, "up", L->axes.col(2));
@@ -188,6 +193,7 @@ inline int cmd_shapes(int argc, char** argv) {
       std::printf("  centroid (%.3f, %.3f, %.3f) m  size %.3f x %.3f x %.3f m", L->centroid.x(), L->centroid.y(), L->centroid.z(), L->size.x(),
                   L->size.y(), L->size.z());
     if (L && L->support >= 0) std::printf("  on shape %d", L->support);
+    if (L && L->support < 0 && L->support_height > 0) std::printf("  on a surface %.3f m above the plane", L->support_height);
     std::printf("\n");
   }
   j.end_array().end_object();
@@ -224,6 +230,7 @@ inline int eval_shapes(const Args& a) {
   const bool on_support = !a.has("no-support-region");
   grouping2d::LiftOptions lift_opt;
   lift_opt.stacking = a.has("stacking");
+  const bool depth_support = !lift_opt.stacking && !a.has("no-depth-support");
   const bool depth_check = !a.has("no-depth-check");
   grouping2d::DepthCheckOptions dc_opt;
   dc_opt.min_contrast = a.get_double("depth-contrast");
@@ -258,7 +265,7 @@ inline int eval_shapes(const Args& a) {
     std::map<std::string, ShapeScore> per_cat;
     std::vector<double> centroid_err, size_err;
     std::vector<double> plain_centroid_err, plain_size_err;  // the same shapes lifted alone onto the plane, without refinement
-    std::size_t lift_tried = 0, stacked = 0;
+    std::size_t lift_tried = 0, stacked = 0, raised = 0;  // raised: lifted onto the surface depth shows under it
     std::map<std::string, std::vector<double>> centroid_err_per_class;  // cuboid, cylinder
   };
   std::vector<Acc> acc(budgets.size());
@@ -356,7 +363,10 @@ inline int eval_shapes(const Args& a) {
         acc[b].per_cat[F.category] += s;
         if (b + 1 == budgets.size()) detected_last += s.detected;
         std::vector<std::optional<grouping2d::LiftedShape>> lifted;
-        if (plane) lifted = grouping2d::lift_shapes(snaps[b].shapes, F.lf.frame.intrinsics, *plane, lift_opt);
+        if (plane && depth_support)
+          lifted = grouping2d::lift_shapes(snaps[b].shapes, F.lf.frame, *plane, lift_opt);
+        else if (plane)
+          lifted = grouping2d::lift_shapes(snaps[b].shapes, F.lf.frame.intrinsics, *plane, lift_opt);
         for (std::size_t o = 0; o < objs.size(); ++o) {
           const int si = s.object_shape[o];
           if (si < 0 || !plane) continue;
@@ -375,6 +385,7 @@ inline int eval_shapes(const Args& a) {
           acc[b].plain_centroid_err.push_back(e0->centroid_m);
           acc[b].plain_size_err.push_back(e0->size_m);
           acc[b].stacked += L->support >= 0 ? 1 : 0;
+          acc[b].raised += L->support < 0 && L->support_height > 0 ? 1 : 0;
         }
       }
     }
@@ -392,7 +403,7 @@ inline int eval_shapes(const Args& a) {
     j.field("budget_ms", budgets[b]);
     put(j, A.total);
     j.field("centroid_error_m", median_of(A.centroid_err)).field("size_error_m", median_of(A.size_err))
-        .field("centroid_error_plain_lift_m", median_of(A.plain_centroid_err)).field("stacked", double(A.stacked)).field("size_error_plain_lift_m", median_of(A.plain_size_err))
+        .field("centroid_error_plain_lift_m", median_of(A.plain_centroid_err)).field("stacked", double(A.stacked)).field("raised", double(A.raised)).field("size_error_plain_lift_m", median_of(A.plain_size_err))
         .field("lifted", double(A.centroid_err.size())).field("lift_attempted", double(A.lift_tried));
     j.key("centroid_error_m_per_class").begin_object();
     for (const auto& [c, e] : A.centroid_err_per_class) j.key(c).begin_object().field("median", median_of(e)).field("lifted", double(e.size())).end_object();
@@ -407,7 +418,7 @@ inline int eval_shapes(const Args& a) {
   };
   Json j;
   j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
-      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking)
+      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking).field("depth_support", depth_support)
       .field("depth_check", depth_check);
   if (depth_check) j.field("depth_contrast", dc_opt.min_contrast);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget

@@ -51,6 +51,10 @@ struct LiftedShape {
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
   /// lift_shapes: the index of the cuboid this shape stands on; −1 when it stands on the plane.
   int support = -1;
+  /// Height (metres) above the support plane of the surface the shape was lifted onto: the
+  /// top of its supporting cuboid (stacking), or what depth shows under it (lift_shapes with a
+  /// depth frame); 0 on the plane itself.
+  double support_height = 0;
 };
 
 /// How lift_shape works beyond the ray–plane intersections.
@@ -340,10 +344,129 @@ inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Sha
       const Eigen::Vector3d c = L->centroid - B.centroid;
       if (std::abs(c.dot(B.axes.col(0))) > 0.5 * B.size.x() || std::abs(c.dot(B.axes.col(1))) > 0.5 * B.size.y()) continue;
       L->support = int(b);
+      L->support_height = top;
       best_top = top;
       best = std::move(L);
     }
     if (best) out[a] = std::move(best);
+  }
+  return out;
+}
+
+namespace detail {
+/// Calls fn(q, out) at points q every step pixels along polygon O's sides, with out the unit
+/// normal pointing out of O there (checked offset pixels out, so a degenerate or wrongly wound
+/// outline gets it right too).
+template <class Fn>
+void for_each_outline_sample(const std::vector<Vec2>& O, double step, double offset, Fn&& fn) {
+  if (O.size() < 3) return;
+  const double sense = polygon_area(O) > 0 ? 1.0 : -1.0;
+  for (std::size_t k = 0; k < O.size(); ++k) {
+    const Vec2 a = O[k], b = O[(k + 1) % O.size()];
+    const double len = (b - a).norm();
+    if (!(len > 0)) continue;
+    const Vec2 t = (b - a) / len;
+    Vec2 out = sense * Vec2(t.y(), -t.x());
+    for (double x = 0.5 * step; x < len; x += step) {
+      const Vec2 q = a + x * t;
+      if (point_in_polygon(O, q + offset * out)) out = -out;
+      fn(q, static_cast<const Vec2&>(out));
+    }
+  }
+}
+}  // namespace detail
+
+/// Options of support_height and of lift_shapes with a depth frame.
+struct DepthSupportOptions {
+  /// Depth is read offset_px outside the outline (just below the shape), every step_px along the
+  /// part of it within band_share of the outline's image height (at least min_band_px) above its
+  /// lowest point.
+  double offset_px = 5, step_px = 2, band_share = 0.15, min_band_px = 6;
+  /// A sample is on a supporting surface when it lies at least min_raise_m above the plane and
+  /// the surface there is horizontal: its normal (from the points normal_px pixels around it)
+  /// within max_tilt_rad of the plane's.
+  double min_raise_m = 0.025, normal_px = 3, max_tilt_rad = 0.45;
+  /// The shape is lifted off the plane when at least min_samples samples, and at least
+  /// min_share of those with valid depth, are on a supporting surface.
+  int min_samples = 5;
+  double min_share = 0.35;
+  /// ...and when the shape's own bottom, read offset_px inside the same part of the outline
+  /// (median height), lies between max_below_m under and max_above_m over that surface: the
+  /// shape stands on it, rather than in front of a higher surface behind it. On mOSD learn
+  /// (min_share 0.2, 0.35 and 0.5 tried, this check with 0.03, 0.05 and 0.08 over) these values
+  /// raised the two stacked boxes whose support shows (centroids 6.9 and 7.1 → 2.3 cm off) and
+  /// nothing else; min_share 0.2 without the check also raised five boxes and a cylinder of the
+  /// other scenes, three of them lifted worse (docs/grouping2d.md).
+  double max_below_m = 0.01, max_above_m = 0.08;
+};
+
+/// The height above plane P (metres) of the surface shape s stands on, from the depth frame f of
+/// the same view: where, just below the bottom of its outline, depth shows a horizontal surface
+/// above the plane (the top of a box, a book), the median height of that surface; otherwise 0
+/// (the shape stands on P, or depth cannot tell). The seed's lifting onto the plane alone puts a
+/// box on a box on the table, far behind and too large. A shape whose outline stops short of the
+/// object's bottom has the object's own vertical face below it, and one standing flush on a box
+/// of the same footprint the lower box's front face: neither is a horizontal surface, so both stay
+/// on the plane.
+inline double support_height(const Shape& s, const RgbdFrame& f, const SupportPlane& P, const DepthSupportOptions& o = {}) {
+  gestalt::detail::require(o.offset_px > 0 && std::isfinite(o.offset_px) && o.step_px > 0 && std::isfinite(o.step_px) && o.normal_px >= 1 &&
+                               std::isfinite(o.normal_px),
+                           "support_height: offset_px and step_px must be finite and > 0, normal_px >= 1");
+  gestalt::detail::require(o.band_share >= 0 && std::isfinite(o.band_share) && o.min_band_px >= 0 && std::isfinite(o.min_band_px) &&
+                               std::isfinite(o.min_raise_m) && o.max_tilt_rad >= 0 && o.max_tilt_rad <= M_PI / 2 && o.min_share >= 0 &&
+                               o.min_share <= 1 && o.max_below_m >= 0 && std::isfinite(o.max_below_m) && o.max_above_m >= 0 &&
+                               std::isfinite(o.max_above_m),
+                           "support_height: band_share, min_band_px, max_below_m and max_above_m must be finite and >= 0, min_raise_m "
+                           "finite, max_tilt_rad in [0, pi/2], min_share in [0, 1]");
+  const std::vector<Vec2>& O = s.outline;
+  if (O.size() < 3 || !std::all_of(O.begin(), O.end(), [](const Vec2& q) { return q.allFinite(); })) return 0;
+  double top = O.front().y(), bottom = O.front().y();
+  for (const Vec2& q : O) top = std::min(top, q.y()), bottom = std::max(bottom, q.y());
+  const double band = std::max(o.min_band_px, o.band_share * (bottom - top));
+  const double cos_tilt = std::cos(o.max_tilt_rad);
+  const int np = int(std::lround(o.normal_px));
+  auto at = [&](long u, long v, Eigen::Vector3d& X) {
+    if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(int(u), int(v))) return false;
+    X = f.point(int(u), int(v)).cast<double>();
+    return true;
+  };
+  std::vector<double> h, inner;
+  int valid = 0;
+  detail::for_each_outline_sample(O, o.step_px, o.offset_px, [&](const Vec2& q, const Vec2& out) {
+    if (q.y() < bottom - band) return;
+    const Vec2 r = q + o.offset_px * out, ri = q - o.offset_px * out;
+    const long u = std::lround(r.x()), v = std::lround(r.y());
+    Eigen::Vector3d X, A, B, C, D;
+    if (at(std::lround(ri.x()), std::lround(ri.y()), X)) inner.push_back(P.distance(X));
+    if (!at(u, v, X)) return;
+    ++valid;
+    const double hx = P.distance(X);
+    if (hx < o.min_raise_m || hx >= P.d) return;
+    if (!at(u - np, v, A) || !at(u + np, v, B) || !at(u, v - np, C) || !at(u, v + np, D)) return;
+    const Eigen::Vector3d n = (B - A).cross(D - C);
+    if (!(n.norm() > 0) || std::abs(n.normalized().dot(P.n)) < cos_tilt) return;
+    h.push_back(hx);
+  });
+  if (h.empty() || inner.empty() || int(h.size()) < o.min_samples || double(h.size()) < o.min_share * double(valid)) return 0;
+  auto median = [](std::vector<double>& x) {
+    std::nth_element(x.begin(), x.begin() + std::ptrdiff_t(x.size() / 2), x.end());
+    return x[x.size() / 2];
+  };
+  const double m = median(h), bottom_h = median(inner);
+  return bottom_h >= m - o.max_below_m && bottom_h <= m + o.max_above_m ? m : 0;
+}
+
+/// lift_shapes where a depth frame of the same view exists: each shape is lifted onto the
+/// plane raised to its support_height (a box on a box, a can on a book), with f's intrinsics;
+/// LiftedShape::support_height says how high. Stacking (LiftOptions::stacking) is not used:
+/// depth shows the support directly, whether or not the shape below was detected.
+inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Shape>& shapes, const RgbdFrame& f, const SupportPlane& P,
+                                                           const LiftOptions& opt = {}, const DepthSupportOptions& dopt = {}) {
+  std::vector<std::optional<LiftedShape>> out(shapes.size());
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    const double h = support_height(shapes[i], f, P, dopt);
+    out[i] = lift_shape(shapes[i], f.intrinsics, SupportPlane{P.n, P.d - h}, opt);
+    if (out[i]) out[i]->support_height = h;
   }
   return out;
 }
@@ -398,25 +521,13 @@ public:
   /// The outline samples of s (input-image pixels).
   Samples samples(const Shape& s) const {
     Samples r;
-    const std::vector<Vec2>& O = s.outline;
-    if (O.size() < 3) return r;
-    const double sense = detail::polygon_area(O) > 0 ? 1.0 : -1.0;
-    for (std::size_t k = 0; k < O.size(); ++k) {
-      const Vec2 a = O[k], b = O[(k + 1) % O.size()];
-      const double len = (b - a).norm();
-      if (!(len > 0)) continue;
-      const Vec2 t = (b - a) / len;
-      Vec2 out = sense * Vec2(t.y(), -t.x());
-      for (double x = 0.5 * opt_.step_px; x < len; x += opt_.step_px) {
-        const Vec2 q = a + x * t;
-        if (detail::point_in_polygon(O, q + opt_.offset_px * out)) out = -out;  // the sense of a degenerate outline
-        ++r.taken;
-        Eigen::Vector3d Xi, Xo;
-        if (!point(q - opt_.offset_px * out, Xi) || !point(q + opt_.offset_px * out, Xo)) continue;
-        ++r.valid;
-        r.boundary += (Xo.norm() - Xi.norm() >= opt_.depth_jump_m) || (plane_.distance(Xi) - plane_.distance(Xo) >= opt_.height_jump_m);
-      }
-    }
+    detail::for_each_outline_sample(s.outline, opt_.step_px, opt_.offset_px, [&](const Vec2& q, const Vec2& out) {
+      ++r.taken;
+      Eigen::Vector3d Xi, Xo;
+      if (!point(q - opt_.offset_px * out, Xi) || !point(q + opt_.offset_px * out, Xo)) return;
+      ++r.valid;
+      r.boundary += (Xo.norm() - Xi.norm() >= opt_.depth_jump_m) || (plane_.distance(Xi) - plane_.distance(Xo) >= opt_.height_jump_m);
+    });
     return r;
   }
 
