@@ -591,6 +591,11 @@ TEST_CASE("support_height: a box standing on a box is lifted onto the lower box'
   Shape nan_shape;
   nan_shape.outline = {Vec2(0, 0), Vec2(std::numeric_limits<double>::quiet_NaN(), 5), Vec2(5, 5)};
   CHECK(support_height(nan_shape, lf.frame, *P) == 0);
+  // An absurd outline (sides of 10^12 px) returns at once, here and in the depth check.
+  Shape huge;
+  huge.outline = {Vec2(0, 0), Vec2(1e12, 0), Vec2(0, 1e12)};
+  CHECK(support_height(huge, lf.frame, *P) == 0);
+  CHECK(DepthCheck(lf.frame, *P).samples(huge).taken <= 3 * 100000);
   DepthSupportOptions bad;
   bad.offset_px = 0;
   CHECK_THROWS_AS(support_height(nan_shape, lf.frame, *P, bad), Error);
