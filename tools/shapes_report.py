@@ -82,10 +82,12 @@ def main():
              "seen is not reported (GroupingParams::support_region); rows marked off ran with --no-support-region. Depth check",
              "(default likewise): a shape is reported only when at least 20 % of its outline shows a depth boundary, the depth",
              "4 px outside at least 3 cm farther or 1 cm lower above the plane than 4 px inside (grouping2d::DepthCheck); rows",
-             "marked off ran with --no-depth-check. Budgets count the polls (and so the depth check) too.", "",
+             "marked off ran with --no-depth-check; and a cuboid only when at least 80 % of the depth inside its outline is one",
+             "surface, connected without steps (DepthCheckOptions::min_connected_share; rows marked 0 ran with",
+             "--connected-share 0). Budgets count the polls (and so the depth check) too.", "",
              "![detection and precision against budget](shapes_budget.svg)", ""]
     for label, path, j in series:
-        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}, depth check {'on' if j.get('depth_check', False) else 'off'}.", "",
+        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}, depth check {'on' if j.get('depth_check', False) else 'off'}{(', connected share ' + format(j['connected_share'], 'g')) if j.get('depth_check', False) and 'connected_share' in j else ''}.", "",
                   "| budget ms | objects | detection % | precision % | detection any class % | precision any class % | lifted | centroid error cm | size error cm | plain-lift centroid error cm |",
                   "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for b in j["budgets"]:

@@ -25,6 +25,26 @@ Eigen::Vector3d on_plane(const SupportPlane& P, double x, double y) {
   const Eigen::Vector3d ax = Eigen::Vector3d::UnitX(), ay = P.n.cross(ax).normalized();
   return o + x * ax + y * ay;
 }
+
+// The image of a synthetic box's eight corners.
+std::vector<Vec2> corners(const SynthScene& scene, const SynthObject& o, const Intrinsics& K) {
+  const double c = std::cos(o.yaw), s = std::sin(o.yaw);
+  std::vector<Vec2> img;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d q((i & 1) ? o.size.x() : -o.size.x(), (i & 2) ? o.size.y() : -o.size.y(), (i & 4) ? o.size.z() : -o.size.z());
+    img.push_back(K.project(scene.to_camera(o.center + Eigen::Vector3d(c * q.x() - s * q.y(), s * q.x() + c * q.y(), q.z()))));
+  }
+  return img;
+}
+
+// A three-face cuboid whose outline is the hull of the given image points.
+Shape cuboid(const std::vector<Vec2>& img) {
+  Shape sh;
+  sh.cls = ShapeClass::cuboid;
+  sh.faces = 3;
+  sh.outline = grouping2d::detail::convex_hull(img);
+  return sh;
+}
 }  // namespace
 
 TEST_CASE("lifting: a projected box comes back with its centroid and size", "[grouping2d]") {
@@ -443,6 +463,81 @@ TEST_CASE("depth check: an object's outline shows depth boundaries, print on it 
   CHECK_THROWS_AS(DepthCheck(lf.frame, SupportPlane{Eigen::Vector3d::Zero(), 1}), Error);
 }
 
+TEST_CASE("depth check: a cuboid spanning a box and one behind it has a step in depth inside and is rejected, a box's own outline is not", "[grouping2d]") {
+  // A low box in front of a tall one that it partly hides: the hull of both outlines runs along
+  // their outer edges (depth boundaries nearly all the way), so only its inside tells that it
+  // spans two objects: the far box's face is well behind the near box's top.
+  SynthScene scene = make_synth_scene(1);  // its camera; the objects are set here
+  SynthObject near_box, far_box;
+  near_box.size = {0.06, 0.04, 0.03}, near_box.center = {0.0, -0.08, 0.03}, near_box.yaw = 0.2;
+  far_box.size = {0.04, 0.04, 0.09}, far_box.center = {0.02, 0.10, 0.09}, far_box.yaw = -0.1, far_box.color = {40, 160, 60};
+  scene.objects = {near_box, far_box};
+  const LabeledFrame lf = render_synth_scene(scene, 1);
+  const Eigen::Vector4d pc = scene.table_plane_camera();
+  const SupportPlane P{pc.head<3>(), pc.w()};
+  const Intrinsics& K = lf.frame.intrinsics;
+  const std::vector<Vec2> a = corners(scene, near_box, K), b = corners(scene, far_box, K);
+  std::vector<Vec2> both = a;
+  both.insert(both.end(), b.begin(), b.end());
+  // The near box's own outline, and the far box's visible part: its hull above the near one's.
+  const Shape box_a = cuboid(a), spanning = cuboid(both);
+  std::vector<Vec2> seen;
+  for (int v = 0; v < lf.frame.height(); ++v)
+    for (int u = 0; u < lf.frame.width(); ++u)
+      if (lf.labels(u, v) >= 20 && lf.labels(u, v) / 10 == 3) seen.emplace_back(u, v);
+  REQUIRE(seen.size() > 500);
+  const Shape box_b = cuboid(seen);
+  DepthCheck check(lf.frame, P);
+  const DepthCheck::Interior in_a = check.interior(box_a), in_b = check.interior(box_b), in_s = check.interior(spanning);
+  CAPTURE(in_a.taken, in_a.valid, in_a.connected, in_b.taken, in_b.valid, in_b.connected, in_s.taken, in_s.valid, in_s.connected);
+  REQUIRE(in_a.valid >= 50);
+  REQUIRE(in_b.valid >= 50);
+  CHECK(check.connected_share(box_a) > 0.95);
+  CHECK(check.connected_share(box_b) > 0.95);
+  CHECK(check.accepts(box_a));
+  CHECK(check.accepts(box_b));
+  // The spanning outline passes the outline test alone, but its inside is two boxes and table.
+  CHECK(check.contrast(spanning) >= check.options().min_contrast);
+  CHECK(in_s.valid > in_a.valid + in_b.valid);
+  CHECK(double(in_s.valid - in_s.connected) >= 0.8 * double(in_b.valid));  // the far box is not in the largest piece
+  CHECK(check.connected_share(spanning) < check.options().min_connected_share);
+  CHECK_FALSE(check.accepts(spanning));
+  // Only cuboids are tested (pots and mugs show their inside), and 0 switches the test off.
+  Shape round = spanning;
+  round.cls = ShapeClass::cylinder;
+  CHECK(check.accepts(round));
+  DepthCheckOptions off;
+  off.min_connected_share = 0;
+  CHECK(DepthCheck(lf.frame, P, off).accepts(spanning));
+  // Where the inside has no depth, the test cannot tell and the cuboid passes on its outline.
+  RgbdFrame holey = lf.frame;
+  const Eigen::Vector3f nan = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  for (int v = 0; v < holey.height(); ++v)
+    for (int u = 0; u < holey.width(); ++u)
+      if (grouping2d::detail::point_in_polygon(spanning.outline, Vec2(u, v)) && grouping2d::detail::distance_to_boundary(spanning.outline, Vec2(u, v)) > 5)
+        holey.set_point(u, v, nan);
+  holey.update_validity();
+  DepthCheck blind(holey, P);
+  CHECK(blind.interior(spanning).valid == 0);
+  CHECK(blind.connected_share(spanning) == 1);
+  CHECK(blind.accepts(spanning));
+  // Degenerate and absurd outlines, and bad options.
+  CHECK(check.interior(Shape{}).taken == 0);
+  Shape huge;
+  huge.cls = ShapeClass::cuboid;
+  huge.outline = {Vec2(0, 0), Vec2(1e12, 0), Vec2(0, 1e12)};
+  CHECK(check.interior(huge).taken <= std::size_t(lf.frame.width() * lf.frame.height()));
+  DepthCheckOptions bad;
+  bad.min_connected_share = 1.5;
+  CHECK_THROWS_AS(DepthCheck(lf.frame, P, bad), Error);
+  bad = DepthCheckOptions{};
+  bad.interior_step_px = 0;
+  CHECK_THROWS_AS(DepthCheck(lf.frame, P, bad), Error);
+  bad = DepthCheckOptions{};
+  bad.connect_m = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(DepthCheck(lf.frame, P, bad), Error);
+}
+
 TEST_CASE("circle_from_ellipse: the image of a circle on a plane gives back its centre and radius", "[grouping2d]") {
   const Intrinsics K = Intrinsics::kinect();
   const SupportPlane P = table_plane();
@@ -510,22 +605,6 @@ TEST_CASE("support_height: a box standing on a box is lifted onto the lower box'
   // upper box's support comes from depth whether or not the lower box was detected; on the
   // plane alone it would be lifted far behind, onto the table. A box cut off above its bottom
   // has its own face below it and stays on the plane.
-  auto corners = [](const SynthScene& scene, const SynthObject& o, const Intrinsics& K) {
-    const double c = std::cos(o.yaw), s = std::sin(o.yaw);
-    std::vector<Vec2> img;
-    for (int i = 0; i < 8; ++i) {
-      const Eigen::Vector3d q((i & 1) ? o.size.x() : -o.size.x(), (i & 2) ? o.size.y() : -o.size.y(), (i & 4) ? o.size.z() : -o.size.z());
-      img.push_back(K.project(scene.to_camera(o.center + Eigen::Vector3d(c * q.x() - s * q.y(), s * q.x() + c * q.y(), q.z()))));
-    }
-    return img;
-  };
-  auto cuboid = [](const std::vector<Vec2>& img) {
-    Shape sh;
-    sh.cls = ShapeClass::cuboid;
-    sh.faces = 3;
-    sh.outline = grouping2d::detail::convex_hull(img);
-    return sh;
-  };
   {
     SynthScene scene = make_synth_scene(1);  // its camera; the objects are set here
     SynthObject lower, upper, alone;

@@ -74,5 +74,10 @@ TEST_CASE("cli: eval --stage shapes reports the candidates' reach, at least the 
   const std::string j2 = slurp(json);
   CHECK(j2.find("\"depth_support\":false") != std::string::npos);
   CHECK(j2.find("\"raised\":0,") != std::string::npos);
+  // The depth check's settings are reported; a cuboid's inside must be connected unless told not to.
+  CHECK(j.find("\"connected_share\":0.8") != std::string::npos);
+  REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --connected-share 0 --json \"" + json.string() + "\"") == 0);
+  CHECK(slurp(json).find("\"connected_share\":0,") != std::string::npos);
+  CHECK(run("eval --stage shapes --synth 1 --budget-ms 100 --connected-share 1.5 --json \"" + json.string() + "\"") != 0);
   std::filesystem::remove_all(dir);
 }

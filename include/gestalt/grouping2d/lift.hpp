@@ -23,6 +23,7 @@
 #include "gestalt/core/intrinsics.hpp"
 #include "gestalt/grouping2d/detail/upright.hpp"
 #include "gestalt/grouping2d/grouper.hpp"
+#include "gestalt/partition/partition.hpp"
 
 namespace gestalt::grouping2d {
 
@@ -489,6 +490,24 @@ struct DepthCheckOptions {
   /// where depth is missing (black or shiny surfaces, out of range) it cannot speak against a
   /// shape.
   double min_valid_share = 0.25;
+  /// Cuboids also need one connected surface inside their outline: a box is a convex solid,
+  /// whose visible faces meet at convex edges, so the depth seen inside its outline has no step.
+  /// A cuboid spanning a box and another behind it, or the background, has one. Depth is sampled
+  /// on a grid of interior_step_px pixels inside the outline, at least interior_margin_px from
+  /// it. Two neighbouring samples along a grid row, column or diagonal (skipping at most
+  /// interior_max_gap samples without depth between them) are connected when their 3D distance
+  /// is below max(connect_m, connect_spacing × their spacing on the image at their depth). A
+  /// cuboid is rejected when the largest connected piece holds less than min_connected_share of
+  /// the samples with depth (0 switches the test off); it passes when fewer than
+  /// min_interior_samples are taken or fewer than min_valid_share of them have depth. The table
+  /// is one surface too, so two boxes standing apart on it are connected through it (letting the
+  /// table join no piece lost a box on mOSD learn). Cylinders, cones and spheres are not tested:
+  /// pots, mugs and bowls are open and show their inside, or the background through a handle.
+  /// On mOSD learn (run to exhaustion; 0.7, 0.75, 0.8, 0.85 and 0.9 tried, and the other values
+  /// around these) 0.8 found two more boxes (docs/grouping2d.md).
+  double interior_step_px = 4, interior_margin_px = 6, connect_m = 0.02, connect_spacing = 3;
+  int interior_max_gap = 2, min_interior_samples = 10;
+  double min_connected_share = 0.8;
 };
 
 /// Checks 2D shapes against the depth of the same view (an RGB-D frame whose colour image was
@@ -513,6 +532,13 @@ public:
     gestalt::detail::require(opt.min_valid_share >= 0 && opt.min_valid_share <= 1, "DepthCheck: min_valid_share must be in [0, 1]");
     gestalt::detail::require(plane.n.allFinite() && std::abs(plane.n.norm() - 1) < 1e-6 && std::isfinite(plane.d),
                              "DepthCheck: plane normal must be a finite unit vector and d finite");
+    gestalt::detail::require(opt.interior_step_px >= 1 && std::isfinite(opt.interior_step_px) && opt.interior_margin_px >= 0 &&
+                                 std::isfinite(opt.interior_margin_px) && opt.connect_m > 0 && std::isfinite(opt.connect_m) &&
+                                 opt.connect_spacing >= 0 && std::isfinite(opt.connect_spacing) && opt.interior_max_gap >= 0 &&
+                                 opt.min_interior_samples >= 0,
+                             "DepthCheck: interior_step_px must be >= 1, interior_margin_px, connect_spacing, interior_max_gap and "
+                             "min_interior_samples >= 0, connect_m > 0 (all finite)");
+    gestalt::detail::require(opt.min_connected_share >= 0 && opt.min_connected_share <= 1, "DepthCheck: min_connected_share must be in [0, 1]");
   }
 
   /// Outline samples of a shape: how many were taken, how many had valid depth on both sides,
@@ -541,14 +567,84 @@ public:
     return r.valid ? double(r.boundary) / double(r.valid) : 0.0;
   }
 
+  /// Interior samples of a shape: how many grid samples were taken inside its outline, how many
+  /// had valid depth, and how many of those lie in the largest piece connected in depth.
+  struct Interior {
+    std::size_t taken = 0, valid = 0, connected = 0;
+  };
+
+  /// The interior samples of s (input-image pixels), whatever its class; none for a degenerate
+  /// or non-finite outline.
+  Interior interior(const Shape& s) const {
+    Interior r;
+    const std::vector<Vec2>& O = s.outline;
+    if (O.size() < 3 || !std::all_of(O.begin(), O.end(), [](const Vec2& q) { return q.allFinite(); })) return r;
+    double x0 = O.front().x(), x1 = x0, y0 = O.front().y(), y1 = y0;
+    for (const Vec2& q : O) x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x()), y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
+    const double g = opt_.interior_step_px;
+    // Grid cells k·g within the outline's box and the image (so at most (W / g) × (H / g) cells).
+    const long c0 = std::max(0L, long(std::ceil(x0 / g))), c1 = std::min(long((frame_->width() - 1) / g), long(std::floor(x1 / g)));
+    const long r0 = std::max(0L, long(std::ceil(y0 / g))), r1 = std::min(long((frame_->height() - 1) / g), long(std::floor(y1 / g)));
+    if (c1 < c0 || r1 < r0) return r;
+    const std::size_t GW = std::size_t(c1 - c0 + 1), GH = std::size_t(r1 - r0 + 1);
+    std::vector<int> cell(GW * GH, -1);  // index of the sample with depth, −1 outside or without
+    std::vector<Eigen::Vector3d> X;
+    for (std::size_t j = 0; j < GH; ++j)
+      for (std::size_t i = 0; i < GW; ++i) {
+        const Vec2 q(double(c0 + long(i)) * g, double(r0 + long(j)) * g);
+        if (!detail::point_in_polygon(O, q) || detail::distance_to_boundary(O, q) < opt_.interior_margin_px) continue;
+        ++r.taken;
+        Eigen::Vector3d P;
+        if (!point(q, P)) continue;
+        ++r.valid;
+        cell[j * GW + i] = int(X.size());
+        X.push_back(P);
+      }
+    if (X.empty()) return r;
+    gestalt::detail::DisjointSets ds(X.size(), std::vector<double>(X.size(), 1.0));
+    const double fx = frame_->intrinsics.fx;
+    static const int dir[4][2] = {{1, 0}, {0, 1}, {1, 1}, {-1, 1}};
+    for (std::size_t j = 0; j < GH; ++j)
+      for (std::size_t i = 0; i < GW; ++i) {
+        const int a = cell[j * GW + i];
+        if (a < 0) continue;
+        for (const auto& d : dir)
+          for (int k = 1; k <= opt_.interior_max_gap + 1; ++k) {  // the next sample with depth this way
+            const long ni = long(i) + k * d[0], nj = long(j) + k * d[1];
+            if (ni < 0 || ni >= long(GW) || nj >= long(GH)) break;
+            const int b = cell[std::size_t(nj) * GW + std::size_t(ni)];
+            if (b < 0) continue;
+            const double spacing = k * g * std::hypot(d[0], d[1]) * std::min(X[a].z(), X[b].z()) / fx;
+            if ((X[a] - X[b]).norm() < std::max(opt_.connect_m, opt_.connect_spacing * spacing)) {
+              const int ra = ds.find(a), rb = ds.find(b);
+              if (ra != rb) ds.unite(ra, rb, 0);
+            }
+            break;
+          }
+      }
+    for (std::size_t a = 0; a < X.size(); ++a) r.connected = std::max(r.connected, std::size_t(ds.size[std::size_t(ds.find(int(a)))]));
+    return r;
+  }
+
+  /// The share of the interior samples of s with depth that lie in its largest connected
+  /// piece; 1 when there are none.
+  double connected_share(const Shape& s) const {
+    const Interior r = interior(s);
+    return r.valid ? double(r.connected) / double(r.valid) : 1.0;
+  }
+
   /// Whether s passes: its contrast reaches min_contrast, or too few of its samples have
-  /// valid depth to tell (min_valid_share). A degenerate outline (fewer than three points)
-  /// does not pass.
+  /// valid depth to tell (min_valid_share); and, for a cuboid, its inside is one connected
+  /// surface (min_connected_share). A degenerate outline (fewer than three points) does not pass.
   bool accepts(const Shape& s) const {
     const Samples r = samples(s);
     if (r.taken == 0) return false;
-    if (double(r.valid) < opt_.min_valid_share * double(r.taken)) return true;  // too little depth to tell
-    return r.valid > 0 && double(r.boundary) >= opt_.min_contrast * double(r.valid);
+    const bool tells = double(r.valid) >= opt_.min_valid_share * double(r.taken);  // else too little depth to tell
+    if (tells && !(r.valid > 0 && double(r.boundary) >= opt_.min_contrast * double(r.valid))) return false;
+    if (s.cls != ShapeClass::cuboid || opt_.min_connected_share <= 0) return true;
+    const Interior in = interior(s);
+    if (in.taken < std::size_t(opt_.min_interior_samples) || double(in.valid) < opt_.min_valid_share * double(in.taken)) return true;
+    return double(in.connected) >= opt_.min_connected_share * double(in.valid);
   }
 
   /// accepts(s) for candidate `index` (its shape s in input-image pixels), cached per index.
