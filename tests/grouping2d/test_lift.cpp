@@ -527,6 +527,10 @@ TEST_CASE("depth check: a cuboid spanning a box and one behind it has a step in 
   huge.cls = ShapeClass::cuboid;
   huge.outline = {Vec2(0, 0), Vec2(1e12, 0), Vec2(0, 1e12)};
   CHECK(check.interior(huge).taken <= std::size_t(lf.frame.width() * lf.frame.height()));
+  huge.outline = {Vec2(-1e300, -1e300), Vec2(1e300, -1e300), Vec2(1e300, 1e300), Vec2(-1e300, 1e300)};  // covers the image
+  CHECK(check.interior(huge).taken > 0);
+  huge.outline = {Vec2(1e300, 1e300), Vec2(2e300, 1e300), Vec2(1e300, 2e300)};  // far off the image
+  CHECK(check.interior(huge).taken == 0);
   DepthCheckOptions bad;
   bad.min_connected_share = 1.5;
   CHECK_THROWS_AS(DepthCheck(lf.frame, P, bad), Error);

@@ -582,9 +582,11 @@ public:
     double x0 = O.front().x(), x1 = x0, y0 = O.front().y(), y1 = y0;
     for (const Vec2& q : O) x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x()), y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
     const double g = opt_.interior_step_px;
-    // Grid cells k·g within the outline's box and the image (so at most (W / g) × (H / g) cells).
-    const long c0 = std::max(0L, long(std::ceil(x0 / g))), c1 = std::min(long((frame_->width() - 1) / g), long(std::floor(x1 / g)));
-    const long r0 = std::max(0L, long(std::ceil(y0 / g))), r1 = std::min(long((frame_->height() - 1) / g), long(std::floor(y1 / g)));
+    // Grid cells k·g within the outline's box and the image (so at most (W / g) × (H / g) cells;
+    // clamped as doubles first, so no outline, however far out, overflows the conversion).
+    const double gw = std::floor((frame_->width() - 1) / g), gh = std::floor((frame_->height() - 1) / g);
+    const long c0 = long(std::clamp(std::ceil(x0 / g), 0.0, gw + 1)), c1 = long(std::clamp(std::floor(x1 / g), -1.0, gw));
+    const long r0 = long(std::clamp(std::ceil(y0 / g), 0.0, gh + 1)), r1 = long(std::clamp(std::floor(y1 / g), -1.0, gh));
     if (c1 < c0 || r1 < r0) return r;
     const std::size_t GW = std::size_t(c1 - c0 + 1), GH = std::size_t(r1 - r0 + 1);
     std::vector<int> cell(GW * GH, -1);  // index of the sample with depth, −1 outside or without
