@@ -642,6 +642,46 @@ TEST_CASE("support_height: a box standing on a box is lifted onto the lower box'
     for (int i = 4; i < 8; ++i) upper_half.push_back(img[std::size_t(i)]), upper_half.push_back(0.5 * (img[std::size_t(i)] + img[std::size_t(i & 3)]));
     CHECK(support_height(cuboid(upper_half), lf.frame, P) == 0);
   }
+  // A tall box behind a flat one that hides its bottom, its outline reaching 12 px over the flat
+  // box's top (as outlines of such boxes do on mOSD): depth just below it is that top, and so is
+  // the outline's own bottom, but the top ends in a step before the tall box's face, so the tall
+  // box stays on the table.
+  {
+    SynthScene scene = make_synth_scene(1);
+    SynthObject flat, tall;
+    flat.size = {0.07, 0.04, 0.03}, flat.center = {0, -0.02, 0.03};
+    tall.size = {0.04, 0.03, 0.09}, tall.center = {0, 0.09, 0.09}, tall.color = {200, 60, 40};
+    scene.objects = {flat, tall};
+    const LabeledFrame lf = render_synth_scene(scene, 1);
+    const Eigen::Vector4d pc = scene.table_plane_camera();
+    const SupportPlane P{pc.head<3>(), pc.w()};
+    std::vector<Vec2> seen;  // the tall box's visible pixels (object id 3)
+    for (int v = 0; v < lf.frame.height(); ++v)
+      for (int u = 0; u < lf.frame.width(); ++u)
+        if (lf.labels(u, v) >= 20 && lf.labels(u, v) / 10 == 3) seen.emplace_back(u, v);
+    REQUIRE(seen.size() > 500);
+    const Shape visible = cuboid(seen);
+    Shape behind = visible;
+    double bottom = 0;
+    for (const Vec2& q : behind.outline) bottom = std::max(bottom, q.y());
+    for (Vec2& q : behind.outline)
+      if (q.y() > bottom - 15) q.y() += 12;
+    DepthSupportOptions blind;  // without the occlusion test the flat box's top looks like support
+    blind.max_occluded_share = 1;
+    CHECK(support_height(behind, lf.frame, P, blind) == Approx(0.06).margin(0.01));
+    CHECK(support_height(behind, lf.frame, P) == 0);
+    // The visible outline itself: its own bottom is far below the flat top (the bottom check
+    // keeps it down); with that check loosened, the occlusion test alone still does.
+    DepthSupportOptions loose;
+    loose.max_above_m = loose.max_below_m = 1;
+    CHECK(support_height(visible, lf.frame, P) == 0);
+    DepthSupportOptions loose_blind = loose;
+    loose_blind.max_occluded_share = 1;
+    CHECK(support_height(visible, lf.frame, P, loose_blind) == Approx(0.06).margin(0.01));
+    CHECK(support_height(visible, lf.frame, P, loose) == 0);
+    // The flat box itself, and a box really standing on it, are lifted as before.
+    CHECK(support_height(cuboid(corners(scene, flat, lf.frame.intrinsics)), lf.frame, P) == 0);
+  }
   // The generated stacked scenes mostly stack flush (the upper box no wider than the lower):
   // the lower box's front face is below, no horizontal surface, so those stay on the plane, but
   // no box is ever put at a wrong height.
@@ -680,6 +720,9 @@ TEST_CASE("support_height: a box standing on a box is lifted onto the lower box'
   CHECK(support_height(huge, lf.frame, *P) == 0);
   CHECK(DepthCheck(lf.frame, *P).samples(huge).taken <= 3 * 100000);
   DepthSupportOptions bad;
+  bad.max_occluded_share = 2;
+  CHECK_THROWS_AS(support_height(huge, lf.frame, *P, bad), Error);
+  bad = DepthSupportOptions{};
   bad.offset_px = 0;
   CHECK_THROWS_AS(support_height(nan_shape, lf.frame, *P, bad), Error);
   bad = DepthSupportOptions{};

@@ -402,6 +402,16 @@ struct DepthSupportOptions {
   /// nothing else; min_share 0.2 without the check also raised five boxes and a cylinder of the
   /// other scenes, three of them lifted worse (docs/grouping2d.md).
   double max_below_m = 0.01, max_above_m = 0.08;
+  /// ...and when the surface is not in front of the shape, hiding its bottom (a box behind a
+  /// lower box, its outline reaching over that box's top): such a surface ends in a step in
+  /// depth before the shape's own face, while one the shape stands on meets its face at a
+  /// concave edge. From each supporting sample depth is followed into the shape, one pixel at a
+  /// time for offset_px + occlusion_march_px pixels; a step of more than occlusion_step_m
+  /// farther makes the sample one in front. The shape stays on the plane when more than
+  /// max_occluded_share of its supporting samples are. On mOSD learn this kept a box standing
+  /// behind a flat one (learn10) on the table (27 of 33 samples in front; 6.7 cm off when
+  /// raised, 1.8 on the table) and changed no other raised shape (none of their samples in front).
+  double occlusion_march_px = 20, occlusion_step_m = 0.03, max_occluded_share = 0.5;
 };
 
 /// The height above plane P (metres) of the surface shape s stands on, from the depth frame f of
@@ -419,9 +429,12 @@ inline double support_height(const Shape& s, const RgbdFrame& f, const SupportPl
   gestalt::detail::require(o.band_share >= 0 && std::isfinite(o.band_share) && o.min_band_px >= 0 && std::isfinite(o.min_band_px) &&
                                std::isfinite(o.min_raise_m) && o.max_tilt_rad >= 0 && o.max_tilt_rad <= M_PI / 2 && o.min_share >= 0 &&
                                o.min_share <= 1 && o.max_below_m >= 0 && std::isfinite(o.max_below_m) && o.max_above_m >= 0 &&
-                               std::isfinite(o.max_above_m),
+                               std::isfinite(o.max_above_m) && o.occlusion_march_px >= 0 && o.occlusion_march_px <= 1e4 &&
+                               o.occlusion_step_m > 0 && std::isfinite(o.occlusion_step_m) && o.max_occluded_share >= 0 &&
+                               o.max_occluded_share <= 1,
                            "support_height: band_share, min_band_px, max_below_m and max_above_m must be finite and >= 0, min_raise_m "
-                           "finite, max_tilt_rad in [0, pi/2], min_share in [0, 1]");
+                           "finite, max_tilt_rad in [0, pi/2], min_share and max_occluded_share in [0, 1], occlusion_march_px in "
+                           "[0, 1e4], occlusion_step_m finite and > 0");
   const std::vector<Vec2>& O = s.outline;
   if (O.size() < 3 || !std::all_of(O.begin(), O.end(), [](const Vec2& q) { return q.allFinite(); })) return 0;
   double top = O.front().y(), bottom = O.front().y();
@@ -435,7 +448,7 @@ inline double support_height(const Shape& s, const RgbdFrame& f, const SupportPl
     return true;
   };
   std::vector<double> h, inner;
-  int valid = 0;
+  int valid = 0, in_front = 0;
   detail::for_each_outline_sample(O, o.step_px, o.offset_px, [&](const Vec2& q, const Vec2& out) {
     if (q.y() < bottom - band) return;
     const Vec2 r = q + o.offset_px * out, ri = q - o.offset_px * out;
@@ -450,8 +463,19 @@ inline double support_height(const Shape& s, const RgbdFrame& f, const SupportPl
     const Eigen::Vector3d n = (B - A).cross(D - C);
     if (!(n.norm() > 0) || std::abs(n.normalized().dot(P.n)) < cos_tilt) return;
     h.push_back(hx);
+    Eigen::Vector3d Y = X, Z;  // follow depth into the shape: does the surface end in a step?
+    for (double t = 1; t <= o.offset_px + o.occlusion_march_px; t += 1) {
+      const Vec2 z = r - t * out;
+      if (!at(std::lround(z.x()), std::lround(z.y()), Z)) continue;
+      if (Z.norm() - Y.norm() > o.occlusion_step_m) {
+        ++in_front;
+        break;
+      }
+      Y = Z;
+    }
   });
   if (h.empty() || inner.empty() || int(h.size()) < o.min_samples || double(h.size()) < o.min_share * double(valid)) return 0;
+  if (double(in_front) > o.max_occluded_share * double(h.size())) return 0;  // in front of the shape, not under it
   auto median = [](std::vector<double>& x) {
     std::nth_element(x.begin(), x.begin() + std::ptrdiff_t(x.size() / 2), x.end());
     return x[x.size() / 2];
