@@ -24,15 +24,16 @@ int main(int argc, char** argv) try {
   }
   const gestalt::Image<gestalt::Rgb8> color = gestalt::color_image(lf.frame);
 
-  // The support plane from depth gives three things: upright rims, the region objects stand
-  // on, and (below) the plane to lift onto.
+  // The support plane from depth gives four things: upright rims, the region objects stand
+  // on, the straight object outlines depth shows (grouped with the colour edges' lines), and
+  // (below) the plane to lift onto.
   GroupingParams p;
   const auto plane = estimate_support_plane(lf.frame);
   if (plane) {
     p.upright = GroupingParams::Upright{lf.frame.intrinsics, plane->n};
     p.support_region = support_region(lf.frame, *plane);
   }
-  AnytimeGrouper g(color, p);
+  AnytimeGrouper g = plane ? AnytimeGrouper(color, depth_lines(lf.frame, *plane), p) : AnytimeGrouper(color, p);
   g.run_for(budget_ms);  // or poll g.results() at any moment and continue later
   // With depth, keep only shapes whose outline shows depth boundaries (print on a box does not).
   const GroupingResult r = plane ? g.results(DepthCheck(lf.frame, *plane)) : g.results();

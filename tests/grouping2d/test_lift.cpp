@@ -5,6 +5,7 @@
 #include <map>
 #include <optional>
 
+#include "gestalt/eval/shapes.hpp"
 #include "gestalt/grouping2d/detail/geometry.hpp"
 #include "gestalt/grouping2d/ellipse_fit.hpp"
 #include "gestalt/grouping2d/lift.hpp"
@@ -728,4 +729,115 @@ TEST_CASE("support_height: a box standing on a box is lifted onto the lower box'
   bad = DepthSupportOptions{};
   bad.band_share = -1;
   CHECK_THROWS_AS(support_height(nan_shape, lf.frame, *P, bad), Error);
+}
+
+TEST_CASE("depth lines: a box's outline from depth alone, on the box and nowhere on the table", "[grouping2d]") {
+  SynthScene scene = make_synth_scene(1);  // its camera; the object is set here
+  SynthObject box;
+  box.size = {0.06, 0.04, 0.05}, box.center = {0.0, 0.0, 0.05}, box.yaw = 0.4;
+  scene.objects = {box};
+  const LabeledFrame lf = render_synth_scene(scene, 1);
+  const Eigen::Vector4d pc = scene.table_plane_camera();
+  const SupportPlane P{pc.head<3>(), pc.w()};
+  const int W = lf.frame.width(), H = lf.frame.height();
+  auto is_box = [&](int u, int v) { return u >= 0 && v >= 0 && u < W && v < H && lf.labels(u, v) >= 20; };
+  const Image<std::uint8_t> e = depth_outline(lf.frame, P);
+  auto marked_near = [&](double x, double y, int r) {
+    for (int dv = -r; dv <= r; ++dv)
+      for (int du = -r; du <= r; ++du) {
+        const int u = int(std::lround(x)) + du, v = int(std::lround(y)) + dv;
+        if (u >= 0 && v >= 0 && u < W && v < H && e(u, v)) return true;
+      }
+    return false;
+  };
+  // Every outline pixel is on the box; the box's border is marked wherever the box stands
+  // higher than 2.5 cm above the table (its lowest min_height_m are told from the table by
+  // nothing but height, so the outline meets the table that high).
+  std::size_t marked = 0, off_box = 0, border = 0, covered = 0;
+  for (int v = 1; v < H - 1; ++v)
+    for (int u = 1; u < W - 1; ++u) {
+      if (e(u, v)) ++marked, off_box += is_box(u, v) ? 0 : 1;
+      const bool b = is_box(u, v) && (!is_box(u + 1, v) || !is_box(u - 1, v) || !is_box(u, v + 1) || !is_box(u, v - 1));
+      if (!b || !lf.frame.valid(u, v) || P.distance(lf.frame.point(u, v).cast<double>()) < 0.025) continue;
+      ++border;
+      covered += marked_near(u, v, 1) ? 1 : 0;
+    }
+  CAPTURE(marked, off_box, border, covered);
+  REQUIRE(border > 100);
+  CHECK(off_box == 0);
+  CHECK(double(covered) > 0.9 * double(border));
+  // Its straight lines: long, along the outline, and together most of it.
+  const std::vector<Line> L = depth_lines(lf.frame, P);
+  REQUIRE(L.size() >= 3);
+  double total = 0;
+  for (const Line& l : L) {
+    CHECK(l.length() >= DepthLineOptions{}.min_length_px);
+    CHECK(l.significance == Approx(l.length()));
+    total += l.length();
+    for (double t : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+      const Vec2 q = l.p[0] + t * (l.p[1] - l.p[0]);
+      CHECK(marked_near(q.x(), q.y(), 3));
+    }
+  }
+  CHECK(total > 0.5 * double(marked));
+  // The bare table shows no outline at all.
+  SynthScene bare = scene;
+  bare.objects.clear();
+  const LabeledFrame lb = render_synth_scene(bare, 1);
+  const Image<std::uint8_t> eb = depth_outline(lb.frame, P);
+  std::size_t on_table = 0;
+  for (std::size_t i = 0; i < eb.size(); ++i) on_table += eb[i] ? 1 : 0;
+  CHECK(on_table == 0);
+  CHECK(depth_lines(lb.frame, P).empty());
+  // Tiny frames, bad options and planes.
+  CHECK(depth_lines(RgbdFrame::allocate(2, 2), P).empty());
+  DepthLineOptions bad;
+  bad.min_height_m = 0;
+  CHECK_THROWS_AS(depth_outline(lf.frame, P, bad), Error);
+  bad = DepthLineOptions{};
+  bad.deviation_floor_px = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(depth_lines(lf.frame, P, bad), Error);
+  bad = DepthLineOptions{};
+  bad.min_chain_pixels = 1;
+  CHECK_THROWS_AS(depth_lines(lf.frame, P, bad), Error);
+  CHECK_THROWS_AS(depth_outline(lf.frame, SupportPlane{Eigen::Vector3d::Zero(), 1}), Error);
+}
+
+TEST_CASE("depth lines: a box whose top is the table's colour is found with the outline depth shows", "[grouping2d]") {
+  SynthScene scene = make_synth_scene(1);
+  SynthObject box;
+  box.size = {0.07, 0.05, 0.05}, box.center = {0.0, 0.0, 0.05}, box.yaw = 0.5;
+  box.color = scene.table_color;  // only the shading of its sides tells it from the table
+  scene.objects = {box};
+  const LabeledFrame lf = render_synth_scene(scene, 1);
+  const Eigen::Vector4d pc = scene.table_plane_camera();
+  const SupportPlane P{pc.head<3>(), pc.w()};
+  const Image<Rgb8> color = color_image(lf.frame);
+  std::vector<GtObject> objs = gt_objects(lf.labels);
+  REQUIRE(objs.size() == 1);
+  objs[0].expected = ShapeClass::cuboid;
+  // The colour edges alone do not close the box: its top face has no edge against the table.
+  AnytimeGrouper plain(color, GroupingParams{});
+  plain.run_steps(std::size_t(1) << 30);
+  CHECK(score_shapes(plain.results(DepthCheck(lf.frame, P)).shapes, objs, lf.labels).detected == 0);
+  // With the depth lines added (they are among the grouper's lines from the start) it is found.
+  const std::vector<Line> L = depth_lines(lf.frame, P);
+  REQUIRE(L.size() >= 4);
+  AnytimeGrouper g(color, L, GroupingParams{});
+  AnytimeGrouper fresh(color, GroupingParams{});
+  CHECK(g.lines().size() == fresh.lines().size() + L.size());
+  g.run_steps(std::size_t(1) << 30);
+  const GroupingResult r = g.results(DepthCheck(lf.frame, P));
+  REQUIRE_FALSE(r.shapes.empty());
+  CHECK(score_shapes(r.shapes, objs, lf.labels).detected == 1);
+  // detect_shapes_anytime on the RGB-D frame does the same within its budget.
+  std::optional<AnytimeGrouper> kept;
+  const auto snaps = detect_shapes_anytime(color, lf.frame, P, {5000.0}, GroupingParams{}, &kept, DepthCheck(lf.frame, P));
+  REQUIRE(snaps.size() == 1);
+  REQUIRE(kept);
+  CHECK(score_shapes(snaps[0].shapes, objs, lf.labels).detected == 1);
+  // Extra lines must be finite.
+  std::vector<Line> bad = L;
+  bad[0].p[1] = Vec2(std::numeric_limits<double>::quiet_NaN(), 0);
+  CHECK_THROWS_AS(AnytimeGrouper(color, bad, GroupingParams{}), Error);
 }

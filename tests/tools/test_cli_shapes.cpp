@@ -46,6 +46,16 @@ TEST_CASE("cli: shapes uses the support plane for the upright-rim test and the s
   // Lifted shapes say how high above the plane they stand (0 on it).
   CHECK(count(on, "\"lifted\":") >= 1);
   CHECK(count(on, "\"support_height_m\":") == count(on, "\"lifted\":"));
+  // With depth, the straight outlines it shows are grouped too: more lines than the colour edges give.
+  CHECK(on.find("\"depth_lines\":true") != std::string::npos);
+  const std::string colour_only = shapes("--no-depth-lines");
+  CHECK(colour_only.find("\"depth_lines\":false") != std::string::npos);
+  auto lines = [](const std::string& j) {
+    const auto k = j.find("\"lines\":");
+    REQUIRE(k != std::string::npos);
+    return std::stod(j.substr(k + 8));
+  };
+  CHECK(lines(on) > lines(colour_only));
   std::filesystem::remove_all(dir);
 }
 
@@ -79,5 +89,9 @@ TEST_CASE("cli: eval --stage shapes reports the candidates' reach, at least the 
   REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --connected-share 0 --json \"" + json.string() + "\"") == 0);
   CHECK(slurp(json).find("\"connected_share\":0,") != std::string::npos);
   CHECK(run("eval --stage shapes --synth 1 --budget-ms 100 --connected-share 1.5 --json \"" + json.string() + "\"") != 0);
+  // Depth lines are on by default and reported.
+  CHECK(j.find("\"depth_lines\":true") != std::string::npos);
+  REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --no-depth-lines --json \"" + json.string() + "\"") == 0);
+  CHECK(slurp(json).find("\"depth_lines\":false") != std::string::npos);
   std::filesystem::remove_all(dir);
 }

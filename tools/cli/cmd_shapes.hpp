@@ -71,6 +71,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .flag("stacking", "let a shape stand on the top of a lifted box below it instead of the support plane (LiftOptions::stacking)")
       .flag("no-depth-support", "with depth, lift every shape onto the support plane itself, not onto the surface depth shows under it (support_height)")
       .flag("no-depth-check", "report shapes whose outline shows no depth boundary too (by default, with depth, they are dropped: grouping2d::DepthCheck)")
+      .flag("no-depth-lines", "group the colour edges' lines alone (by default, with depth, the straight object outlines depth shows are added: grouping2d::depth_lines)")
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
@@ -129,7 +130,8 @@ inline int cmd_shapes(int argc, char** argv) {
   if (plane && !a.has("no-upright")) gp.upright = grouping2d::GroupingParams::Upright{K, plane->n};
   if (plane && frame && !a.has("no-support-region")) gp.support_region = grouping2d::support_region(*frame, *plane);
   const auto t0 = std::chrono::steady_clock::now();
-  grouping2d::AnytimeGrouper g(color, gp);
+  const bool use_depth_lines = plane && frame && !a.has("no-depth-lines");
+  grouping2d::AnytimeGrouper g = use_depth_lines ? grouping2d::AnytimeGrouper(color, grouping2d::depth_lines(*frame, *plane), gp) : grouping2d::AnytimeGrouper(color, gp);
   if (a.has("steps")) {
     const long n = a.get_int("steps");
     if (n < 0) throw UsageError("--steps must be >= 0");
@@ -156,7 +158,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .field("ellipses", double(r.ellipses)).field("junctions", double(r.junctions)).field("closures", double(r.closures.size()))
       .field("rectangles", double(r.rectangles.size())).field("support_plane_found", plane.has_value())
       .field("upright", gp.upright.has_value()).field("support_region", !gp.support_region.empty())
-      .field("depth_check", depth_check);
+      .field("depth_check", depth_check).field("depth_lines", use_depth_lines);
   grouping2d::LiftOptions lift_opt;
   if (a.has("no-lift-refine")) lift_opt.refine_iterations = 0;
   lift_opt.stacking = a.has("stacking");
@@ -232,6 +234,7 @@ inline int eval_shapes(const Args& a) {
   lift_opt.stacking = a.has("stacking");
   const bool depth_support = !lift_opt.stacking && !a.has("no-depth-support");
   const bool depth_check = !a.has("no-depth-check");
+  const bool use_depth_lines = !a.has("no-depth-lines");
   grouping2d::DepthCheckOptions dc_opt;
   dc_opt.min_contrast = a.get_double("depth-contrast");
   if (!(dc_opt.min_contrast >= 0 && dc_opt.min_contrast <= 1)) throw UsageError("--depth-contrast must be in [0, 1]");
@@ -332,8 +335,13 @@ inline int eval_shapes(const Args& a) {
       }
       std::vector<grouping2d::GroupingResult> snaps;
       std::optional<grouping2d::AnytimeGrouper> grouper;
-      if (depth_check && plane)
+      const auto accept_all = [](std::size_t, const grouping2d::Shape&) { return true; };
+      if (depth_check && plane && use_depth_lines)
+        snaps = grouping2d::detect_shapes_anytime(color, F.lf.frame, *plane, budgets, p, &grouper, grouping2d::DepthCheck(F.lf.frame, *plane, dc_opt));
+      else if (depth_check && plane)
         snaps = grouping2d::detect_shapes_anytime(color, budgets, p, &grouper, grouping2d::DepthCheck(F.lf.frame, *plane, dc_opt));
+      else if (plane && use_depth_lines)
+        snaps = grouping2d::detect_shapes_anytime(color, F.lf.frame, *plane, budgets, p, &grouper, accept_all);
       else
         snaps = grouping2d::detect_shapes_anytime(color, budgets, p, &grouper);
       // What a perfect selection would reach at the last budget: objects that some candidate
@@ -421,7 +429,7 @@ inline int eval_shapes(const Args& a) {
   Json j;
   j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
       .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking).field("depth_support", depth_support)
-      .field("depth_check", depth_check);
+      .field("depth_check", depth_check).field("depth_lines", use_depth_lines);
   if (depth_check) j.field("depth_contrast", dc_opt.min_contrast).field("connected_share", dc_opt.min_connected_share);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
   // The share of objects that some candidate (before the support region, ranking, masking and the depth check)

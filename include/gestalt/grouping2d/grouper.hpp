@@ -268,6 +268,39 @@ public:
     from_edges();
   }
 
+  /// As above, with more lines of the same image (input-image pixels) added to those of the
+  /// colour edges, e.g. the straight object outlines depth shows (depth_lines in lift.hpp). They
+  /// take part in junctions, closures and everything above like the others; the edge pixels
+  /// that support ellipses and rims stay the colour edges.
+  AnytimeGrouper(const Image<Rgb8>& color, std::vector<Line> extra_lines, const GroupingParams& p = {},
+                 Clock::time_point deadline = Clock::time_point::max())
+      : params(p), deadline_(deadline) {
+    validate();
+    for (auto& l : extra_lines) {
+      gestalt::detail::require(l.p[0].allFinite() && l.p[1].allFinite(), "AnytimeGrouper: extra line end points must be finite");
+      if (l.significance <= 0) l.significance = l.length();
+    }
+    Image<Rgb8> small;
+    const Image<Rgb8>* src = &color;
+    if (p.max_width > 0 && color.width() > p.max_width) {
+      const int f = (color.width() + p.max_width - 1) / p.max_width;
+      downsample(color, f, small);
+      scale_ = f;
+      src = &small;
+    }
+    W_ = src->width();
+    H_ = src->height();
+    for (auto& l : extra_lines) {
+      l.p[0] /= scale_, l.p[1] /= scale_;
+      l.significance /= scale_;
+      l.chain = -1;
+    }
+    extra_lines_ = std::move(extra_lines);
+    if (past_deadline()) edges_.resize(W_, H_, 0);
+    else canny_color(*src, edges_, p.canny);
+    from_edges();
+  }
+
   /// Groups given lines (e.g. patch contours projected into a width × height image): the same
   /// search lines, junctions and closures, without edge detection.
   AnytimeGrouper(std::vector<Line> lines, int width, int height, const GroupingParams& p = {}) : params(p) {
@@ -499,6 +532,8 @@ private:
       lines_ = std::move(S.lines);
       arcs_ = std::move(S.arcs);
     }
+    lines_.insert(lines_.end(), extra_lines_.begin(), extra_lines_.end());
+    extra_lines_.clear();
     init();
   }
 
@@ -1767,6 +1802,7 @@ private:
   Image<std::uint8_t> edges_;
   std::vector<EdgeChain> chains_;
   std::vector<Line> lines_;
+  std::vector<Line> extra_lines_;  // given lines, added to those of the edges in from_edges()
   std::vector<int> parent_;  // virtual (T-split) lines point at the line they split
   std::vector<Arc> arcs_;
   std::vector<int> arc_parent_;
@@ -1824,13 +1860,10 @@ GroupingResult detect_shapes(const Image<Pixel>& image, double budget_ms, const 
 
 namespace gestalt::grouping2d {
 
-/// Runs one grouping of a grey (Image<float>, [0, 255]) or colour (Image<Rgb8>) image and polls it at each of the (ascending) budgets, in milliseconds of the
-/// grouping's own work (edge detection and the polls included): result k is what a caller
-/// stopping at budgets[k] would get (the time of earlier polls counts against later budgets). accept checks each
-/// shape before it is kept (AnytimeGrouper::results). The grouper is returned for overlays.
-template <class Pixel, class Accept>
-std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, const std::vector<double>& budgets, const GroupingParams& p,
-                                                  std::optional<AnytimeGrouper>* keep, Accept&& accept) {
+namespace detail {
+/// The polling loop of detect_shapes_anytime: make(g) builds the grouper (its time counts).
+template <class Accept, class Make>
+std::vector<GroupingResult> detect_anytime(const std::vector<double>& budgets, std::optional<AnytimeGrouper>* keep, Accept&& accept, Make&& make) {
   for (std::size_t k = 0; k < budgets.size(); ++k)
     gestalt::detail::require(std::isfinite(budgets[k]) && budgets[k] >= 0 && (k == 0 || budgets[k] >= budgets[k - 1]),
                              "detect_shapes_anytime: budgets must be finite, >= 0 and ascending");
@@ -1838,7 +1871,7 @@ std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, con
   const auto t0 = clock::now();
   std::optional<AnytimeGrouper> local;
   std::optional<AnytimeGrouper>& g = keep ? *keep : local;
-  g.emplace(image, p);
+  make(g);
   double work = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
   const double prepared = work;
   std::vector<GroupingResult> out;
@@ -1853,6 +1886,17 @@ std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, con
     work += std::chrono::duration<double, std::milli>(clock::now() - t).count();
   }
   return out;
+}
+}  // namespace detail
+
+/// Runs one grouping of a grey (Image<float>, [0, 255]) or colour (Image<Rgb8>) image and polls it at each of the (ascending) budgets, in milliseconds of the
+/// grouping's own work (edge detection and the polls included): result k is what a caller
+/// stopping at budgets[k] would get (the time of earlier polls counts against later budgets). accept checks each
+/// shape before it is kept (AnytimeGrouper::results). The grouper is returned for overlays.
+template <class Pixel, class Accept>
+std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, const std::vector<double>& budgets, const GroupingParams& p,
+                                                  std::optional<AnytimeGrouper>* keep, Accept&& accept) {
+  return detail::detect_anytime(budgets, keep, std::forward<Accept>(accept), [&](std::optional<AnytimeGrouper>& g) { g.emplace(image, p); });
 }
 
 /// The same without a check: every shape is considered.
