@@ -234,13 +234,7 @@ public:
       : params(p), deadline_(deadline) {
     validate();
     Image<float> small;
-    const Image<float>* src = &grey;
-    if (p.max_width > 0 && grey.width() > p.max_width) {
-      const int f = (grey.width() + p.max_width - 1) / p.max_width;
-      downsample(grey, f, small);
-      scale_ = f;
-      src = &small;
-    }
+    const Image<float>* src = scaled(grey, small);
     W_ = src->width();
     H_ = src->height();
     if (past_deadline()) edges_.resize(W_, H_, 0);
@@ -251,22 +245,7 @@ public:
   /// As above on a colour image: edges from the strongest channel gradient (canny_color), which
   /// keeps edges between colours of similar brightness.
   explicit AnytimeGrouper(const Image<Rgb8>& color, const GroupingParams& p = {}, Clock::time_point deadline = Clock::time_point::max())
-      : params(p), deadline_(deadline) {
-    validate();
-    Image<Rgb8> small;
-    const Image<Rgb8>* src = &color;
-    if (p.max_width > 0 && color.width() > p.max_width) {
-      const int f = (color.width() + p.max_width - 1) / p.max_width;
-      downsample(color, f, small);
-      scale_ = f;
-      src = &small;
-    }
-    W_ = src->width();
-    H_ = src->height();
-    if (past_deadline()) edges_.resize(W_, H_, 0);
-    else canny_color(*src, edges_, p.canny);
-    from_edges();
-  }
+      : AnytimeGrouper(color, std::vector<Line>{}, p, deadline) {}
 
   /// As above, with more lines of the same image (input-image pixels) added to those of the
   /// colour edges, e.g. the straight object outlines depth shows (depth_lines in lift.hpp). They
@@ -281,13 +260,7 @@ public:
       if (l.significance <= 0) l.significance = l.length();
     }
     Image<Rgb8> small;
-    const Image<Rgb8>* src = &color;
-    if (p.max_width > 0 && color.width() > p.max_width) {
-      const int f = (color.width() + p.max_width - 1) / p.max_width;
-      downsample(color, f, small);
-      scale_ = f;
-      src = &small;
-    }
+    const Image<Rgb8>* src = scaled(color, small);
     W_ = src->width();
     H_ = src->height();
     for (auto& l : extra_lines) {
@@ -522,6 +495,17 @@ private:
   }
 
   bool past_deadline() const { return deadline_ != Clock::time_point::max() && Clock::now() >= deadline_; }
+
+  /// The image to process: in itself, or area-averaged down into small by the integer factor
+  /// that brings it within params.max_width (which becomes scale_).
+  template <class Pixel>
+  const Image<Pixel>* scaled(const Image<Pixel>& in, Image<Pixel>& small) {
+    if (params.max_width <= 0 || in.width() <= params.max_width) return &in;
+    const int f = (in.width() + params.max_width - 1) / params.max_width;
+    downsample(in, f, small);
+    scale_ = f;
+    return &small;
+  }
 
   /// Chains, lines and arcs, then the search structures; a phase that would start after the
   /// deadline is skipped, leaving a valid grouper with less (or nothing) to do.
