@@ -836,8 +836,10 @@ TEST_CASE("depth lines: a box whose top is the table's colour is found with the 
   REQUIRE(snaps.size() == 1);
   REQUIRE(kept);
   CHECK(score_shapes(snaps[0].shapes, objs, lf.labels).detected == 1);
-  // Extra lines must be finite.
+  // Extra lines must be finite and near the image (one 1e12 px long would take forever to draw).
   std::vector<Line> bad = L;
   bad[0].p[1] = Vec2(std::numeric_limits<double>::quiet_NaN(), 0);
+  CHECK_THROWS_AS(AnytimeGrouper(color, bad, GroupingParams{}), Error);
+  bad[0].p[1] = Vec2(1e12, 0);
   CHECK_THROWS_AS(AnytimeGrouper(color, bad, GroupingParams{}), Error);
 }

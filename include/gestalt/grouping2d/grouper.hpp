@@ -255,8 +255,11 @@ public:
                  Clock::time_point deadline = Clock::time_point::max())
       : params(p), deadline_(deadline) {
     validate();
+    // Lines are drawn pixel by pixel: one far outside the image would take forever.
+    const double reach = 4.0 * double(std::max(color.width(), color.height())) + 16;
     for (auto& l : extra_lines) {
-      gestalt::detail::require(l.p[0].allFinite() && l.p[1].allFinite(), "AnytimeGrouper: extra line end points must be finite");
+      gestalt::detail::require(l.p[0].allFinite() && l.p[1].allFinite() && l.p[0].cwiseAbs().maxCoeff() <= reach && l.p[1].cwiseAbs().maxCoeff() <= reach,
+                               "AnytimeGrouper: extra line end points must be finite and within four image sizes of the image");
       if (l.significance <= 0) l.significance = l.length();
     }
     Image<Rgb8> small;

@@ -763,7 +763,6 @@ inline std::vector<Vec2> support_region(const RgbdFrame& f, const SupportPlane& 
   return hull;
 }
 
-
 /// Options of depth_outline and depth_lines.
 struct DepthLineOptions {
   double min_height_m = 0.015;   ///< object pixels lie at least this far above the support plane (so the outline meets the table that high)
