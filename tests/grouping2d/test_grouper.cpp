@@ -1,7 +1,11 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
+#include <map>
 #include <random>
+#include <set>
 
 #include "gestalt/grouping2d/detail/geometry.hpp"
 #include "gestalt/grouping2d/grouper.hpp"
@@ -231,6 +235,65 @@ TEST_CASE("grouping: a shape the check rejects is not reported and masks nothing
   CHECK(has(r, small));
   CHECK(g.results([](std::size_t, const Shape&) { return false; }).shapes.empty());
   CHECK(g.results([](std::size_t, const Shape&) { return true; }).shapes.size() == all.shapes.size());
+}
+
+TEST_CASE("grouping: a check returning a weight re-ranks shapes", "[grouping2d]") {
+  // The large cube outranks and masks the one printed on its face. A check that weighs the
+  // large cube down to a hundredth, below the printed one, ranks the printed cube above it, and
+  // both are reported (the large one lies inside nothing). Weights of 1 change nothing, 0
+  // rejects, and a weight outside [0, 1] throws.
+  Image<float> img(560, 420, 30.f);
+  const auto big = test::draw_cube(img, {0, 0}, 2.0);
+  const auto small = test::draw_cube(img, {290, 200}, 0.5);
+  GroupingParams p;
+  p.min_relative_significance = 0;
+  AnytimeGrouper g(img, p);
+  g.run_steps(2000000);
+  REQUIRE(g.exhausted());
+  auto is = [](const Shape& s, const std::vector<Vec2>& hex) { return s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, hex) > 0.7; };
+  const GroupingResult all = g.results();
+  REQUIRE(!all.shapes.empty());
+  CHECK(is(all.shapes[0], big));
+  const double big_score = all.shapes[0].significance;
+  const GroupingResult same = g.results([](std::size_t, const Shape&) { return 1.0; });
+  REQUIRE(same.shapes.size() == all.shapes.size());
+  for (std::size_t k = 0; k < all.shapes.size(); ++k) CHECK(same.shapes[k].significance == Approx(all.shapes[k].significance));
+  CHECK(std::none_of(all.shapes.begin(), all.shapes.end(), [&](const Shape& s) { return is(s, small); }));
+  const GroupingResult r = g.results([&](std::size_t, const Shape& s) { return is(s, big) ? 0.01 : 1.0; });
+  const auto sm = std::find_if(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return is(s, small); });
+  const auto b = std::find_if(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return is(s, big); });
+  REQUIRE(sm != r.shapes.end());
+  REQUIRE(b != r.shapes.end());
+  CHECK(sm < b);
+  CHECK(b->significance == Approx(0.01 * big_score));
+  const GroupingResult none = g.results([&](std::size_t, const Shape& s) { return is(s, big) ? 0.0 : 1.0; });
+  CHECK(std::none_of(none.shapes.begin(), none.shapes.end(), [&](const Shape& s) { return is(s, big); }));
+  CHECK(std::any_of(none.shapes.begin(), none.shapes.end(), [&](const Shape& s) { return is(s, small); }));
+  CHECK_THROWS_AS(g.results([](std::size_t, const Shape&) { return 1.5; }), Error);
+  CHECK_THROWS_AS(g.results([](std::size_t, const Shape&) { return -0.5; }), Error);
+  CHECK_THROWS_AS(g.results([](std::size_t, const Shape&) { return std::numeric_limits<double>::quiet_NaN(); }), Error);
+  // With a relative cut, shapes whose unweighted score is below it of the best weighted one
+  // are not weighed (no weight could lift them), and the result is the same as weighing all.
+  std::map<std::size_t, double> score;
+  g.results([&](std::size_t i, const Shape& s) { score[i] = s.significance; return 1.0; });
+  GroupingParams cut = p;
+  cut.min_relative_significance = 0.3;
+  AnytimeGrouper h(img, cut);
+  h.run_steps(2000000);
+  std::set<std::size_t> weighed;
+  const GroupingResult rc = h.results([&](std::size_t i, const Shape&) { weighed.insert(i); return 1.0; });
+  double best = 0;
+  for (std::size_t i : weighed) best = std::max(best, score.at(i));
+  std::size_t skipped = 0;
+  for (const auto& [i, sc] : score)
+    if (!weighed.count(i)) {
+      ++skipped;
+      CHECK(sc < 0.3 * best);
+    }
+  CHECK(skipped > 0);
+  const GroupingResult rb = h.results();
+  REQUIRE(rc.shapes.size() == rb.shapes.size());
+  for (std::size_t k = 0; k < rb.shapes.size(); ++k) CHECK(rc.shapes[k].significance == Approx(rb.shapes[k].significance));
 }
 
 TEST_CASE("grouping: two boxes side by side share their common border line", "[grouping2d]") {

@@ -409,9 +409,20 @@ TEST_CASE("depth check: an object's outline shows depth boundaries, print on it 
     INFO("object " << id << ": outline contrast " << co << ", print contrast " << cp);
     CHECK(co > 0.5);
     CHECK(cp < check.options().min_contrast);
+    // The ranking weight: the contrast of an accepted shape (to contrast_weight), 0 for a
+    // rejected one.
+    CHECK(check.weight(obj) == Approx(co));
+    CHECK(check.weight(print) == 0);
+    DepthCheckOptions squared, flat;
+    squared.contrast_weight = 2;
+    flat.contrast_weight = 0;
+    CHECK(DepthCheck(lf.frame, *P, squared).weight(obj) == Approx(co * co));
+    CHECK(DepthCheck(lf.frame, *P, flat).weight(obj) == 1);
+    CHECK(DepthCheck(lf.frame, *P, flat).weight(print) == 0);
     ++n;
-    outlines_pass += check(2 * n, obj) ? 1 : 0;
-    prints_pass += check(2 * n + 1, print) ? 1 : 0;
+    outlines_pass += check(2 * n, obj) > 0 ? 1 : 0;
+    prints_pass += check(2 * n + 1, print) > 0 ? 1 : 0;
+    CHECK(check(2 * n, obj) == Approx(co));  // cached per index
   }
   REQUIRE(n >= 2);
   CHECK(outlines_pass == n);
@@ -433,7 +444,7 @@ TEST_CASE("depth check: an object's outline shows depth boundaries, print on it 
   }
   REQUIRE(bare.outline.size() == 4);
   CHECK(check.contrast(bare) < 0.1);
-  CHECK_FALSE(check(1000, bare));
+  CHECK(check(1000, bare) == 0);
   // Where depth is missing around most of an outline, the check cannot tell and the shape
   // passes; with min_valid_share 0 it is judged on what is left (here nothing: rejected).
   {
@@ -447,6 +458,7 @@ TEST_CASE("depth check: an object's outline shows depth boundaries, print on it 
     CHECK(blind.samples(bare).taken > 0);
     CHECK(blind.samples(bare).valid == 0);
     CHECK(blind.accepts(bare));
+    CHECK(blind.weight(bare) == 1);  // no depth to tell: its score is left as it is
     DepthCheckOptions strict;
     strict.min_valid_share = 0;
     CHECK_FALSE(DepthCheck(holey, *P, strict).accepts(bare));
@@ -460,6 +472,11 @@ TEST_CASE("depth check: an object's outline shows depth boundaries, print on it 
   CHECK_THROWS_AS(DepthCheck(lf.frame, *P, bad), Error);
   bad = DepthCheckOptions{};
   bad.offset_px = 0;
+  CHECK_THROWS_AS(DepthCheck(lf.frame, *P, bad), Error);
+  bad = DepthCheckOptions{};
+  bad.contrast_weight = -1;
+  CHECK_THROWS_AS(DepthCheck(lf.frame, *P, bad), Error);
+  bad.contrast_weight = std::numeric_limits<double>::infinity();
   CHECK_THROWS_AS(DepthCheck(lf.frame, *P, bad), Error);
   CHECK_THROWS_AS(DepthCheck(lf.frame, SupportPlane{Eigen::Vector3d::Zero(), 1}), Error);
 }

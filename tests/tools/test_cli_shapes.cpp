@@ -89,6 +89,11 @@ TEST_CASE("cli: eval --stage shapes reports the candidates' reach, at least the 
   REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --connected-share 0 --json \"" + json.string() + "\"") == 0);
   CHECK(slurp(json).find("\"connected_share\":0,") != std::string::npos);
   CHECK(run("eval --stage shapes --synth 1 --budget-ms 100 --connected-share 1.5 --json \"" + json.string() + "\"") != 0);
+  // Shapes rank weighed by their depth contrast unless told not to.
+  CHECK(j.find("\"contrast_weight\":1") != std::string::npos);
+  REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --contrast-weight 0 --json \"" + json.string() + "\"") == 0);
+  CHECK(slurp(json).find("\"contrast_weight\":0") != std::string::npos);
+  CHECK(run("eval --stage shapes --synth 1 --budget-ms 100 --contrast-weight -1 --json \"" + json.string() + "\"") != 0);
   // Depth lines are on by default and reported.
   CHECK(j.find("\"depth_lines\":true") != std::string::npos);
   REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --no-depth-lines --json \"" + json.string() + "\"") == 0);

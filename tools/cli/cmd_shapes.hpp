@@ -240,6 +240,8 @@ inline int eval_shapes(const Args& a) {
   if (!(dc_opt.min_contrast >= 0 && dc_opt.min_contrast <= 1)) throw UsageError("--depth-contrast must be in [0, 1]");
   dc_opt.min_connected_share = a.get_double("connected-share");
   if (!(dc_opt.min_connected_share >= 0 && dc_opt.min_connected_share <= 1)) throw UsageError("--connected-share must be in [0, 1]");
+  dc_opt.contrast_weight = a.get_double("contrast-weight");
+  if (!(dc_opt.contrast_weight >= 0 && std::isfinite(dc_opt.contrast_weight))) throw UsageError("--contrast-weight must be finite and >= 0");
   std::vector<std::string> files;
   long synth = 0;
   if (a.has("synth")) {
@@ -430,7 +432,7 @@ inline int eval_shapes(const Args& a) {
   j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
       .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking).field("depth_support", depth_support)
       .field("depth_check", depth_check).field("depth_lines", use_depth_lines);
-  if (depth_check) j.field("depth_contrast", dc_opt.min_contrast).field("connected_share", dc_opt.min_connected_share);
+  if (depth_check) j.field("depth_contrast", dc_opt.min_contrast).field("connected_share", dc_opt.min_connected_share).field("contrast_weight", dc_opt.contrast_weight);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
   // The share of objects that some candidate (before the support region, ranking, masking and the depth check)
   // matches class-aware at the last budget: the detection a perfect selection would reach.

@@ -19,7 +19,9 @@
 #include <random>
 #include <set>
 #include <tuple>
+#include <type_traits>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "gestalt/core/error.hpp"
@@ -325,9 +327,16 @@ public:
 
   /// The same, with a check of each shape before it is kept: accept(index, shape) gets the
   /// candidate's index in candidate_shapes() and the shape in input-image pixels, and a shape it
-  /// rejects is not reported and masks nothing (e.g. DepthCheck in lift.hpp). It is called in
-  /// ranking order, only for shapes not already masked, and min_relative_significance is then
-  /// relative to the best accepted shape.
+  /// rejects is not reported and masks nothing; min_relative_significance is then relative to
+  /// the best accepted shape.
+  /// - When accept returns bool, it is called in ranking order, only for shapes not already
+  ///   masked.
+  /// - When it returns a number, that is a weight in [0, 1] on the shape's ranking score, so it
+  ///   can re-rank as well as reject (0). It is then called before masking, in the order of the
+  ///   unweighted score, until that falls below min_relative_significance of the best weighted
+  ///   score (no later shape could reach it). A weight outside [0, 1] (or NaN) throws Error.
+  /// DepthCheck (lift.hpp) returns a weight: the share of a shape's outline that shows a depth
+  /// boundary.
   template <class Accept>
   GroupingResult results(Accept&& accept) const {
     GroupingResult r;
@@ -352,6 +361,35 @@ public:
       order.emplace_back(-weighted(sized * std::pow(double(s.agreeing), params.agreement_weight), centroid(s.outline)), i);
     }
     std::sort(order.begin(), order.end());
+    // The shape in input-image pixels, as accept and the result see it.
+    auto in_input = [&](const Shape& s, double score) {
+      Shape out = s;
+      out.significance = score;
+      to_input(out.outline);
+      to_input(out.corners);
+      if (scale_ != 1) {
+        out.ellipse.centre = to_input(out.ellipse.centre);
+        out.ellipse.a *= scale_;
+        out.ellipse.b *= scale_;
+      }
+      return out;
+    };
+    constexpr bool weighs = !std::is_same_v<std::decay_t<decltype(accept(std::size_t(0), std::declval<const Shape&>()))>, bool>;
+    if constexpr (weighs) {
+      std::vector<std::pair<double, int>> reranked;
+      double best = 0;
+      for (const auto& [neg, i] : order) {
+        if (-neg < params.min_relative_significance * best) break;  // weights are at most 1
+        const Shape in = in_input(shapes_[std::size_t(i)], -neg);
+        const double w = double(accept(std::size_t(i), static_cast<const Shape&>(in)));
+        gestalt::detail::require(w >= 0 && w <= 1, "AnytimeGrouper::results: a weighing accept must return a weight in [0, 1]");
+        if (w <= 0) continue;
+        reranked.emplace_back(neg * w, i);
+        best = std::max(best, -neg * w);
+      }
+      std::stable_sort(reranked.begin(), reranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      order = std::move(reranked);
+    }
     std::map<int, std::vector<int>> used;  // element -> kept shapes (indices into kept) using it
     std::vector<int> kept;                 // indices into shapes_
     double top = -1;  // the best accepted shape's score
@@ -381,16 +419,9 @@ public:
             return detail::convex_intersection_area(shapes_[std::size_t(k)].outline, s.outline) > params.max_shape_containment * area[std::size_t(i)];
           }))
         continue;
-      Shape out = s;
-      out.significance = -neg;
-      to_input(out.outline);
-      to_input(out.corners);
-      if (scale_ != 1) {
-        out.ellipse.centre = to_input(out.ellipse.centre);
-        out.ellipse.a *= scale_;
-        out.ellipse.b *= scale_;
-      }
-      if (!accept(std::size_t(i), static_cast<const Shape&>(out))) continue;
+      Shape out = in_input(s, -neg);
+      if constexpr (!weighs)
+        if (!accept(std::size_t(i), static_cast<const Shape&>(out))) continue;
       if (top < 0) top = -neg;
       for (int e : s.elements) used[e].push_back(int(kept.size()));
       kept.push_back(i);

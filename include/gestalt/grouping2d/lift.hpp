@@ -532,6 +532,14 @@ struct DepthCheckOptions {
   double interior_step_px = 4, interior_margin_px = 6, connect_m = 0.02, connect_spacing = 3;
   int interior_max_gap = 2, min_interior_samples = 10;
   double min_connected_share = 0.8;
+  /// An accepted shape ranks by its score × contrast^contrast_weight (contrast: the share of its
+  /// valid outline samples that show a boundary; 1 where too little depth tells). A cuboid
+  /// spanning two boxes closes as strongly in colour as either box and encloses more, so it
+  /// outranks and masks both; but its outline runs across their faces, where depth shows no
+  /// step. On mOSD learn (run to exhaustion, seeds 1–3): 1 found 69.8 % of the objects at
+  /// 94.4–95.7 % precision against 64.6–65.6 % at 88.7–91.3 % with 0 (ranking untouched); 0.5,
+  /// 0.75, 1.25, 1.5 and 2 did no better (docs/grouping2d.md).
+  double contrast_weight = 1;
 };
 
 /// Checks 2D shapes against the depth of the same view (an RGB-D frame whose colour image was
@@ -542,8 +550,9 @@ struct DepthCheckOptions {
 /// lifting, so a badly lifted true shape (an occluded ground edge, a box on a box) is not lost;
 /// where depth is missing along most of an outline it cannot tell, and the shape passes.
 /// Pass it to AnytimeGrouper::results (or detect_shapes_anytime): rejected shapes are not
-/// reported and mask nothing. It caches its verdict per candidate index, so one check serves
-/// every poll of one grouper; the frame must outlive it.
+/// reported and mask nothing, and accepted ones rank by their score weighed by how much of
+/// their outline shows a boundary (DepthCheckOptions::contrast_weight). It caches its weight per
+/// candidate index, so one check serves every poll of one grouper; the frame must outlive it.
 class DepthCheck {
 public:
   DepthCheck(const RgbdFrame& frame, const SupportPlane& plane, const DepthCheckOptions& opt = {})
@@ -563,6 +572,7 @@ public:
                              "DepthCheck: interior_step_px must be >= 1, interior_margin_px, connect_spacing, interior_max_gap and "
                              "min_interior_samples >= 0, connect_m > 0 (all finite)");
     gestalt::detail::require(opt.min_connected_share >= 0 && opt.min_connected_share <= 1, "DepthCheck: min_connected_share must be in [0, 1]");
+    gestalt::detail::require(opt.contrast_weight >= 0 && std::isfinite(opt.contrast_weight), "DepthCheck: contrast_weight must be finite and >= 0");
   }
 
   /// Outline samples of a shape: how many were taken, how many had valid depth on both sides,
@@ -662,8 +672,29 @@ public:
   /// Whether s passes: its contrast reaches min_contrast, or too few of its samples have
   /// valid depth to tell (min_valid_share); and, for a cuboid, its inside is one connected
   /// surface (min_connected_share). A degenerate outline (fewer than three points) does not pass.
-  bool accepts(const Shape& s) const {
+  bool accepts(const Shape& s) const { return passes(s, samples(s)); }
+
+  /// The ranking weight of s in [0, 1]: 0 when it does not pass (accepts), else
+  /// contrast^contrast_weight, or 1 when too few of its outline samples have valid depth to tell.
+  double weight(const Shape& s) const {
     const Samples r = samples(s);
+    if (!passes(s, r)) return 0;
+    if (opt_.contrast_weight <= 0 || r.valid == 0 || double(r.valid) < opt_.min_valid_share * double(r.taken)) return 1;
+    return std::pow(double(r.boundary) / double(r.valid), opt_.contrast_weight);
+  }
+
+  /// weight(s) for candidate `index` (its shape s in input-image pixels), cached per index:
+  /// what AnytimeGrouper::results calls.
+  double operator()(std::size_t index, const Shape& s) {
+    if (index >= verdict_.size()) verdict_.resize(index + 1, -1.0);
+    if (verdict_[index] < 0) verdict_[index] = weight(s);
+    return verdict_[index];
+  }
+
+  const DepthCheckOptions& options() const { return opt_; }
+
+private:
+  bool passes(const Shape& s, const Samples& r) const {
     if (r.taken == 0) return false;
     const bool tells = double(r.valid) >= opt_.min_valid_share * double(r.taken);  // else too little depth to tell
     if (tells && !(r.valid > 0 && double(r.boundary) >= opt_.min_contrast * double(r.valid))) return false;
@@ -673,16 +704,6 @@ public:
     return double(in.connected) >= opt_.min_connected_share * double(in.valid);
   }
 
-  /// accepts(s) for candidate `index` (its shape s in input-image pixels), cached per index.
-  bool operator()(std::size_t index, const Shape& s) {
-    if (index >= verdict_.size()) verdict_.resize(index + 1, -1);
-    if (verdict_[index] < 0) verdict_[index] = accepts(s) ? 1 : 0;
-    return verdict_[index] == 1;
-  }
-
-  const DepthCheckOptions& options() const { return opt_; }
-
-private:
   bool point(const Vec2& q, Eigen::Vector3d& X) const {
     const long u = std::lround(q.x()), v = std::lround(q.y());
     if (u < 0 || v < 0 || u >= frame_->width() || v >= frame_->height() || !frame_->valid(int(u), int(v))) return false;
@@ -693,7 +714,7 @@ private:
   const RgbdFrame* frame_;
   SupportPlane plane_;
   DepthCheckOptions opt_;
-  std::vector<signed char> verdict_;
+  std::vector<double> verdict_;  // by candidate index; −1 not yet weighed
 };
 
 /// The dominant plane of a depth frame by RANSAC (seeded, deterministic): the plane with most
