@@ -570,6 +570,13 @@ TEST_CASE("grouping: bad parameters are rejected with gestalt::Error", "[groupin
   CHECK_THROWS_AS(detect_shapes(img, -1.0), Error);
   CHECK_THROWS_AS(detect_shapes_anytime(img, {100.0, 50.0}, GroupingParams{}), Error);
   CHECK_THROWS_AS(AnytimeGrouper(std::vector<Line>{}, 0, 10), Error);
+  // Given lines are drawn pixel by pixel: an end point far off the image (a line of 10^9 px
+  // took 20 s to build) or not finite is rejected; four image sizes off is still taken.
+  CHECK_THROWS_AS(AnytimeGrouper(std::vector<Line>{line({10, 10}, {1e9, 1e9})}, 100, 100), Error);
+  CHECK_THROWS_AS(AnytimeGrouper(std::vector<Line>{line({10, 10}, {std::nan(""), 5})}, 100, 100), Error);
+  AnytimeGrouper near(std::vector<Line>{line({-380, 10}, {410, 90}), line({10, 50}, {60, 50})}, 100, 100);
+  CHECK(near.lines().size() == 2);
+  CHECK(near.lines()[0].significance == Approx(std::hypot(790.0, 80.0)));  // no significance given: the length
 }
 
 TEST_CASE("grouping on given lines: collinearities, L-junctions and a closure of patch contours", "[grouping2d]") {

@@ -257,13 +257,7 @@ public:
                  Clock::time_point deadline = Clock::time_point::max())
       : params(p), deadline_(deadline) {
     validate();
-    // Lines are drawn pixel by pixel: one far outside the image would take forever.
-    const double reach = 4.0 * double(std::max(color.width(), color.height())) + 16;
-    for (auto& l : extra_lines) {
-      gestalt::detail::require(l.p[0].allFinite() && l.p[1].allFinite() && l.p[0].cwiseAbs().maxCoeff() <= reach && l.p[1].cwiseAbs().maxCoeff() <= reach,
-                               "AnytimeGrouper: extra line end points must be finite and within four image sizes of the image");
-      if (l.significance <= 0) l.significance = l.length();
-    }
+    require_near(extra_lines, color.width(), color.height(), "AnytimeGrouper: extra line end points must be finite and within four image sizes of the image");
     Image<Rgb8> small;
     const Image<Rgb8>* src = scaled(color, small);
     W_ = src->width();
@@ -280,16 +274,14 @@ public:
   }
 
   /// Groups given lines (e.g. patch contours projected into a width × height image): the same
-  /// search lines, junctions and closures, without edge detection.
+  /// search lines, junctions and closures, without edge detection. End points must be finite
+  /// and within four image sizes of the image (else Error).
   AnytimeGrouper(std::vector<Line> lines, int width, int height, const GroupingParams& p = {}) : params(p) {
     validate();
     gestalt::detail::require(width > 0 && height > 0, "AnytimeGrouper: image width and height must be > 0");
     W_ = width;
     H_ = height;
-    for (auto& l : lines) {
-      gestalt::detail::require(l.p[0].allFinite() && l.p[1].allFinite(), "AnytimeGrouper: line end points must be finite");
-      if (l.significance <= 0) l.significance = l.length();
-    }
+    require_near(lines, width, height, "AnytimeGrouper: line end points must be finite and within four image sizes of the image");
     lines_ = std::move(lines);
     init();
   }
@@ -466,6 +458,17 @@ public:
   int height() const { return H_; }
 
 private:
+  /// Given lines are drawn pixel by pixel, so one far outside the image would take for ever:
+  /// their end points must be finite and within four image sizes (+16 px) of the image. Lines
+  /// without a significance get their length.
+  static void require_near(std::vector<Line>& lines, int width, int height, const char* what) {
+    const double reach = 4.0 * double(std::max(width, height)) + 16;
+    for (auto& l : lines) {
+      gestalt::detail::require(l.p[0].allFinite() && l.p[1].allFinite() && l.p[0].cwiseAbs().maxCoeff() <= reach && l.p[1].cwiseAbs().maxCoeff() <= reach, what);
+      if (l.significance <= 0) l.significance = l.length();
+    }
+  }
+
   struct Searchable {
     std::uint8_t kind;  // 0 line, 1 arc, 2 ellipse
     int index;
