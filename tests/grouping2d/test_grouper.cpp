@@ -22,6 +22,21 @@ double best_iou(const GroupingResult& r, ShapeClass cls, const std::vector<Vec2>
     if (s.cls == cls) best = std::max(best, gd::convex_iou(gd::convex_hull(s.outline), gd::convex_hull(truth)));
   return best;
 }
+// A small cube printed on the front face of a large one (a picture on a box).
+struct CubeOnCube {
+  Image<float> img{560, 420, 30.f};
+  std::vector<Vec2> big = test::draw_cube(img, {0, 0}, 2.0);
+  std::vector<Vec2> small = test::draw_cube(img, {290, 200}, 0.5);
+};
+// Whether s is a cuboid with (about) the outline hex.
+bool is_cube(const Shape& s, const std::vector<Vec2>& hex) { return s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, hex) > 0.7; }
+// The grouping of img run to exhaustion.
+AnytimeGrouper exhausted(const Image<float>& img, const GroupingParams& p) {
+  AnytimeGrouper g(img, p);
+  g.run_steps(2000000);
+  REQUIRE(g.exhausted());
+  return g;
+}
 Line line(Vec2 a, Vec2 b) {
   Line l;
   l.p[0] = a;
@@ -183,18 +198,15 @@ TEST_CASE("grouping: shapes rank by significance and by how many hypotheses agre
 TEST_CASE("grouping: a shape lying inside a more significant one is masked", "[grouping2d]") {
   // A small cube printed on the front face of a large one (a picture on a box): with
   // max_shape_containment 0.8 only the large cube is reported; with 1 the small one is too.
-  Image<float> img(560, 420, 30.f);
-  const auto big = test::draw_cube(img, {0, 0}, 2.0);
-  const auto small = test::draw_cube(img, {290, 200}, 0.5);
+  const CubeOnCube c;
+  const Image<float>& img = c.img;
+  const auto &big = c.big, &small = c.small;
   auto found = [&](double containment, const std::vector<Vec2>& hex) {
     GroupingParams p;
     p.min_relative_significance = 0;  // not the relative cut: masking alone
     p.max_shape_containment = containment;
-    AnytimeGrouper g(img, p);
-    g.run_steps(2000000);
-    REQUIRE(g.exhausted());
-    const auto r = g.results();
-    return std::any_of(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, hex) > 0.7; });
+    const auto r = exhausted(img, p).results();
+    return std::any_of(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return is_cube(s, hex); });
   };
   CHECK(found(0.8, big));
   CHECK_FALSE(found(0.8, small));
@@ -208,16 +220,13 @@ TEST_CASE("grouping: a shape lying inside a more significant one is masked", "[g
 TEST_CASE("grouping: a shape the check rejects is not reported and masks nothing", "[grouping2d]") {
   // The cube printed on a large one's face is masked by the large cube (containment); when a
   // check rejects the large cube, the printed one is reported in its place.
-  Image<float> img(560, 420, 30.f);
-  const auto big = test::draw_cube(img, {0, 0}, 2.0);
-  const auto small = test::draw_cube(img, {290, 200}, 0.5);
+  const CubeOnCube c;
+  const auto &big = c.big, &small = c.small;
   GroupingParams p;
   p.min_relative_significance = 0;
-  AnytimeGrouper g(img, p);
-  g.run_steps(2000000);
-  REQUIRE(g.exhausted());
+  const AnytimeGrouper g = exhausted(c.img, p);
   auto has = [](const GroupingResult& r, const std::vector<Vec2>& hex) {
-    return std::any_of(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, hex) > 0.7; });
+    return std::any_of(r.shapes.begin(), r.shapes.end(), [&](const Shape& s) { return is_cube(s, hex); });
   };
   const GroupingResult all = g.results();
   CHECK(has(all, big));
@@ -227,7 +236,7 @@ TEST_CASE("grouping: a shape the check rejects is not reported and masks nothing
   const GroupingResult r = g.results([&](std::size_t i, const Shape& s) {
     ++calls;
     indices_ok = indices_ok && i < g.candidate_shapes().size() && g.candidate_shapes()[i].cls == s.cls;
-    return !(s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, big) > 0.7);
+    return !is_cube(s, big);
   });
   CHECK(indices_ok);
   CHECK(calls >= r.shapes.size());
@@ -242,15 +251,12 @@ TEST_CASE("grouping: a check returning a weight re-ranks shapes", "[grouping2d]"
   // large cube down to a hundredth, below the printed one, ranks the printed cube above it, and
   // both are reported (the large one lies inside nothing). Weights of 1 change nothing, 0
   // rejects, and a weight outside [0, 1] throws.
-  Image<float> img(560, 420, 30.f);
-  const auto big = test::draw_cube(img, {0, 0}, 2.0);
-  const auto small = test::draw_cube(img, {290, 200}, 0.5);
+  const CubeOnCube c;
+  const auto &big = c.big, &small = c.small;
   GroupingParams p;
   p.min_relative_significance = 0;
-  AnytimeGrouper g(img, p);
-  g.run_steps(2000000);
-  REQUIRE(g.exhausted());
-  auto is = [](const Shape& s, const std::vector<Vec2>& hex) { return s.cls == ShapeClass::cuboid && gd::convex_iou(s.outline, hex) > 0.7; };
+  const AnytimeGrouper g = exhausted(c.img, p);
+  const auto is = is_cube;
   const GroupingResult all = g.results();
   REQUIRE(!all.shapes.empty());
   CHECK(is(all.shapes[0], big));
@@ -278,8 +284,7 @@ TEST_CASE("grouping: a check returning a weight re-ranks shapes", "[grouping2d]"
   g.results([&](std::size_t i, const Shape& s) { score[i] = s.significance; return 1.0; });
   GroupingParams cut = p;
   cut.min_relative_significance = 0.3;
-  AnytimeGrouper h(img, cut);
-  h.run_steps(2000000);
+  const AnytimeGrouper h = exhausted(c.img, cut);
   std::set<std::size_t> weighed;
   const GroupingResult rc = h.results([&](std::size_t i, const Shape&) { weighed.insert(i); return 1.0; });
   double best = 0;
