@@ -222,6 +222,7 @@ inline int cmd_eval(int argc, char** argv) {
       .flag("no-depth-support", "stage shapes: lift every shape onto the table plane itself, not onto the surface depth shows under it (grouping2d::support_height)")
       .flag("no-depth-check", "stage shapes: report shapes whose outline shows no depth boundary too (by default they are dropped, grouping2d::DepthCheck)")
       .flag("no-depth-lines", "stage shapes: group the colour edges' lines alone (by default the straight object outlines depth shows are added, grouping2d::depth_lines)")
+      .flag("no-rim-depth", "stage shapes: do not measure rim cylinders' heights in depth (by default they are, grouping2d::GroupingParams::rim_depth)")
       .option("depth-contrast", "X", "stage shapes: share of an outline that must show a depth boundary (DepthCheckOptions::min_contrast)", "0.2")
       .option("connected-share", "X", "stage shapes: share of a cuboid's inside that must be one surface connected in depth (DepthCheckOptions::min_connected_share; 0: off)", "0.8")
       .option("contrast-weight", "X", "stage shapes: shapes rank by score x depth contrast^X (DepthCheckOptions::contrast_weight; 0: ranking untouched)", "1")

@@ -72,6 +72,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .flag("no-depth-support", "with depth, lift every shape onto the support plane itself, not onto the surface depth shows under it (support_height)")
       .flag("no-depth-check", "report shapes whose outline shows no depth boundary too (by default, with depth, they are dropped: grouping2d::DepthCheck)")
       .flag("no-depth-lines", "group the colour edges' lines alone (by default, with depth, the straight object outlines depth shows are added: grouping2d::depth_lines)")
+      .flag("no-rim-depth", "do not measure rim cylinders' heights in depth (by default, with depth and upright, GroupingParams::rim_depth)")
       .option("seed", "N", "random seed of the grouping (and of the synthetic scene)", "1")
       .option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
@@ -131,7 +132,9 @@ inline int cmd_shapes(int argc, char** argv) {
   if (plane && frame && !a.has("no-support-region")) gp.support_region = grouping2d::support_region(*frame, *plane);
   const auto t0 = std::chrono::steady_clock::now();
   const bool use_depth_lines = plane && frame && !a.has("no-depth-lines");
-  grouping2d::AnytimeGrouper g = use_depth_lines ? grouping2d::AnytimeGrouper(color, grouping2d::depth_lines(*frame, *plane), gp) : grouping2d::AnytimeGrouper(color, gp);
+  if (gp.upright && frame && !a.has("no-rim-depth")) gp.rim_depth = grouping2d::rim_depth(*frame, *plane);
+  grouping2d::AnytimeGrouper g = use_depth_lines ? grouping2d::AnytimeGrouper(color, gp.rim_depth ? grouping2d::depth_lines(gp.rim_depth->outline) : grouping2d::depth_lines(*frame, *plane), gp)
+                                                 : grouping2d::AnytimeGrouper(color, gp);
   if (a.has("steps")) {
     const long n = a.get_int("steps");
     if (n < 0) throw UsageError("--steps must be >= 0");
@@ -158,7 +161,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .field("ellipses", double(r.ellipses)).field("junctions", double(r.junctions)).field("closures", double(r.closures.size()))
       .field("rectangles", double(r.rectangles.size())).field("support_plane_found", plane.has_value())
       .field("upright", gp.upright.has_value()).field("support_region", !gp.support_region.empty())
-      .field("depth_check", depth_check).field("depth_lines", use_depth_lines);
+      .field("depth_check", depth_check).field("depth_lines", use_depth_lines).field("rim_depth", gp.rim_depth.has_value());
   grouping2d::LiftOptions lift_opt;
   if (a.has("no-lift-refine")) lift_opt.refine_iterations = 0;
   lift_opt.stacking = a.has("stacking");
@@ -235,6 +238,8 @@ inline int eval_shapes(const Args& a) {
   const bool depth_support = !lift_opt.stacking && !a.has("no-depth-support");
   const bool depth_check = !a.has("no-depth-check");
   const bool use_depth_lines = !a.has("no-depth-lines");
+  grouping2d::DepthLineOptions dl_opt;
+  dl_opt.rim_depth = !a.has("no-rim-depth");
   grouping2d::DepthCheckOptions dc_opt;
   dc_opt.min_contrast = a.get_double("depth-contrast");
   if (!(dc_opt.min_contrast >= 0 && dc_opt.min_contrast <= 1)) throw UsageError("--depth-contrast must be in [0, 1]");
@@ -339,11 +344,11 @@ inline int eval_shapes(const Args& a) {
       std::optional<grouping2d::AnytimeGrouper> grouper;
       const auto accept_all = [](std::size_t, const grouping2d::Shape&) { return true; };
       if (depth_check && plane && use_depth_lines)
-        snaps = grouping2d::detect_shapes_anytime(color, F.lf.frame, *plane, budgets, p, &grouper, grouping2d::DepthCheck(F.lf.frame, *plane, dc_opt));
+        snaps = grouping2d::detect_shapes_anytime(color, F.lf.frame, *plane, budgets, p, &grouper, grouping2d::DepthCheck(F.lf.frame, *plane, dc_opt), dl_opt);
       else if (depth_check && plane)
         snaps = grouping2d::detect_shapes_anytime(color, budgets, p, &grouper, grouping2d::DepthCheck(F.lf.frame, *plane, dc_opt));
       else if (plane && use_depth_lines)
-        snaps = grouping2d::detect_shapes_anytime(color, F.lf.frame, *plane, budgets, p, &grouper, accept_all);
+        snaps = grouping2d::detect_shapes_anytime(color, F.lf.frame, *plane, budgets, p, &grouper, accept_all, dl_opt);
       else
         snaps = grouping2d::detect_shapes_anytime(color, budgets, p, &grouper);
       // What a perfect selection would reach at the last budget: objects that some candidate
@@ -431,7 +436,7 @@ inline int eval_shapes(const Args& a) {
   Json j;
   j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
       .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking).field("depth_support", depth_support)
-      .field("depth_check", depth_check).field("depth_lines", use_depth_lines);
+      .field("depth_check", depth_check).field("depth_lines", use_depth_lines).field("rim_depth", use_depth_lines && upright && dl_opt.rim_depth);
   if (depth_check) j.field("depth_contrast", dc_opt.min_contrast).field("connected_share", dc_opt.min_connected_share).field("contrast_weight", dc_opt.contrast_weight);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
   // The share of objects that some candidate (before the support region, ranking, masking and the depth check)

@@ -128,6 +128,27 @@ struct GroupingParams {
   };
   std::optional<Upright> upright;
   double upright_tolerance = 0.3;      ///< relative; chosen on mOSD learn (0.2 … 0.5 tried)
+  /// Depth of the same view, when known (rim_depth in lift.hpp fills it from an RGB-D frame).
+  /// With upright set, rim cylinders take their height from depth: the rim's height above the
+  /// support plane is the median over its near half of the highest depth within 2 px, which
+  /// fixes the rim circle's scale and so where the cylinder stands on the plane.
+  /// - Where the colour edges show the sides and bottom rim (cylinder_from_rim), depth only
+  ///   sets the height.
+  /// - Where they do not (a white mug on a white table, a bowl whose sides curve in), the
+  ///   cylinder is made from depth alone when the rim's height is at least min_height_m, varies
+  ///   by at most max_spread_m (interquartile) along the rim, and min_rim_sides of its sides have
+  ///   the depth outline within max_side_inset of the width inside them along at least
+  ///   min_side_support of their length. Figures on mOSD: docs/grouping2d.md.
+  struct RimDepth {
+    Image<float> height;            ///< per input pixel: metres above the support plane, NaN where no depth
+    double camera_height = 0;       ///< metres of the camera above the support plane (SupportPlane::d)
+    Image<std::uint8_t> outline;    ///< the object outlines depth shows (depth_outline), input pixels
+    double min_height_m = 0.02;
+    double max_spread_m = 0.01;
+    double min_side_support = 0.5;
+    double max_side_inset = 0.25;   ///< share of the width a side's outline may lie inside the side (a bowl's sides curve in)
+  };
+  std::optional<RimDepth> rim_depth;
   /// Where the support surface is seen, in input-image pixels (their convex hull counts): from
   /// the plane's inliers in a depth image (support_region in lift.hpp) or a known workspace
   /// projected into the image. When set, shapes must stand on it: a shape whose bottom outline
@@ -235,6 +256,7 @@ public:
   explicit AnytimeGrouper(const Image<float>& grey, const GroupingParams& p = {}, Clock::time_point deadline = Clock::time_point::max())
       : params(p), deadline_(deadline) {
     validate();
+    require_rim_depth_size(grey.width(), grey.height());
     Image<float> small;
     const Image<float>* src = scaled(grey, small);
     W_ = src->width();
@@ -257,6 +279,7 @@ public:
                  Clock::time_point deadline = Clock::time_point::max())
       : params(p), deadline_(deadline) {
     validate();
+    require_rim_depth_size(color.width(), color.height());
     require_near(extra_lines, color.width(), color.height(), "AnytimeGrouper: extra line end points must be finite and within four image sizes of the image");
     Image<Rgb8> small;
     const Image<Rgb8>* src = scaled(color, small);
@@ -480,6 +503,12 @@ private:
     std::int32_t next;
   };
 
+  void require_rim_depth_size(int width, int height) const {
+    if (params.rim_depth)
+      gestalt::detail::require(params.rim_depth->height.width() == width && params.rim_depth->height.height() == height,
+                               "GroupingParams::rim_depth: height image must have the input image's size");
+  }
+
   void validate() const {
     const auto& p = params;
     gestalt::detail::require(p.rank_share > 0 && std::isfinite(p.rank_share), "GroupingParams::rank_share must be > 0");
@@ -495,6 +524,15 @@ private:
     if (p.attention)
       gestalt::detail::require(std::isfinite(p.attention->x) && std::isfinite(p.attention->y) && p.attention->width >= 0 && p.attention->height >= 0,
                       "GroupingParams::attention: ROI must be finite with width, height >= 0");
+    if (p.rim_depth) {
+      const auto& D = *p.rim_depth;
+      gestalt::detail::require(std::isfinite(D.camera_height) && D.camera_height > 0, "GroupingParams::rim_depth: camera_height must be > 0 metres");
+      gestalt::detail::require(D.height.width() == D.outline.width() && D.height.height() == D.outline.height(),
+                               "GroupingParams::rim_depth: height and outline images must have the same size");
+      gestalt::detail::require(std::isfinite(D.min_height_m) && D.min_height_m > 0 && std::isfinite(D.max_spread_m) && D.max_spread_m >= 0 &&
+                                   D.min_side_support >= 0 && D.min_side_support <= 1,
+                               "GroupingParams::rim_depth: need min_height_m > 0, max_spread_m >= 0 and min_side_support in [0, 1]");
+    }
     if (p.upright) {
       p.upright->K.validate();
       gestalt::detail::require(p.upright->up.allFinite() && p.upright->up.norm() > 0, "GroupingParams::upright: up must be a non-zero finite vector");
@@ -1512,6 +1550,7 @@ private:
     if (down.y() < 0) down = -down;
     if (down.y() < 0.8 || e.b > 0.9 * e.a) return;  // a tilted or round ellipse is no top rim
     if (params.upright && params.perspective_rim && cylinder_from_rim_perspective(ei)) return;
+    if (params.upright && params.rim_depth && cylinder_from_rim_depth(ei)) return;
     const int n = std::max(16, int(0.5 * e.circumference()));
     std::vector<Vec2> near;  // the lower half of the rim
     for (int k = 0; k < 2 * n; ++k) {
@@ -1705,6 +1744,8 @@ private:
       break;
     }
     if (best_k < 0) return false;
+    if (params.rim_depth)  // the colour edges found the cylinder; depth, where it tells, its height
+      if (const auto kd = rim_depth_height(C, r, w, lat, n)) best_k = *kd;
     // Corners: the vertices, then the bottom ends of the sides below them (projected before the
     // cylinder is keyed, so a failed projection leaves the ellipse to the image-space test).
     const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
@@ -1721,6 +1762,129 @@ private:
     add_rim_cylinder(ei, bottom, {V0, V1, swap ? foot[1] : foot[0], swap ? foot[0] : foot[1]},
                      best_rim * 0.5 * e.circumference() + double(side[0][1][std::size_t(best_len[0])] + side[1][1][std::size_t(best_len[1])]));
     return true;
+  }
+
+  /// The height, in units of the rim plane's distance, of the upright cylinder whose top rim is
+  /// the circle (C, r) of circle_from_ellipse (w horizontal towards it, lat across the view),
+  /// measured in GroupingParams::rim_depth: over the rim's near half (n of 2n points), the
+  /// highest depth within 2 px of each point (the lip stands above the inside and the outside of
+  /// a mug or bowl), its median the rim's height above the plane. nullopt where fewer than half
+  /// the points have depth, the height is below min_height_m or varies by more than max_spread_m.
+  std::optional<double> rim_depth_height(const Eigen::Vector3d& C, double r, const Eigen::Vector3d& w, const Eigen::Vector3d& lat, int n) const {
+    const auto& D = *params.rim_depth;
+    const Intrinsics& K = params.upright->K;
+    std::vector<double> hs;
+    int near = 0;
+    for (int i = 0; i < 2 * n; ++i) {
+      const double t = 2 * M_PI * i / (2 * n);
+      const Eigen::Vector3d X = C + r * (std::cos(t) * w + std::sin(t) * lat);
+      if ((X - C).dot(w) >= 0) continue;
+      ++near;
+      if (!(X.z() > 1e-9)) continue;
+      const Vec2 q = K.project(X);
+      if (!q.allFinite() || std::abs(q.x()) > 1e6 || std::abs(q.y()) > 1e6) continue;
+      const int u = int(std::lround(q.x())), v = int(std::lround(q.y()));
+      double best = -std::numeric_limits<double>::infinity();
+      for (int dv = -2; dv <= 2; ++dv)
+        for (int du = -2; du <= 2; ++du)
+          if (D.height.contains(u + du, v + dv) && std::isfinite(D.height(u + du, v + dv))) best = std::max(best, double(D.height(u + du, v + dv)));
+      if (std::isfinite(best)) hs.push_back(best);
+    }
+    if (hs.size() < 8 || 2 * int(hs.size()) < near) return std::nullopt;
+    std::sort(hs.begin(), hs.end());
+    const double h = hs[hs.size() / 2], spread = hs[3 * hs.size() / 4] - hs[hs.size() / 4];
+    if (!(h >= D.min_height_m) || spread > D.max_spread_m || h >= D.camera_height) return std::nullopt;
+    return h / (D.camera_height - h);  // the true rim lies camera_height − h below the camera
+  }
+
+  /// cylinder_from_rim with the rim's height from depth (GroupingParams::rim_depth): the top rim
+  /// is the circle of cylinder_from_rim_perspective, scaled so that its height above the support
+  /// plane is the one depth shows along its near half; the cylinder stands on the plane. Its
+  /// sides and near bottom half are checked against the depth outline, not the colour edges.
+  /// Returns whether it made a cylinder.
+  bool cylinder_from_rim_depth(int ei) {
+    const auto& D = *params.rim_depth;
+    const Ellipse& e = ellipses_[std::size_t(ei)];
+    const Intrinsics& K = params.upright->K;
+    const Eigen::Vector3d up = params.upright->up.normalized();
+    const double sc = scale_;
+    const auto circle = detail::circle_from_ellipse(K, to_input(e.centre), e.a * sc, e.b * sc, e.angle, up);
+    if (!circle) return false;
+    const Eigen::Vector3d C = circle->centre;
+    const double r = circle->radius;
+    Eigen::Vector3d w = C - up * up.dot(C);
+    if (w.norm() < 1e-9) return false;
+    w.normalize();
+    const Eigen::Vector3d lat = up.cross(w).normalized();
+    // Input-image pixel of camera point X; false behind the camera or off the depth image.
+    auto proj = [&](const Eigen::Vector3d& X, Vec2& q) {
+      if (!(X.z() > 1e-9)) return false;
+      q = K.project(X);
+      return q.allFinite() && std::abs(q.x()) < 1e6 && std::abs(q.y()) < 1e6;
+    };
+    auto outline_near = [&](const Vec2& q) {
+      const int u = int(std::lround(q.x())), v = int(std::lround(q.y()));
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du)
+          if (D.outline.contains(u + du, v + dv) && D.outline(u + du, v + dv)) return true;
+      return false;
+    };
+    const int n = std::max(16, int(0.5 * e.circumference()));
+    const auto kd = rim_depth_height(C, r, w, lat, n);
+    if (!kd) return false;
+    const double k = *kd;
+    std::vector<Eigen::Vector3d> near_offsets, all_offsets;
+    for (int i = 0; i < 2 * n; ++i) {
+      const double t = 2 * M_PI * i / (2 * n);
+      const Eigen::Vector3d o = r * (std::cos(t) * w + std::sin(t) * lat);
+      all_offsets.push_back(o);
+      if (o.dot(w) < 0) near_offsets.push_back(o);
+    }
+    // Sides from the top tangent points to the plane, and the near bottom half, on the outline.
+    std::array<Vec2, 2> top, foot;
+    for (int v = 0; v < 2; ++v) {
+      const Eigen::Vector3d T = C + (v == 0 ? 1.0 : -1.0) * r * lat;
+      if (!proj(T, top[std::size_t(v)]) || !proj(T - k * up, foot[std::size_t(v)])) return false;
+    }
+    int side_hits = 0, sides = 0;
+    for (int v = 0; v < 2; ++v) {
+      const Vec2 a0 = top[std::size_t(v)], a1 = foot[std::size_t(v)], b0 = top[std::size_t(1 - v)], b1 = foot[std::size_t(1 - v)];
+      const double len = (a1 - a0).norm();
+      if (len < 2) return false;
+      const int m = int(std::ceil(len));
+      int hits = 0;
+      for (int i = 1; i <= m; ++i) {
+        const double f = double(i) / m;
+        const Vec2 P = a0 + (a1 - a0) * f, Q = b0 + (b1 - b0) * f;  // this side and the other at the same height
+        const Vec2 in = (Q - P).normalized();
+        const int reach = int(D.max_side_inset * (Q - P).norm());
+        for (int j = 0; j <= reach; j += 2)
+          if (outline_near(P + double(j) * in)) {
+            ++hits;
+            break;
+          }
+      }
+      side_hits += hits;
+      sides += double(hits) >= D.min_side_support * m;
+    }
+    if (sides < params.min_rim_sides) return false;
+    const Eigen::Vector3d B = C - k * up;
+    int rim_hits = 0;
+    for (const auto& o : near_offsets) {
+      Vec2 q;
+      if (proj(B + o, q)) rim_hits += outline_near(q);
+    }
+    const double inv = 1 / sc;
+    auto to_proc = [&](const Vec2& q) { return Vec2((q.array() + 0.5) * inv - 0.5); };
+    std::vector<Vec2> bottom;
+    for (const auto& o : all_offsets) {
+      Vec2 q;
+      if (proj(B + o, q)) bottom.push_back(to_proc(q));
+    }
+    const Vec2 V0 = e.vertex(0), V1 = e.vertex(1);
+    const Vec2 t0 = to_proc(top[0]), t1 = to_proc(top[1]);
+    const bool swap = (t0 - V0).norm() + (t1 - V1).norm() > (t0 - V1).norm() + (t1 - V0).norm();
+    return add_rim_cylinder(ei, bottom, {V0, V1, to_proc(swap ? foot[1] : foot[0]), to_proc(swap ? foot[0] : foot[1])}, double(rim_hits + side_hits) * inv);
   }
 
   void ellipse_junction_body(const SearchLine& A, int m) {

@@ -792,6 +792,9 @@ struct DepthLineOptions {
   double deviation_floor_px = 2; ///< Rosin–West deviation floor on the outline chains (Kinect outlines jitter by 1–2 px)
   double min_length_px = 25;     ///< shorter lines are dropped
   int min_chain_pixels = 10;     ///< outline chains shorter than this are not split into lines
+  /// detect_shapes_anytime with a frame: also measure rim cylinders' heights in depth
+  /// (GroupingParams::rim_depth, filled by rim_depth() unless already set; needs upright).
+  bool rim_depth = true;
 };
 
 namespace detail {
@@ -850,8 +853,8 @@ inline Image<std::uint8_t> depth_outline(const RgbdFrame& f, const SupportPlane&
 /// the outline is linked into chains and split by Rosin–West with a deviation floor of
 /// deviation_floor_px, and lines of at least min_length_px are kept (arcs are dropped: a
 /// jittery depth outline fits ellipses worse than the colour edges do).
-inline std::vector<Line> depth_lines(const RgbdFrame& f, const SupportPlane& P, const DepthLineOptions& o = {}) {
-  const Image<std::uint8_t> e = depth_outline(f, P, o);
+inline std::vector<Line> depth_lines(const Image<std::uint8_t>& e, const DepthLineOptions& o = {}) {
+  detail::check(o);
   SegmentParams sp;
   sp.deviation_floor = o.deviation_floor_px;
   const Segments S = segment_chains(link_edge_chains(e, o.min_chain_pixels), sp);
@@ -866,14 +869,42 @@ inline std::vector<Line> depth_lines(const RgbdFrame& f, const SupportPlane& P, 
   return out;
 }
 
+/// The same from the frame (its depth_outline).
+inline std::vector<Line> depth_lines(const RgbdFrame& f, const SupportPlane& P, const DepthLineOptions& o = {}) {
+  return depth_lines(depth_outline(f, P, o), o);
+}
+
+/// GroupingParams::rim_depth from an RGB-D frame and its support plane: each pixel's height
+/// above P (NaN where no depth), the camera's height above P and the depth outline (o).
+inline GroupingParams::RimDepth rim_depth(const RgbdFrame& f, const SupportPlane& P, const DepthLineOptions& o = {}) {
+  GroupingParams::RimDepth D;
+  D.outline = depth_outline(f, P, o);
+  D.camera_height = P.d;
+  D.height.resize(f.width(), f.height(), std::numeric_limits<float>::quiet_NaN());
+  for (int v = 0; v < f.height(); ++v)
+    for (int u = 0; u < f.width(); ++u)
+      if (f.valid(u, v)) D.height(u, v) = float(P.distance(f.point(u, v).cast<double>()));
+  return D;
+}
+
 /// detect_shapes_anytime on the colour image of an RGB-D frame with the straight depth outlines
-/// (depth_lines) added to the colour edges' lines; computing them counts against the budgets.
+/// (depth_lines) added to the colour edges' lines and, where p.upright is set and
+/// o.rim_depth, rim cylinders' heights measured in depth (rim_depth); computing them counts
+/// against the budgets.
 template <class Accept>
 std::vector<GroupingResult> detect_shapes_anytime(const Image<Rgb8>& color, const RgbdFrame& frame, const SupportPlane& plane,
                                                   const std::vector<double>& budgets, const GroupingParams& p, std::optional<AnytimeGrouper>* keep,
                                                   Accept&& accept, const DepthLineOptions& o = {}) {
-  return detail::detect_anytime(budgets, keep, std::forward<Accept>(accept),
-                                [&](std::optional<AnytimeGrouper>& g) { g.emplace(color, depth_lines(frame, plane, o), p); });
+  return detail::detect_anytime(budgets, keep, std::forward<Accept>(accept), [&](std::optional<AnytimeGrouper>& g) {
+    if (!o.rim_depth || !p.upright || p.rim_depth) {
+      g.emplace(color, depth_lines(frame, plane, o), p);
+      return;
+    }
+    GroupingParams q = p;
+    q.rim_depth = rim_depth(frame, plane, o);
+    std::vector<Line> lines = depth_lines(q.rim_depth->outline, o);
+    g.emplace(color, std::move(lines), q);
+  });
 }
 
 }  // namespace gestalt::grouping2d
