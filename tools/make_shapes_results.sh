@@ -18,6 +18,7 @@ $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --n
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --connected-share 0 --json results-out/shapes_test_nocs.json
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --no-depth-lines --json results-out/shapes_test_nodl.json
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --contrast-weight 0 --json results-out/shapes_test_nocw.json
+$G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --no-rim-depth --json results-out/shapes_test_nord.json
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --roi-from-gt --json results-out/shapes_test_roi.json
 $G eval --stage shapes --data "$data/test" --budget-ms $B --json results-out/shapes_test_all.json
 $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --json results-out/shapes_learn.json
@@ -28,11 +29,13 @@ $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --
 $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --connected-share 0 --json results-out/shapes_learn_nocs.json
 $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --no-depth-lines --json results-out/shapes_learn_nodl.json
 $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --contrast-weight 0 --json results-out/shapes_learn_nocw.json
+$G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --no-rim-depth --json results-out/shapes_learn_nord.json
 $G eval --stage shapes --synth 30 --budget-ms $B --json results-out/shapes_synth.json
 $G eval --stage shapes --synth 30 --budget-ms $B --no-depth-check --json results-out/shapes_synth_nodc.json
 $G eval --stage shapes --synth 30 --budget-ms $B --connected-share 0 --json results-out/shapes_synth_nocs.json
 $G eval --stage shapes --synth 30 --budget-ms $B --no-depth-lines --json results-out/shapes_synth_nodl.json
 $G eval --stage shapes --synth 30 --budget-ms $B --contrast-weight 0 --json results-out/shapes_synth_nocw.json
+$G eval --stage shapes --synth 30 --budget-ms $B --no-rim-depth --json results-out/shapes_synth_nord.json
 python3 tools/shapes_report.py docs/shapes.md docs/shapes_budget.svg \
   "mOSD test-even, boxes+stacked+cylindric=results-out/shapes_test.json" \
   "same, without the upright-rim test (--no-upright)=results-out/shapes_test_noup.json" \
@@ -42,6 +45,7 @@ python3 tools/shapes_report.py docs/shapes.md docs/shapes_budget.svg \
   "same, cuboids not checked for one connected surface inside (--connected-share 0)=results-out/shapes_test_nocs.json" \
   "same, colour edges alone (--no-depth-lines)=results-out/shapes_test_nodl.json" \
   "same, ranking not weighed by depth contrast (--contrast-weight 0)=results-out/shapes_test_nocw.json" \
+  "same, rim cylinders without heights from depth (--no-rim-depth)=results-out/shapes_test_nord.json" \
   "same, attention on the object=results-out/shapes_test_roi.json" \
   "mOSD test-even, all categories=results-out/shapes_test_all.json" \
   "mOSD learn (where parameters were chosen), boxes+stacked+cylindric=results-out/shapes_learn.json" \
@@ -52,8 +56,10 @@ python3 tools/shapes_report.py docs/shapes.md docs/shapes_budget.svg \
   "same, cuboids not checked for one connected surface inside (--connected-share 0)=results-out/shapes_learn_nocs.json" \
   "same, colour edges alone (--no-depth-lines)=results-out/shapes_learn_nodl.json" \
   "same, ranking not weighed by depth contrast (--contrast-weight 0)=results-out/shapes_learn_nocw.json" \
+  "same, rim cylinders without heights from depth (--no-rim-depth)=results-out/shapes_learn_nord.json" \
   "synthetic scenes 1-30 (classes known exactly)=results-out/shapes_synth.json" \
   "same, without the depth check (--no-depth-check)=results-out/shapes_synth_nodc.json" \
   "same, cuboids not checked for one connected surface inside (--connected-share 0)=results-out/shapes_synth_nocs.json" \
   "same, colour edges alone (--no-depth-lines)=results-out/shapes_synth_nodl.json" \
-  "same, ranking not weighed by depth contrast (--contrast-weight 0)=results-out/shapes_synth_nocw.json"
+  "same, ranking not weighed by depth contrast (--contrast-weight 0)=results-out/shapes_synth_nocw.json" \
+  "same, rim cylinders without heights from depth (--no-rim-depth)=results-out/shapes_synth_nord.json"

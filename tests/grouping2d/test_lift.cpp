@@ -622,6 +622,70 @@ TEST_CASE("grouping: a tall cylinder's bottom rim is predicted in perspective, a
   (void)height_flat;
 }
 
+TEST_CASE("grouping: a rim whose colour shows no sides gets its cylinder from depth, at its true height", "[grouping2d]") {
+  // One cylinder (r 5 cm, 12 cm tall) whose colour shows only its top: the side and the table
+  // have one colour, so the colour edges hold the rim's ellipse and nothing below it. Depth (the
+  // rendered frame's) shows the rim's height and the outline beside the sides.
+  SynthScene scene = make_synth_scene(1);
+  SynthObject cyl;
+  cyl.kind = SynthObject::Kind::cylinder;
+  cyl.size = {0.05, 0.05, 0.06}, cyl.center = {0.02, 0.05, 0.06};
+  scene.objects = {cyl};
+  const LabeledFrame lf = render_synth_scene(scene, 1);
+  const Eigen::Vector4d pc = scene.table_plane_camera();
+  const SupportPlane P{pc.head<3>(), pc.w()};
+  Image<Rgb8> color(lf.frame.width(), lf.frame.height(), Rgb8{150, 150, 150});
+  std::size_t top = 0;
+  for (int v = 0; v < lf.frame.height(); ++v)
+    for (int u = 0; u < lf.frame.width(); ++u)
+      if (lf.labels(u, v) >= 20 && lf.frame.valid(u, v) && P.distance(lf.frame.point(u, v).cast<double>()) > 0.115)
+        color(u, v) = Rgb8{40, 70, 200}, ++top;
+  REQUIRE(top > 500);
+  const Eigen::Vector3d truth = scene.to_camera(cyl.center);
+  GroupingParams p;
+  p.upright = GroupingParams::Upright{lf.frame.intrinsics, P.n};
+  auto best_lift = [&](const GroupingParams& q) {
+    AnytimeGrouper g(color, q);
+    g.run_steps(std::size_t(1) << 30);
+    REQUIRE(g.exhausted());
+    double best = 1e9, height = 0;
+    for (const auto& s : g.candidate_shapes()) {
+      if (s.cls != ShapeClass::cylinder) continue;
+      const auto L = lift_shape(s, lf.frame.intrinsics, P);  // 640 px wide: processing pixels are input pixels
+      if (L && (L->centroid - truth).norm() < best) best = (L->centroid - truth).norm(), height = L->size.z();
+    }
+    return std::make_pair(best, height);
+  };
+  CHECK(best_lift(p).first > 0.03);  // colour alone: no cylinder near it
+  const GroupingParams::RimDepth D = rim_depth(lf.frame, P);
+  CHECK(D.camera_height == P.d);
+  GroupingParams with = p;
+  with.rim_depth = std::make_shared<const GroupingParams::RimDepth>(D);
+  const auto [err, height] = best_lift(with);
+  CHECK(err < 0.01);
+  CHECK(height == Approx(0.12).margin(0.01));
+  // Its sides must have the depth outline beside them: with none, no cylinder.
+  auto with_depth = [&](const GroupingParams::RimDepth& d) {
+    GroupingParams q = p;
+    q.rim_depth = std::make_shared<const GroupingParams::RimDepth>(d);
+    return q;
+  };
+  GroupingParams::RimDepth blind = D;
+  blind.outline.fill(0);
+  CHECK(best_lift(with_depth(blind)).first > 0.03);
+  // Bad depth input is refused.
+  GroupingParams::RimDepth bad = D;
+  bad.height = Image<float>(10, 10, 0.f);
+  bad.outline = Image<std::uint8_t>(10, 10, 0);
+  CHECK_THROWS_AS(AnytimeGrouper(color, with_depth(bad)), Error);  // not the image's size
+  bad = D;
+  bad.camera_height = 0;
+  CHECK_THROWS_AS(AnytimeGrouper(color, with_depth(bad)), Error);
+  bad = D;
+  bad.min_side_support = 1.5;
+  CHECK_THROWS_AS(AnytimeGrouper(color, with_depth(bad)), Error);
+}
+
 TEST_CASE("support_height: a box standing on a box is lifted onto the lower box's top, a box on the table onto the table", "[grouping2d]") {
   // Each box's outline is the hull of its projected corners, depth is the rendered frame's. The
   // upper box's support comes from depth whether or not the lower box was detected; on the

@@ -56,6 +56,10 @@ TEST_CASE("cli: shapes uses the support plane for the upright-rim test and the s
     return std::stod(j.substr(k + 8));
   };
   CHECK(lines(on) > lines(colour_only));
+  // Rim cylinders take their height from depth unless told not to.
+  CHECK(on.find("\"rim_depth\":true") != std::string::npos);
+  CHECK(shapes("--no-rim-depth").find("\"rim_depth\":false") != std::string::npos);
+  CHECK(off.find("\"rim_depth\":false") != std::string::npos);  // needs the upright rim
   std::filesystem::remove_all(dir);
 }
 
@@ -98,5 +102,8 @@ TEST_CASE("cli: eval --stage shapes reports the candidates' reach, at least the 
   CHECK(j.find("\"depth_lines\":true") != std::string::npos);
   REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --no-depth-lines --json \"" + json.string() + "\"") == 0);
   CHECK(slurp(json).find("\"depth_lines\":false") != std::string::npos);
+  CHECK(j.find("\"rim_depth\":true") != std::string::npos);
+  REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --no-rim-depth --json \"" + json.string() + "\"") == 0);
+  CHECK(slurp(json).find("\"rim_depth\":false") != std::string::npos);
   std::filesystem::remove_all(dir);
 }

@@ -132,7 +132,7 @@ inline int cmd_shapes(int argc, char** argv) {
   if (plane && frame && !a.has("no-support-region")) gp.support_region = grouping2d::support_region(*frame, *plane);
   const auto t0 = std::chrono::steady_clock::now();
   const bool use_depth_lines = plane && frame && !a.has("no-depth-lines");
-  if (gp.upright && frame && !a.has("no-rim-depth")) gp.rim_depth = grouping2d::rim_depth(*frame, *plane);
+  if (gp.upright && frame && !a.has("no-rim-depth")) gp.rim_depth = std::make_shared<const grouping2d::GroupingParams::RimDepth>(grouping2d::rim_depth(*frame, *plane));
   grouping2d::AnytimeGrouper g = use_depth_lines ? grouping2d::AnytimeGrouper(color, gp.rim_depth ? grouping2d::depth_lines(gp.rim_depth->outline) : grouping2d::depth_lines(*frame, *plane), gp)
                                                  : grouping2d::AnytimeGrouper(color, gp);
   if (a.has("steps")) {
@@ -161,7 +161,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .field("ellipses", double(r.ellipses)).field("junctions", double(r.junctions)).field("closures", double(r.closures.size()))
       .field("rectangles", double(r.rectangles.size())).field("support_plane_found", plane.has_value())
       .field("upright", gp.upright.has_value()).field("support_region", !gp.support_region.empty())
-      .field("depth_check", depth_check).field("depth_lines", use_depth_lines).field("rim_depth", gp.rim_depth.has_value());
+      .field("depth_check", depth_check).field("depth_lines", use_depth_lines).field("rim_depth", gp.rim_depth != nullptr);
   grouping2d::LiftOptions lift_opt;
   if (a.has("no-lift-refine")) lift_opt.refine_iterations = 0;
   lift_opt.stacking = a.has("stacking");

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <queue>
 #include <random>
@@ -148,7 +149,7 @@ struct GroupingParams {
     double min_side_support = 0.5;
     double max_side_inset = 0.25;   ///< share of the width a side's outline may lie inside the side (a bowl's sides curve in)
   };
-  std::optional<RimDepth> rim_depth;
+  std::shared_ptr<const RimDepth> rim_depth;  ///< e.g. std::make_shared<const RimDepth>(rim_depth(frame, plane)); shared, not copied with the parameters
   /// Where the support surface is seen, in input-image pixels (their convex hull counts): from
   /// the plane's inliers in a depth image (support_region in lift.hpp) or a known workspace
   /// projected into the image. When set, shapes must stand on it: a shape whose bottom outline

@@ -901,7 +901,7 @@ std::vector<GroupingResult> detect_shapes_anytime(const Image<Rgb8>& color, cons
       return;
     }
     GroupingParams q = p;
-    q.rim_depth = rim_depth(frame, plane, o);
+    q.rim_depth = std::make_shared<const GroupingParams::RimDepth>(rim_depth(frame, plane, o));
     std::vector<Line> lines = depth_lines(q.rim_depth->outline, o);
     g.emplace(color, std::move(lines), q);
   });
