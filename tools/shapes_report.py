@@ -88,10 +88,15 @@ def main():
              "next to the table, no depth or a depth jump; grouping2d::depth_lines) are grouped with the colour edges' lines;",
              "rows marked off ran with --no-depth-lines. Contrast weight (default likewise): shapes the depth check accepts",
              "rank by their score times the share of their outline that shows a depth boundary (DepthCheckOptions::contrast_weight;",
-             "rows marked 0 ran with --contrast-weight 0, the score alone). Budgets count the polls, the depth check and the depth lines too.", "",
+             "rows marked 0 ran with --contrast-weight 0, the score alone). Rim depth (default likewise): rim cylinders take their",
+             "height from the depth at their rim, and where the colour edges show no sides, the depth outline beside the sides",
+             "makes them (GroupingParams::rim_depth); rows marked off ran with --no-rim-depth. Depth height (default where",
+             "shapes are lifted with depth): cuboids are lifted with the height depth shows at their top (grouping2d::top_height;",
+             "DepthSupportOptions::cuboid_height); rows marked off ran with --no-depth-height. Budgets count the polls, the depth",
+             "check, the depth lines and the rim depth too.", "",
              "![detection and precision against budget](shapes_budget.svg)", ""]
     for label, path, j in series:
-        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}, depth check {'on' if j.get('depth_check', False) else 'off'}{(', connected share ' + format(j['connected_share'], 'g')) if j.get('depth_check', False) and 'connected_share' in j else ''}{(', contrast weight ' + format(j['contrast_weight'], 'g')) if j.get('depth_check', False) and 'contrast_weight' in j else ''}, depth lines {'on' if j.get('depth_lines', False) else 'off'}.", "",
+        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}, depth check {'on' if j.get('depth_check', False) else 'off'}{(', connected share ' + format(j['connected_share'], 'g')) if j.get('depth_check', False) and 'connected_share' in j else ''}{(', contrast weight ' + format(j['contrast_weight'], 'g')) if j.get('depth_check', False) and 'contrast_weight' in j else ''}, depth lines {'on' if j.get('depth_lines', False) else 'off'}, rim depth {'on' if j.get('rim_depth', False) else 'off'}, depth height {'on' if j.get('depth_height', False) else 'off'}.", "",
                   "| budget ms | objects | detection % | precision % | detection any class % | precision any class % | lifted | centroid error cm | size error cm | plain-lift centroid error cm |",
                   "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for b in j["budgets"]:

@@ -686,6 +686,54 @@ TEST_CASE("grouping: a rim whose colour shows no sides gets its cylinder from de
   CHECK_THROWS_AS(AnytimeGrouper(color, with_depth(bad)), Error);
 }
 
+TEST_CASE("lifting: a cuboid's height from depth, where its outline misleads", "[grouping2d]") {
+  // A box (8 × 6 × 12 cm) on the table. Its outline cut 15 px short at the top (a lid the colour
+  // edges missed) lifts it too low; the height depth shows at its top (top_height) is right.
+  SynthScene scene = make_synth_scene(1);
+  SynthObject box;
+  box.size = {0.04, 0.03, 0.06}, box.center = {0.0, 0.05, 0.06}, box.yaw = 0.5;
+  scene.objects = {box};
+  const LabeledFrame lf = render_synth_scene(scene, 1);
+  const Eigen::Vector4d pc = scene.table_plane_camera();
+  const SupportPlane P{pc.head<3>(), pc.w()};
+  const Intrinsics& K = lf.frame.intrinsics;
+  const Eigen::Vector3d truth = scene.to_camera(box.center);
+  std::vector<Vec2> img = corners(scene, box, K);
+  const Shape whole = cuboid(img);
+  const auto top = top_height(whole, lf.frame, P);
+  REQUIRE(top);
+  CHECK(*top == Approx(0.12).margin(0.006));
+  for (int i = 4; i < 8; ++i) img[std::size_t(i)].y() += 15;  // the top corners, down the image
+  const Shape cut = cuboid(img);
+  const auto plain = lift_shape(cut, K, P);
+  const auto with = lift_shapes({cut}, lf.frame, P);
+  REQUIRE(plain);
+  REQUIRE(with[0]);
+  CHECK(with[0]->size.z() == Approx(*top_height(cut, lf.frame, P)).margin(1e-9));  // kept by the refinement
+  CHECK(with[0]->size.z() == Approx(0.12).margin(0.006));
+  CHECK(plain->size.z() < 0.11);  // the outline alone makes it lower
+  CHECK((with[0]->centroid - truth).norm() < 0.02);
+  const auto whole_lift = lift_shapes({whole}, lf.frame, P);
+  REQUIRE(whole_lift[0]);
+  CHECK((whole_lift[0]->centroid - truth).norm() < 0.01);
+  CHECK(whole_lift[0]->size.z() == Approx(0.12).margin(0.006));
+  // A given height is kept as given; bad ones are refused.
+  LiftOptions o;
+  o.cuboid_height_m = 0.2;
+  CHECK(lift_shape(cut, K, P, o)->size.z() == Approx(0.2).margin(1e-9));
+  o.cuboid_height_m = -1;
+  CHECK_THROWS_AS(lift_shape(cut, K, P, o), Error);
+  o.cuboid_height_m = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(lift_shape(cut, K, P, o), Error);
+  // Depth cannot tell on the bare table, or outside the image.
+  Shape table = whole;
+  for (auto& q : table.outline) q.x() -= 200;
+  CHECK_FALSE(top_height(table, lf.frame, P));
+  for (auto& q : table.outline) q.x() += 1e6;
+  CHECK_FALSE(top_height(table, lf.frame, P));
+  CHECK_THROWS_AS(top_height(whole, lf.frame, P, 4, 0), Error);
+}
+
 TEST_CASE("support_height: a box standing on a box is lifted onto the lower box's top, a box on the table onto the table", "[grouping2d]") {
   // Each box's outline is the hull of its projected corners, depth is the rendered frame's. The
   // upper box's support comes from depth whether or not the lower box was detected; on the
@@ -715,10 +763,21 @@ TEST_CASE("support_height: a box standing on a box is lifted onto the lower box'
     CHECK((L[1]->centroid - truth).norm() < 0.015);
     CHECK((L0[1]->centroid - truth).norm() > 0.05);  // onto the table: far behind
     CHECK(L[1]->size.z() == Approx(0.08).margin(0.01));
+    // The others stay on the table: lifted there as without depth, but for the height depth shows.
+    DepthSupportOptions outline_height;
+    outline_height.cuboid_height = false;
+    const auto Lo = lift_shapes(shapes, lf.frame, P, LiftOptions{}, outline_height);
     for (int k : {0, 2}) {
-      CHECK(L[std::size_t(k)]->support_height == 0);
-      CHECK((L[std::size_t(k)]->centroid - L0[std::size_t(k)]->centroid).norm() < 1e-9);
+      const std::size_t i = std::size_t(k);
+      CHECK(L[i]->support_height == 0);
+      REQUIRE(Lo[i]);
+      CHECK((Lo[i]->centroid - L0[i]->centroid).norm() < 1e-9);
     }
+    CHECK(top_height(shapes[1], lf.frame, P) == Approx(0.14).margin(0.006));
+    CHECK_FALSE(top_height(shapes[0], lf.frame, P));  // its far edge partly hidden by the upper box: two heights
+    CHECK(L[1]->size.z() == Approx(0.08).margin(0.006));
+    CHECK(L[2]->size.z() == Approx(0.10).margin(0.006));
+    CHECK((L[2]->centroid - scene.to_camera(alone.center)).norm() < 0.01);
     // The upper half of the box alone on the table: its own face is below it, so it stays.
     std::vector<Vec2> img = corners(scene, alone, K), upper_half;
     for (int i = 4; i < 8; ++i) upper_half.push_back(img[std::size_t(i)]), upper_half.push_back(0.5 * (img[std::size_t(i)] + img[std::size_t(i & 3)]));

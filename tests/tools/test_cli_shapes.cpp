@@ -87,6 +87,10 @@ TEST_CASE("cli: eval --stage shapes reports the candidates' reach, at least the 
   REQUIRE(run("eval --stage shapes --synth 3 --budget-ms 100,400 --no-depth-support --json \"" + json.string() + "\"") == 0);
   const std::string j2 = slurp(json);
   CHECK(j2.find("\"depth_support\":false") != std::string::npos);
+  CHECK(j.find("\"depth_height\":true") != std::string::npos);  // cuboids get the height depth shows
+  CHECK(j2.find("\"depth_height\":false") != std::string::npos);
+  REQUIRE(run("eval --stage shapes --synth 1 --budget-ms 100 --no-depth-height --json \"" + json.string() + "\"") == 0);
+  CHECK(slurp(json).find("\"depth_height\":false") != std::string::npos);
   CHECK(j2.find("\"raised\":0,") != std::string::npos);
   // The depth check's settings are reported; a cuboid's inside must be connected unless told not to.
   CHECK(j.find("\"connected_share\":0.8") != std::string::npos);

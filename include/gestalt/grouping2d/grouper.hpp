@@ -145,7 +145,7 @@ struct GroupingParams {
     double camera_height = 0;       ///< metres of the camera above the support plane (SupportPlane::d)
     Image<std::uint8_t> outline;    ///< the object outlines depth shows (depth_outline), input pixels
     double min_height_m = 0.02;
-    double max_spread_m = 0.01;
+    double max_spread_m = 0.02;
     double min_side_support = 0.5;
     double max_side_inset = 0.25;   ///< share of the width a side's outline may lie inside the side (a bowl's sides curve in)
   };

@@ -71,6 +71,11 @@ struct LiftOptions {
   /// shape on top must lie. An object behind a box, its bottom hidden by the box, shows its
   /// lowest point on that box's outline, not inside it.
   double stacking_margin_px = 4;
+  /// When > 0: a cuboid's height (metres above the plane it is lifted onto), e.g. measured in
+  /// depth (lift_shapes with a depth frame: top_height). The refinement then keeps it and fits
+  /// footprint and turn alone: an outline alone cannot tell a tall box near the camera from a
+  /// low one farther off.
+  double cuboid_height_m = 0;
 };
 
 namespace detail {
@@ -188,7 +193,8 @@ Eigen::Matrix<double, N, 1> nelder_mead(const Eigen::Matrix<double, N, 1>& x0, c
 
 /// The lifted box standing on plane P, refined so that its silhouette (box_silhouette) matches
 /// outline O: footprint centre, turn and log sizes, minimising 1 − IoU (nelder_mead).
-inline LiftedShape refine_box(const LiftedShape& L0, const std::vector<Vec2>& O, const Intrinsics& K, const SupportPlane& P, int iters = 400) {
+inline LiftedShape refine_box(const LiftedShape& L0, const std::vector<Vec2>& O, const Intrinsics& K, const SupportPlane& P, int iters = 400,
+                              bool keep_height = false) {
   const Eigen::Vector3d up = P.n, a0 = L0.axes.col(0), a1 = L0.axes.col(1);
   const Eigen::Vector3d base0 = L0.centroid - 0.5 * L0.size.z() * up;
   using V6 = Eigen::Matrix<double, 6, 1>;
@@ -208,7 +214,7 @@ inline LiftedShape refine_box(const LiftedShape& L0, const std::vector<Vec2>& O,
   V6 x0, step;
   x0 << 0, 0, 0, std::log(std::max(L0.size.x(), 1e-3)), std::log(std::max(L0.size.y(), 1e-3)), std::log(std::max(L0.size.z(), 1e-3));
   const double step_m = 0.1 * std::max({L0.size.x(), L0.size.y(), 0.01});
-  step << step_m, step_m, 0.2, 0.2, 0.2, 0.2;
+  step << step_m, step_m, 0.2, 0.2, 0.2, keep_height ? 0.0 : 0.2;
   return make(nelder_mead<6>(x0, step, cost, iters));
 }
 
@@ -228,6 +234,7 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
   gestalt::detail::require(P.n.allFinite() && std::abs(P.n.norm() - 1) < 1e-6 && std::isfinite(P.d),
                            "lift_shape: plane normal must be a finite unit vector and d finite");
   gestalt::detail::require(opt.refine_iterations >= 0, "lift_shape: LiftOptions::refine_iterations must be >= 0");
+  gestalt::detail::require(std::isfinite(opt.cuboid_height_m) && opt.cuboid_height_m >= 0, "lift_shape: LiftOptions::cuboid_height_m must be finite and >= 0");
   LiftedShape L;
   L.cls = s.cls;
   const Eigen::Vector3d up = P.n;
@@ -242,7 +249,12 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
     if (!B) B = detail::box_outline(H, K, up);
     if (!B) return std::nullopt;
     auto Lb = detail::lift_box(H, *B, K, P);
-    if (Lb && opt.refine_iterations > 0) Lb = detail::refine_box(*Lb, s.outline, K, P, opt.refine_iterations);
+    const bool fixed = opt.cuboid_height_m > 0;
+    if (Lb && fixed) {
+      Lb->centroid += 0.5 * (opt.cuboid_height_m - Lb->size.z()) * up;
+      Lb->size.z() = opt.cuboid_height_m;
+    }
+    if (Lb && opt.refine_iterations > 0) Lb = detail::refine_box(*Lb, s.outline, K, P, opt.refine_iterations, fixed);
     return Lb;
   }
   if (s.cls == ShapeClass::cylinder || s.cls == ShapeClass::cone) {
@@ -412,6 +424,9 @@ struct DepthSupportOptions {
   /// behind a flat one (learn10) on the table (27 of 33 samples in front; 6.7 cm off when
   /// raised, 1.8 on the table) and changed no other raised shape (none of their samples in front).
   double occlusion_march_px = 20, occlusion_step_m = 0.03, max_occluded_share = 0.5;
+  /// lift_shapes: lift each cuboid with the height depth shows at its top (top_height, less the
+  /// support height; LiftOptions::cuboid_height_m) where that is at least 1 cm (docs/grouping2d.md).
+  bool cuboid_height = true;
 };
 
 /// The height above plane P (metres) of the surface shape s stands on, from the depth frame f of
@@ -484,16 +499,53 @@ inline double support_height(const Shape& s, const RgbdFrame& f, const SupportPl
   return bottom_h >= m - o.max_below_m && bottom_h <= m + o.max_above_m ? m : 0;
 }
 
+/// The height above plane P (metres) of a shape's top, from the depth frame f of the same view:
+/// the median height of the points offset_px inside the upper part of its outline (sampled every
+/// step_px where the outline faces up the image, the far edges of a box's top face seen from
+/// above) that lie at least min_height_m above P. Points there are on the top face even where
+/// the outline is cut short, and not on an object standing on or in front of the shape, as an
+/// upper quantile of all the points inside would be. nullopt where fewer than min_samples such
+/// points, or fewer than half those with depth, are found (depth cannot tell), or where their
+/// heights vary by more than max_spread_m (interquartile; not one top face, e.g. a box's far
+/// edge hidden in part by a box standing on it).
+inline std::optional<double> top_height(const Shape& s, const RgbdFrame& f, const SupportPlane& P, double offset_px = 4, double step_px = 2,
+                                        double min_height_m = 0.015, int min_samples = 5, double max_spread_m = 0.02) {
+  gestalt::detail::require(step_px >= 0.5 && std::isfinite(step_px) && offset_px >= 0 && std::isfinite(offset_px) && std::isfinite(min_height_m),
+                           "top_height: step_px must be finite and >= 0.5, offset_px finite and >= 0, min_height_m finite");
+  const std::vector<Vec2>& O = s.outline;
+  if (O.size() < 3 || !std::all_of(O.begin(), O.end(), [](const Vec2& q) { return q.allFinite(); })) return std::nullopt;
+  std::vector<double> h;
+  int valid = 0;
+  detail::for_each_outline_sample(O, step_px, offset_px, [&](const Vec2& q, const Vec2& out) {
+    if (out.y() > -0.5) return;  // not facing up the image
+    const Vec2 r = q - offset_px * out;
+    const long u = std::lround(r.x()), v = std::lround(r.y());
+    if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(int(u), int(v))) return;
+    ++valid;
+    const double hx = P.distance(f.point(int(u), int(v)).cast<double>());
+    if (hx >= min_height_m) h.push_back(hx);
+  });
+  if (int(h.size()) < min_samples || 2 * int(h.size()) < valid) return std::nullopt;
+  std::sort(h.begin(), h.end());
+  if (h[3 * h.size() / 4] - h[h.size() / 4] > max_spread_m) return std::nullopt;  // not one top face
+  return h[h.size() / 2];
+}
+
 /// lift_shapes where a depth frame of the same view exists: each shape is lifted onto the
 /// plane raised to its support_height (a box on a box, a can on a book), with f's intrinsics;
-/// LiftedShape::support_height says how high. Stacking (LiftOptions::stacking) is not used:
+/// LiftedShape::support_height says how high. Cuboids get the height depth shows
+/// (DepthSupportOptions::cuboid_height). Stacking (LiftOptions::stacking) is not used:
 /// depth shows the support directly, whether or not the shape below was detected.
 inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Shape>& shapes, const RgbdFrame& f, const SupportPlane& P,
                                                            const LiftOptions& opt = {}, const DepthSupportOptions& dopt = {}) {
   std::vector<std::optional<LiftedShape>> out(shapes.size());
   for (std::size_t i = 0; i < shapes.size(); ++i) {
     const double h = support_height(shapes[i], f, P, dopt);
-    out[i] = lift_shape(shapes[i], f.intrinsics, SupportPlane{P.n, P.d - h}, opt);
+    LiftOptions o = opt;
+    if (dopt.cuboid_height && shapes[i].cls == ShapeClass::cuboid && o.cuboid_height_m == 0)
+      if (const auto top = top_height(shapes[i], f, P))
+        if (*top > h + 0.01) o.cuboid_height_m = *top - h;
+    out[i] = lift_shape(shapes[i], f.intrinsics, SupportPlane{P.n, P.d - h}, o);
     if (out[i]) out[i]->support_height = h;
   }
   return out;
