@@ -4,6 +4,7 @@
 // Without FILE the embedded synthetic scene is used; the budget defaults to 200 ms.
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <vector>
 
 #include <gestalt/grouping2d/grouper.hpp>
@@ -24,21 +25,23 @@ int main(int argc, char** argv) try {
   }
   const gestalt::Image<gestalt::Rgb8> color = gestalt::color_image(lf.frame);
 
-  // The support plane from depth gives four things: upright rims, the region objects stand
-  // on, the straight object outlines depth shows (grouped with the colour edges' lines), and
-  // (below) the plane to lift onto.
+  // The support plane from depth gives five things: upright rims, the region objects stand
+  // on, rim cylinders' heights (rim_depth), the straight object outlines depth shows (grouped
+  // with the colour edges' lines), and (below) the plane to lift onto.
   GroupingParams p;
   const auto plane = estimate_support_plane(lf.frame);
   if (plane) {
     p.upright = GroupingParams::Upright{lf.frame.intrinsics, plane->n};
     p.support_region = support_region(lf.frame, *plane);
+    p.rim_depth = std::make_shared<const GroupingParams::RimDepth>(rim_depth(lf.frame, *plane));
   }
-  AnytimeGrouper g = plane ? AnytimeGrouper(color, depth_lines(lf.frame, *plane), p) : AnytimeGrouper(color, p);
+  AnytimeGrouper g = plane ? AnytimeGrouper(color, depth_lines(p.rim_depth->outline), p) : AnytimeGrouper(color, p);
   g.run_for(budget_ms);  // or poll g.results() at any moment and continue later
   // With depth, keep only shapes whose outline shows depth boundaries (print on a box does not).
   const GroupingResult r = plane ? g.results(DepthCheck(lf.frame, *plane)) : g.results();
   std::printf("%zu shapes after %zu steps (%s)\n", r.shapes.size(), r.steps, plane ? "support plane found" : "no support plane: not lifted");
-  // Each shape is lifted onto the plane, or onto the surface depth shows under it (a box on a box).
+  // Each shape is lifted onto the plane, or onto the surface depth shows under it (a box on a
+  // box); cuboids with the height depth shows at their top.
   const auto lifted = plane ? lift_shapes(r.shapes, lf.frame, *plane) : std::vector<std::optional<LiftedShape>>(r.shapes.size());
   for (std::size_t k = 0; k < r.shapes.size(); ++k) {
     std::printf("%-8s significance %7.1f", to_string(r.shapes[k].cls), r.shapes[k].significance);
