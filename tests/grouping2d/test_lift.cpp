@@ -46,6 +46,21 @@ Shape cuboid(const std::vector<Vec2>& img) {
   sh.outline = grouping2d::detail::convex_hull(img);
   return sh;
 }
+// Synthetic scene 1's camera with the given objects alone: the scene, its rendering and its
+// table plane.
+struct Staged {
+  SynthScene scene;
+  LabeledFrame lf;
+  SupportPlane P;
+};
+Staged staged(std::vector<SynthObject> objects) {
+  Staged st{make_synth_scene(1), {}, {}};
+  st.scene.objects = std::move(objects);
+  st.lf = render_synth_scene(st.scene, 1);
+  const Eigen::Vector4d pc = st.scene.table_plane_camera();
+  st.P = SupportPlane{pc.head<3>(), pc.w()};
+  return st;
+}
 }  // namespace
 
 TEST_CASE("lifting: a projected box comes back with its centroid and size", "[grouping2d]") {
@@ -626,14 +641,13 @@ TEST_CASE("grouping: a rim whose colour shows no sides gets its cylinder from de
   // One cylinder (r 5 cm, 12 cm tall) whose colour shows only its top: the side and the table
   // have one colour, so the colour edges hold the rim's ellipse and nothing below it. Depth (the
   // rendered frame's) shows the rim's height and the outline beside the sides.
-  SynthScene scene = make_synth_scene(1);
   SynthObject cyl;
   cyl.kind = SynthObject::Kind::cylinder;
   cyl.size = {0.05, 0.05, 0.06}, cyl.center = {0.02, 0.05, 0.06};
-  scene.objects = {cyl};
-  const LabeledFrame lf = render_synth_scene(scene, 1);
-  const Eigen::Vector4d pc = scene.table_plane_camera();
-  const SupportPlane P{pc.head<3>(), pc.w()};
+  const Staged st = staged({cyl});
+  const SynthScene& scene = st.scene;
+  const LabeledFrame& lf = st.lf;
+  const SupportPlane& P = st.P;
   Image<Rgb8> color(lf.frame.width(), lf.frame.height(), Rgb8{150, 150, 150});
   std::size_t top = 0;
   for (int v = 0; v < lf.frame.height(); ++v)
@@ -689,13 +703,12 @@ TEST_CASE("grouping: a rim whose colour shows no sides gets its cylinder from de
 TEST_CASE("lifting: a cuboid's height from depth, where its outline misleads", "[grouping2d]") {
   // A box (8 × 6 × 12 cm) on the table. Its outline cut 15 px short at the top (a lid the colour
   // edges missed) lifts it too low; the height depth shows at its top (top_height) is right.
-  SynthScene scene = make_synth_scene(1);
   SynthObject box;
   box.size = {0.04, 0.03, 0.06}, box.center = {0.0, 0.05, 0.06}, box.yaw = 0.5;
-  scene.objects = {box};
-  const LabeledFrame lf = render_synth_scene(scene, 1);
-  const Eigen::Vector4d pc = scene.table_plane_camera();
-  const SupportPlane P{pc.head<3>(), pc.w()};
+  const Staged st = staged({box});
+  const SynthScene& scene = st.scene;
+  const LabeledFrame& lf = st.lf;
+  const SupportPlane& P = st.P;
   const Intrinsics& K = lf.frame.intrinsics;
   const Eigen::Vector3d truth = scene.to_camera(box.center);
   std::vector<Vec2> img = corners(scene, box, K);

@@ -1625,6 +1625,28 @@ private:
     return true;
   }
 
+  /// The 3D circle of ellipse ei as an upright top rim (circle_from_ellipse on a plane
+  /// up·X = −1): centre C, radius r, w horizontal from the camera's foot towards it and lat
+  /// horizontal across the view; nullopt where it cannot be set up.
+  struct RimCircle {
+    Eigen::Vector3d C, w, lat, up;
+    double r = 0;
+  };
+  std::optional<RimCircle> rim_circle(int ei) const {
+    const Ellipse& e = ellipses_[std::size_t(ei)];
+    RimCircle R;
+    R.up = params.upright->up.normalized();
+    const auto circle = detail::circle_from_ellipse(params.upright->K, to_input(e.centre), e.a * scale_, e.b * scale_, e.angle, R.up);
+    if (!circle) return std::nullopt;
+    R.C = circle->centre;
+    R.r = circle->radius;
+    R.w = R.C - R.up * R.up.dot(R.C);
+    if (R.w.norm() < 1e-9) return std::nullopt;
+    R.w.normalize();
+    R.lat = R.up.cross(R.w).normalized();
+    return R;
+  }
+
   /// cylinder_from_rim where the support plane's normal is known (GroupingParams::upright): the
   /// bottom rim and the sides are predicted in perspective instead of as the top rim moved down
   /// the image. The top rim is the circle of centre C and radius r on a plane n·X = −1 (any scale
@@ -1639,16 +1661,11 @@ private:
   bool cylinder_from_rim_perspective(int ei) {
     const Ellipse& e = ellipses_[std::size_t(ei)];
     const Intrinsics& K = params.upright->K;
-    const Eigen::Vector3d up = params.upright->up.normalized();
     const double sc = scale_;
-    const auto circle = detail::circle_from_ellipse(K, to_input(e.centre), e.a * sc, e.b * sc, e.angle, up);
-    if (!circle) return false;
-    const Eigen::Vector3d C = circle->centre;
-    const double r = circle->radius;
-    Eigen::Vector3d w = C - up * up.dot(C);  // horizontal, from the camera's foot towards the rim
-    if (w.norm() < 1e-9) return false;
-    w.normalize();
-    const Eigen::Vector3d lat = up.cross(w).normalized();
+    const auto rc = rim_circle(ei);
+    if (!rc) return false;
+    const Eigen::Vector3d C = rc->C, w = rc->w, lat = rc->lat, up = rc->up;
+    const double r = rc->r;
     const double inv = 1 / sc;
     // Processing-image pixel of camera point X; false behind the camera.
     auto proj = [&](const Eigen::Vector3d& X, Vec2& q) {
@@ -1807,16 +1824,11 @@ private:
     const auto& D = *params.rim_depth;
     const Ellipse& e = ellipses_[std::size_t(ei)];
     const Intrinsics& K = params.upright->K;
-    const Eigen::Vector3d up = params.upright->up.normalized();
     const double sc = scale_;
-    const auto circle = detail::circle_from_ellipse(K, to_input(e.centre), e.a * sc, e.b * sc, e.angle, up);
-    if (!circle) return false;
-    const Eigen::Vector3d C = circle->centre;
-    const double r = circle->radius;
-    Eigen::Vector3d w = C - up * up.dot(C);
-    if (w.norm() < 1e-9) return false;
-    w.normalize();
-    const Eigen::Vector3d lat = up.cross(w).normalized();
+    const auto rc = rim_circle(ei);
+    if (!rc) return false;
+    const Eigen::Vector3d C = rc->C, w = rc->w, lat = rc->lat, up = rc->up;
+    const double r = rc->r;
     // Input-image pixel of camera point X; false behind the camera or off the depth image.
     auto proj = [&](const Eigen::Vector3d& X, Vec2& q) {
       if (!(X.z() > 1e-9)) return false;
