@@ -1855,9 +1855,12 @@ private:
     }
     // Sides from the top tangent points to the plane, and the near bottom half, on the outline.
     std::array<Vec2, 2> top, foot;
+    const double iw = W_ * sc, ih = H_ * sc;  // input image size
+    auto near_image = [&](const Vec2& q) { return q.x() >= -iw && q.x() <= 2 * iw && q.y() >= -ih && q.y() <= 2 * ih; };
     for (int v = 0; v < 2; ++v) {
       const Eigen::Vector3d T = C + (v == 0 ? 1.0 : -1.0) * r * lat;
       if (!proj(T, top[std::size_t(v)]) || !proj(T - k * up, foot[std::size_t(v)])) return false;
+      if (!near_image(top[std::size_t(v)]) || !near_image(foot[std::size_t(v)])) return false;  // bounds the walks below
     }
     int side_hits = 0, sides = 0;
     for (int v = 0; v < 2; ++v) {
