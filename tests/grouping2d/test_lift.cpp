@@ -698,6 +698,9 @@ TEST_CASE("grouping: a rim whose colour shows no sides gets its cylinder from de
   bad = D;
   bad.min_side_support = 1.5;
   CHECK_THROWS_AS(AnytimeGrouper(color, with_depth(bad)), Error);
+  bad = D;
+  bad.max_side_inset = std::numeric_limits<double>::quiet_NaN();  // would make the side walk unbounded
+  CHECK_THROWS_AS(AnytimeGrouper(color, with_depth(bad)), Error);
 }
 
 TEST_CASE("lifting: a cuboid's height from depth, where its outline misleads", "[grouping2d]") {

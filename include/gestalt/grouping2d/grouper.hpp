@@ -531,8 +531,8 @@ private:
       gestalt::detail::require(D.height.width() == D.outline.width() && D.height.height() == D.outline.height(),
                                "GroupingParams::rim_depth: height and outline images must have the same size");
       gestalt::detail::require(std::isfinite(D.min_height_m) && D.min_height_m > 0 && std::isfinite(D.max_spread_m) && D.max_spread_m >= 0 &&
-                                   D.min_side_support >= 0 && D.min_side_support <= 1,
-                               "GroupingParams::rim_depth: need min_height_m > 0, max_spread_m >= 0 and min_side_support in [0, 1]");
+                                   D.min_side_support >= 0 && D.min_side_support <= 1 && D.max_side_inset >= 0 && D.max_side_inset <= 1,
+                               "GroupingParams::rim_depth: need min_height_m > 0, max_spread_m >= 0, min_side_support and max_side_inset in [0, 1]");
     }
     if (p.upright) {
       p.upright->K.validate();
