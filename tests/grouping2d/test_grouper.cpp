@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <limits>
 #include <map>
 #include <random>
@@ -278,27 +279,99 @@ TEST_CASE("grouping: a check returning a weight re-ranks shapes", "[grouping2d]"
   CHECK_THROWS_AS(g.results([](std::size_t, const Shape&) { return 1.5; }), Error);
   CHECK_THROWS_AS(g.results([](std::size_t, const Shape&) { return -0.5; }), Error);
   CHECK_THROWS_AS(g.results([](std::size_t, const Shape&) { return std::numeric_limits<double>::quiet_NaN(); }), Error);
-  // With a relative cut, shapes whose unweighted score is below it of the best weighted one
-  // are not weighed (no weight could lift them), and the result is the same as weighing all.
-  std::map<std::size_t, double> score;
-  g.results([&](std::size_t i, const Shape& s) { score[i] = s.significance; return 1.0; });
-  GroupingParams cut = p;
-  cut.min_relative_significance = 0.3;
-  const AnytimeGrouper h = exhausted(c.img, cut);
-  std::set<std::size_t> weighed;
-  const GroupingResult rc = h.results([&](std::size_t i, const Shape&) { weighed.insert(i); return 1.0; });
-  double best = 0;
-  for (std::size_t i : weighed) best = std::max(best, score.at(i));
-  std::size_t skipped = 0;
-  for (const auto& [i, sc] : score)
-    if (!weighed.count(i)) {
-      ++skipped;
-      CHECK(sc < 0.3 * best);
+}
+
+namespace {
+// The reference of a weighing check: every candidate weighed (weight w(i)), ranked by
+// ranking_score × weight (ties by score, then index), cut at min_relative_significance of the
+// best, and masked greedily by the rules of GroupingParams (shared elements, overlap,
+// containment). Returns the kept candidates' indices and weighted scores.
+std::vector<std::pair<int, double>> weigh_all(const AnytimeGrouper& g, const std::function<double(std::size_t)>& w) {
+  const auto& C = g.candidate_shapes();
+  const GroupingParams& p = g.params;
+  std::vector<std::tuple<double, double, int>> order;  // (−weighted, −score, index)
+  for (std::size_t i = 0; i < C.size(); ++i) {
+    const double sc = g.ranking_score(i);
+    if (sc >= 0 && w(i) > 0) order.emplace_back(-sc * w(i), -sc, int(i));
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<std::pair<int, double>> kept;
+  auto area = [&](int i) { return std::abs(gd::polygon_area(C[std::size_t(i)].outline)); };
+  for (const auto& [nws, nsc, i] : order) {
+    if (!kept.empty() && -nws < p.min_relative_significance * kept.front().second) break;
+    const Shape& s = C[std::size_t(i)];
+    const bool masked = std::any_of(kept.begin(), kept.end(), [&](const std::pair<int, double>& k) {
+      const Shape& o = C[std::size_t(k.first)];
+      const double inter = gd::convex_intersection_area(o.outline, s.outline);
+      const bool shares = std::any_of(s.elements.begin(), s.elements.end(),
+                                      [&](int e) { return std::find(o.elements.begin(), o.elements.end(), e) != o.elements.end(); });
+      return (shares && (p.shared_border_overlap <= 0 || inter > p.shared_border_overlap * std::min(area(k.first), area(i)))) ||
+             gd::convex_iou(o.outline, s.outline) > p.max_shape_overlap || (p.max_shape_containment < 1 && inter > p.max_shape_containment * area(i));
+    });
+    if (!masked) kept.emplace_back(i, -nws);
+  }
+  return kept;
+}
+}  // namespace
+
+TEST_CASE("grouping: a weighing check weighs only the candidates that can matter, with the result of weighing all", "[grouping2d]") {
+  // results(weigh) weighs candidates lazily, best score first: not those below the relative cut
+  // of the best weighted one, nor those a kept shape masks whatever their weight; a check's
+  // cheaper bound (bound(index, shape)) ranks first, and only candidates coming to the top are
+  // weighed in full. Against the reference that weighs every candidate, the shapes are the
+  // same, in the same order, with the same scores, for pseudo-random weights, with and
+  // without a cut and a bound.
+  Image<float> two(480, 240, 30.f);
+  test::draw_cube(two);
+  test::draw_cube(two, {145, 30});
+  const CubeOnCube c;
+  for (const Image<float>* img : std::vector<const Image<float>*>{&c.img, &two})
+    for (double cut : {0.0, 0.3}) {
+      GroupingParams p;
+      p.min_relative_significance = cut;
+      const AnytimeGrouper g = exhausted(*img, p);
+      const std::size_t n = g.candidate_shapes().size();
+      REQUIRE(n > 20);
+      auto w = [](std::size_t i) {  // 0 (rejected) for a fifth, else in (0, 1]
+        const std::uint64_t h = (std::uint64_t(i) + 1) * 0x9E3779B97F4A7C15ull >> 40;
+        return h % 5 == 0 ? 0.0 : double(h % 997 + 1) / 997.0;
+      };
+      const auto ref = weigh_all(g, w);
+      REQUIRE(!ref.empty());
+      auto same = [&](const GroupingResult& r) {
+        REQUIRE(r.shapes.size() == ref.size());
+        for (std::size_t k = 0; k < ref.size(); ++k) {
+          const Shape& want = g.candidate_shapes()[std::size_t(ref[k].first)];
+          CHECK(r.shapes[k].cls == want.cls);
+          CHECK(r.shapes[k].significance == Approx(ref[k].second));
+          CHECK(gd::convex_iou(r.shapes[k].outline, want.outline) > 0.999);
+        }
+      };
+      std::set<std::size_t> weighed;
+      same(g.results([&](std::size_t i, const Shape& s) {
+        CHECK(s.significance == Approx(g.ranking_score(i)));  // the shape comes with its unweighted score
+        weighed.insert(i);
+        return w(i);
+      }));
+      CHECK(weighed.size() < n);
+      // With a bound: fewer weighed in full than bounded, and the same result.
+      struct Bounded {
+        std::function<double(std::size_t)> w;
+        std::size_t full = 0, bounded = 0;
+        double operator()(std::size_t i, const Shape&) { return ++full, w(i); }
+        double bound(std::size_t i, const Shape&) { return ++bounded, std::min(1.0, w(i) + 0.3); }
+      } b{w};
+      same(g.results(b));
+      CHECK(b.full < b.bounded);
+      // A bound below the weight is refused.
+      struct Below {
+        double operator()(std::size_t, const Shape&) { return 1.0; }
+        double bound(std::size_t, const Shape&) { return 0.5; }
+      } below;
+      CHECK_THROWS_AS(g.results(below), Error);
     }
-  CHECK(skipped > 0);
-  const GroupingResult rb = h.results();
-  REQUIRE(rc.shapes.size() == rb.shapes.size());
-  for (std::size_t k = 0; k < rb.shapes.size(); ++k) CHECK(rc.shapes[k].significance == Approx(rb.shapes[k].significance));
+  AnytimeGrouper g(c.img);
+  CHECK_THROWS_AS(g.ranking_score(0), Error);
 }
 
 TEST_CASE("grouping: two boxes side by side share their common border line", "[grouping2d]") {

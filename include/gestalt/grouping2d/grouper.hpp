@@ -224,6 +224,15 @@ struct Shape {
   std::vector<int> elements;
 };
 
+namespace detail {
+/// Whether a weighing accept has a cheaper upper bound of its weight, bound(index, shape).
+template <class A, class = void>
+struct has_weight_bound : std::false_type {};
+template <class A>
+struct has_weight_bound<A, std::void_t<decltype(std::declval<std::remove_reference_t<A>&>().bound(std::size_t(0), std::declval<const Shape&>()))>>
+    : std::true_type {};
+}  // namespace detail
+
 /// A snapshot of the grouping: shapes ranked by (size- and attention-weighted) significance,
 /// masked so that no two share a primitive and none lies inside another; the closures and
 /// rectangles ranked by significance and masked likewise; counts of everything.
@@ -348,9 +357,11 @@ public:
   /// - When accept returns bool, it is called in ranking order, only for shapes not already
   ///   masked.
   /// - When it returns a number, that is a weight in [0, 1] on the shape's ranking score, so it
-  ///   can re-rank as well as reject (0). It is then called before masking, in the order of the
-  ///   unweighted score, until that falls below min_relative_significance of the best weighted
-  ///   score (no later shape could reach it). A weight outside [0, 1] (or NaN) throws Error.
+  ///   can re-rank as well as reject (0). It is then called in the order of the unweighted
+  ///   score, until that falls below min_relative_significance of the best weighted score (no
+  ///   later shape could reach it), and not for shapes a shape already kept masks (they are
+  ///   masked whatever their weight). The result is that of weighing every candidate first. A
+  ///   weight outside [0, 1] (or NaN) throws Error.
   /// DepthCheck (lift.hpp) returns a weight: the share of a shape's outline that shows a depth
   /// boundary.
   template <class Accept>
@@ -369,12 +380,10 @@ public:
     std::vector<std::pair<double, int>> order;
     std::vector<double> area(shapes_.size(), 0.0);  // outline areas (processing pixels)
     for (int i = 0; i < int(shapes_.size()); ++i) {
-      const Shape& s = shapes_[std::size_t(i)];
-      if (!region.empty() && !stands_on(region, s)) continue;
-      area[std::size_t(i)] = std::abs(detail::polygon_area(s.outline));
-      const double size = area[std::size_t(i)] / (double(W_) * double(H_));
-      const double sized = std::pow(s.significance * std::pow(size, params.area_weight), 1 / (1 + params.area_weight));
-      order.emplace_back(-weighted(sized * std::pow(double(s.agreeing), params.agreement_weight), centroid(s.outline)), i);
+      const double score = ranking_score(std::size_t(i), region);
+      if (score < 0) continue;
+      area[std::size_t(i)] = std::abs(detail::polygon_area(shapes_[std::size_t(i)].outline));
+      order.emplace_back(-score, i);
     }
     std::sort(order.begin(), order.end());
     // The shape in input-image pixels, as accept and the result see it.
@@ -391,27 +400,12 @@ public:
       return out;
     };
     constexpr bool weighs = !std::is_same_v<std::decay_t<decltype(accept(std::size_t(0), std::declval<const Shape&>()))>, bool>;
-    if constexpr (weighs) {
-      std::vector<std::pair<double, int>> reranked;
-      double best = 0;
-      for (const auto& [neg, i] : order) {
-        if (-neg < params.min_relative_significance * best) break;  // weights are at most 1
-        const Shape in = in_input(shapes_[std::size_t(i)], -neg);
-        const double w = double(accept(std::size_t(i), static_cast<const Shape&>(in)));
-        gestalt::detail::require(w >= 0 && w <= 1, "AnytimeGrouper::results: a weighing accept must return a weight in [0, 1]");
-        if (w <= 0) continue;
-        reranked.emplace_back(neg * w, i);
-        best = std::max(best, -neg * w);
-      }
-      std::stable_sort(reranked.begin(), reranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-      order = std::move(reranked);
-    }
     std::map<int, std::vector<int>> used;  // element -> kept shapes (indices into kept) using it
     std::vector<int> kept;                 // indices into shapes_
     double top = -1;  // the best accepted shape's score
-    for (const auto& [neg, i] : order) {
+    // Whether a kept (more significant) shape masks candidate i.
+    auto masked_by_kept = [&](int i) {
       const Shape& s = shapes_[std::size_t(i)];
-      if (top >= 0 && -neg < params.min_relative_significance * top) break;
       // A shared element masks, unless the two shapes lie on either side of it (a common
       // border of neighbouring objects: their outlines overlap by at most
       // shared_border_overlap of the smaller one).
@@ -426,22 +420,81 @@ public:
             }
             return false;
           }))
-        continue;
+        return true;
       // One hypothesis per object: a shape overlapping a more significant one is masked too.
       if (std::any_of(kept.begin(), kept.end(), [&](int k) { return detail::convex_iou(shapes_[std::size_t(k)].outline, s.outline) > params.max_shape_overlap; }))
-        continue;
+        return true;
       // ...and so is one lying inside a more significant one (a part of it, or print on it).
-      if (params.max_shape_containment < 1 && std::any_of(kept.begin(), kept.end(), [&](int k) {
-            return detail::convex_intersection_area(shapes_[std::size_t(k)].outline, s.outline) > params.max_shape_containment * area[std::size_t(i)];
-          }))
-        continue;
-      Shape out = in_input(s, -neg);
-      if constexpr (!weighs)
-        if (!accept(std::size_t(i), static_cast<const Shape&>(out))) continue;
-      if (top < 0) top = -neg;
-      for (int e : s.elements) used[e].push_back(int(kept.size()));
+      return params.max_shape_containment < 1 && std::any_of(kept.begin(), kept.end(), [&](int k) {
+               return detail::convex_intersection_area(shapes_[std::size_t(k)].outline, s.outline) > params.max_shape_containment * area[std::size_t(i)];
+             });
+    };
+    auto keep = [&](int i, Shape&& out, double score) {
+      if (top < 0) top = score;
+      for (int e : shapes_[std::size_t(i)].elements) used[e].push_back(int(kept.size()));
       kept.push_back(i);
       r.shapes.push_back(std::move(out));
+    };
+    if constexpr (weighs) {
+      // Best first by weighted score, weighing lazily: a weight is at most 1, so no candidate
+      // weighs in above its own score. Candidates are weighed in score order and held by
+      // weighted score; the best held one is final (kept or masked) once the next candidate's
+      // score is below it. A candidate a kept shape already masks is masked whatever its weight
+      // and is not weighed: of the many hypotheses of one object, only those scoring near its
+      // best are. An accept with a cheaper upper bound of its weight (accept.bound(index, shape),
+      // as DepthCheck has) is held by the bound first and weighed in full only when it comes to
+      // the top. The result is that of weighing every candidate, then ranking and masking.
+      constexpr bool bounded = detail::has_weight_bound<Accept>::value;
+      std::priority_queue<std::tuple<double, int, int, bool>> held;  // (weighted score, −rank, index, weight in full)
+      double best = 0;                                                // the best weighted score in full so far
+      bool done = false;
+      auto weigh = [&](auto&& f, int i, double score) {
+        const Shape in = in_input(shapes_[std::size_t(i)], score);
+        const double w = double(f(std::size_t(i), static_cast<const Shape&>(in)));
+        gestalt::detail::require(w >= 0 && w <= 1, "AnytimeGrouper::results: a weighing accept must return a weight in [0, 1]");
+        return w;
+      };
+      auto settle = [&](double bound) {  // finalise the held candidates scoring at least bound
+        while (!done && !held.empty() && std::get<0>(held.top()) >= bound) {
+          const auto [ws, neg_rank, i, full] = held.top();
+          held.pop();
+          if (top >= 0 && ws < params.min_relative_significance * top) {
+            done = true;  // all later ones score less
+            break;
+          }
+          if (masked_by_kept(i)) continue;
+          if (!full) {  // its bound came to the top: weigh it in full, and hold it again
+            const double score = -order[std::size_t(-neg_rank)].first;
+            const double w = weigh(accept, i, score);
+            gestalt::detail::require(w <= ws / score * (1 + 1e-12), "AnytimeGrouper::results: accept.bound must not be below the weight");
+            if (w > 0) held.emplace(score * w, neg_rank, i, true), best = std::max(best, score * w);
+            continue;
+          }
+          keep(i, in_input(shapes_[std::size_t(i)], ws), ws);
+        }
+      };
+      for (int k = 0; k < int(order.size()) && !done; ++k) {
+        const auto [neg, i] = order[std::size_t(k)];
+        settle(-neg);
+        if (done || -neg < params.min_relative_significance * best) break;  // no later shape reaches the cut
+        if (masked_by_kept(i)) continue;
+        if constexpr (bounded) {
+          const double b = weigh([&](std::size_t j, const Shape& sh) { return accept.bound(j, sh); }, i, -neg);
+          if (b > 0) held.emplace(-neg * b, -k, i, false);
+        } else {
+          const double w = weigh(accept, i, -neg);
+          if (w > 0) held.emplace(-neg * w, -k, i, true), best = std::max(best, -neg * w);
+        }
+      }
+      settle(-std::numeric_limits<double>::infinity());
+    } else {
+      for (const auto& [neg, i] : order) {
+        if (top >= 0 && -neg < params.min_relative_significance * top) break;
+        if (masked_by_kept(i)) continue;
+        Shape out = in_input(shapes_[std::size_t(i)], -neg);
+        if (!accept(std::size_t(i), static_cast<const Shape&>(out))) continue;
+        keep(i, std::move(out), -neg);
+      }
     }
     auto masked = [&](auto& src, auto lines_of, auto& dst) {
       std::vector<std::pair<double, int>> ord;
@@ -476,6 +529,12 @@ public:
   const std::vector<Flap>& flaps() const { return flaps_; }
   /// Every shape hypothesis found so far, unranked and unmasked (processing resolution).
   const std::vector<Shape>& candidate_shapes() const { return shapes_; }
+  /// The score results() ranks candidate i by before any check weighs it (its significance
+  /// weighed by size, agreement and attention); −1 when it does not stand on the support region.
+  double ranking_score(std::size_t i) const {
+    gestalt::detail::require(i < shapes_.size(), "AnytimeGrouper::ranking_score: no such candidate");
+    return ranking_score(i, params.support_region.empty() ? std::vector<Vec2>{} : detail::convex_hull(params.support_region));
+  }
   const std::vector<SearchLine>& search_lines() const { return sls_; }
   double scale() const { return scale_; }
   int width() const { return W_; }
@@ -558,6 +617,15 @@ private:
     const Eigen::Vector3d ray = Eigen::Vector3d((c.x() - K.cx) / K.fx, (c.y() - K.cy) / K.fy, 1.0).normalized();
     const double expect = std::abs(ray.dot(params.upright->up.normalized()));
     return std::abs(e.b / e.a - expect) <= params.upright_tolerance * expect;
+  }
+
+  /// ranking_score(i) with the support region's hull given (empty: none).
+  double ranking_score(std::size_t i, const std::vector<Vec2>& region) const {
+    const Shape& s = shapes_[i];
+    if (!region.empty() && !stands_on(region, s)) return -1;
+    const double size = std::abs(detail::polygon_area(s.outline)) / (double(W_) * double(H_));
+    const double sized = std::pow(s.significance * std::pow(size, params.area_weight), 1 / (1 + params.area_weight));
+    return weighted(sized * std::pow(double(s.agreeing), params.agreement_weight), centroid(s.outline));
   }
 
   /// Whether shape s (processing coordinates) has its bottom outline point on the support

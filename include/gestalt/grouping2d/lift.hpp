@@ -677,38 +677,68 @@ public:
     const std::size_t GW = std::size_t(c1 - c0 + 1), GH = std::size_t(r1 - r0 + 1);
     std::vector<int> cell(GW * GH, -1);  // index of the sample with depth, −1 outside or without
     std::vector<Eigen::Vector3d> X;
-    for (std::size_t j = 0; j < GH; ++j)
-      for (std::size_t i = 0; i < GW; ++i) {
-        const Vec2 q(double(c0 + long(i)) * g, double(r0 + long(j)) * g);
-        if (!detail::point_in_polygon(O, q) || detail::distance_to_boundary(O, q) < opt_.interior_margin_px) continue;
-        ++r.taken;
-        Eigen::Vector3d P;
-        if (!point(q, P)) continue;
-        ++r.valid;
-        cell[j * GW + i] = int(X.size());
-        X.push_back(P);
+    // The margin test without roots: no side nearer than the margin.
+    struct Side {
+      Vec2 a, d;
+      double dd;
+    };
+    std::vector<Side> sides;
+    for (std::size_t k = 0, n = O.size(); k < n; ++k) sides.push_back({O[k], O[(k + 1) % n] - O[k], (O[(k + 1) % n] - O[k]).squaredNorm()});
+    const double m2 = opt_.interior_margin_px * opt_.interior_margin_px;
+    auto clear_of_sides = [&](const Vec2& q) {
+      for (const Side& e : sides) {
+        const double t = e.dd > 0 ? std::clamp((q - e.a).dot(e.d) / e.dd, 0.0, 1.0) : 0.0;
+        if ((e.a + t * e.d - q).squaredNorm() < m2) return false;
       }
+      return true;
+    };
+    std::vector<double> xs;  // where a grid row crosses the outline (even-odd spans inside)
+    for (std::size_t j = 0; j < GH; ++j) {
+      const double y = double(r0 + long(j)) * g;
+      xs.clear();
+      for (std::size_t k = 0, n = O.size(), l = n - 1; k < n; l = k++)
+        if ((O[k].y() > y) != (O[l].y() > y)) xs.push_back(O[k].x() + (y - O[k].y()) * (O[l].x() - O[k].x()) / (O[l].y() - O[k].y()));
+      std::sort(xs.begin(), xs.end());
+      for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
+        // cells strictly inside the span (x0, x1), as the even-odd test counts them
+        const double lo = std::max(std::floor(xs[k] / g) + 1, double(c0)), hi = std::min(std::ceil(xs[k + 1] / g) - 1, double(c1));
+        if (!(lo <= hi)) continue;  // (NaN from an absurd outline too)
+        for (long i = long(lo) - c0; i <= long(hi) - c0; ++i) {
+          const Vec2 q(double(c0 + i) * g, y);
+          if (!clear_of_sides(q)) continue;
+          ++r.taken;
+          Eigen::Vector3d P;
+          if (!point(q, P)) continue;
+          ++r.valid;
+          cell[j * GW + std::size_t(i)] = int(X.size());
+          X.push_back(P);
+        }
+      }
+    }
     if (X.empty()) return r;
     gestalt::detail::DisjointSets ds(X.size(), std::vector<double>(X.size(), 1.0));
     const double fx = frame_->intrinsics.fx;
     static const int dir[4][2] = {{1, 0}, {0, 1}, {1, 1}, {-1, 1}};
+    static const double dir_len[4] = {1, 1, std::sqrt(2.0), std::sqrt(2.0)};
     for (std::size_t j = 0; j < GH; ++j)
       for (std::size_t i = 0; i < GW; ++i) {
         const int a = cell[j * GW + i];
         if (a < 0) continue;
-        for (const auto& d : dir)
+        for (int di = 0; di < 4; ++di) {
+          const int* d = dir[di];
           for (int k = 1; k <= opt_.interior_max_gap + 1; ++k) {  // the next sample with depth this way
             const long ni = long(i) + k * d[0], nj = long(j) + k * d[1];
             if (ni < 0 || ni >= long(GW) || nj >= long(GH)) break;
             const int b = cell[std::size_t(nj) * GW + std::size_t(ni)];
             if (b < 0) continue;
-            const double spacing = k * g * std::hypot(d[0], d[1]) * std::min(X[a].z(), X[b].z()) / fx;
+            const double spacing = k * g * dir_len[di] * std::min(X[a].z(), X[b].z()) / fx;
             if ((X[a] - X[b]).norm() < std::max(opt_.connect_m, opt_.connect_spacing * spacing)) {
               const int ra = ds.find(a), rb = ds.find(b);
               if (ra != rb) ds.unite(ra, rb, 0);
             }
             break;
           }
+        }
       }
     for (std::size_t a = 0; a < X.size(); ++a) r.connected = std::max(r.connected, std::size_t(ds.size[std::size_t(ds.find(int(a)))]));
     return r;
@@ -728,29 +758,42 @@ public:
 
   /// The ranking weight of s in [0, 1]: 0 when it does not pass (accepts), else
   /// contrast^contrast_weight, or 1 when too few of its outline samples have valid depth to tell.
-  double weight(const Shape& s) const {
-    const Samples r = samples(s);
-    if (!passes(s, r)) return 0;
-    if (opt_.contrast_weight <= 0 || r.valid == 0 || double(r.valid) < opt_.min_valid_share * double(r.taken)) return 1;
-    return std::pow(double(r.boundary) / double(r.valid), opt_.contrast_weight);
-  }
+  double weight(const Shape& s) const { return weigh(s, samples(s), true); }
+
+  /// The weight s would have without the cuboid's interior test (min_connected_share): an
+  /// upper bound of weight(s) from its outline samples alone, far cheaper.
+  double weight_bound(const Shape& s) const { return weigh(s, samples(s), false); }
 
   /// weight(s) for candidate `index` (its shape s in input-image pixels), cached per index:
   /// what AnytimeGrouper::results calls.
   double operator()(std::size_t index, const Shape& s) {
     if (index >= verdict_.size()) verdict_.resize(index + 1, -1.0);
-    if (verdict_[index] < 0) verdict_[index] = weight(s);
+    if (verdict_[index] < 0) verdict_[index] = index < bound_.size() && bound_[index] == 0 ? 0.0 : weight(s);  // no bound, no weight
     return verdict_[index];
+  }
+
+  /// weight_bound(s) for candidate `index`, cached per index: AnytimeGrouper::results ranks by
+  /// it first and weighs in full (operator()) only the candidates that come to the top.
+  double bound(std::size_t index, const Shape& s) {
+    if (index >= bound_.size()) bound_.resize(index + 1, -1.0);
+    if (bound_[index] < 0) bound_[index] = index < verdict_.size() && verdict_[index] >= 0 ? verdict_[index] : weight_bound(s);
+    return bound_[index];
   }
 
   const DepthCheckOptions& options() const { return opt_; }
 
 private:
-  bool passes(const Shape& s, const Samples& r) const {
+  double weigh(const Shape& s, const Samples& r, bool inside) const {
+    if (!passes(s, r, inside)) return 0;
+    if (opt_.contrast_weight <= 0 || r.valid == 0 || double(r.valid) < opt_.min_valid_share * double(r.taken)) return 1;
+    return std::pow(double(r.boundary) / double(r.valid), opt_.contrast_weight);
+  }
+
+  bool passes(const Shape& s, const Samples& r, bool inside = true) const {
     if (r.taken == 0) return false;
     const bool tells = double(r.valid) >= opt_.min_valid_share * double(r.taken);  // else too little depth to tell
     if (tells && !(r.valid > 0 && double(r.boundary) >= opt_.min_contrast * double(r.valid))) return false;
-    if (s.cls != ShapeClass::cuboid || opt_.min_connected_share <= 0) return true;
+    if (!inside || s.cls != ShapeClass::cuboid || opt_.min_connected_share <= 0) return true;
     const Interior in = interior(s);
     if (in.taken < std::size_t(opt_.min_interior_samples) || double(in.valid) < opt_.min_valid_share * double(in.taken)) return true;
     return double(in.connected) >= opt_.min_connected_share * double(in.valid);
@@ -767,6 +810,7 @@ private:
   SupportPlane plane_;
   DepthCheckOptions opt_;
   std::vector<double> verdict_;  // by candidate index; −1 not yet weighed
+  std::vector<double> bound_;    // likewise for weight_bound
 };
 
 /// The dominant plane of a depth frame by RANSAC (seeded, deterministic): the plane with most
