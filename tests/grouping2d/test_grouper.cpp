@@ -374,6 +374,31 @@ TEST_CASE("grouping: a weighing check weighs only the candidates that can matter
   CHECK_THROWS_AS(g.ranking_score(0), Error);
 }
 
+TEST_CASE("grouping: a weighing check may set its own relative cut", "[grouping2d]") {
+  // An accept with min_relative_significance() cuts the shapes it weighs there, in place of
+  // GroupingParams::min_relative_significance (DepthCheck: DepthCheckOptions::min_relative_significance).
+  const CubeOnCube c;
+  GroupingParams p;
+  p.min_relative_significance = 0.5;
+  p.max_shape_containment = 1;  // the printed cube is not masked by containment
+  const AnytimeGrouper g = exhausted(c.img, p);
+  struct Cut {
+    double cut;
+    double operator()(std::size_t, const Shape&) const { return 1.0; }
+    double min_relative_significance() const { return cut; }
+  };
+  const auto plain = g.results([](std::size_t, const Shape&) { return 1.0; });
+  const auto same = g.results(Cut{0.5});
+  const auto low = g.results(Cut{0.0});
+  REQUIRE(!plain.shapes.empty());
+  CHECK(same.shapes.size() == plain.shapes.size());
+  CHECK(low.shapes.size() > plain.shapes.size());
+  for (const auto& s : low.shapes) CHECK(s.significance <= low.shapes.front().significance);
+  CHECK(std::any_of(low.shapes.begin(), low.shapes.end(), [&](const Shape& s) { return s.significance < 0.5 * low.shapes.front().significance; }));
+  CHECK_THROWS_AS(g.results(Cut{1.5}), Error);
+  CHECK_THROWS_AS(g.results(Cut{std::nan("")}), Error);
+}
+
 TEST_CASE("grouping: two boxes side by side share their common border line", "[grouping2d]") {
   // The first cube's right edge (235, 90)-(235, 170) runs on as the second cube's left edge
   // (235, 100)-(235, 180): both cuboids use that line, on either side of it, and both are

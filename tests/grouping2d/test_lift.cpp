@@ -520,7 +520,11 @@ TEST_CASE("depth check: a cuboid spanning a box and one behind it has a step in 
       if (lf.labels(u, v) >= 20 && lf.labels(u, v) / 10 == 3) seen.emplace_back(u, v);
   REQUIRE(seen.size() > 500);
   const Shape box_b = cuboid(seen);
-  DepthCheck check(lf.frame, P);
+  // The outline test at 0.2 (the default, 0.5, already rejects this spanning outline), so
+  // that the interior test is what is shown.
+  DepthCheckOptions lenient;
+  lenient.min_contrast = 0.2;
+  DepthCheck check(lf.frame, P, lenient);
   const DepthCheck::Interior in_a = check.interior(box_a), in_b = check.interior(box_b), in_s = check.interior(spanning);
   CAPTURE(in_a.taken, in_a.valid, in_a.connected, in_b.taken, in_b.valid, in_b.connected, in_s.taken, in_s.valid, in_s.connected);
   REQUIRE(in_a.valid >= 50);
@@ -539,7 +543,8 @@ TEST_CASE("depth check: a cuboid spanning a box and one behind it has a step in 
   Shape round = spanning;
   round.cls = ShapeClass::cylinder;
   CHECK(check.accepts(round));
-  DepthCheckOptions off;
+  CHECK_FALSE(DepthCheck(lf.frame, P).accepts(spanning));
+  DepthCheckOptions off = lenient;
   off.min_connected_share = 0;
   CHECK(DepthCheck(lf.frame, P, off).accepts(spanning));
   // Where the inside has no depth, the test cannot tell and the cuboid passes on its outline.
@@ -550,7 +555,7 @@ TEST_CASE("depth check: a cuboid spanning a box and one behind it has a step in 
       if (grouping2d::detail::point_in_polygon(spanning.outline, Vec2(u, v)) && grouping2d::detail::distance_to_boundary(spanning.outline, Vec2(u, v)) > 5)
         holey.set_point(u, v, nan);
   holey.update_validity();
-  DepthCheck blind(holey, P);
+  DepthCheck blind(holey, P, lenient);
   CHECK(blind.interior(spanning).valid == 0);
   CHECK(blind.connected_share(spanning) == 1);
   CHECK(blind.accepts(spanning));
@@ -567,6 +572,10 @@ TEST_CASE("depth check: a cuboid spanning a box and one behind it has a step in 
   DepthCheckOptions bad;
   bad.min_connected_share = 1.5;
   CHECK_THROWS_AS(DepthCheck(lf.frame, P, bad), Error);
+  bad = DepthCheckOptions{};
+  bad.min_relative_significance = -0.1;
+  CHECK_THROWS_AS(DepthCheck(lf.frame, P, bad), Error);
+  CHECK(DepthCheck(lf.frame, P).min_relative_significance() == DepthCheckOptions{}.min_relative_significance);
   bad = DepthCheckOptions{};
   bad.interior_step_px = 0;
   CHECK_THROWS_AS(DepthCheck(lf.frame, P, bad), Error);

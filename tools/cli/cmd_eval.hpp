@@ -224,10 +224,10 @@ inline int cmd_eval(int argc, char** argv) {
       .flag("no-depth-check", "stage shapes: report shapes whose outline shows no depth boundary too (by default they are dropped, grouping2d::DepthCheck)")
       .flag("no-depth-lines", "stage shapes: group the colour edges' lines alone (by default the straight object outlines depth shows are added, grouping2d::depth_lines)")
       .flag("no-rim-depth", "stage shapes: do not measure rim cylinders' heights in depth (by default they are, grouping2d::GroupingParams::rim_depth)")
-      .option("depth-contrast", "X", "stage shapes: share of an outline that must show a depth boundary (DepthCheckOptions::min_contrast)", "0.2")
+      .option("depth-contrast", "X", "stage shapes: share of an outline that must show a depth boundary (DepthCheckOptions::min_contrast)", "0.5")
       .option("connected-share", "X", "stage shapes: share of a cuboid's inside that must be one surface connected in depth (DepthCheckOptions::min_connected_share; 0: off)", "0.8")
       .option("contrast-weight", "X", "stage shapes: shapes rank by score x depth contrast^X (DepthCheckOptions::contrast_weight; 0: ranking untouched)", "1")
-      .option("min-relative-significance", "X", "stage shapes: GroupingParams::min_relative_significance (default: the library's)")
+      .option("min-relative-significance", "X", "stage shapes: GroupingParams::min_relative_significance, and with the depth check DepthCheckOptions::min_relative_significance (default: the library's, 0.3 and 0.05)")
       .option("synth", "N", "stage shapes: evaluate on N synthetic scenes (seeds 1..N; classes known exactly) instead of --data")
       .option("categories", "LIST", "stage shapes: only these mOSD categories (e.g. boxes,stacked,cylindric)")
       .option("seed", "N", "stage shapes: random seed of the grouping", "1");

@@ -276,6 +276,7 @@ inline int eval_shapes(const Args& a) {
   if (a.has("min-relative-significance")) {
     gp.min_relative_significance = a.get_double("min-relative-significance");
     if (!(gp.min_relative_significance >= 0 && gp.min_relative_significance <= 1)) throw UsageError("--min-relative-significance must be in [0, 1]");
+    dc_opt.min_relative_significance = gp.min_relative_significance;  // the depth check's cut too
   }
   struct Acc {
     ShapeScore total;
@@ -442,7 +443,7 @@ inline int eval_shapes(const Args& a) {
   j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
       .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking).field("depth_support", depth_support).field("depth_height", depth_support && ds_opt.cuboid_height)
       .field("depth_check", depth_check).field("depth_lines", use_depth_lines).field("rim_depth", use_depth_lines && upright && dl_opt.rim_depth);
-  if (depth_check) j.field("depth_contrast", dc_opt.min_contrast).field("connected_share", dc_opt.min_connected_share).field("contrast_weight", dc_opt.contrast_weight);
+  if (depth_check) j.field("depth_contrast", dc_opt.min_contrast).field("depth_relative_significance", dc_opt.min_relative_significance).field("connected_share", dc_opt.min_connected_share).field("contrast_weight", dc_opt.contrast_weight);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget
   // The share of objects that some candidate (before the support region, ranking, masking and the depth check)
   // matches class-aware at the last budget: the detection a perfect selection would reach.

@@ -231,6 +231,11 @@ struct has_weight_bound : std::false_type {};
 template <class A>
 struct has_weight_bound<A, std::void_t<decltype(std::declval<std::remove_reference_t<A>&>().bound(std::size_t(0), std::declval<const Shape&>()))>>
     : std::true_type {};
+/// Whether a weighing accept sets its own relative cut, min_relative_significance().
+template <class A, class = void>
+struct has_relative_cut : std::false_type {};
+template <class A>
+struct has_relative_cut<A, std::void_t<decltype(std::declval<std::remove_reference_t<A>&>().min_relative_significance())>> : std::true_type {};
 }  // namespace detail
 
 /// A snapshot of the grouping: shapes ranked by (size- and attention-weighted) significance,
@@ -362,6 +367,11 @@ public:
   ///   later shape could reach it), and not for shapes a shape already kept masks (they are
   ///   masked whatever their weight). The result is that of weighing every candidate first. A
   ///   weight outside [0, 1] (or NaN) throws Error.
+  ///   - An accept with a member bound(index, shape), a cheaper upper bound of its weight, is
+  ///     ranked by that first and called in full only for candidates that come to the top.
+  ///   - An accept with a member min_relative_significance() sets the relative cut for the
+  ///     shapes it weighs, in place of params.min_relative_significance: a check that tells
+  ///     objects from their parts and print lets weaker shapes through. DepthCheck has both.
   /// DepthCheck (lift.hpp) returns a weight: the share of a shape's outline that shows a depth
   /// boundary.
   template <class Accept>
@@ -445,6 +455,11 @@ public:
       // as DepthCheck has) is held by the bound first and weighed in full only when it comes to
       // the top. The result is that of weighing every candidate, then ranking and masking.
       constexpr bool bounded = detail::has_weight_bound<Accept>::value;
+      double cut = params.min_relative_significance;
+      if constexpr (detail::has_relative_cut<Accept>::value) {
+        cut = double(accept.min_relative_significance());
+        gestalt::detail::require(cut >= 0 && cut <= 1, "AnytimeGrouper::results: accept.min_relative_significance() must be in [0, 1]");
+      }
       std::priority_queue<std::tuple<double, int, int, bool>> held;  // (weighted score, −rank, index, weight in full)
       double best = 0;                                                // the best weighted score in full so far
       bool done = false;
@@ -458,7 +473,7 @@ public:
         while (!done && !held.empty() && std::get<0>(held.top()) >= bound) {
           const auto [ws, neg_rank, i, full] = held.top();
           held.pop();
-          if (top >= 0 && ws < params.min_relative_significance * top) {
+          if (top >= 0 && ws < cut * top) {
             done = true;  // all later ones score less
             break;
           }
@@ -476,7 +491,7 @@ public:
       for (int k = 0; k < int(order.size()) && !done; ++k) {
         const auto [neg, i] = order[std::size_t(k)];
         settle(-neg);
-        if (done || -neg < params.min_relative_significance * best) break;  // no later shape reaches the cut
+        if (done || -neg < cut * best) break;  // no later shape reaches the cut
         if (masked_by_kept(i)) continue;
         if constexpr (bounded) {
           const double b = weigh([&](std::size_t j, const Shape& sh) { return accept.bound(j, sh); }, i, -neg);

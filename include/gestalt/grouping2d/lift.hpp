@@ -560,8 +560,11 @@ struct DepthCheckOptions {
   /// from the camera than the point inside, or at least height_jump_m lower above the plane.
   double depth_jump_m = 0.03, height_jump_m = 0.01;
   /// A shape is accepted when at least this share of its (valid) outline samples shows a
-  /// boundary.
-  double min_contrast = 0.2;
+  /// boundary. An object's outline is mostly one: on mOSD learn the reported shapes that detect
+  /// an object all had 0.57 or more (where depth was valid along it), the parts and print a low
+  /// relative cut lets in mostly less than 0.5. With the relative cut at 0.3, 0.2 and 0.5 found
+  /// the same; 0.5 lets the cut go down to 0.05 (min_relative_significance).
+  double min_contrast = 0.5;
   /// ...or when fewer than this share of its outline samples have valid depth on both sides:
   /// where depth is missing (black or shiny surfaces, out of range) it cannot speak against a
   /// shape.
@@ -592,6 +595,15 @@ struct DepthCheckOptions {
   /// 94.4–95.7 % precision against 64.6–65.6 % at 88.7–91.3 % with 0 (ranking untouched); 0.5,
   /// 0.75, 1.25, 1.5 and 2 did no better (docs/grouping2d.md).
   double contrast_weight = 1;
+  /// Shapes the check weighs are reported down to this share of the best one's weighted score
+  /// (it replaces GroupingParams::min_relative_significance, 0.3, which holds for colour alone).
+  /// Objects beside a larger or stronger one scored below 0.3 of it and were lost; with
+  /// min_contrast 0.5 the parts of objects and print that a lower cut lets in mostly fail the
+  /// contrast test. On mOSD learn at 200 ms (boxes, stacked, cylindric) 0.05 with min_contrast
+  /// 0.5 found 79.2 % at 91.6 % precision, against 74.0 % at 95.9 % with 0.3 and 0.2; 0.05 with
+  /// min_contrast 0.2 found 80.2 % at 75.5 %, 0.4 at 83.7 %, 0.6 78.1 % at 93.8 %; 0.1 and 0.2
+  /// found fewer (docs/grouping2d.md).
+  double min_relative_significance = 0.05;
 };
 
 /// Checks 2D shapes against the depth of the same view (an RGB-D frame whose colour image was
@@ -625,6 +637,8 @@ public:
                              "min_interior_samples >= 0, connect_m > 0 (all finite)");
     gestalt::detail::require(opt.min_connected_share >= 0 && opt.min_connected_share <= 1, "DepthCheck: min_connected_share must be in [0, 1]");
     gestalt::detail::require(opt.contrast_weight >= 0 && std::isfinite(opt.contrast_weight), "DepthCheck: contrast_weight must be finite and >= 0");
+    gestalt::detail::require(opt.min_relative_significance >= 0 && opt.min_relative_significance <= 1,
+                             "DepthCheck: min_relative_significance must be in [0, 1]");
   }
 
   /// Outline samples of a shape: how many were taken, how many had valid depth on both sides,
@@ -781,6 +795,8 @@ public:
   }
 
   const DepthCheckOptions& options() const { return opt_; }
+  /// The relative cut for the shapes it weighs (DepthCheckOptions::min_relative_significance).
+  double min_relative_significance() const { return opt_.min_relative_significance; }
 
 private:
   double weigh(const Shape& s, const Samples& r, bool inside) const {
