@@ -7,6 +7,7 @@
 #include <map>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "gestalt/grouping2d/detail/geometry.hpp"
 #include "gestalt/grouping2d/grouper.hpp"
@@ -660,6 +661,43 @@ TEST_CASE("grouping: degenerate images return within the budget with a valid res
 #endif
     if (std::string(name) == "blank" || std::string(name) == "one colour" || std::string(name) == "1x1") CHECK(r.shapes.empty());
   }
+}
+
+TEST_CASE("grouping: a poll stops checking at its deadline, and detect_shapes_anytime's polls fit the budget", "[grouping2d]") {
+  // A slow check (20 ms a call): a poll with a deadline already past checks nothing and says
+  // it was cut; without one it checks what it must. detect_shapes_anytime leaves the poll part
+  // of the budget and stops it at the budget, where checking every candidate that matters
+  // would take far longer.
+  const CubeOnCube c;
+  GroupingParams p;
+  p.min_relative_significance = 0;
+  const AnytimeGrouper g = exhausted(c.img, p);
+  std::size_t calls = 0;
+  auto slow = [&](std::size_t, const Shape&) {
+    ++calls;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return 0.01;  // weighs every shape far down: nothing is final until most are weighed
+  };
+  const GroupingResult past = g.results(slow, AnytimeGrouper::Clock::now());
+  CHECK(past.poll_cut);
+  CHECK(past.shapes.empty());
+  CHECK(calls == 0);
+  const auto full = g.results([&](std::size_t, const Shape&) { return ++calls, 0.01; });
+  CHECK_FALSE(full.poll_cut);
+  const std::size_t needed = calls;
+  REQUIRE(needed > 15);  // more than 300 ms of slow checking
+  CHECK(!g.results([](std::size_t, const Shape&) { return true; }, AnytimeGrouper::Clock::now()).shapes.size());
+  calls = 0;
+  const double budget = 300;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = detect_shapes_anytime(c.img, {budget}, p, nullptr, slow);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  REQUIRE(r.size() == 1);
+  CHECK(r[0].poll_cut);
+  CHECK(calls < needed);
+  CHECK(calls >= 1);
+  CHECK(r[0].shapes.size() <= calls);
+  CHECK(ms < budget + 20 + 60);  // one call past the deadline, and slack for a loaded machine
 }
 
 TEST_CASE("grouping: bad parameters are rejected with gestalt::Error", "[grouping2d]") {

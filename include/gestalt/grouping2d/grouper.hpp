@@ -248,6 +248,9 @@ struct GroupingResult {
   std::size_t lines = 0, arcs = 0, ellipses = 0, junctions = 0, steps = 0;
   bool exhausted = false;  ///< every search line has grown to the image border
   double scale = 1;        ///< coordinates are in the input image; processing ran at 1/scale
+  /// The poll reached its deadline before checking every shape that could be reported: the
+  /// shapes are those it had settled by then (AnytimeGrouper::results with a deadline).
+  bool poll_cut = false;
 };
 
 /// Incremental, anytime grouping of one grey image (values in [0, 255]).
@@ -376,6 +379,14 @@ public:
   /// boundary.
   template <class Accept>
   GroupingResult results(Accept&& accept) const {
+    return results(std::forward<Accept>(accept), Clock::time_point::max());
+  }
+
+  /// The same, calling accept only until deadline: then the shapes settled so far are reported
+  /// (weighed in full, ranked and masked like the others), the rest are not, and
+  /// GroupingResult::poll_cut is set. detect_shapes_anytime polls so, within each budget.
+  template <class Accept>
+  GroupingResult results(Accept&& accept, Clock::time_point deadline) const {
     GroupingResult r;
     r.scale = scale_;
     r.lines = lines_.size();
@@ -469,6 +480,10 @@ public:
         gestalt::detail::require(w >= 0 && w <= 1, "AnytimeGrouper::results: a weighing accept must return a weight in [0, 1]");
         return w;
       };
+      auto late = [&] {  // past the deadline: weigh nothing more
+        if (!r.poll_cut && deadline != Clock::time_point::max() && Clock::now() >= deadline) r.poll_cut = true;
+        return r.poll_cut;
+      };
       auto settle = [&](double bound) {  // finalise the held candidates scoring at least bound
         while (!done && !held.empty() && std::get<0>(held.top()) >= bound) {
           const auto [ws, neg_rank, i, full] = held.top();
@@ -478,6 +493,10 @@ public:
             break;
           }
           if (masked_by_kept(i)) continue;
+          if (!full && late()) {  // not weighed in full in time: not reported, and nothing
+            done = true;          // below it either (the order would not be the true one)
+            break;
+          }
           if (!full) {  // its bound came to the top: weigh it in full, and hold it again
             const double score = -order[std::size_t(-neg_rank)].first;
             const double w = weigh(accept, i, score);
@@ -488,11 +507,14 @@ public:
           keep(i, in_input(shapes_[std::size_t(i)], ws), ws);
         }
       };
-      for (int k = 0; k < int(order.size()) && !done; ++k) {
+      int next = 0;  // the first candidate not yet taken up
+      for (; next < int(order.size()) && !done; ++next) {
+        const int k = next;
         const auto [neg, i] = order[std::size_t(k)];
         settle(-neg);
         if (done || -neg < cut * best) break;  // no later shape reaches the cut
         if (masked_by_kept(i)) continue;
+        if (late()) break;
         if constexpr (bounded) {
           const double b = weigh([&](std::size_t j, const Shape& sh) { return accept.bound(j, sh); }, i, -neg);
           if (b > 0) held.emplace(-neg * b, -k, i, false);
@@ -501,11 +523,18 @@ public:
           if (w > 0) held.emplace(-neg * w, -k, i, true), best = std::max(best, -neg * w);
         }
       }
-      settle(-std::numeric_limits<double>::infinity());
+      // Past the deadline, only the held candidates scoring above every unweighed one are
+      // final: those the next candidate's score bounds.
+      const double rest = r.poll_cut && next < int(order.size()) ? -order[std::size_t(next)].first : -std::numeric_limits<double>::infinity();
+      settle(rest);
     } else {
       for (const auto& [neg, i] : order) {
         if (top >= 0 && -neg < params.min_relative_significance * top) break;
         if (masked_by_kept(i)) continue;
+        if (deadline != Clock::time_point::max() && Clock::now() >= deadline) {
+          r.poll_cut = true;
+          break;
+        }
         Shape out = in_input(shapes_[std::size_t(i)], -neg);
         if (!accept(std::size_t(i), static_cast<const Shape&>(out))) continue;
         keep(i, std::move(out), -neg);
@@ -2159,15 +2188,23 @@ std::vector<GroupingResult> detect_anytime(const std::vector<double>& budgets, s
   double work = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
   const double prepared = work;
   std::vector<GroupingResult> out;
+  double last_poll = 0;  // how long the previous poll took (twice that when it was cut)
   for (double b : budgets) {
     if (b < prepared) {  // stopped before the edge detection was done: nothing yet
       out.emplace_back();
       continue;
     }
+    // The poll is part of the budget: the grouping stops early by the time the previous poll
+    // took (twice that if it was cut), or a tenth of the budget (at most half the time left),
+    // and the poll stops calling accept at the budget (at least a tenth of it after it starts).
+    const double left = b - work, reserve = std::min(0.5 * left, std::max(0.1 * b, last_poll));
+    if (left - reserve > 0) g->run_for(left - reserve);
     const auto t = clock::now();
-    if (b > work) g->run_for(b - work);
-    out.push_back(g->results(accept));
-    work += std::chrono::duration<double, std::milli>(clock::now() - t).count();
+    const auto deadline = std::max(t0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double, std::milli>(b)),
+                                   t + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double, std::milli>(0.1 * b)));
+    out.push_back(g->results(accept, deadline));
+    last_poll = std::chrono::duration<double, std::milli>(clock::now() - t).count() * (out.back().poll_cut ? 2 : 1);
+    work = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
   }
   return out;
 }
@@ -2175,8 +2212,10 @@ std::vector<GroupingResult> detect_anytime(const std::vector<double>& budgets, s
 
 /// Runs one grouping of a grey (Image<float>, [0, 255]) or colour (Image<Rgb8>) image and polls it at each of the (ascending) budgets, in milliseconds of the
 /// grouping's own work (edge detection and the polls included): result k is what a caller
-/// stopping at budgets[k] would get (the time of earlier polls counts against later budgets). accept checks each
-/// shape before it is kept (AnytimeGrouper::results). The grouper is returned for overlays.
+/// stopping at budgets[k] would get, its poll included (the time of earlier polls counts against later budgets).
+/// accept checks each shape before it is kept (AnytimeGrouper::results); the grouping leaves
+/// the poll the time the previous poll took, or a tenth of the budget, and the poll stops
+/// checking at the budget (GroupingResult::poll_cut). The grouper is returned for overlays.
 template <class Pixel, class Accept>
 std::vector<GroupingResult> detect_shapes_anytime(const Image<Pixel>& image, const std::vector<double>& budgets, const GroupingParams& p,
                                                   std::optional<AnytimeGrouper>* keep, Accept&& accept) {

@@ -689,8 +689,11 @@ public:
     const long r0 = long(std::clamp(std::ceil(y0 / g), 0.0, gh + 1)), r1 = long(std::clamp(std::floor(y1 / g), -1.0, gh));
     if (c1 < c0 || r1 < r0) return r;
     const std::size_t GW = std::size_t(c1 - c0 + 1), GH = std::size_t(r1 - r0 + 1);
-    std::vector<int> cell(GW * GH, -1);  // index of the sample with depth, −1 outside or without
-    std::vector<Eigen::Vector3d> X;
+    // Scratch reused across calls (a poll checks thousands of cuboids).
+    std::vector<int>& cell = scratch_.cell;  // index of the sample with depth, −1 outside or without
+    std::vector<Eigen::Vector3d>& X = scratch_.X;
+    cell.assign(GW * GH, -1);
+    X.clear();
     // The margin test without roots: no side nearer than the margin.
     struct Side {
       Vec2 a, d;
@@ -706,9 +709,47 @@ public:
       }
       return true;
     };
+    // A convex outline (a cuboid's): a point is at least the margin inside when it is so from
+    // every side's line, which cuts each grid row to one span, found without testing cells.
+    double turn = 0;
+    bool convex = true;
+    for (std::size_t k = 0, n = O.size(); k < n && convex; ++k) {
+      const double c = detail::cross2(O[(k + 1) % n] - O[k], O[(k + 2) % n] - O[(k + 1) % n]);
+      if (c != 0 && turn != 0 && (c > 0) != (turn > 0)) convex = false;
+      if (c != 0) turn = c;
+    }
+    convex = convex && turn != 0;
     std::vector<double> xs;  // where a grid row crosses the outline (even-odd spans inside)
     for (std::size_t j = 0; j < GH; ++j) {
       const double y = double(r0 + long(j)) * g;
+      if (convex) {
+        // Inward normal of side a→b: n = ±(−d.y, d.x) with the turn's sign; inside by m when
+        // n·(q − a) ≥ m |d|, linear in q.x on the row.
+        double lo = double(c0), hi = double(c1);
+        for (std::size_t k = 0, n = O.size(); k < n && lo <= hi; ++k) {
+          const Vec2 d = O[(k + 1) % n] - O[k];
+          const double len = d.norm();
+          if (len == 0) continue;
+          const double sgn = turn > 0 ? 1.0 : -1.0;
+          const double nx = -sgn * d.y(), ny = sgn * d.x();
+          // nx·(x − a.x) + ny·(y − a.y) ≥ m·len  over x = i·g
+          const double rhs = opt_.interior_margin_px * len - ny * (y - O[k].y());
+          if (nx > 0) lo = std::max(lo, std::ceil((O[k].x() + rhs / nx) / g));
+          else if (nx < 0) hi = std::min(hi, std::floor((O[k].x() + rhs / nx) / g));
+          else if (rhs > 0) hi = lo - 1;  // a horizontal side the row is too near or beyond
+        }
+        if (!(lo <= hi)) continue;
+        for (long i = long(lo) - c0; i <= long(hi) - c0; ++i) {
+          const Vec2 q(double(c0 + i) * g, y);
+          ++r.taken;
+          Eigen::Vector3d P;
+          if (!point(q, P)) continue;
+          ++r.valid;
+          cell[j * GW + std::size_t(i)] = int(X.size());
+          X.push_back(P);
+        }
+        continue;
+      }
       xs.clear();
       for (std::size_t k = 0, n = O.size(), l = n - 1; k < n; l = k++)
         if ((O[k].y() > y) != (O[l].y() > y)) xs.push_back(O[k].x() + (y - O[k].y()) * (O[l].x() - O[k].x()) / (O[l].y() - O[k].y()));
@@ -730,7 +771,16 @@ public:
       }
     }
     if (X.empty()) return r;
-    gestalt::detail::DisjointSets ds(X.size(), std::vector<double>(X.size(), 1.0));
+    // Union–find over the samples with depth (by size, path halving).
+    std::vector<int>& parent = scratch_.parent;
+    std::vector<std::size_t>& size = scratch_.size;
+    parent.resize(X.size());
+    size.assign(X.size(), 1);
+    for (std::size_t a = 0; a < X.size(); ++a) parent[a] = int(a);
+    auto find = [&](int a) {
+      while (parent[std::size_t(a)] != a) a = parent[std::size_t(a)] = parent[std::size_t(parent[std::size_t(a)])];
+      return a;
+    };
     const double fx = frame_->intrinsics.fx;
     static const int dir[4][2] = {{1, 0}, {0, 1}, {1, 1}, {-1, 1}};
     static const double dir_len[4] = {1, 1, std::sqrt(2.0), std::sqrt(2.0)};
@@ -747,14 +797,18 @@ public:
             if (b < 0) continue;
             const double spacing = k * g * dir_len[di] * std::min(X[a].z(), X[b].z()) / fx;
             if ((X[a] - X[b]).norm() < std::max(opt_.connect_m, opt_.connect_spacing * spacing)) {
-              const int ra = ds.find(a), rb = ds.find(b);
-              if (ra != rb) ds.unite(ra, rb, 0);
+              int ra = find(a), rb = find(b);
+              if (ra != rb) {
+                if (size[std::size_t(ra)] < size[std::size_t(rb)]) std::swap(ra, rb);
+                parent[std::size_t(rb)] = ra;
+                size[std::size_t(ra)] += size[std::size_t(rb)];
+              }
             }
             break;
           }
         }
       }
-    for (std::size_t a = 0; a < X.size(); ++a) r.connected = std::max(r.connected, std::size_t(ds.size[std::size_t(ds.find(int(a)))]));
+    for (std::size_t a = 0; a < X.size(); ++a) r.connected = std::max(r.connected, size[std::size_t(find(int(a)))]);
     return r;
   }
 
@@ -816,7 +870,9 @@ private:
   }
 
   bool point(const Vec2& q, Eigen::Vector3d& X) const {
-    const long u = std::lround(q.x()), v = std::lround(q.y());
+    const double x = std::floor(q.x() + 0.5), y = std::floor(q.y() + 0.5);
+    if (!(x >= 0 && y >= 0 && x < frame_->width() && y < frame_->height())) return false;
+    const long u = long(x), v = long(y);
     if (u < 0 || v < 0 || u >= frame_->width() || v >= frame_->height() || !frame_->valid(int(u), int(v))) return false;
     X = frame_->point(int(u), int(v)).cast<double>();
     return true;
@@ -825,6 +881,12 @@ private:
   const RgbdFrame* frame_;
   SupportPlane plane_;
   DepthCheckOptions opt_;
+  struct Scratch {
+    std::vector<int> cell, parent;
+    std::vector<std::size_t> size;
+    std::vector<Eigen::Vector3d> X;
+  };
+  mutable Scratch scratch_;      // interior()'s buffers: a DepthCheck is not for concurrent use
   std::vector<double> verdict_;  // by candidate index; −1 not yet weighed
   std::vector<double> bound_;    // likewise for weight_bound
 };
