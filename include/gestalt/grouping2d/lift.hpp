@@ -723,17 +723,17 @@ public:
     for (std::size_t j = 0; j < GH; ++j) {
       const double y = double(r0 + long(j)) * g;
       if (convex) {
-        // Inward normal of side a→b: n = ±(−d.y, d.x) with the turn's sign; inside by m when
-        // n·(q − a) ≥ m |d|, linear in q.x on the row.
+        // Inward unit normal of side a→b: n = ±(−d.y, d.x) / |d| with the turn's sign; inside
+        // by m when n·(q − a) ≥ m, linear in q.x on the row.
         double lo = double(c0), hi = double(c1);
         for (std::size_t k = 0, n = O.size(); k < n && lo <= hi; ++k) {
           const Vec2 d = O[(k + 1) % n] - O[k];
-          const double len = d.norm();
+          const double len = std::hypot(d.x(), d.y());  // (no overflow)
           if (len == 0) continue;
           const double sgn = turn > 0 ? 1.0 : -1.0;
-          const double nx = -sgn * d.y(), ny = sgn * d.x();
-          // nx·(x − a.x) + ny·(y − a.y) ≥ m·len  over x = i·g
-          const double rhs = opt_.interior_margin_px * len - ny * (y - O[k].y());
+          const double nx = -sgn * d.y() / len, ny = sgn * d.x() / len;  // unit: no overflow on absurd outlines
+          // nx·(x − a.x) + ny·(y − a.y) ≥ m  over x = i·g
+          const double rhs = opt_.interior_margin_px - ny * (y - O[k].y());
           if (nx > 0) lo = std::max(lo, std::ceil((O[k].x() + rhs / nx) / g));
           else if (nx < 0) hi = std::min(hi, std::floor((O[k].x() + rhs / nx) / g));
           else if (rhs > 0) hi = lo - 1;  // a horizontal side the row is too near or beyond
