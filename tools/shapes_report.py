@@ -80,7 +80,7 @@ def main():
              "circle's on that plane (GroupingParams::upright); rows marked off ran with --no-upright. Support region (default",
              "likewise): a shape whose bottom outline point lies more than 8 px outside the image region where that plane is",
              "seen is not reported (GroupingParams::support_region); rows marked off ran with --no-support-region. Depth check",
-             "(default likewise): a shape is reported only when at least 20 % of its outline shows a depth boundary, the depth",
+             "(default likewise): a shape is reported only when at least 50 % of its outline shows a depth boundary, the depth",
              "4 px outside at least 3 cm farther or 1 cm lower above the plane than 4 px inside (grouping2d::DepthCheck); rows",
              "marked off ran with --no-depth-check; and a cuboid only when at least 80 % of the depth inside its outline is one",
              "surface, connected without steps (DepthCheckOptions::min_connected_share; rows marked 0 ran with",
@@ -92,11 +92,15 @@ def main():
              "height from the depth at their rim, and where the colour edges show no sides, the depth outline beside the sides",
              "makes them (GroupingParams::rim_depth); rows marked off ran with --no-rim-depth. Depth height (default where",
              "shapes are lifted with depth): cuboids are lifted with the height depth shows at their top (grouping2d::top_height;",
-             "DepthSupportOptions::cuboid_height); rows marked off ran with --no-depth-height. Budgets count the polls, the depth",
-             "check, the depth lines and the rim depth too.", "",
+             "DepthSupportOptions::cuboid_height); rows marked off ran with --no-depth-height. Relative cut: shapes the depth",
+             "check weighs are reported down to 5 % of the best one's weighted score (DepthCheckOptions::min_relative_significance),",
+             "colour alone down to 30 % (GroupingParams::min_relative_significance); the previous-selection rows ran with an",
+             "outline contrast of 20 % and the cut at 30 % for both. Budgets count the polls, the depth check, the depth lines and",
+             "the rim depth too: each poll is part of its budget (the grouping leaves it time, and it stops checking at the",
+             "budget: GroupingResult::poll_cut).", "",
              "![detection and precision against budget](shapes_budget.svg)", ""]
     for label, path, j in series:
-        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}, depth check {'on' if j.get('depth_check', False) else 'off'}{(', connected share ' + format(j['connected_share'], 'g')) if j.get('depth_check', False) and 'connected_share' in j else ''}{(', contrast weight ' + format(j['contrast_weight'], 'g')) if j.get('depth_check', False) and 'contrast_weight' in j else ''}, depth lines {'on' if j.get('depth_lines', False) else 'off'}, rim depth {'on' if j.get('rim_depth', False) else 'off'}, depth height {'on' if j.get('depth_height', False) else 'off'}.", "",
+        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}, depth check {'on' if j.get('depth_check', False) else 'off'}{(', outline contrast ' + format(j['depth_contrast'], 'g')) if j.get('depth_check', False) and 'depth_contrast' in j else ''}{(', relative cut ' + format(j['depth_relative_significance'], 'g')) if j.get('depth_check', False) and 'depth_relative_significance' in j else ''}{(', connected share ' + format(j['connected_share'], 'g')) if j.get('depth_check', False) and 'connected_share' in j else ''}{(', contrast weight ' + format(j['contrast_weight'], 'g')) if j.get('depth_check', False) and 'contrast_weight' in j else ''}, depth lines {'on' if j.get('depth_lines', False) else 'off'}, rim depth {'on' if j.get('rim_depth', False) else 'off'}, depth height {'on' if j.get('depth_height', False) else 'off'}.", "",
                   "| budget ms | objects | detection % | precision % | detection any class % | precision any class % | lifted | centroid error cm | size error cm | plain-lift centroid error cm |",
                   "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for b in j["budgets"]:
