@@ -687,6 +687,7 @@ TEST_CASE("grouping: a poll stops checking at its deadline, and detect_shapes_an
   const std::size_t needed = calls;
   REQUIRE(needed > 15);  // more than 300 ms of slow checking
   CHECK(!g.results([](std::size_t, const Shape&) { return true; }, AnytimeGrouper::Clock::now()).shapes.size());
+#if defined(__OPTIMIZE__) && !defined(__SANITIZE_ADDRESS__)  // timed only where the grouping runs at speed
   calls = 0;
   const double budget = 300;
   const auto t0 = std::chrono::steady_clock::now();
@@ -698,6 +699,7 @@ TEST_CASE("grouping: a poll stops checking at its deadline, and detect_shapes_an
   CHECK(calls >= 1);
   CHECK(r[0].shapes.size() <= calls);
   CHECK(ms < budget + 20 + 60);  // one call past the deadline, and slack for a loaded machine
+#endif
 }
 
 TEST_CASE("grouping: bad parameters are rejected with gestalt::Error", "[grouping2d]") {

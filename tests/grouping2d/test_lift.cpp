@@ -559,6 +559,21 @@ TEST_CASE("depth check: a cuboid spanning a box and one behind it has a step in 
   CHECK(blind.interior(spanning).valid == 0);
   CHECK(blind.connected_share(spanning) == 1);
   CHECK(blind.accepts(spanning));
+  // The samples are the grid points (every interior_step_px) at least interior_margin_px inside
+  // the outline, convex or not: against counting them one by one.
+  for (const std::vector<Vec2>& O : {std::vector<Vec2>{{100.5, 80.2}, {300.3, 95.7}, {280.1, 260.9}, {90.4, 240.6}},
+                                      std::vector<Vec2>{{100, 80}, {300, 80}, {300, 150}, {180, 150}, {180, 260}, {100, 260}}}) {
+    Shape sh;
+    sh.cls = ShapeClass::cuboid;
+    sh.outline = O;
+    std::size_t want = 0;
+    const double g = check.options().interior_step_px, m = check.options().interior_margin_px;
+    for (double y = 0; y < lf.frame.height(); y += g)
+      for (double x = 0; x < lf.frame.width(); x += g)
+        want += grouping2d::detail::point_in_polygon(O, Vec2(x, y)) && grouping2d::detail::distance_to_boundary(O, Vec2(x, y)) >= m;
+    CHECK(check.interior(sh).taken == want);
+    CHECK(want > 100);
+  }
   // Degenerate and absurd outlines, and bad options.
   CHECK(check.interior(Shape{}).taken == 0);
   Shape huge;

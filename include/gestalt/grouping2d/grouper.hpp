@@ -471,7 +471,7 @@ public:
         cut = double(accept.min_relative_significance());
         gestalt::detail::require(cut >= 0 && cut <= 1, "AnytimeGrouper::results: accept.min_relative_significance() must be in [0, 1]");
       }
-      std::priority_queue<std::tuple<double, int, int, bool>> held;  // (weighted score, −rank, index, weight in full)
+      std::priority_queue<std::tuple<double, int, int, double>> held;  // (weighted score, −rank, index, bound; −1: weighed in full)
       double best = 0;                                                // the best weighted score in full so far
       bool done = false;
       auto weigh = [&](auto&& f, int i, double score) {
@@ -486,7 +486,8 @@ public:
       };
       auto settle = [&](double bound) {  // finalise the held candidates scoring at least bound
         while (!done && !held.empty() && std::get<0>(held.top()) >= bound) {
-          const auto [ws, neg_rank, i, full] = held.top();
+          const auto [ws, neg_rank, i, bound_w] = held.top();
+          const bool full = bound_w < 0;
           held.pop();
           if (top >= 0 && ws < cut * top) {
             done = true;  // all later ones score less
@@ -500,8 +501,8 @@ public:
           if (!full) {  // its bound came to the top: weigh it in full, and hold it again
             const double score = -order[std::size_t(-neg_rank)].first;
             const double w = weigh(accept, i, score);
-            gestalt::detail::require(w <= ws / score * (1 + 1e-12), "AnytimeGrouper::results: accept.bound must not be below the weight");
-            if (w > 0) held.emplace(score * w, neg_rank, i, true), best = std::max(best, score * w);
+            gestalt::detail::require(w <= bound_w * (1 + 1e-12), "AnytimeGrouper::results: accept.bound must not be below the weight");
+            if (w > 0) held.emplace(score * w, neg_rank, i, -1.0), best = std::max(best, score * w);
             continue;
           }
           keep(i, in_input(shapes_[std::size_t(i)], ws), ws);
@@ -517,10 +518,10 @@ public:
         if (late()) break;
         if constexpr (bounded) {
           const double b = weigh([&](std::size_t j, const Shape& sh) { return accept.bound(j, sh); }, i, -neg);
-          if (b > 0) held.emplace(-neg * b, -k, i, false);
+          if (b > 0) held.emplace(-neg * b, -k, i, b);
         } else {
           const double w = weigh(accept, i, -neg);
-          if (w > 0) held.emplace(-neg * w, -k, i, true), best = std::max(best, -neg * w);
+          if (w > 0) held.emplace(-neg * w, -k, i, -1.0), best = std::max(best, -neg * w);
         }
       }
       // Past the deadline, only the held candidates scoring above every unweighed one are

@@ -719,6 +719,14 @@ public:
       if (c != 0) turn = c;
     }
     convex = convex && turn != 0;
+    auto take = [&](std::size_t j, long i, double y) {  // the sample at cell (i, j), inside by the margin
+      ++r.taken;
+      Eigen::Vector3d P;
+      if (!point(Vec2(double(c0 + i) * g, y), P)) return;
+      ++r.valid;
+      cell[j * GW + std::size_t(i)] = int(X.size());
+      X.push_back(P);
+    };
     std::vector<double> xs;  // where a grid row crosses the outline (even-odd spans inside)
     for (std::size_t j = 0; j < GH; ++j) {
       const double y = double(r0 + long(j)) * g;
@@ -739,15 +747,7 @@ public:
           else if (rhs > 0) hi = lo - 1;  // a horizontal side the row is too near or beyond
         }
         if (!(lo <= hi)) continue;
-        for (long i = long(lo) - c0; i <= long(hi) - c0; ++i) {
-          const Vec2 q(double(c0 + i) * g, y);
-          ++r.taken;
-          Eigen::Vector3d P;
-          if (!point(q, P)) continue;
-          ++r.valid;
-          cell[j * GW + std::size_t(i)] = int(X.size());
-          X.push_back(P);
-        }
+        for (long i = long(lo) - c0; i <= long(hi) - c0; ++i) take(j, i, y);
         continue;
       }
       xs.clear();
@@ -758,16 +758,8 @@ public:
         // cells strictly inside the span (x0, x1), as the even-odd test counts them
         const double lo = std::max(std::floor(xs[k] / g) + 1, double(c0)), hi = std::min(std::ceil(xs[k + 1] / g) - 1, double(c1));
         if (!(lo <= hi)) continue;  // (NaN from an absurd outline too)
-        for (long i = long(lo) - c0; i <= long(hi) - c0; ++i) {
-          const Vec2 q(double(c0 + i) * g, y);
-          if (!clear_of_sides(q)) continue;
-          ++r.taken;
-          Eigen::Vector3d P;
-          if (!point(q, P)) continue;
-          ++r.valid;
-          cell[j * GW + std::size_t(i)] = int(X.size());
-          X.push_back(P);
-        }
+        for (long i = long(lo) - c0; i <= long(hi) - c0; ++i)
+          if (clear_of_sides(Vec2(double(c0 + i) * g, y))) take(j, i, y);
       }
     }
     if (X.empty()) return r;
