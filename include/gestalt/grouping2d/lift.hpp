@@ -602,7 +602,8 @@ struct DepthCheckOptions {
   /// contrast test. On mOSD learn at 200 ms (boxes, stacked, cylindric) 0.05 with min_contrast
   /// 0.5 found 79.2 % at 91.6 % precision, against 74.0 % at 95.9 % with 0.3 and 0.2; 0.05 with
   /// min_contrast 0.2 found 80.2 % at 75.5 %, 0.4 at 83.7 %, 0.6 78.1 % at 93.8 %; 0.1 and 0.2
-  /// found fewer (docs/grouping2d.md).
+  /// found fewer (polls not yet within the budget; with them docs/shapes.md has learn at
+  /// 75.0 / 94.7 % against 69.8 / 97.1 % for 0.3 and 0.2; docs/grouping2d.md).
   double min_relative_significance = 0.05;
 };
 
