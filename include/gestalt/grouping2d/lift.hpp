@@ -560,9 +560,9 @@ struct DepthCheckOptions {
   /// from the camera than the point inside, or at least height_jump_m lower above the plane.
   double depth_jump_m = 0.03, height_jump_m = 0.01;
   /// A shape is accepted when at least this share of its (valid) outline samples shows a
-  /// boundary. An object's outline is mostly one: on mOSD learn the reported shapes that detect
-  /// an object all had 0.57 or more (where depth was valid along it), the parts and print a low
-  /// relative cut lets in mostly less than 0.5. With the relative cut at 0.3, 0.2 and 0.5 found
+  /// boundary. An object's outline is mostly one: on mOSD learn, with the relative cut at 0.3,
+  /// the reported shapes that detect an object all had 0.57 or more (where depth was valid along
+  /// it); the parts and print a cut of 0.05 lets in, 0.65 or less, mostly below 0.5. With the relative cut at 0.3, 0.2 and 0.5 found
   /// the same; 0.5 lets the cut go down to 0.05 (min_relative_significance).
   double min_contrast = 0.5;
   /// ...or when fewer than this share of its outline samples have valid depth on both sides:
