@@ -562,8 +562,9 @@ struct DepthCheckOptions {
   /// A shape is accepted when at least this share of its (valid) outline samples shows a
   /// boundary. An object's outline is mostly one: on mOSD learn, with the relative cut at 0.3,
   /// the reported shapes that detect an object all had 0.57 or more (where depth was valid along
-  /// it); the parts and print a cut of 0.05 lets in, 0.65 or less, mostly below 0.5. With the relative cut at 0.3, 0.2 and 0.5 found
-  /// the same; 0.5 lets the cut go down to 0.05 (min_relative_significance).
+  /// it); the parts and print a cut of 0.05 lets in had 0.65 or less, mostly below 0.5. With the
+  /// cut at 0.3, 0.2 and 0.5 found the same; 0.5 lets the cut go down to 0.05
+  /// (min_relative_significance).
   double min_contrast = 0.5;
   /// ...or when fewer than this share of its outline samples have valid depth on both sides:
   /// where depth is missing (black or shiny surfaces, out of range) it cannot speak against a
@@ -865,9 +866,9 @@ private:
   bool point(const Vec2& q, Eigen::Vector3d& X) const {
     const double x = std::floor(q.x() + 0.5), y = std::floor(q.y() + 0.5);
     if (!(x >= 0 && y >= 0 && x < frame_->width() && y < frame_->height())) return false;
-    const long u = long(x), v = long(y);
-    if (u < 0 || v < 0 || u >= frame_->width() || v >= frame_->height() || !frame_->valid(int(u), int(v))) return false;
-    X = frame_->point(int(u), int(v)).cast<double>();
+    const int u = int(x), v = int(y);
+    if (!frame_->valid(u, v)) return false;
+    X = frame_->point(u, v).cast<double>();
     return true;
   }
 
