@@ -803,9 +803,10 @@ TEST_CASE("support_height: a box standing on a box is lifted onto the lower box'
     CHECK((L[1]->centroid - truth).norm() < 0.015);
     CHECK((L0[1]->centroid - truth).norm() > 0.05);  // onto the table: far behind
     CHECK(L[1]->size.z() == Approx(0.08).margin(0.01));
-    // The others stay on the table: lifted there as without depth, but for the height depth shows.
+    // The others stay on the table: lifted there as without depth, but for the height and the
+    // placement depth shows (off here).
     DepthSupportOptions outline_height;
-    outline_height.cuboid_height = false;
+    outline_height.cuboid_height = outline_height.cuboid_ground = outline_height.cuboid_fit = outline_height.cuboid_extent = false;
     const auto Lo = lift_shapes(shapes, lf.frame, P, LiftOptions{}, outline_height);
     for (int k : {0, 2}) {
       const std::size_t i = std::size_t(k);
@@ -1022,4 +1023,107 @@ TEST_CASE("depth lines: a box whose top is the table's colour is found with the 
   CHECK_THROWS_AS(AnytimeGrouper(color, bad, GroupingParams{}), Error);
   bad[0].p[1] = Vec2(1e12, 0);
   CHECK_THROWS_AS(AnytimeGrouper(color, bad, GroupingParams{}), Error);
+}
+
+TEST_CASE("lifting with depth: a box whose bottom a lower box hides stands where depth shows its face", "[grouping2d]") {
+  // A low wide box in front and a tall box behind it, both on the table. What is seen of the
+  // tall box ends at the low box's top edge, so the rays of its outline's lowest corners meet
+  // the table far behind it. Depth shows its face there (detail::depth_ground), and the points
+  // inside its outline its footprint (fit_box_to_depth).
+  SynthObject front, tall;
+  front.size = {0.12, 0.03, 0.05}, front.center = {0.0, -0.04, 0.05}, front.yaw = 0.0, front.color = {40, 70, 200};
+  tall.size = {0.05, 0.04, 0.10}, tall.center = {0.0, 0.04, 0.10}, tall.yaw = 0.3, tall.color = {200, 60, 40};
+  const Staged st = staged({front, tall});
+  const Intrinsics& K = st.lf.frame.intrinsics;
+  const Eigen::Vector3d truth = st.scene.to_camera(tall.center);
+  const std::vector<Vec2> fc = corners(st.scene, front, K), tc = corners(st.scene, tall, K);
+  double front_top_v = 1e300;
+  for (const Vec2& q : fc) front_top_v = std::min(front_top_v, q.y());
+  std::vector<Vec2> seen;
+  for (const Vec2& q : tc) seen.push_back(q.y() > front_top_v ? Vec2(q.x(), front_top_v) : q);
+  double lowest = 0;
+  for (const Vec2& q : tc) lowest = std::max(lowest, q.y());
+  REQUIRE(lowest > front_top_v + 10);  // its bottom is hidden
+  const Shape behind = cuboid(seen);
+  const auto plain = lift_shape(behind, K, st.P);
+  REQUIRE(plain);
+  CHECK((plain->centroid - truth).norm() > 0.04);  // the table behind it
+  const auto L = lift_shapes({behind}, st.lf.frame, st.P);
+  REQUIRE(L[0]);
+  CHECK(L[0]->support_height == 0);
+  CHECK((L[0]->centroid - truth).norm() < 0.015);
+  CHECK(L[0]->size.z() == Approx(0.20).margin(0.01));
+  std::vector<double> got{L[0]->size.x(), L[0]->size.y()};
+  std::sort(got.begin(), got.end());
+  CHECK(got[0] == Approx(0.08).margin(0.015));
+  CHECK(got[1] == Approx(0.10).margin(0.015));
+  // Neither the depth corners nor the fit: the box lands behind again.
+  DepthSupportOptions off;
+  off.cuboid_ground = off.cuboid_fit = off.cuboid_extent = false;
+  const auto L0 = lift_shapes({behind}, st.lf.frame, st.P, {}, off);
+  CHECK((!L0[0] || (L0[0]->centroid - truth).norm() > 0.03));
+  // Unrefined, the corners from depth alone already place it near.
+  DepthSupportOptions ground_only = off;
+  ground_only.cuboid_ground = true;
+  const auto Lg = lift_shapes({behind}, st.lf.frame, st.P, LiftOptions{0}, ground_only);
+  const auto Lr = lift_shapes({behind}, st.lf.frame, st.P, LiftOptions{0}, off);
+  REQUIRE(Lg[0]);
+  REQUIRE(Lr[0]);
+  CHECK((Lg[0]->centroid - truth).norm() < (Lr[0]->centroid - truth).norm() - 0.03);
+  // depth_ground: nothing where the corner's inside has no depth (off the image).
+  CHECK_FALSE(grouping2d::detail::depth_ground({{-100, -100}, {-90, -100}, {-95, -90}}, 0, st.lf.frame, st.P));
+}
+
+TEST_CASE("lifting with depth: a box's front face alone is extended back over the top face depth shows", "[grouping2d]") {
+  // The outline holds the box's front face alone (the edge between front and top face missed):
+  // lifted, the box has almost no depth. Depth shows the top face going on behind the outline's
+  // upper edge (extend_box_back) to the box's back.
+  SynthObject box;
+  box.size = {0.06, 0.05, 0.05}, box.center = {0.0, 0.02, 0.05}, box.yaw = 0.0;
+  const Staged st = staged({box});
+  const Intrinsics& K = st.lf.frame.intrinsics;
+  const Eigen::Vector3d truth = st.scene.to_camera(box.center);
+  const std::vector<Vec2> img = corners(st.scene, box, K);
+  // The face nearer the camera: corners with the same y sign, bottom and top.
+  const double near_y = st.scene.to_camera(box.center + Eigen::Vector3d(0, -box.size.y(), 0)).norm() <
+                                st.scene.to_camera(box.center + Eigen::Vector3d(0, box.size.y(), 0)).norm()
+                            ? -1
+                            : 1;
+  std::vector<Vec2> face;
+  for (int i = 0; i < 8; ++i)
+    if (((i & 2) ? 1 : -1) == near_y) face.push_back(img[std::size_t(i)]);
+  // A fifth corner 2 px above the middle of the top edge, as a hull of edge points has (box_outline
+  // needs five or six).
+  const int t0 = near_y < 0 ? 4 : 6;
+  face.push_back(0.5 * (img[std::size_t(t0)] + img[std::size_t(t0 + 1)]) - Vec2(0, 2));
+  Shape sh = cuboid(face);
+  sh.faces = 2;
+  REQUIRE(sh.outline.size() == 5);
+  DepthSupportOptions no_extent;
+  no_extent.cuboid_extent = false;
+  const auto L0 = lift_shapes({sh}, st.lf.frame, st.P, {}, no_extent);
+  const auto L = lift_shapes({sh}, st.lf.frame, st.P);
+  REQUIRE(L0[0]);
+  REQUIRE(L[0]);
+  // Axis 1 of a box lifted from a face seen frontally runs along the view.
+  CHECK(L0[0]->size.y() < 0.05);
+  CHECK(L[0]->size.y() == Approx(0.10).margin(0.015));
+  CHECK(L[0]->size.x() == Approx(0.12).margin(0.015));
+  CHECK((L[0]->centroid - truth).norm() < 0.012);
+  CHECK((L[0]->centroid - truth).norm() < (L0[0]->centroid - truth).norm() - 0.02);
+  // Never smaller: a box extended again does not change, and a box of the whole outline is
+  // not extended beyond its back.
+  const LiftedShape again = extend_box_back(*L[0], sh, st.lf.frame, st.P);
+  CHECK(again.size.y() >= L[0]->size.y() - 1e-12);
+  CHECK(again.size.y() == Approx(L[0]->size.y()).margin(0.01));
+  // Bad options are refused.
+  DepthSupportOptions bad;
+  bad.extent_tolerance_m = 0;
+  CHECK_THROWS_AS(extend_box_back(*L[0], sh, st.lf.frame, st.P, bad), Error);
+  bad = {};
+  bad.fit_quantile = 0.5;
+  CHECK_THROWS_AS(fit_box_to_depth(*L[0], sh, st.lf.frame, st.P, bad), Error);
+  bad = {};
+  bad.extent_max_gap_px = -1;
+  CHECK_THROWS_AS(lift_shapes({sh}, st.lf.frame, st.P, {}, bad), Error);
 }

@@ -221,6 +221,7 @@ inline int cmd_eval(int argc, char** argv) {
       .flag("stacking", "stage shapes: let a shape stand on the top of a lifted box below it (LiftOptions::stacking)")
       .flag("no-depth-support", "stage shapes: lift every shape onto the table plane itself, not onto the surface depth shows under it (grouping2d::support_height)")
       .flag("no-depth-height", "stage shapes: lift cuboids with the height their outline gives, not the one depth shows inside it (grouping2d::DepthSupportOptions::cuboid_height)")
+      .flag("no-depth-placement", "stage shapes: place lifted cuboids by their outline alone, not by the depth of their faces (grouping2d::DepthSupportOptions::cuboid_ground, cuboid_fit, cuboid_extent)")
       .flag("no-depth-check", "stage shapes: report shapes whose outline shows no depth boundary too (by default they are dropped, grouping2d::DepthCheck)")
       .flag("no-depth-lines", "stage shapes: group the colour edges' lines alone (by default the straight object outlines depth shows are added, grouping2d::depth_lines)")
       .flag("no-rim-depth", "stage shapes: do not measure rim cylinders' heights in depth (by default they are, grouping2d::GroupingParams::rim_depth)")

@@ -71,6 +71,7 @@ inline int cmd_shapes(int argc, char** argv) {
       .flag("stacking", "let a shape stand on the top of a lifted box below it instead of the support plane (LiftOptions::stacking)")
       .flag("no-depth-support", "with depth, lift every shape onto the support plane itself, not onto the surface depth shows under it (support_height)")
       .flag("no-depth-height", "with depth, lift cuboids with the height their outline gives, not the one depth shows inside it (DepthSupportOptions::cuboid_height)")
+      .flag("no-depth-placement", "with depth, place cuboids by their outline alone, not by the depth of their faces (DepthSupportOptions::cuboid_ground, cuboid_fit, cuboid_extent)")
       .flag("no-depth-check", "report shapes whose outline shows no depth boundary too (by default, with depth, they are dropped: grouping2d::DepthCheck)")
       .flag("no-depth-lines", "group the colour edges' lines alone (by default, with depth, the straight object outlines depth shows are added: grouping2d::depth_lines)")
       .flag("no-rim-depth", "do not measure rim cylinders' heights in depth (by default, with depth and upright, GroupingParams::rim_depth)")
@@ -170,6 +171,7 @@ inline int cmd_shapes(int argc, char** argv) {
   const bool depth_support = plane && frame && !lift_opt.stacking && !a.has("no-depth-support");
   grouping2d::DepthSupportOptions ds_opt;
   ds_opt.cuboid_height = !a.has("no-depth-height");
+  ds_opt.cuboid_ground = ds_opt.cuboid_fit = ds_opt.cuboid_extent = !a.has("no-depth-placement");
   if (depth_support)
     lifted = grouping2d::lift_shapes(r.shapes, *frame, *plane, lift_opt, ds_opt);
   else if (plane)
@@ -241,6 +243,7 @@ inline int eval_shapes(const Args& a) {
   const bool depth_support = !lift_opt.stacking && !a.has("no-depth-support");
   grouping2d::DepthSupportOptions ds_opt;
   ds_opt.cuboid_height = !a.has("no-depth-height");
+  ds_opt.cuboid_ground = ds_opt.cuboid_fit = ds_opt.cuboid_extent = !a.has("no-depth-placement");
   const bool depth_check = !a.has("no-depth-check");
   const bool use_depth_lines = !a.has("no-depth-lines");
   grouping2d::DepthLineOptions dl_opt;
@@ -441,7 +444,7 @@ inline int eval_shapes(const Args& a) {
   };
   Json j;
   j.begin_object().field("stage", "shapes").field("roi_from_gt", roi).field("upright", upright).field("support_region", on_support).field("frames", double(frames))
-      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking).field("depth_support", depth_support).field("depth_height", depth_support && ds_opt.cuboid_height)
+      .field("source", synth ? std::string("synthetic") : a.get("data")).field("seed", double(seed)).field("stacking", lift_opt.stacking).field("depth_support", depth_support).field("depth_height", depth_support && ds_opt.cuboid_height).field("depth_placement", depth_support && ds_opt.cuboid_fit)
       .field("depth_check", depth_check).field("depth_lines", use_depth_lines).field("rim_depth", use_depth_lines && upright && dl_opt.rim_depth);
   if (depth_check) j.field("depth_contrast", dc_opt.min_contrast).field("depth_relative_significance", dc_opt.min_relative_significance).field("connected_share", dc_opt.min_connected_share).field("contrast_weight", dc_opt.contrast_weight);
   put_budget(j, budgets.size() - 1);  // top level: the last (largest) budget

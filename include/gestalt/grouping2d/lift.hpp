@@ -82,19 +82,39 @@ namespace detail {
 
 /// A box lifted from the split B of its outline H (box_outline) onto plane P: the ground
 /// chain's corners on the plane, the height from the top corners above the ends of the ground
-/// chain. nullopt when a ray misses the plane or the box comes out flat.
-inline std::optional<LiftedShape> lift_box(const std::vector<Vec2>& H, const BoxOutline& B, const Intrinsics& K, const SupportPlane& P) {
+/// chain, or known_height when > 0 (measured in depth). nullopt when a ray misses the plane or
+/// the box comes out flat.
+///
+/// Top and front face seen (a ground chain of one edge): the depth is where the top chain's
+/// rays meet the plane raised by the height. With the height from the outline the ends of the
+/// top chain are above the front corners by construction and its inner corners give the depth
+/// (their mean). With a known height the ends need not be: an outline whose top chain misses
+/// the edge between the two faces (one corner on each vertical side, as where the colour
+/// edges missed that edge) has its ends at the top face's back corners. The depth is then the
+/// farthest of all the top chain's corners behind the front face, at least 1 mm (a top chain
+/// on the front face's top edge: the face alone seen).
+///
+/// ground, when given, holds the ground chain's corners on P (one per B.ground), e.g. from
+/// depth (depth_ground), in place of where their rays meet P.
+inline std::optional<LiftedShape> lift_box(const std::vector<Vec2>& H, const BoxOutline& B, const Intrinsics& K, const SupportPlane& P,
+                                           double known_height = 0, const std::vector<Eigen::Vector3d>* ground = nullptr) {
   LiftedShape L;
   L.cls = ShapeClass::cuboid;
   const Eigen::Vector3d up = P.n;
   auto at = [&](int i) { return H[std::size_t(i)]; };
   std::vector<Eigen::Vector3d> g;
-  for (int i : B.ground) {
-    const auto x = ray_plane(K, at(i), P.n, P.d);
-    if (!x) return std::nullopt;
-    g.push_back(*x);
+  if (ground) {
+    if (ground->size() != B.ground.size()) return std::nullopt;
+    g = *ground;
+  } else {
+    for (int i : B.ground) {
+      const auto x = ray_plane(K, at(i), P.n, P.d);
+      if (!x) return std::nullopt;
+      g.push_back(*x);
+    }
   }
-  const double h = 0.5 * (height_above(K, g.front(), up, at(B.top.front())) + height_above(K, g.back(), up, at(B.top.back())));
+  const double h = known_height > 0 ? known_height
+                                    : 0.5 * (height_above(K, g.front(), up, at(B.top.front())) + height_above(K, g.back(), up, at(B.top.back())));
   if (!(h > 1e-4)) return std::nullopt;
   auto flat = [&](Eigen::Vector3d v) { return Eigen::Vector3d(v - up * up.dot(v)); };
   if (g.size() == 3) {
@@ -116,15 +136,25 @@ inline std::optional<LiftedShape> lift_box(const std::vector<Vec2>& H, const Box
   Eigen::Vector3d perp = up.cross(e1).normalized();
   double depth = 0;
   int m = 0;
-  for (std::size_t k = 1; k + 1 < B.top.size(); ++k) {
-    const auto t = ray_plane(K, at(B.top[k]), raised.n, raised.d);
-    if (!t) continue;
-    depth += perp.dot(*t - (g[0] + h * up));
-    ++m;
+  if (known_height > 0) {
+    if (perp.dot(g[0] + g[1]) < 0) perp = -perp;  // away from the camera: the top face is behind the front one
+    for (int i : B.top)
+      if (const auto t = ray_plane(K, at(i), raised.n, raised.d)) depth = std::max(depth, perp.dot(*t - (g[0] + h * up))), ++m;
+  } else {
+    for (std::size_t k = 1; k + 1 < B.top.size(); ++k) {
+      const auto t = ray_plane(K, at(B.top[k]), raised.n, raised.d);
+      if (!t) continue;
+      depth += perp.dot(*t - (g[0] + h * up));
+      ++m;
+    }
+    if (m > 0) depth /= m;
   }
   if (m == 0) return std::nullopt;
-  depth /= m;
   if (depth < 0) perp = -perp, depth = -depth;
+  // With a known height a top chain at the front face's top edge (the top face not seen in the
+  // outline) leaves the box as thin as that face; depth may show more (fit_box_to_depth,
+  // extend_box_back).
+  if (known_height > 0) depth = std::max(depth, 1e-3);
   if (!(depth > 1e-4)) return std::nullopt;
   L.axes.col(0) = e1.normalized();
   L.axes.col(1) = perp;
@@ -218,6 +248,62 @@ inline LiftedShape refine_box(const LiftedShape& L0, const std::vector<Vec2>& O,
   return make(nelder_mead<6>(x0, step, cost, iters));
 }
 
+/// Where depth (frame f) puts corner i of outline H on plane P: the median depth of the valid
+/// points from inset_from to inset_to pixels inside the corner (towards the outline's centre),
+/// taken along the corner's ray, and dropped onto P along its normal. nullopt where fewer than
+/// min_points have depth. A box's bottom hidden behind a lower object in front leaves the
+/// outline's ground corners on that object's top edge, whose rays meet the plane behind the
+/// box; the box's own face, seen there in depth, is where the box stands.
+inline std::optional<Eigen::Vector3d> depth_ground(const std::vector<Vec2>& H, int i, const RgbdFrame& f, const SupportPlane& P, double inset_from = 2,
+                                                   double inset_to = 10, int min_points = 3) {
+  Vec2 c = Vec2::Zero();
+  for (const Vec2& q : H) c += q;
+  c /= double(H.size());
+  const Vec2 q = H[std::size_t(i)];
+  const double len = (c - q).norm();
+  if (!(len > 0)) return std::nullopt;
+  const Vec2 dir = (c - q) / len;
+  std::vector<double> z;
+  for (double t = inset_from; t <= std::min(inset_to, len); t += 1) {
+    const Vec2 r = q + t * dir;
+    const long u = std::lround(r.x()), v = std::lround(r.y());
+    if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(int(u), int(v))) continue;
+    z.push_back(double(f.point(int(u), int(v)).z()));
+  }
+  if (int(z.size()) < min_points) return std::nullopt;
+  std::nth_element(z.begin(), z.begin() + std::ptrdiff_t(z.size() / 2), z.end());
+  const Eigen::Vector3d X = f.intrinsics.ray(q.x(), q.y()) * z[z.size() / 2];
+  return Eigen::Vector3d(X - P.distance(X) * P.n);
+}
+
+/// lift_shape's cuboid: with a depth frame f (of the same view, its intrinsics K), the ground
+/// chain's corners are placed where depth shows the box's faces (depth_ground) where it can.
+inline std::optional<LiftedShape> lift_cuboid(const Shape& s, const Intrinsics& K, const SupportPlane& P, const LiftOptions& opt, const RgbdFrame* f) {
+  const Eigen::Vector3d up = P.n;
+  // The outline splits into a ground chain, two vertical edges and a top chain
+  // (box_outline); an outline with a corner too many (a hull point off a rounded corner) is
+  // reduced first.
+  const std::vector<Vec2> H = s.outline.size() > 6 ? reduce_convex(s.outline, 6) : s.outline;
+  // A two-face cuboid (a flap) is taken as top and front face, whose ground chain is one
+  // edge, where its outline allows it.
+  auto B = s.faces == 2 ? box_outline(H, K, up, 1) : std::nullopt;
+  if (!B) B = box_outline(H, K, up);
+  if (!B) return std::nullopt;
+  std::vector<Eigen::Vector3d> ground;
+  if (f) {
+    for (int i : B->ground) {
+      auto x = depth_ground(H, i, *f, P);
+      if (!x) x = ray_plane(K, H[std::size_t(i)], P.n, P.d);
+      if (!x) return std::nullopt;
+      ground.push_back(*x);
+    }
+  }
+  const bool fixed = opt.cuboid_height_m > 0;
+  auto Lb = lift_box(H, *B, K, P, opt.cuboid_height_m, f ? &ground : nullptr);
+  if (Lb && opt.refine_iterations > 0) Lb = refine_box(*Lb, s.outline, K, P, opt.refine_iterations, fixed);
+  return Lb;
+}
+
 }  // namespace detail
 
 /// Lifts a shape (coordinates of the image the intrinsics describe) onto the support plane;
@@ -238,25 +324,7 @@ inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K
   LiftedShape L;
   L.cls = s.cls;
   const Eigen::Vector3d up = P.n;
-  if (s.cls == ShapeClass::cuboid) {
-    // The outline splits into a ground chain, two vertical edges and a top chain
-    // (detail::box_outline); an outline with a corner too many (a hull point off a rounded
-    // corner) is reduced first.
-    const std::vector<Vec2> H = s.outline.size() > 6 ? detail::reduce_convex(s.outline, 6) : s.outline;
-    // A two-face cuboid (a flap) is taken as top and front face, whose ground chain is one
-    // edge, where its outline allows it.
-    auto B = s.faces == 2 ? detail::box_outline(H, K, up, 1) : std::nullopt;
-    if (!B) B = detail::box_outline(H, K, up);
-    if (!B) return std::nullopt;
-    auto Lb = detail::lift_box(H, *B, K, P);
-    const bool fixed = opt.cuboid_height_m > 0;
-    if (Lb && fixed) {
-      Lb->centroid += 0.5 * (opt.cuboid_height_m - Lb->size.z()) * up;
-      Lb->size.z() = opt.cuboid_height_m;
-    }
-    if (Lb && opt.refine_iterations > 0) Lb = detail::refine_box(*Lb, s.outline, K, P, opt.refine_iterations, fixed);
-    return Lb;
-  }
+  if (s.cls == ShapeClass::cuboid) return detail::lift_cuboid(s, K, P, opt, nullptr);
   if (s.cls == ShapeClass::cylinder || s.cls == ShapeClass::cone) {
     if (s.corners.size() < 3) return std::nullopt;
     const Vec2 V0 = s.corners[0], V1 = s.corners[1];
@@ -427,6 +495,28 @@ struct DepthSupportOptions {
   /// lift_shapes: lift each cuboid with the height depth shows at its top (top_height, less the
   /// support height; LiftOptions::cuboid_height_m) where that is at least 1 cm (docs/grouping2d.md).
   bool cuboid_height = true;
+  /// lift_shapes: extend each lifted cuboid back, away from the camera, as far as depth shows
+  /// its top face going on beyond the outline (extend_box_back). An outline of the front face
+  /// alone, whose top face the colour edges missed, lifts as a box of no depth; the centre is
+  /// then off by half the box's depth along the view (docs/grouping2d.md).
+  bool cuboid_extent = true;
+  /// lift_shapes: place a cuboid's ground corners where depth shows its faces (detail::
+  /// depth_ground) rather than where their rays meet the plane, which is behind the box when
+  /// its bottom is hidden by a lower object in front (docs/grouping2d.md).
+  bool cuboid_ground = true;
+  /// extend_box_back: depth is followed from extent_offset_px inside the outline's upper edges
+  /// (every step_px), one pixel at a time away from the outline for at most extent_march_share
+  /// of the outline's image height, while the points stay within extent_tolerance_m of the
+  /// box's top and each is within extent_max_step_m of the last one (at most extent_max_gap_px
+  /// pixels without depth between them). The box is extended when at least min_samples marches
+  /// ran, to the median of where they ended.
+  double extent_offset_px = 3, extent_march_share = 1.5, extent_tolerance_m = 0.015, extent_max_step_m = 0.02;
+  int extent_max_gap_px = 3;
+  /// lift_shapes: fit each lifted cuboid's footprint to the points depth shows inside its
+  /// outline (fit_box_to_depth), before extending it back; fit_* are its parameters.
+  bool cuboid_fit = true;
+  double fit_step_px = 2, fit_inset_px = 3, fit_quantile = 0.02, fit_min_height_m = 0.01;
+  int fit_min_points = 30;
 };
 
 /// The height above plane P (metres) of the surface shape s stands on, from the depth frame f of
@@ -531,6 +621,125 @@ inline std::optional<double> top_height(const Shape& s, const RgbdFrame& f, cons
   return h[h.size() / 2];
 }
 
+/// A lifted cuboid L of shape s fitted to what depth (frame f of the same view, support plane P)
+/// shows inside its outline: the footprint's extent along each of L's horizontal axes becomes
+/// the fit_quantile..(1 − fit_quantile) range of the points fit_inset_px or more inside the
+/// outline (sampled every fit_step_px) that lie on the box: above fit_min_height_m and at most
+/// extent_tolerance_m over its top. The box keeps its axes, height and support; L is returned
+/// unchanged where fewer than fit_min_points such points are found. The outline's corners alone
+/// place the box only as well as the corners are found and as the camera's view of them
+/// allows (a box seen almost edge on); the points of its faces place it directly.
+inline LiftedShape fit_box_to_depth(const LiftedShape& L, const Shape& s, const RgbdFrame& f, const SupportPlane& P, const DepthSupportOptions& o = {}) {
+  gestalt::detail::require(o.fit_step_px >= 0.5 && std::isfinite(o.fit_step_px) && o.fit_inset_px >= 0 && std::isfinite(o.fit_inset_px) &&
+                               o.fit_quantile >= 0 && o.fit_quantile < 0.5 && std::isfinite(o.fit_min_height_m) && o.fit_min_points >= 1 &&
+                               o.extent_tolerance_m > 0 && std::isfinite(o.extent_tolerance_m),
+                           "fit_box_to_depth: fit_step_px must be finite and >= 0.5, fit_inset_px finite and >= 0, fit_quantile in [0, "
+                           "0.5), fit_min_height_m finite, fit_min_points >= 1, extent_tolerance_m finite and > 0");
+  if (L.cls != ShapeClass::cuboid || !L.centroid.allFinite() || !L.axes.allFinite() || !L.size.allFinite()) return L;
+  const std::vector<Vec2>& O = s.outline;
+  if (O.size() < 3 || !std::all_of(O.begin(), O.end(), [](const Vec2& q) { return q.allFinite(); })) return L;
+  double u0 = O.front().x(), u1 = u0, v0 = O.front().y(), v1 = v0;
+  for (const Vec2& q : O) u0 = std::min(u0, q.x()), u1 = std::max(u1, q.x()), v0 = std::min(v0, q.y()), v1 = std::max(v1, q.y());
+  u0 = std::max(u0, 0.0), v0 = std::max(v0, 0.0), u1 = std::min(u1, double(f.width() - 1)), v1 = std::min(v1, double(f.height() - 1));
+  const double top_h = P.distance(L.centroid) + 0.5 * L.size.z();
+  std::vector<double> c0, c1;
+  for (double v = v0; v <= v1; v += o.fit_step_px)
+    for (double u = u0; u <= u1; u += o.fit_step_px) {
+      const Vec2 q(u, v);
+      const int iu = int(std::lround(u)), iv = int(std::lround(v));
+      if (!f.valid(iu, iv) || !detail::point_in_polygon(O, q) || detail::distance_to_boundary(O, q) < o.fit_inset_px) continue;
+      const Eigen::Vector3d X = f.point(iu, iv).cast<double>();
+      const double h = P.distance(X);
+      if (h < o.fit_min_height_m || h > top_h + o.extent_tolerance_m) continue;
+      c0.push_back(L.axes.col(0).dot(X));
+      c1.push_back(L.axes.col(1).dot(X));
+    }
+  if (int(c0.size()) < o.fit_min_points) return L;
+  auto range = [&](std::vector<double>& c) {
+    std::sort(c.begin(), c.end());
+    const auto at = [&](double q) { return c[std::size_t(std::lround(q * double(c.size() - 1)))]; };
+    return std::pair<double, double>(at(o.fit_quantile), at(1 - o.fit_quantile));
+  };
+  const auto [a0, b0] = range(c0);
+  const auto [a1, b1] = range(c1);
+  LiftedShape E = L;
+  const double z = P.distance(L.centroid);  // the centre's height stays
+  E.size.x() = std::max(b0 - a0, 1e-3);
+  E.size.y() = std::max(b1 - a1, 1e-3);
+  const Eigen::Vector3d flat = 0.5 * (a0 + b0) * L.axes.col(0) + 0.5 * (a1 + b1) * L.axes.col(1);
+  E.centroid = flat - P.n * P.n.dot(flat) + (z - P.d) * P.n;  // horizontal part from the points, height as before
+  return E;
+}
+
+/// A lifted cuboid L of shape s extended back, away from the camera, where depth (frame f of the
+/// same view, support plane P) shows its top face going on beyond the outline: the colour edges
+/// may give the front face alone (the top face's edge against its front face is faint), which
+/// lifts as a box of no depth. From each sample on the outline's upper edges (those facing up
+/// the image), depth is followed away from the outline while it stays on the box's top
+/// (DepthSupportOptions::extent_*); of each horizontal axis, the side facing away from the
+/// camera is moved out to the median of where the marches ended, where that lies beyond it.
+/// Sides facing the camera are seen and are not moved; a box is never made smaller. L is
+/// returned unchanged where fewer than min_samples marches start on the top (depth cannot tell)
+/// or the box is lower than twice extent_tolerance_m (its top could not be told from the
+/// surface it stands on).
+inline LiftedShape extend_box_back(const LiftedShape& L, const Shape& s, const RgbdFrame& f, const SupportPlane& P, const DepthSupportOptions& o = {}) {
+  gestalt::detail::require(o.step_px >= 0.5 && std::isfinite(o.step_px) && o.extent_offset_px >= 0 && std::isfinite(o.extent_offset_px) &&
+                               o.extent_march_share >= 0 && o.extent_march_share <= 100 && o.extent_tolerance_m > 0 &&
+                               std::isfinite(o.extent_tolerance_m) && o.extent_max_step_m > 0 && std::isfinite(o.extent_max_step_m) &&
+                               o.extent_max_gap_px >= 0 && o.extent_max_gap_px <= 1000,
+                           "extend_box_back: step_px must be finite and >= 0.5, extent_offset_px finite and >= 0, extent_march_share in "
+                           "[0, 100], extent_tolerance_m and extent_max_step_m finite and > 0, extent_max_gap_px in [0, 1000]");
+  if (L.cls != ShapeClass::cuboid || !L.centroid.allFinite() || !L.axes.allFinite() || !L.size.allFinite()) return L;
+  const std::vector<Vec2>& O = s.outline;
+  if (O.size() < 3 || !std::all_of(O.begin(), O.end(), [](const Vec2& q) { return q.allFinite(); })) return L;
+  const double top_h = P.distance(L.centroid) + 0.5 * L.size.z();
+  if (!(L.size.z() >= 2 * o.extent_tolerance_m)) return L;
+  double top = O.front().y(), bottom = O.front().y();
+  for (const Vec2& q : O) top = std::min(top, q.y()), bottom = std::max(bottom, q.y());
+  const double reach = std::min(o.extent_march_share * (bottom - top), double(f.width() + f.height()));
+  auto at = [&](const Vec2& r, Eigen::Vector3d& X) {
+    const long u = std::lround(r.x()), v = std::lround(r.y());
+    if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(int(u), int(v))) return false;
+    X = f.point(int(u), int(v)).cast<double>();
+    return true;
+  };
+  auto on_top = [&](const Eigen::Vector3d& X) { return std::abs(P.distance(X) - top_h) <= o.extent_tolerance_m; };
+  std::vector<double> far0, far1;  // where the marches ended, along the two horizontal axes (box coordinates)
+  detail::for_each_outline_sample(O, o.step_px, o.extent_offset_px, [&](const Vec2& q, const Vec2& out) {
+    if (out.y() > -0.5) return;  // not facing up the image
+    Eigen::Vector3d X;
+    if (!at(q - o.extent_offset_px * out, X) || !on_top(X)) return;
+    Eigen::Vector3d last = X;
+    int gap = 0;
+    for (double t = 1 - o.extent_offset_px; t <= reach; t += 1) {
+      Eigen::Vector3d Y;
+      if (!at(q + t * out, Y)) {
+        if (++gap > o.extent_max_gap_px) break;
+        continue;
+      }
+      if (!on_top(Y) || (Y - last).norm() > o.extent_max_step_m * double(gap + 1)) break;
+      last = Y;
+      gap = 0;
+    }
+    const Eigen::Vector3d c = L.axes.transpose() * (last - L.centroid);
+    far0.push_back(c.x());
+    far1.push_back(c.y());
+  });
+  if (int(far0.size()) < o.min_samples) return L;
+  LiftedShape E = L;
+  for (int k = 0; k < 2; ++k) {
+    std::vector<double>& far = k == 0 ? far0 : far1;
+    const double away = L.axes.col(k).dot(L.centroid) >= 0 ? 1.0 : -1.0;  // the side of axis k facing away from the camera
+    for (double& x : far) x *= away;
+    std::nth_element(far.begin(), far.begin() + std::ptrdiff_t(far.size() / 2), far.end());
+    const double grow = far[far.size() / 2] - 0.5 * L.size(k);
+    if (!(grow > 0)) continue;
+    E.size(k) += grow;
+    E.centroid += 0.5 * grow * away * L.axes.col(k);
+  }
+  return E;
+}
+
 /// lift_shapes where a depth frame of the same view exists: each shape is lifted onto the
 /// plane raised to its support_height (a box on a box, a can on a book), with f's intrinsics;
 /// LiftedShape::support_height says how high. Cuboids get the height depth shows
@@ -545,7 +754,18 @@ inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Sha
     if (dopt.cuboid_height && shapes[i].cls == ShapeClass::cuboid && o.cuboid_height_m == 0)
       if (const auto top = top_height(shapes[i], f, P))
         if (*top > h + 0.01) o.cuboid_height_m = *top - h;
-    out[i] = lift_shape(shapes[i], f.intrinsics, SupportPlane{P.n, P.d - h}, o);
+    const SupportPlane raised{P.n, P.d - h};
+    if (dopt.cuboid_ground && shapes[i].cls == ShapeClass::cuboid) {
+      gestalt::detail::require(raised.n.allFinite() && std::abs(raised.n.norm() - 1) < 1e-6 && std::isfinite(raised.d),
+                               "lift_shapes: plane normal must be a finite unit vector and d finite");
+      gestalt::detail::require(o.refine_iterations >= 0 && std::isfinite(o.cuboid_height_m) && o.cuboid_height_m >= 0,
+                               "lift_shapes: LiftOptions::refine_iterations must be >= 0, cuboid_height_m finite and >= 0");
+      out[i] = detail::lift_cuboid(shapes[i], f.intrinsics, raised, o, &f);
+    } else {
+      out[i] = lift_shape(shapes[i], f.intrinsics, raised, o);
+    }
+    if (out[i] && dopt.cuboid_fit && out[i]->cls == ShapeClass::cuboid) out[i] = fit_box_to_depth(*out[i], shapes[i], f, raised, dopt);
+    if (out[i] && dopt.cuboid_extent && out[i]->cls == ShapeClass::cuboid) out[i] = extend_box_back(*out[i], shapes[i], f, raised, dopt);
     if (out[i]) out[i]->support_height = h;
   }
   return out;
