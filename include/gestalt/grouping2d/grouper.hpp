@@ -833,6 +833,9 @@ private:
     s.dir = dir;
     s.last = Eigen::Vector2i(int(std::lround(origin.x())), int(std::lround(origin.y())));
     sls_.push_back(s);
+    recent_hits_.emplace_back();
+    recent_hits_.back().fill(-1);
+    recent_next_.push_back(0);
     return int(sls_.size()) - 1;
   }
 
@@ -910,10 +913,23 @@ private:
     const SearchLine& L = sls_[std::size_t(s)];
     const int w = L.normal ? std::max(0, params.search_band - 1) : params.search_band;
     const bool horizontal = std::abs(L.dir.x()) >= std::abs(L.dir.y());
+    const std::uint8_t kind = L.owner_kind;  // hit() may add search lines: no references into sls_ past here
     for (int k = -w; k <= w; ++k) {
       const int x = horizontal ? u : u + k, y = horizontal ? v + k : v;
       if (!head_.contains(x, y)) continue;
-      for (std::int32_t q = head_(x, y); q >= 0; q = votes_[std::size_t(q)].next) hit(s, votes_[std::size_t(q)].id, Vec2(x, y));
+      for (std::int32_t q = head_(x, y); q >= 0; q = votes_[std::size_t(q)].next) {
+        const std::int32_t other = votes_[std::size_t(q)].id;
+        // A line meeting a line, or an arc an arc, depends on the two search lines alone, not
+        // on where they meet, and a repeat changes nothing (the junction is known, or was
+        // refused): one search line runs along another's votes for many pixels, so its last
+        // few partners are skipped.
+        if (other >= 0 && kind != 2 && sls_[std::size_t(other)].owner_kind == kind) {
+          auto& recent = recent_hits_[std::size_t(s)];
+          if (std::find(recent.begin(), recent.end(), other) != recent.end()) continue;
+          recent[std::size_t(recent_next_[std::size_t(s)]++ % recent.size())] = other;
+        }
+        hit(s, other, Vec2(x, y));
+      }
     }
     push_vote(u, v, s);
   }
@@ -956,6 +972,10 @@ private:
   int add_junction(const Junction& j) {
     junctions_.push_back(j);
     const int id = int(junctions_.size()) - 1;
+    if (j.kind == Junction::Kind::l_junction) {
+      if (const auto c = far_cell(j.point)) ljunction_grid_[*c].push_back(id);
+      else ljunction_anywhere_.push_back(id);
+    }
     if (j.kind == Junction::Kind::collinearity || j.kind == Junction::Kind::l_junction) {
       line_junctions_[std::size_t(end_rep_[std::size_t(2 * j.a + j.ea)])].push_back(id);
       line_junctions_[std::size_t(end_rep_[std::size_t(2 * j.b + j.eb)])].push_back(id);
@@ -1080,7 +1100,18 @@ private:
     const Junction j = junctions_[std::size_t(id)];
     if (j.kind == Junction::Kind::l_junction) {
       find_closure(id, j.turn);
-      for (int f = 0; f < int(flaps_.size()); ++f) cuboid_from_flap_and_l(f, id);
+      // The flaps whose predicted far corner may be within reach (the grid holds every flap
+      // in the cells its far corners' tolerance squares cover), in the order of all flaps.
+      std::vector<int> near = flap_anywhere_;
+      if (const auto c = far_cell(j.point)) {
+        const auto it = flap_grid_.find(*c);
+        if (it != flap_grid_.end()) near.insert(near.end(), it->second.begin(), it->second.end());
+      } else {
+        for (int f = 0; f < int(flaps_.size()); ++f) near.push_back(f);
+      }
+      std::sort(near.begin(), near.end());
+      near.erase(std::unique(near.begin(), near.end()), near.end());
+      for (int f : near) cuboid_from_flap_and_l(f, id);
     } else {
       find_closure(id, 1);
       find_closure(id, -1);
@@ -1327,6 +1358,7 @@ private:
     rect_flaps_[std::size_t(a)].push_back(int(flaps_.size()));
     rect_flaps_[std::size_t(b)].push_back(int(flaps_.size()));
     flaps_.push_back({a, b, i, j, R.significance + Q.significance});
+    index_flap_far_corners(int(flaps_.size()) - 1);
     if (params.two_face_cuboids) {
       std::vector<Vec2> pts(R.corners.begin(), R.corners.end());
       pts.insert(pts.end(), Q.corners.begin(), Q.corners.end());
@@ -1370,8 +1402,89 @@ private:
       }
       add_cuboid(pts, el, sig);
     }
-    for (int j = 0; j < int(junctions_.size()); ++j)
-      if (junctions_[std::size_t(j)].kind == Junction::Kind::l_junction) cuboid_from_flap_and_l(f, j);
+    // The L-junctions within reach of the flap's predicted far corners, in the order of all
+    // junctions.
+    std::vector<int> near = ljunction_anywhere_;
+    for (int k = 0; k < 2; ++k) {
+      const auto box = far_corner_cells(f, k);
+      if (!box) {
+        for (int j = 0; j < int(junctions_.size()); ++j)
+          if (junctions_[std::size_t(j)].kind == Junction::Kind::l_junction) near.push_back(j);
+        continue;
+      }
+      for (long x = (*box)[0]; x <= (*box)[2]; ++x)
+        for (long y = (*box)[1]; y <= (*box)[3]; ++y) {
+          const auto it = ljunction_grid_.find(cell_key(x, y));
+          if (it != ljunction_grid_.end()) near.insert(near.end(), it->second.begin(), it->second.end());
+        }
+    }
+    std::sort(near.begin(), near.end());
+    near.erase(std::unique(near.begin(), near.end()), near.end());
+    for (int j : near) cuboid_from_flap_and_l(f, j);
+  }
+
+  // ---- where flaps' third faces may close: a grid of L-junctions and of flaps' far corners ----
+  static constexpr double kFarCell = 32;  // pixels
+  static std::uint64_t cell_key(long x, long y) { return (std::uint64_t(std::uint32_t(x)) << 32) | std::uint64_t(std::uint32_t(y)); }
+  /// The grid cell of an image point; nullopt far outside any image (or not finite).
+  static std::optional<std::uint64_t> far_cell(const Vec2& q) {
+    if (!(std::abs(q.x()) < 1e8 && std::abs(q.y()) < 1e8)) return std::nullopt;
+    return cell_key(long(std::floor(q.x() / kFarCell)), long(std::floor(q.y() / kFarCell)));
+  }
+  /// Flap f's predicted far corner Fp for shared corner k (cuboid_from_flap_and_l) and its
+  /// tolerance; the cells (x0, y0, x1, y1) its tolerance square covers, nullopt when that is
+  /// not finite or too large to index (the flap is then tried with every L-junction).
+  std::optional<std::array<long, 4>> far_corner_cells(int f, int k) const {
+    const FarCorner& c = flap_far_[std::size_t(f)][std::size_t(k)];
+    const Vec2 Fp = c.Fp;
+    const double tol = c.tol;
+    if (!(Fp.allFinite() && std::isfinite(tol) && std::abs(Fp.x()) + tol < 1e8 && std::abs(Fp.y()) + tol < 1e8 && tol < 4096)) return std::nullopt;
+    return std::array<long, 4>{long(std::floor((Fp.x() - tol) / kFarCell)), long(std::floor((Fp.y() - tol) / kFarCell)),
+                               long(std::floor((Fp.x() + tol) / kFarCell)), long(std::floor((Fp.y() + tol) / kFarCell))};
+  }
+  void index_flap_far_corners(int f) {
+    flap_far_.push_back({flap_far_corner(flaps_[std::size_t(f)], 0), flap_far_corner(flaps_[std::size_t(f)], 1)});
+    for (int k = 0; k < 2; ++k) {
+      const auto box = far_corner_cells(f, k);
+      if (!box) {
+        flap_anywhere_.push_back(f);
+        continue;
+      }
+      for (long x = (*box)[0]; x <= (*box)[2]; ++x)
+        for (long y = (*box)[1]; y <= (*box)[3]; ++y) {
+          std::vector<int>& cell = flap_grid_[cell_key(x, y)];
+          if (cell.empty() || cell.back() != f) cell.push_back(f);
+        }
+    }
+  }
+
+  /// The far corner of the third face a flap predicts from its shared corner k (0 or 1): E the
+  /// shared corner, A its other neighbour on the first rectangle, B on the second; Fp = A + B −
+  /// E, within tol of which an L-junction closes the cuboid.
+  struct FarCorner {
+    Vec2 E, A, B, Fp;
+    double tol = 0;
+  };
+  FarCorner flap_far_corner(const Flap& F, int k) const {
+    const Rectangle& R = rects_[std::size_t(F.r0)];
+    const Rectangle& Q = rects_[std::size_t(F.r1)];
+    FarCorner c;
+    const int ri = (F.s0 + k) % 4;
+    c.E = R.corners[std::size_t(ri)];
+    c.A = R.corners[std::size_t(k == 0 ? (ri + 3) % 4 : (ri + 1) % 4)];
+    int qi = 0;
+    double best = 1e300;
+    for (int q = 0; q < 4; ++q)
+      if ((Q.corners[std::size_t(q)] - c.E).norm() < best) {
+        best = (Q.corners[std::size_t(q)] - c.E).norm();
+        qi = q;
+      }
+    const Vec2 qn = Q.corners[std::size_t((qi + 1) % 4)], qp = Q.corners[std::size_t((qi + 3) % 4)];
+    const Vec2 other_shared = R.corners[std::size_t(k == 0 ? (ri + 1) % 4 : (ri + 3) % 4)];
+    c.B = (qn - other_shared).norm() < (qp - other_shared).norm() ? qp : qn;
+    c.Fp = c.A + c.B - c.E;
+    c.tol = std::max(8.0, params.third_face_tolerance * std::max((c.A - c.E).norm(), (c.B - c.E).norm()));
+    return c;
   }
 
   /// A flap plus an L-junction at the predicted far corner of the third face, its arms parallel
@@ -1383,22 +1496,9 @@ private:
     const Rectangle& Q = rects_[std::size_t(F.r1)];
     for (int k = 0; k < 2; ++k) {
       // Shared corner E (corner s0 + k of R); A its other neighbour on R; B on Q.
-      const int ri = (F.s0 + k) % 4;
-      const Vec2 E = R.corners[std::size_t(ri)];
-      const Vec2 A = R.corners[std::size_t(k == 0 ? (ri + 3) % 4 : (ri + 1) % 4)];
-      int qi = 0;
-      double best = 1e300;
-      for (int c = 0; c < 4; ++c)
-        if ((Q.corners[std::size_t(c)] - E).norm() < best) {
-          best = (Q.corners[std::size_t(c)] - E).norm();
-          qi = c;
-        }
-      const Vec2 qn = Q.corners[std::size_t((qi + 1) % 4)], qp = Q.corners[std::size_t((qi + 3) % 4)];
-      const Vec2 other_shared = R.corners[std::size_t(k == 0 ? (ri + 1) % 4 : (ri + 3) % 4)];
-      const Vec2 B = (qn - other_shared).norm() < (qp - other_shared).norm() ? qp : qn;
-      const Vec2 Fp = A + B - E;
-      const double tol = std::max(8.0, params.third_face_tolerance * std::max((A - E).norm(), (B - E).norm()));
-      if ((J.point - Fp).norm() > tol) continue;
+      const FarCorner& c = flap_far_[std::size_t(f)][std::size_t(k)];
+      const Vec2 E = c.E, A = c.A, B = c.B, Fp = c.Fp;
+      if ((J.point - Fp).norm() > c.tol) continue;
       const Vec2 da = lines_[std::size_t(J.a)].direction(), db = lines_[std::size_t(J.b)].direction();
       const bool fits = (angle_between(da, B - E) < params.parallel_angle && angle_between(db, A - E) < params.parallel_angle) ||
                         (angle_between(da, A - E) < params.parallel_angle && angle_between(db, B - E) < params.parallel_angle);
@@ -2124,6 +2224,8 @@ private:
   std::vector<Searchable> searchables_;
   std::vector<int> active_;  // searchables with growing search lines, by weighted significance
   std::vector<SearchLine> sls_;
+  std::vector<std::array<std::int32_t, 8>> recent_hits_;  // per search line: the last partners of idempotent hits (visit)
+  std::vector<std::uint8_t> recent_next_;                 // ...and where the next one goes
   Image<std::int32_t> head_;
   std::vector<Vote> votes_;
   std::vector<Junction> junctions_;
@@ -2137,6 +2239,11 @@ private:
   std::vector<Rectangle> rects_;
   std::vector<Flap> flaps_;
   std::map<std::pair<int, int>, int> flap_of_;   // (smaller, larger) rectangle -> flap
+  // L-junctions by grid cell (kFarCell) of their point, and flaps by the cells their predicted
+  // far corners' tolerance squares cover; those that cannot be indexed are tried everywhere.
+  std::unordered_map<std::uint64_t, std::vector<int>> ljunction_grid_, flap_grid_;
+  std::vector<int> ljunction_anywhere_, flap_anywhere_;
+  std::vector<std::array<FarCorner, 2>> flap_far_;  // per flap: flap_far_corner(f, 0 and 1)
   std::vector<std::vector<int>> rect_flaps_;     // by rectangle: its flaps
   std::vector<Shape> shapes_;
   std::set<std::pair<int, std::vector<int>>> shape_keys_;
