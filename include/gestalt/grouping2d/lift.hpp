@@ -1050,15 +1050,26 @@ public:
   /// what AnytimeGrouper::results calls.
   double operator()(std::size_t index, const Shape& s) {
     if (index >= verdict_.size()) verdict_.resize(index + 1, -1.0);
-    if (verdict_[index] < 0) verdict_[index] = index < bound_.size() && bound_[index] == 0 ? 0.0 : weight(s);  // no bound, no weight
+    if (verdict_[index] < 0) {
+      const bool bounded = index < bound_.size() && bound_[index] >= 0;
+      if (bounded && bound_[index] == 0) verdict_[index] = 0.0;  // no bound, no weight
+      else verdict_[index] = bounded ? weigh(s, bound_samples_[index], true) : weight(s);  // the bound's outline samples are the weight's
+    }
     return verdict_[index];
   }
 
   /// weight_bound(s) for candidate `index`, cached per index: AnytimeGrouper::results ranks by
   /// it first and weighs in full (operator()) only the candidates that come to the top.
   double bound(std::size_t index, const Shape& s) {
-    if (index >= bound_.size()) bound_.resize(index + 1, -1.0);
-    if (bound_[index] < 0) bound_[index] = index < verdict_.size() && verdict_[index] >= 0 ? verdict_[index] : weight_bound(s);
+    if (index >= bound_.size()) bound_.resize(index + 1, -1.0), bound_samples_.resize(index + 1);
+    if (bound_[index] < 0) {
+      if (index < verdict_.size() && verdict_[index] >= 0) {
+        bound_[index] = verdict_[index];  // weighed in full already: operator() needs no samples
+      } else {
+        bound_samples_[index] = samples(s);
+        bound_[index] = weigh(s, bound_samples_[index], false);
+      }
+    }
     return bound_[index];
   }
 
@@ -1103,6 +1114,7 @@ private:
   mutable Scratch scratch_;      // interior()'s buffers: a DepthCheck is not for concurrent use
   std::vector<double> verdict_;  // by candidate index; −1 not yet weighed
   std::vector<double> bound_;    // likewise for weight_bound
+  std::vector<Samples> bound_samples_;  // the outline samples bound() took (where it took them)
 };
 
 /// The dominant plane of a depth frame by RANSAC (seeded, deterministic): the plane with most
