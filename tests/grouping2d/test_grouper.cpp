@@ -761,3 +761,33 @@ TEST_CASE("polygon helpers: hull, IoU of convex polygons", "[grouping2d]") {
   CHECK(gd::convex_iou(a, a) == Approx(1.0));
   CHECK(gd::convex_hull({{0, 0}, {10, 0}, {5, 5}, {10, 10}, {0, 10}}).size() == 4);
 }
+
+TEST_CASE("grouping on given lines: a flap and an L-junction at its predicted far corner make a three-face cuboid", "[grouping2d]") {
+  // Front face (50..150 × 100..200) and top face (back edge at y = 60, 40 px to the right) of a
+  // box, each edge one line with 5 px gaps at the corners: a flap. Of the side face only two
+  // stubs meeting at its far corner (190, 160) are drawn: the L-junction the flap predicts there
+  // (A + B − E) closes the cuboid, whichever of the two is found first.
+  const std::vector<Line> flap{line({55, 100}, {145, 100}),       line({150, 105}, {150, 195}),     line({145, 200}, {55, 200}),
+                               line({50, 195}, {50, 105}),        line({95, 60}, {185, 60}),        line({153.5, 96.5}, {186.5, 63.5}),
+                               line({53.5, 96.5}, {86.5, 63.5})};
+  const std::vector<Vec2> hex{{50, 100}, {90, 60}, {190, 60}, {190, 160}, {150, 200}, {50, 200}};
+  auto best_three_face = [&](const Vec2& shift) {
+    std::vector<Line> L = flap;
+    L.push_back(line(Vec2(190, 125) + shift, Vec2(190, 155) + shift));
+    L.push_back(line(Vec2(175, 175) + shift, Vec2(186.5, 163.5) + shift));
+    double best = 0;
+    for (const std::uint64_t seed : {1u, 2u, 3u}) {
+      GroupingParams p;
+      p.seed = seed;
+      AnytimeGrouper g(L, 300, 300, p);
+      g.run_steps(1000000);
+      REQUIRE(g.flaps().size() >= 1);
+      for (const auto& s : g.candidate_shapes())
+        if (s.cls == ShapeClass::cuboid && s.faces == 3) best = std::max(best, gd::convex_iou(s.outline, hex));
+    }
+    return best;
+  };
+  CHECK(best_three_face({0, 0}) > 0.9);
+  // The L-junction 60 px off the predicted corner closes nothing.
+  CHECK(best_three_face({60, 60}) < 0.9);
+}
