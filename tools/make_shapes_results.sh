@@ -20,6 +20,7 @@ $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --n
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --contrast-weight 0 --json results-out/shapes_test_nocw.json
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --no-rim-depth --json results-out/shapes_test_nord.json
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --no-depth-height --json results-out/shapes_test_nodh.json
+$G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --no-depth-placement --json results-out/shapes_test_nodp.json
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --depth-contrast 0.2 --min-relative-significance 0.3 --json results-out/shapes_test_prevsel.json
 $G eval --stage shapes --data "$data/test" --categories $cats --budget-ms $B --roi-from-gt --json results-out/shapes_test_roi.json
 $G eval --stage shapes --data "$data/test" --budget-ms $B --json results-out/shapes_test_all.json
@@ -33,6 +34,7 @@ $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --
 $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --contrast-weight 0 --json results-out/shapes_learn_nocw.json
 $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --no-rim-depth --json results-out/shapes_learn_nord.json
 $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --no-depth-height --json results-out/shapes_learn_nodh.json
+$G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --no-depth-placement --json results-out/shapes_learn_nodp.json
 $G eval --stage shapes --data "$data/learn" --categories $cats --budget-ms $B --depth-contrast 0.2 --min-relative-significance 0.3 --json results-out/shapes_learn_prevsel.json
 $G eval --stage shapes --synth 30 --budget-ms $B --json results-out/shapes_synth.json
 $G eval --stage shapes --synth 30 --budget-ms $B --no-depth-check --json results-out/shapes_synth_nodc.json
@@ -41,6 +43,7 @@ $G eval --stage shapes --synth 30 --budget-ms $B --no-depth-lines --json results
 $G eval --stage shapes --synth 30 --budget-ms $B --contrast-weight 0 --json results-out/shapes_synth_nocw.json
 $G eval --stage shapes --synth 30 --budget-ms $B --no-rim-depth --json results-out/shapes_synth_nord.json
 $G eval --stage shapes --synth 30 --budget-ms $B --no-depth-height --json results-out/shapes_synth_nodh.json
+$G eval --stage shapes --synth 30 --budget-ms $B --no-depth-placement --json results-out/shapes_synth_nodp.json
 $G eval --stage shapes --synth 30 --budget-ms $B --depth-contrast 0.2 --min-relative-significance 0.3 --json results-out/shapes_synth_prevsel.json
 python3 tools/shapes_report.py docs/shapes.md docs/shapes_budget.svg \
   "mOSD test-even, boxes+stacked+cylindric=results-out/shapes_test.json" \
@@ -53,6 +56,7 @@ python3 tools/shapes_report.py docs/shapes.md docs/shapes_budget.svg \
   "same, ranking not weighed by depth contrast (--contrast-weight 0)=results-out/shapes_test_nocw.json" \
   "same, rim cylinders without heights from depth (--no-rim-depth)=results-out/shapes_test_nord.json" \
   "same, cuboids lifted with the height of their outline (--no-depth-height)=results-out/shapes_test_nodh.json" \
+  "same, cuboids placed by their outline alone, not the depth of their faces (--no-depth-placement)=results-out/shapes_test_nodp.json" \
   "same, the previous selection: outline contrast 0.2, relative cut 0.3 (--depth-contrast 0.2 --min-relative-significance 0.3)=results-out/shapes_test_prevsel.json" \
   "same, attention on the object=results-out/shapes_test_roi.json" \
   "mOSD test-even, all categories=results-out/shapes_test_all.json" \
@@ -66,6 +70,7 @@ python3 tools/shapes_report.py docs/shapes.md docs/shapes_budget.svg \
   "same, ranking not weighed by depth contrast (--contrast-weight 0)=results-out/shapes_learn_nocw.json" \
   "same, rim cylinders without heights from depth (--no-rim-depth)=results-out/shapes_learn_nord.json" \
   "same, cuboids lifted with the height of their outline (--no-depth-height)=results-out/shapes_learn_nodh.json" \
+  "same, cuboids placed by their outline alone, not the depth of their faces (--no-depth-placement)=results-out/shapes_learn_nodp.json" \
   "same, the previous selection: outline contrast 0.2, relative cut 0.3 (--depth-contrast 0.2 --min-relative-significance 0.3)=results-out/shapes_learn_prevsel.json" \
   "synthetic scenes 1-30 (classes known exactly)=results-out/shapes_synth.json" \
   "same, without the depth check (--no-depth-check)=results-out/shapes_synth_nodc.json" \
@@ -74,4 +79,5 @@ python3 tools/shapes_report.py docs/shapes.md docs/shapes_budget.svg \
   "same, ranking not weighed by depth contrast (--contrast-weight 0)=results-out/shapes_synth_nocw.json" \
   "same, rim cylinders without heights from depth (--no-rim-depth)=results-out/shapes_synth_nord.json" \
   "same, cuboids lifted with the height of their outline (--no-depth-height)=results-out/shapes_synth_nodh.json" \
+  "same, cuboids placed by their outline alone, not the depth of their faces (--no-depth-placement)=results-out/shapes_synth_nodp.json" \
   "same, the previous selection: outline contrast 0.2, relative cut 0.3 (--depth-contrast 0.2 --min-relative-significance 0.3)=results-out/shapes_synth_prevsel.json"

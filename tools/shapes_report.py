@@ -92,7 +92,10 @@ def main():
              "height from the depth at their rim, and where the colour edges show no sides, the depth outline beside the sides",
              "makes them (GroupingParams::rim_depth); rows marked off ran with --no-rim-depth. Depth height (default where",
              "shapes are lifted with depth): cuboids are lifted with the height depth shows at their top (grouping2d::top_height;",
-             "DepthSupportOptions::cuboid_height); rows marked off ran with --no-depth-height. Relative cut: shapes the depth",
+             "DepthSupportOptions::cuboid_height); rows marked off ran with --no-depth-height. Depth placement (likewise): a",
+             "cuboid's ground corners are where depth shows its faces, its footprint is fitted to the points inside its outline",
+             "and extended back over the top face depth shows (DepthSupportOptions::cuboid_ground, cuboid_fit, cuboid_extent);",
+             "rows marked off ran with --no-depth-placement. Relative cut: shapes the depth",
              "check weighs are reported down to 5 % of the best one's weighted score (DepthCheckOptions::min_relative_significance),",
              "colour alone down to 30 % (GroupingParams::min_relative_significance); the previous-selection rows ran with an",
              "outline contrast of 20 % and the cut at 30 % for both. Budgets count the polls, the depth check, the depth lines and",
@@ -100,7 +103,7 @@ def main():
              "budget: GroupingResult::poll_cut).", "",
              "![detection and precision against budget](shapes_budget.svg)", ""]
     for label, path, j in series:
-        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}, depth check {'on' if j.get('depth_check', False) else 'off'}{(', outline contrast ' + format(j['depth_contrast'], 'g')) if j.get('depth_check', False) and 'depth_contrast' in j else ''}{(', relative cut ' + format(j['depth_relative_significance'], 'g')) if j.get('depth_check', False) and 'depth_relative_significance' in j else ''}{(', connected share ' + format(j['connected_share'], 'g')) if j.get('depth_check', False) and 'connected_share' in j else ''}{(', contrast weight ' + format(j['contrast_weight'], 'g')) if j.get('depth_check', False) and 'contrast_weight' in j else ''}, depth lines {'on' if j.get('depth_lines', False) else 'off'}, rim depth {'on' if j.get('rim_depth', False) else 'off'}, depth height {'on' if j.get('depth_height', False) else 'off'}.", "",
+        lines += [f"## {label}", "", f"`{path}`: {int(j['frames'])} frames, source `{j['source']}`, attention {'on (ROI from ground truth)' if j['roi_from_gt'] else 'off'}, upright-rim test {'on' if j.get('upright', False) else 'off'}, support region {'on' if j.get('support_region', False) else 'off'}, depth check {'on' if j.get('depth_check', False) else 'off'}{(', outline contrast ' + format(j['depth_contrast'], 'g')) if j.get('depth_check', False) and 'depth_contrast' in j else ''}{(', relative cut ' + format(j['depth_relative_significance'], 'g')) if j.get('depth_check', False) and 'depth_relative_significance' in j else ''}{(', connected share ' + format(j['connected_share'], 'g')) if j.get('depth_check', False) and 'connected_share' in j else ''}{(', contrast weight ' + format(j['contrast_weight'], 'g')) if j.get('depth_check', False) and 'contrast_weight' in j else ''}, depth lines {'on' if j.get('depth_lines', False) else 'off'}, rim depth {'on' if j.get('rim_depth', False) else 'off'}, depth height {'on' if j.get('depth_height', False) else 'off'}, depth placement {'on' if j.get('depth_placement', False) else 'off'}.", "",
                   "| budget ms | objects | detection % | precision % | detection any class % | precision any class % | lifted | centroid error cm | size error cm | plain-lift centroid error cm |",
                   "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for b in j["budgets"]:
