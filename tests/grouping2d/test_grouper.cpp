@@ -687,6 +687,44 @@ TEST_CASE("grouping: a poll stops checking at its deadline, and detect_shapes_an
   const std::size_t needed = calls;
   REQUIRE(needed > 15);  // more than 300 ms of slow checking
   CHECK(!g.results([](std::size_t, const Shape&) { return true; }, AnytimeGrouper::Clock::now()).shapes.size());
+  // A cut poll keeps what an earlier one found (carry_over): all of it after an empty cut
+  // poll; after a cut poll that settled one of the shapes, the others, that one not twice; a
+  // shape the settled ones overlap, or share an element with, is masked; a poll that was not
+  // cut is left alone.
+  auto square = [](double x, std::vector<int> el) {
+    Shape s;
+    s.outline = {{x, 0}, {x + 40, 0}, {x + 40, 40}, {x, 40}};
+    s.elements = std::move(el);
+    return s;
+  };
+  GroupingResult all;
+  all.shapes = {square(0, {1, 2}), square(100, {3, 4}), square(200, {5, 6})};
+  GroupingResult empty_cut = past;
+  g.carry_over(empty_cut, all);
+  CHECK(empty_cut.shapes.size() == 3);
+  CHECK(empty_cut.carried == 3);
+  GroupingResult one = past;
+  one.shapes = {all.shapes[1]};
+  g.carry_over(one, all);
+  REQUIRE(one.shapes.size() == 3);
+  CHECK(one.carried == 2);
+  CHECK(one.shapes[1].elements == all.shapes[0].elements);  // after the settled one, in their order
+  CHECK(one.shapes[2].elements == all.shapes[2].elements);
+  GroupingResult overlapping = past;
+  // Overlapping the first; sharing an element with the third and overlapping it by a quarter
+  // (IoU 0.14: without the shared element that would not mask).
+  overlapping.shapes = {square(2, {-5}), square(230, {6})};
+  g.carry_over(overlapping, all);
+  REQUIRE(overlapping.carried == 1);
+  CHECK(overlapping.shapes.back().elements == all.shapes[1].elements);
+  GroupingResult unshared = past;
+  unshared.shapes = {square(230, {-7})};
+  g.carry_over(unshared, all);
+  CHECK(unshared.carried == 3);
+  GroupingResult whole = all;
+  g.carry_over(whole, full);
+  CHECK(whole.shapes.size() == 3);
+  CHECK(whole.carried == 0);
 #if defined(__OPTIMIZE__) && !defined(__SANITIZE_ADDRESS__)  // timed only where the grouping runs at speed
   calls = 0;
   const double budget = 300;

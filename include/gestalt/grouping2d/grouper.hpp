@@ -251,6 +251,9 @@ struct GroupingResult {
   /// The poll reached its deadline before checking every shape that could be reported: the
   /// shapes are those it had settled by then (AnytimeGrouper::results with a deadline).
   bool poll_cut = false;
+  /// Of the shapes, how many (the last ones) were carried over from an earlier poll because
+  /// this one was cut (AnytimeGrouper::carry_over; detect_shapes_anytime does so).
+  std::size_t carried = 0;
 };
 
 /// Incremental, anytime grouping of one grey image (values in [0, 255]).
@@ -380,6 +383,25 @@ public:
   template <class Accept>
   GroupingResult results(Accept&& accept) const {
     return results(std::forward<Accept>(accept), Clock::time_point::max());
+  }
+
+  /// A poll that was cut (GroupingResult::poll_cut) reports only the shapes it settled, and
+  /// can report fewer than an earlier poll did: on mOSD frames of many boxes side by side a cut
+  /// poll could come back empty after one that had found them. carry_over appends to cut the
+  /// shapes of the earlier result that none of its shapes (nor an earlier carried one) masks,
+  /// by the rules results() masks by (a shared element, overlap, containment), after the settled
+  /// ones and in their earlier order, and counts them in GroupingResult::carried. They were reported then and are the
+  /// best known for what the cut poll did not settle; anytime, a later poll is never worse off
+  /// than an earlier one for being cut. Nothing is carried into a poll that was not cut.
+  void carry_over(GroupingResult& cut, const GroupingResult& earlier) const {
+    if (!cut.poll_cut) return;
+    const std::size_t settled = cut.shapes.size();
+    for (const Shape& s : earlier.shapes) {
+      const bool masked = std::any_of(cut.shapes.begin(), cut.shapes.end(), [&](const Shape& k) { return masks(k, s); });
+      if (masked) continue;
+      cut.shapes.push_back(s);
+    }
+    cut.carried = cut.shapes.size() - settled;
   }
 
   /// The same, calling accept only until deadline: then the shapes settled so far are reported
@@ -586,6 +608,23 @@ public:
   int height() const { return H_; }
 
 private:
+  /// Whether kept shape k masks shape s by the rules of results(): a shared element (unless the
+  /// two lie on either side of it, overlapping by at most shared_border_overlap of the smaller),
+  /// an IoU above max_shape_overlap, or s lying inside k (max_shape_containment). Areas are
+  /// compared as ratios, so input-image and processing coordinates give the same answer.
+  bool masks(const Shape& k, const Shape& s) const {
+    if (k.outline.size() < 3 || s.outline.size() < 3) return false;
+    const double ak = std::abs(detail::polygon_area(k.outline)), as = std::abs(detail::polygon_area(s.outline));
+    for (int e : s.elements)
+      if (std::find(k.elements.begin(), k.elements.end(), e) != k.elements.end()) {
+        if (params.shared_border_overlap <= 0) return true;
+        if (detail::convex_intersection_area(k.outline, s.outline) > params.shared_border_overlap * std::min(ak, as)) return true;
+        break;
+      }
+    if (detail::convex_iou(k.outline, s.outline) > params.max_shape_overlap) return true;
+    return params.max_shape_containment < 1 && detail::convex_intersection_area(k.outline, s.outline) > params.max_shape_containment * as;
+  }
+
   /// Given lines are drawn pixel by pixel, so one far outside the image would take for ever:
   /// their end points must be finite and within four image sizes (+16 px) of the image. Lines
   /// without a significance get their length.
@@ -2312,6 +2351,7 @@ std::vector<GroupingResult> detect_anytime(const std::vector<double>& budgets, s
                                    t + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double, std::milli>(0.1 * b)));
     out.push_back(g->results(accept, deadline));
     last_poll = std::chrono::duration<double, std::milli>(clock::now() - t).count() * (out.back().poll_cut ? 2 : 1);
+    if (out.size() > 1) g->carry_over(out.back(), out[out.size() - 2]);  // a cut poll keeps what the last one found
     work = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
   }
   return out;
