@@ -1126,4 +1126,10 @@ TEST_CASE("lifting with depth: a box's front face alone is extended back over th
   bad = {};
   bad.extent_max_gap_px = -1;
   CHECK_THROWS_AS(lift_shapes({sh}, st.lf.frame, st.P, {}, bad), Error);
+  CHECK_THROWS_AS(lift_shapes({}, st.lf.frame, st.P, {}, bad), Error);  // with no shapes too
+  bad = {};
+  bad.fit_min_points = 0;
+  CHECK_THROWS_AS(lift_shapes({}, st.lf.frame, st.P, {}, bad), Error);
+  bad.cuboid_fit = false;  // not used: not checked
+  CHECK_NOTHROW(lift_shapes({sh}, st.lf.frame, st.P, {}, bad));
 }

@@ -621,6 +621,24 @@ inline std::optional<double> top_height(const Shape& s, const RgbdFrame& f, cons
   return h[h.size() / 2];
 }
 
+namespace detail {
+inline void require_fit_options(const DepthSupportOptions& o) {
+  gestalt::detail::require(o.fit_step_px >= 0.5 && std::isfinite(o.fit_step_px) && o.fit_inset_px >= 0 && std::isfinite(o.fit_inset_px) &&
+                               o.fit_quantile >= 0 && o.fit_quantile < 0.5 && std::isfinite(o.fit_min_height_m) && o.fit_min_points >= 1 &&
+                               o.extent_tolerance_m > 0 && std::isfinite(o.extent_tolerance_m),
+                           "fit_box_to_depth: fit_step_px must be finite and >= 0.5, fit_inset_px finite and >= 0, fit_quantile in [0, "
+                           "0.5), fit_min_height_m finite, fit_min_points >= 1, extent_tolerance_m finite and > 0");
+}
+inline void require_extent_options(const DepthSupportOptions& o) {
+  gestalt::detail::require(o.step_px >= 0.5 && std::isfinite(o.step_px) && o.extent_offset_px >= 0 && std::isfinite(o.extent_offset_px) &&
+                               o.extent_march_share >= 0 && o.extent_march_share <= 100 && o.extent_tolerance_m > 0 &&
+                               std::isfinite(o.extent_tolerance_m) && o.extent_max_step_m > 0 && std::isfinite(o.extent_max_step_m) &&
+                               o.extent_max_gap_px >= 0 && o.extent_max_gap_px <= 1000,
+                           "extend_box_back: step_px must be finite and >= 0.5, extent_offset_px finite and >= 0, extent_march_share in "
+                           "[0, 100], extent_tolerance_m and extent_max_step_m finite and > 0, extent_max_gap_px in [0, 1000]");
+}
+}  // namespace detail
+
 /// A lifted cuboid L of shape s fitted to what depth (frame f of the same view, support plane P)
 /// shows inside its outline: the footprint's extent along each of L's horizontal axes becomes
 /// the fit_quantile..(1 − fit_quantile) range of the points fit_inset_px or more inside the
@@ -630,11 +648,7 @@ inline std::optional<double> top_height(const Shape& s, const RgbdFrame& f, cons
 /// place the box only as well as the corners are found and as the camera's view of them
 /// allows (a box seen almost edge on); the points of its faces place it directly.
 inline LiftedShape fit_box_to_depth(const LiftedShape& L, const Shape& s, const RgbdFrame& f, const SupportPlane& P, const DepthSupportOptions& o = {}) {
-  gestalt::detail::require(o.fit_step_px >= 0.5 && std::isfinite(o.fit_step_px) && o.fit_inset_px >= 0 && std::isfinite(o.fit_inset_px) &&
-                               o.fit_quantile >= 0 && o.fit_quantile < 0.5 && std::isfinite(o.fit_min_height_m) && o.fit_min_points >= 1 &&
-                               o.extent_tolerance_m > 0 && std::isfinite(o.extent_tolerance_m),
-                           "fit_box_to_depth: fit_step_px must be finite and >= 0.5, fit_inset_px finite and >= 0, fit_quantile in [0, "
-                           "0.5), fit_min_height_m finite, fit_min_points >= 1, extent_tolerance_m finite and > 0");
+  detail::require_fit_options(o);
   if (L.cls != ShapeClass::cuboid || !L.centroid.allFinite() || !L.axes.allFinite() || !L.size.allFinite()) return L;
   const std::vector<Vec2>& O = s.outline;
   if (O.size() < 3 || !std::all_of(O.begin(), O.end(), [](const Vec2& q) { return q.allFinite(); })) return L;
@@ -683,12 +697,7 @@ inline LiftedShape fit_box_to_depth(const LiftedShape& L, const Shape& s, const 
 /// or the box is lower than twice extent_tolerance_m (its top could not be told from the
 /// surface it stands on).
 inline LiftedShape extend_box_back(const LiftedShape& L, const Shape& s, const RgbdFrame& f, const SupportPlane& P, const DepthSupportOptions& o = {}) {
-  gestalt::detail::require(o.step_px >= 0.5 && std::isfinite(o.step_px) && o.extent_offset_px >= 0 && std::isfinite(o.extent_offset_px) &&
-                               o.extent_march_share >= 0 && o.extent_march_share <= 100 && o.extent_tolerance_m > 0 &&
-                               std::isfinite(o.extent_tolerance_m) && o.extent_max_step_m > 0 && std::isfinite(o.extent_max_step_m) &&
-                               o.extent_max_gap_px >= 0 && o.extent_max_gap_px <= 1000,
-                           "extend_box_back: step_px must be finite and >= 0.5, extent_offset_px finite and >= 0, extent_march_share in "
-                           "[0, 100], extent_tolerance_m and extent_max_step_m finite and > 0, extent_max_gap_px in [0, 1000]");
+  detail::require_extent_options(o);
   if (L.cls != ShapeClass::cuboid || !L.centroid.allFinite() || !L.axes.allFinite() || !L.size.allFinite()) return L;
   const std::vector<Vec2>& O = s.outline;
   if (O.size() < 3 || !std::all_of(O.begin(), O.end(), [](const Vec2& q) { return q.allFinite(); })) return L;
@@ -743,10 +752,15 @@ inline LiftedShape extend_box_back(const LiftedShape& L, const Shape& s, const R
 /// lift_shapes where a depth frame of the same view exists: each shape is lifted onto the
 /// plane raised to its support_height (a box on a box, a can on a book), with f's intrinsics;
 /// LiftedShape::support_height says how high. Cuboids get the height depth shows
-/// (DepthSupportOptions::cuboid_height). Stacking (LiftOptions::stacking) is not used:
-/// depth shows the support directly, whether or not the shape below was detected.
+/// (DepthSupportOptions::cuboid_height), ground corners where depth shows their faces
+/// (cuboid_ground, detail::depth_ground), a footprint fitted to the points inside the outline
+/// (cuboid_fit, fit_box_to_depth) and extended back over the top face depth shows (cuboid_extent,
+/// extend_box_back). Stacking (LiftOptions::stacking) is not used: depth shows the support
+/// directly, whether or not the shape below was detected. Bad options throw Error.
 inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Shape>& shapes, const RgbdFrame& f, const SupportPlane& P,
                                                            const LiftOptions& opt = {}, const DepthSupportOptions& dopt = {}) {
+  if (dopt.cuboid_fit) detail::require_fit_options(dopt);  // bad options throw whatever the shapes
+  if (dopt.cuboid_extent) detail::require_extent_options(dopt);
   std::vector<std::optional<LiftedShape>> out(shapes.size());
   for (std::size_t i = 0; i < shapes.size(); ++i) {
     const double h = support_height(shapes[i], f, P, dopt);
