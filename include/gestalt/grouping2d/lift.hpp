@@ -276,6 +276,14 @@ inline std::optional<Eigen::Vector3d> depth_ground(const std::vector<Vec2>& H, i
   return Eigen::Vector3d(X - P.distance(X) * P.n);
 }
 
+/// The plane and options lift_shape (and lift_shapes) accept; Error otherwise.
+inline void require_lift(const SupportPlane& P, const LiftOptions& opt) {
+  gestalt::detail::require(P.n.allFinite() && std::abs(P.n.norm() - 1) < 1e-6 && std::isfinite(P.d),
+                           "lift_shape: plane normal must be a finite unit vector and d finite");
+  gestalt::detail::require(opt.refine_iterations >= 0, "lift_shape: LiftOptions::refine_iterations must be >= 0");
+  gestalt::detail::require(std::isfinite(opt.cuboid_height_m) && opt.cuboid_height_m >= 0, "lift_shape: LiftOptions::cuboid_height_m must be finite and >= 0");
+}
+
 /// lift_shape's cuboid: with a depth frame f (of the same view, its intrinsics K), the ground
 /// chain's corners are placed where depth shows the box's faces (depth_ground) where it can.
 inline std::optional<LiftedShape> lift_cuboid(const Shape& s, const Intrinsics& K, const SupportPlane& P, const LiftOptions& opt, const RgbdFrame* f) {
@@ -317,10 +325,7 @@ inline std::optional<LiftedShape> lift_cuboid(const Shape& s, const Intrinsics& 
 /// footprint centre, turn and sizes are changed (Nelder–Mead) to maximise the IoU of its
 /// projected silhouette with the whole outline, the box still standing on the plane.
 inline std::optional<LiftedShape> lift_shape(const Shape& s, const Intrinsics& K, const SupportPlane& P, const LiftOptions& opt = {}) {
-  gestalt::detail::require(P.n.allFinite() && std::abs(P.n.norm() - 1) < 1e-6 && std::isfinite(P.d),
-                           "lift_shape: plane normal must be a finite unit vector and d finite");
-  gestalt::detail::require(opt.refine_iterations >= 0, "lift_shape: LiftOptions::refine_iterations must be >= 0");
-  gestalt::detail::require(std::isfinite(opt.cuboid_height_m) && opt.cuboid_height_m >= 0, "lift_shape: LiftOptions::cuboid_height_m must be finite and >= 0");
+  detail::require_lift(P, opt);
   LiftedShape L;
   L.cls = s.cls;
   const Eigen::Vector3d up = P.n;
@@ -770,10 +775,7 @@ inline std::vector<std::optional<LiftedShape>> lift_shapes(const std::vector<Sha
         if (*top > h + 0.01) o.cuboid_height_m = *top - h;
     const SupportPlane raised{P.n, P.d - h};
     if (dopt.cuboid_ground && shapes[i].cls == ShapeClass::cuboid) {
-      gestalt::detail::require(raised.n.allFinite() && std::abs(raised.n.norm() - 1) < 1e-6 && std::isfinite(raised.d),
-                               "lift_shapes: plane normal must be a finite unit vector and d finite");
-      gestalt::detail::require(o.refine_iterations >= 0 && std::isfinite(o.cuboid_height_m) && o.cuboid_height_m >= 0,
-                               "lift_shapes: LiftOptions::refine_iterations must be >= 0, cuboid_height_m finite and >= 0");
+      detail::require_lift(raised, o);
       out[i] = detail::lift_cuboid(shapes[i], f.intrinsics, raised, o, &f);
     } else {
       out[i] = lift_shape(shapes[i], f.intrinsics, raised, o);
