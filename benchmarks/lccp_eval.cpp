@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "gestalt/core/mosd.hpp"
+#include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/io/pcd.hpp"
 #include "pcl_lccp.hpp"
@@ -36,7 +37,7 @@ int main(int argc, char** argv) try {
     gestalt::LabelImage pred = labels;
     for (auto& l : pred.storage())
       if (l == table) l = 0;
-    total += gestalt::score_objects(pred, lf.labels);
+    total += gestalt::score_objects(pred, gestalt::scored_labels(lf));
   }
   std::sort(ms.begin(), ms.end());
   const double med = ms.empty() ? 0 : ms[ms.size() / 2];

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include <gestalt/core/mosd.hpp>
+#include <gestalt/eval/ground_truth.hpp>
 #include <gestalt/eval/objects.hpp>
 #include <gestalt/io/pcd.hpp>
 #include <gestalt/pipeline/segmenter.hpp>
@@ -67,7 +68,7 @@ gestalt::ObjectScores train_and_test(const std::vector<gestalt::LabeledFrame>& t
   seg.classifier.params.svm.gamma = 1;
   seg.classifier.train(X, y);  // the same trainer, now on 12 features
   gestalt::ObjectScores s;
-  for (const auto& lf : test) s += gestalt::score_objects(seg.segment(lf.frame, ws).labels, lf.labels);
+  for (const auto& lf : test) s += gestalt::score_objects(seg.segment(lf.frame, ws).labels, gestalt::scored_labels(lf));
   return s;
 }
 

@@ -1,5 +1,6 @@
 #include <thread>
 
+#include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/io/pcd.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
@@ -44,9 +45,10 @@ TEST_CASE("segmenter: finds the objects of held-out synthetic scenes", "[pipelin
     const LabeledFrame lf = synth_frame(seed);
     const ObjectHypotheses& r = seg.segment(lf.frame, ws);
     CHECK(r.has_support);
-    total += score_objects(r.labels, lf.labels);
+    total += score_objects(r.labels, scored_labels(lf));
     for (const auto& o : r.objects) {
       CHECK(o.pixels >= seg.params.min_object_pixels);
+      CHECK(Seg::Params{}.min_object_pixels == kMinScoredObjectPixels);  // every reported object can be scored spurious
       CHECK(o.box.half_extents.maxCoeff() < 0.5f);
       CHECK(std::abs(o.box.axes.determinant() - 1.0f) < 1e-3f);
     }
@@ -131,7 +133,7 @@ TEST_CASE("segmenter: the committed model segments mOSD learn scenes", "[pipelin
     auto path = test::data_file("mOSD/learn/learn" + std::to_string(k) + ".pcd");
     REQUIRE(path);
     const LabeledFrame lf = read_pcd_frame(*path);
-    total += score_objects(seg.segment(lf.frame, ws).labels, lf.labels);
+    total += score_objects(seg.segment(lf.frame, ws).labels, scored_labels(lf));
   }
   INFO("P " << total.precision() << " R " << total.recall());
   CHECK(total.precision() > 0.9);
@@ -161,8 +163,8 @@ TEST_CASE("segmenter: with MDL surfaces a bent table is still the support", "[pi
     const ObjectHypotheses& rm = mdl.segment(lf.frame, wm);
     CHECK(rm.has_support);
     for (const auto& s : rm.surfaces.surfaces) bent_tables += s.kind == Surface::Kind::bspline && s.plane.head<3>().dot(rm.support_plane.head<3>()) > 0.99f;
-    sm += score_objects(rm.labels, lf.labels);
-    sp += score_objects(plane.segment(lf.frame, wp).labels, lf.labels);
+    sm += score_objects(rm.labels, scored_labels(lf));
+    sp += score_objects(plane.segment(lf.frame, wp).labels, scored_labels(lf));
   }
   CHECK(bent_tables >= 1);
   INFO("overlap F: MDL " << sm.mean(sm.overlap_f) << ", planes " << sp.mean(sp.overlap_f));

@@ -5,6 +5,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "gestalt/core/mosd.hpp"
+#include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/presegmentation.hpp"
 #include "gestalt/io/pcd.hpp"
 #include "gestalt/signal/normals.hpp"
@@ -58,7 +59,7 @@ inline int eval_presegment(const Args& a) {
     if (lf.labels.empty()) throw IoError(file, "has no label field: presegmentation needs ground truth");
     times.time("normals", [&] { normals.compute(lf.frame, nm, normals_ws); });
     times.time("clustering", [&] { clusterer.cluster(lf.frame, nm, pm, clusterer_ws); });
-    const auto c = score_presegmentation(pm, lf.labels);
+    const auto c = score_presegmentation(pm, scored_labels(lf));
     total += c;
     per_cat[mosd_category(file)] += c;
     j.begin_object()
@@ -127,8 +128,9 @@ inline int eval_surfaces(const Args& a) {
     times.time("normals", [&] { normals.compute(lf.frame, nm, normals_ws); });
     times.time("clustering", [&] { clusterer.cluster(lf.frame, nm, pm, clusterer_ws); });
     times.time("surfaces", [&] { mdl.fit(lf.frame, nm, pm, ss, mdl_ws); });
-    const auto c0 = score_presegmentation(pm, lf.labels);
-    const auto c1 = score_presegmentation(ss.map, lf.labels);
+    const LabelImage truth = scored_labels(lf);
+    const auto c0 = score_presegmentation(pm, truth);
+    const auto c1 = score_presegmentation(ss.map, truth);
     before += c0;
     after += c1;
     std::size_t nb = 0;
@@ -177,6 +179,7 @@ inline int eval_objects(const Args& a) {
   if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
   DefaultSegmenter::Workspace ws;
   ObjectScores total;
+  double unscored = 0;  // object-labelled pixels without depth, left out of every figure
   std::map<std::string, ObjectScores> per_cat;
   StageTimes times;
   Progress progress(files.size());
@@ -196,7 +199,8 @@ inline int eval_objects(const Args& a) {
     times.add_ms("classification", t.classification);
     times.add_ms("partition", t.partition);
     times.add_ms("total", t.total);
-    const ObjectScores s = score_objects(r.labels, lf.labels);
+    const ObjectScores s = score_objects(r.labels, scored_labels(lf));
+    unscored += double(unscored_object_pixels(lf));
     total += s;
     per_cat[mosd_category(file)] += s;
     j.begin_object()
@@ -204,10 +208,13 @@ inline int eval_objects(const Args& a) {
         .field("category", mosd_category(file))
         .field("precision", s.precision())
         .field("recall", s.recall())
+        .field("precision_with_spurious", s.precision_with_spurious())
         .field("overlap_f", s.overlap_f)
         .field("boundary_f", s.boundary_f)
         .field("objects_gt", s.objects)
         .field("objects_found", double(r.objects.size()))
+        .field("spurious", s.spurious)
+        .field("unscored_object_pixels", double(unscored_object_pixels(lf)))
         .field("ms_total", t.total)
         .end_object();
     progress.step(std::filesystem::path(file).filename().string());
@@ -217,6 +224,10 @@ inline int eval_objects(const Args& a) {
     j.field("frames", double(s.frames))
         .field("precision", s.precision())
         .field("recall", s.recall())
+        .field("precision_with_spurious", s.precision_with_spurious())
+        .field("spurious", s.spurious)
+        .field("spurious_fragments", s.fragments)
+        .field("predicted", s.predicted)
         .field("overlap_p", s.mean(s.overlap_p))
         .field("overlap_r", s.mean(s.overlap_r))
         .field("overlap_f", s.mean(s.overlap_f))
@@ -226,6 +237,7 @@ inline int eval_objects(const Args& a) {
         .field("objects_f75", s.share_f75());
   };
   put(total);
+  j.field("unscored_object_pixels", unscored).field("min_object_pixels", double(kMinScoredObjectPixels));
   j.key("per_category").begin_object();
   for (const auto& [cat, s] : per_cat) {
     j.key(cat).begin_object();
@@ -236,13 +248,14 @@ inline int eval_objects(const Args& a) {
   j.key("ms_median").begin_object();
   for (const auto& st : times.stages()) j.field(st, times.median(st));
   j.end_object().end_object();
-  std::printf("%-10s %6s %7s %7s %9s %9s %7s\n", "category", "frames", "P %", "R %", "overlapF", "boundF", "F>=.75");
+  std::printf("%-10s %6s %7s %7s %8s %9s %9s %7s %9s\n", "category", "frames", "P %", "R %", "P+sp %", "overlapF", "boundF", "F>=.75", "spurious");
   auto row = [](const std::string& name, const ObjectScores& s) {
-    std::printf("%-10s %6zu %7.2f %7.2f %9.3f %9.3f %7.3f\n", name.c_str(), s.frames, 100 * s.precision(), 100 * s.recall(), s.mean(s.overlap_f),
-                s.mean(s.boundary_f), s.share_f75());
+    std::printf("%-10s %6zu %7.2f %7.2f %8.2f %9.3f %9.3f %7.3f %9.0f\n", name.c_str(), s.frames, 100 * s.precision(), 100 * s.recall(),
+                100 * s.precision_with_spurious(), s.mean(s.overlap_f), s.mean(s.boundary_f), s.share_f75(), s.spurious);
   };
   for (const auto& [cat, s] : per_cat) row(cat, s);
   row("all", total);
+  std::printf("object pixels without depth, left out: %.0f\n", unscored);
   std::printf("median ms:");
   for (const auto& st : times.stages()) std::printf(" %s %.2f", st.c_str(), times.median(st));
   std::printf("\n");
@@ -268,7 +281,8 @@ int cmd_eval(int argc, char** argv) {
       .option("budget-ms", "LIST", "stage shapes: ascending budgets in ms, polled from one anytime run", "50,100,150,200,300,500,1000")
       .option("steps", "N", "stage shapes: one poll after N grouping steps instead of the time budgets (reproducible; reported as budget 0)")
       .flag("roi-from-gt", "stage shapes: one run per object with attention on its ground-truth box")
-      .option("synth", "N", "stage shapes: evaluate on N synthetic scenes (seeds 1..N; classes known exactly) instead of --data")
+      .option("synth", "N", "stage shapes: evaluate on N synthetic scenes (classes and boxes known exactly) instead of --data")
+      .option("synth-first", "SEED", "stage shapes: the first synthetic scene's seed (seeds SEED..SEED+N-1; docs/protocol.md: 1-1000 to choose, 1001- to report)", "1")
       .option("categories", "LIST", "stage shapes: only these mOSD categories (e.g. boxes,stacked,cylindric)");
   add_shape_options(a, "stage shapes: ");
   add_partition_options(a, " (stage objects)");

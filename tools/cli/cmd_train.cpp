@@ -9,6 +9,7 @@
 #include "json.hpp"
 #include "gestalt/core/mosd.hpp"
 #include "gestalt/io/pcd.hpp"
+#include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/learn/analysis.hpp"
 #include "gestalt/learn/composite.hpp"
@@ -108,11 +109,11 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
     DefaultSegmenter::Workspace ws;
     ObjectScores sc, sp;
     for (std::size_t i = 0; i < files.size(); ++i)
-      if (cat[i] == c) sc += score_objects(seg.segment(frames[i].frame, ws).labels, frames[i].labels);
+      if (cat[i] == c) sc += score_objects(seg.segment(frames[i].frame, ws).labels, scored_labels(frames[i]));
     for (const auto& t : scored) {
       if (!only(t, c)) continue;
       const LabeledFrame lf = materialize(t, frames);
-      sp += score_objects(seg.segment(lf.frame, ws).labels, lf.labels);
+      sp += score_objects(seg.segment(lf.frame, ws).labels, scored_labels(lf));
     }
     total += sc;
     total_pasted += sp;
@@ -120,12 +121,14 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
         .begin_object()
         .field("frames", double(sc.frames))
         .field("precision", sc.precision())
+        .field("precision_with_spurious", sc.precision_with_spurious())
         .field("recall", sc.recall())
         .field("overlap_f", sc.mean(sc.overlap_f));
     j.key("composites")
         .begin_object()
         .field("frames", double(sp.frames))
         .field("precision", sp.precision())
+        .field("precision_with_spurious", sp.precision_with_spurious())
         .field("recall", sp.recall())
         .field("overlap_f", sp.mean(sp.overlap_f))
         .end_object()
@@ -136,12 +139,14 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   j.end_object()
       .field("frames", double(total.frames))
       .field("precision", total.precision())
+      .field("precision_with_spurious", total.precision_with_spurious())
       .field("recall", total.recall())
       .field("overlap_f", total.mean(total.overlap_f));
   j.key("composites")
       .begin_object()
       .field("frames", double(total_pasted.frames))
       .field("precision", total_pasted.precision())
+      .field("precision_with_spurious", total_pasted.precision_with_spurious())
       .field("recall", total_pasted.recall())
       .field("overlap_f", total_pasted.mean(total_pasted.overlap_f))
       .end_object();
@@ -152,6 +157,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
       .begin_object()
       .field("frames", double(all.frames))
       .field("precision", all.precision())
+      .field("precision_with_spurious", all.precision_with_spurious())
       .field("recall", all.recall())
       .field("overlap_f", all.mean(all.overlap_f))
       .end_object()
@@ -207,8 +213,8 @@ int cmd_train(int argc, char** argv) {
   Args a("train", "Train the structural grouping SVM on labelled mOSD scenes and write a model folder.");
   a.option("data", "DIR", "folder of labelled .pcd scenes (the learn split)")
       .option("out", "DIR", "model folder to write", "models/structural")
-      .option("C", "X", "SVM C (ignored with --grid)", "1")
-      .option("gamma", "X", "RBF gamma (ignored with --grid; 0 = 1/features)", "0")
+      .option("C", "X", "SVM C (ignored with --grid); the default is the committed model's", "8")
+      .option("gamma", "X", "RBF gamma (ignored with --grid; 0 = 1/features); the default is the committed model's", "0.3")
       .flag("balance", "weight the classes by their inverse frequency")
       .flag("grid", "choose C and gamma by 5-fold cross-validated balanced error (folds by frame)")
       .option("dump", "FILE", "also write the training pairs in libsvm text format (label 1 = same object)")

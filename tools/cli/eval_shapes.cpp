@@ -11,6 +11,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "gestalt/core/mosd.hpp"
+#include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/shapes.hpp"
 #include "gestalt/grouping2d/rgbd_shape_detector.hpp"
 #include "gestalt/io/pcd.hpp"
@@ -26,13 +27,38 @@ namespace {
 struct ShapeEvalFrame {
   std::string name, category;
   LabeledFrame lf;
+  LabelImage truth;  ///< lf.labels without the points that have no depth (scored_labels)
   std::vector<GtObject> objects;
+  std::optional<SynthScene> scene;  ///< synthetic frames: the exact geometry
 };
 
 std::optional<grouping2d::ShapeClass> expected_class_for_category(const std::string& cat) {
   if (cat == "boxes" || cat == "stacked") return grouping2d::ShapeClass::cuboid;
   if (cat == "cylindric") return grouping2d::ShapeClass::cylinder;
   return std::nullopt;
+}
+
+/// The exact box of synthetic object k in the camera frame.
+TrueBox true_box(const SynthScene& scene, std::size_t k) {
+  const SynthObject& o = scene.objects[k];
+  TrueBox t;
+  const Eigen::Matrix3d Rcw = scene.R_wc.transpose();
+  const Eigen::Vector3d x(std::cos(o.yaw), std::sin(o.yaw), 0), y(-std::sin(o.yaw), std::cos(o.yaw), 0), up(0, 0, 1);
+  t.axes.col(0) = Rcw * x;
+  t.axes.col(1) = Rcw * y;
+  t.axes.col(2) = Rcw * up;
+  Eigen::Vector3d c = o.center;
+  switch (o.kind) {
+    case SynthObject::Kind::box: t.size = 2 * o.size; break;
+    case SynthObject::Kind::cylinder: t.size = {2 * o.size.x(), 2 * o.size.x(), 2 * o.size.z()}, t.has_yaw = false; break;
+    case SynthObject::Kind::sphere: t.size = Eigen::Vector3d::Constant(2 * o.size.x()), t.has_yaw = false; break;
+    case SynthObject::Kind::cone:
+      t.size = {2 * o.size.x(), 2 * o.size.x(), o.size.z()}, t.has_yaw = false;
+      c.z() += 0.5 * o.size.z();  // the cone's centre is its base centre; the box's is half its height up
+      break;
+  }
+  t.centroid = scene.to_camera(c);
+  return t;
 }
 
 double median_of(std::vector<double> v) {
@@ -61,9 +87,11 @@ int eval_shapes(const Args& a) {
   const bool depth_support = !dp.lift.stacking && dp.depth_lift;
   std::vector<std::string> files;
   long synth = 0;
+  const long synth_first = a.get_int("synth-first");
   if (a.has("synth")) {
     synth = a.get_int("synth");
     if (synth <= 0) throw UsageError("--synth must be > 0");
+    if (synth_first <= 0) throw UsageError("--synth-first must be > 0");
   } else {
     if (!a.has("data")) throw UsageError("--data DIR or --synth N is required");
     files = list_pcd_files(a.get("data"));
@@ -82,6 +110,7 @@ int eval_shapes(const Args& a) {
     std::map<std::string, ShapeScore> per_cat;
     std::vector<double> centroid_err, size_err;
     std::vector<double> plain_centroid_err, plain_size_err;             // the same shapes lifted alone onto the plane, without refinement
+    std::vector<double> exact_centroid_err, exact_size_err, exact_yaw_err;  // synthetic: against the exact object box
     std::size_t lift_tried = 0, stacked = 0, raised = 0;                // raised: lifted onto the surface depth shows under it
     std::map<std::string, std::vector<double>> centroid_err_per_class;  // cuboid, cylinder
   };
@@ -96,11 +125,14 @@ int eval_shapes(const Args& a) {
   for (std::size_t it = 0; it < n_items; ++it) {
     ShapeEvalFrame F;
     if (synth) {
-      const auto scene = make_synth_scene(std::uint64_t(it + 1));
-      F.lf = render_synth_scene(scene, std::uint64_t(it + 1));
-      F.name = "synth_" + std::to_string(it + 1);
+      const std::uint64_t scene_seed = std::uint64_t(synth_first) + it;
+      const auto scene = make_synth_scene(scene_seed);
+      F.lf = render_synth_scene(scene, scene_seed);
+      F.truth = scored_labels(F.lf);
+      F.scene = scene;
+      F.name = "synth_" + std::to_string(scene_seed);
       F.category = "synthetic";
-      F.objects = gt_objects(F.lf.labels);
+      F.objects = gt_objects(F.truth);
       for (auto& o : F.objects) {
         const std::size_t k = std::size_t(o.id) - 2;
         if (k < scene.objects.size()) {
@@ -121,7 +153,8 @@ int eval_shapes(const Args& a) {
       F.lf = read_pcd_frame(files[it]);
       if (F.lf.labels.empty()) throw IoError(files[it], "has no label field: evaluation needs ground truth");
       F.name = std::filesystem::path(files[it]).filename().string();
-      F.objects = gt_objects(F.lf.labels);
+      F.truth = scored_labels(F.lf);
+      F.objects = gt_objects(F.truth);
       for (auto& o : F.objects) o.expected = expected_class_for_category(F.category);
     }
     ++frames;
@@ -150,14 +183,14 @@ int eval_shapes(const Args& a) {
         std::vector<grouping2d::Shape> cands = grouper->candidate_shapes();
         for (auto& c : cands)
           for (auto& q : c.outline) q *= grouper->scale();
-        const std::vector<bool> reached = objects_reached(cands, objs, F.lf.labels);
+        const std::vector<bool> reached = objects_reached(cands, objs, F.truth);
         const auto n = std::size_t(std::count(reached.begin(), reached.end(), true));
         reachable += n;
         reachable_per_cat[F.category] += n;
       }
       for (std::size_t b = 0; b < budgets.size(); ++b) {
         const grouping2d::GroupingResult& snap = D.polls[b].grouping;
-        ShapeScore s = score_shapes(snap.shapes, objs, F.lf.labels);
+        ShapeScore s = score_shapes(snap.shapes, objs, F.truth);
         if (roi) {
           // Precision with attention: the shapes that overlap the attended object's box count.
           std::vector<grouping2d::Shape> near;
@@ -167,7 +200,7 @@ int eval_shapes(const Args& a) {
             cu /= double(sh.outline.size()), cv /= double(sh.outline.size());
             if (cu >= objs[0].u0 && cu <= objs[0].u1 && cv >= objs[0].v0 && cv <= objs[0].v1) near.push_back(sh);
           }
-          const ShapeScore sn = score_shapes(near, objs, F.lf.labels);
+          const ShapeScore sn = score_shapes(near, objs, F.truth);
           s.shapes = sn.shapes, s.correct = sn.correct, s.correct_any_class = sn.correct_any_class;
         }
         acc[b].total += s;
@@ -183,9 +216,18 @@ int eval_shapes(const Args& a) {
           const auto& L = lifted[std::size_t(si)];
           const auto L0 = grouping2d::lift_shape(sh, F.lf.frame.intrinsics, *plane, grouping2d::LiftOptions{0});
           if (!L || !L0) continue;
-          const auto e = lift_error(*L, *plane, F.lf.frame, F.lf.labels, objs[o].id);
-          const auto e0 = lift_error(*L0, *plane, F.lf.frame, F.lf.labels, objs[o].id);
+          const auto e = lift_error(*L, *plane, F.lf.frame, F.truth, objs[o].id);
+          const auto e0 = lift_error(*L0, *plane, F.lf.frame, F.truth, objs[o].id);
           if (!e || !e0) continue;
+          if (F.scene) {  // synthetic: against the object's exact box, which the generator knows
+            const std::size_t k = std::size_t(objs[o].id) - 2;
+            if (k < F.scene->objects.size()) {
+              const ExactLiftError x = lift_error_exact(*L, true_box(*F.scene, k));
+              acc[b].exact_centroid_err.push_back(x.centroid_m);
+              acc[b].exact_size_err.push_back(x.size_m);
+              if (sh.cls == grouping2d::ShapeClass::cuboid) acc[b].exact_yaw_err.push_back(x.yaw_rad);
+            }
+          }
           acc[b].centroid_err.push_back(e->centroid_m);
           acc[b].centroid_err_per_class[to_string(sh.cls)].push_back(e->centroid_m);
           acc[b].size_err.push_back(e->size_m);
@@ -218,6 +260,10 @@ int eval_shapes(const Args& a) {
     const Acc& A = acc[b];
     j.field("budget_ms", budgets[b]);
     put(j, A.total);
+    if (synth)
+      j.field("exact_centroid_error_m", median_of(A.exact_centroid_err))
+          .field("exact_size_error_m", median_of(A.exact_size_err))
+          .field("exact_yaw_error_rad", median_of(A.exact_yaw_err));
     j.field("centroid_error_m", median_of(A.centroid_err))
         .field("size_error_m", median_of(A.size_err))
         .field("centroid_error_plain_lift_m", median_of(A.plain_centroid_err))
@@ -245,7 +291,9 @@ int eval_shapes(const Args& a) {
       .field("upright", dp.upright)
       .field("support_region", dp.support_region)
       .field("frames", double(frames))
-      .field("source", synth ? std::string("synthetic") : a.get("data"))
+      .field("source", synth ? std::string("synthetic") : a.get("data"));
+  if (synth) j.field("synth_first", double(synth_first)).field("synth_last", double(synth_first + synth - 1));
+  j
       .field("seed", double(seed))
       .field("stacking", dp.lift.stacking)
       .field("depth_support", depth_support)
@@ -277,11 +325,15 @@ int eval_shapes(const Args& a) {
   j.end_array();
   j.key("per_frame");
   std::string out = j.str() + pf.str() + "}";
-  std::printf("%9s %8s %9s %9s %9s %9s %10s\n", "budget_ms", "objects", "detect %", "prec %", "det-any %", "prec-any%", "centroid_m");
+  // centroid_m: agreement with the object's visible points; exact_m (synthetic): against its exact box.
+  std::printf("%9s %8s %9s %9s %9s %9s %10s%s\n", "budget_ms", "objects", "detect %", "prec %", "det-any %", "prec-any%", "centroid_m",
+              synth ? "    exact_m" : "");
   for (std::size_t b = 0; b < budgets.size(); ++b) {
     const auto& s = acc[b].total;
-    std::printf("%9.0f %8zu %9.1f %9.1f %9.1f %9.1f %10.4f\n", budgets[b], s.objects, 100 * s.detection_rate(), 100 * s.precision(),
+    std::printf("%9.0f %8zu %9.1f %9.1f %9.1f %9.1f %10.4f", budgets[b], s.objects, 100 * s.detection_rate(), 100 * s.precision(),
                 100 * s.detection_rate_any_class(), 100 * s.precision_any_class(), median_of(acc[b].centroid_err));
+    if (synth) std::printf(" %10.4f", median_of(acc[b].exact_centroid_err));
+    std::printf("\n");
   }
   for (const auto& [c, s] : acc.back().per_cat)
     std::printf("  %-10s objects %3zu  detect %5.1f %%  precision %5.1f %%  some candidate %5.1f %%\n", c.c_str(), s.objects,

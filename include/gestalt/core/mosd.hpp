@@ -13,10 +13,15 @@
 
 namespace gestalt {
 
-/// mOSD ground truth merged per object: 0 none, 1 table (labels 1–9), k+1 for object k
-/// (labels 10k+10 … 10k+19, so L/10 − 1 = k).
+/// A ground-truth label no metric counts, neither as truth nor as predicted area: the evaluation
+/// gives it to points without a valid depth measurement (eval/ground_truth.hpp), which nobody
+/// could segment from the cloud. Its object id is 0.
+inline constexpr std::uint32_t kUnscoredLabel = 0xFFFFFFFFu;
+
+/// mOSD ground truth merged per object: 0 none (and kUnscoredLabel), 1 table (labels 1–9), k+1
+/// for object k (labels 10k+10 … 10k+19, so L/10 − 1 = k).
 inline std::uint32_t gt_object_id(std::uint32_t label) {
-  if (label == 0) return 0;
+  if (label == 0 || label == kUnscoredLabel) return 0;
   if (label < 10) return 1;
   return label / 10;
 }

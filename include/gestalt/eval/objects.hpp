@@ -5,9 +5,13 @@
 ///  - The seed's metric (Richtsfeld §4.9): every ground-truth object takes its best-overlapping
 ///    predicted segment; tp = overlap, fp = rest of that segment, fn = rest of the object;
 ///    pixel-weighted precision Σtp / Σ(tp + fp) and recall Σtp / Σ(tp + fn).
+///  - Spurious objects: predicted objects of at least min_object_pixels that are no ground-truth
+///    object's best match (a piece of the table or the wall, a fragment). The seed metric charges
+///    them nothing; precision_with_spurious() adds their pixels to the false positives.
 ///  - Unseen-object-segmentation metrics (Xie et al., CoRL 2020): Hungarian matching of objects to
 ///    segments on the F-measure; overlap P/R/F, boundary P/R/F (boundary pixels within a
 ///    tolerance), and the share of objects with F >= 0.75. These are averaged over frames.
+/// Pixels labelled kUnscoredLabel (no valid depth; eval/ground_truth.hpp) count in no metric.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -90,10 +94,14 @@ struct ObjectScores {
   // Unseen-object metrics (sums of per-frame values; divide by frames).
   double overlap_p = 0, overlap_r = 0, overlap_f = 0, boundary_p = 0, boundary_r = 0, boundary_f = 0;
   double objects = 0, objects_f75 = 0;
+  double predicted = 0, spurious = 0, spurious_pixels = 0;  ///< predicted objects, of them spurious, and their pixels
+  double fragments = 0;  ///< spurious objects lying mostly on one ground-truth object (over-segmentation, not background)
   std::size_t frames = 0;
 
   double precision() const { return tp + fp > 0 ? tp / (tp + fp) : 0.0; }
   double recall() const { return tp + fn > 0 ? tp / (tp + fn) : 0.0; }
+  /// Precision with the spurious objects' pixels as false positives too.
+  double precision_with_spurious() const { return tp + fp + spurious_pixels > 0 ? tp / (tp + fp + spurious_pixels) : 0.0; }
   double mean(double sum) const { return frames ? sum / double(frames) : 0.0; }
   double share_f75() const { return objects > 0 ? objects_f75 / objects : 0.0; }
   ObjectScores& operator+=(const ObjectScores& o) {
@@ -101,13 +109,22 @@ struct ObjectScores {
     overlap_p += o.overlap_p; overlap_r += o.overlap_r; overlap_f += o.overlap_f;
     boundary_p += o.boundary_p; boundary_r += o.boundary_r; boundary_f += o.boundary_f;
     objects += o.objects; objects_f75 += o.objects_f75; frames += o.frames;
+    predicted += o.predicted; spurious += o.spurious; spurious_pixels += o.spurious_pixels; fragments += o.fragments;
     return *this;
   }
 };
 
-/// Scores predicted object labels (0 none, 1..n objects) against mOSD labels of the same size.
-/// boundary_tolerance: pixels within which a boundary pixel counts as matched.
-inline ObjectScores score_objects(const LabelImage& pred, const LabelImage& gt, int boundary_tolerance = 2) {
+/// The smallest predicted object that counts as spurious when it matches nothing: the smallest
+/// object the Segmenter reports (Segmenter::Params::min_object_pixels), so that every object a
+/// user receives is scored.
+inline constexpr std::size_t kMinScoredObjectPixels = 100;
+
+/// Scores predicted object labels (0 none, 1..n objects) against mOSD labels of the same size
+/// (pass scored_labels(frame) so that points without depth are left out).
+/// boundary_tolerance: pixels within which a boundary pixel counts as matched;
+/// min_object_pixels: the smallest predicted object that can be spurious.
+inline ObjectScores score_objects(const LabelImage& pred, const LabelImage& gt, int boundary_tolerance = 2,
+                                  std::size_t min_object_pixels = kMinScoredObjectPixels) {
   detail::require(pred.width() == gt.width() && pred.height() == gt.height(), "score_objects: prediction and ground truth differ in size");
   const int W = gt.width(), H = gt.height();
   // Dense ids: ground-truth objects 0..G-1, predictions 0..P-1.
@@ -120,6 +137,7 @@ inline ObjectScores score_objects(const LabelImage& pred, const LabelImage& gt, 
     return int(map.size() - 1);
   };
   for (std::size_t i = 0; i < gt.size(); ++i) {
+    if (gt[i] == kUnscoredLabel) continue;
     const std::uint32_t g = gt_object_id(gt[i]);
     if (g >= 2) gid[i] = dense(g, gmap);
     if (pred[i] > 0) pid[i] = dense(pred[i], pmap);
@@ -135,6 +153,8 @@ inline ObjectScores score_objects(const LabelImage& pred, const LabelImage& gt, 
   ObjectScores s;
   s.frames = 1;
   s.objects = double(G);
+  s.predicted = double(P);
+  std::vector<char> best_match(P, 0);
   for (std::size_t g = 0; g < G; ++g) {
     std::size_t best = 0;
     double bo = -1;
@@ -144,10 +164,19 @@ inline ObjectScores score_objects(const LabelImage& pred, const LabelImage& gt, 
       s.fn += gsize[g];
       continue;
     }
+    best_match[best] = 1;
     s.tp += bo;
     s.fp += psize[best] - bo;
     s.fn += gsize[g] - bo;
   }
+  for (std::size_t p = 0; p < P; ++p)
+    if (!best_match[p] && psize[p] >= double(min_object_pixels)) {
+      s.spurious += 1;
+      s.spurious_pixels += psize[p];
+      double most = 0;
+      for (std::size_t g = 0; g < G; ++g) most = std::max(most, inter[g][p]);
+      if (2 * most > psize[p]) s.fragments += 1;
+    }
   // Hungarian on F.
   std::vector<std::vector<double>> F(G, std::vector<double>(P, 0.0));
   for (std::size_t g = 0; g < G; ++g)

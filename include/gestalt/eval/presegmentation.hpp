@@ -5,6 +5,8 @@
 /// the table is not an object): tp = object pixels in patches assigned to that object, fn = object
 /// pixels in patches assigned elsewhere (over-segmentation), fp = pixels of something else in
 /// patches assigned to an object (under-segmentation). F_os = fn / (tp + fn), F_us = fp / (tp + fn).
+/// Pixels labelled kUnscoredLabel (no valid depth; eval/ground_truth.hpp) count nowhere: their
+/// object id is 0, which no count includes.
 #include <algorithm>
 #include <cstdint>
 #include <vector>

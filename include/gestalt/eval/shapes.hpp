@@ -1,10 +1,14 @@
 #pragma once
 /// \file shapes.hpp
 /// Scoring of 2D shape detection against per-pixel object ground truth (mOSD scheme: object k
-/// owns labels 10k+10 … 10k+19, merged per object as L/10): an object counts as detected when a
-/// shape's filled 2D outline has IoU ≥ 0.5 with its mask; a shape is correct when it detects some
-/// object. Class-aware scoring also asks for the expected class where one is known. And the 3D
-/// error of lifted shapes against the object's points.
+/// owns labels 10k+10 … 10k+19, merged per object as L/10). Shapes and objects are matched one to
+/// one (a shape detects at most one object, an object is detected by at most one shape) among
+/// the pairs whose IoU of the shape's filled 2D outline with the object's mask is ≥ 0.5; a
+/// detected object is a matched one and a correct shape a matched one, so a second shape on an
+/// object counts against precision. Class-aware scoring also asks for the expected class where
+/// one is known. And the 3D error of lifted shapes against the object's points. Pixels labelled
+/// kUnscoredLabel (no valid depth; eval/ground_truth.hpp) belong to no object and to no shape's
+/// area.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +20,8 @@
 
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/image.hpp"
+#include "gestalt/core/mosd.hpp"
+#include "gestalt/eval/objects.hpp"
 #include "gestalt/grouping2d/detail/geometry.hpp"
 #include "gestalt/grouping2d/grouper.hpp"
 #include "gestalt/grouping2d/lift.hpp"
@@ -37,7 +43,7 @@ inline std::vector<GtObject> gt_objects(const LabelImage& labels, std::size_t mi
   for (int v = 0; v < labels.height(); ++v)
     for (int u = 0; u < labels.width(); ++u) {
       const std::uint32_t L = labels(u, v);
-      if (L < 20) continue;
+      if (L < 20 || L == kUnscoredLabel) continue;
       auto& o = m[L / 10];
       if (o.pixels == 0) {
         o.id = L / 10;
@@ -64,9 +70,9 @@ inline std::vector<std::vector<double>> shape_object_iou(const std::vector<group
     std::map<std::uint32_t, std::size_t> inter;
     for (int v = 0; v < labels.height(); ++v)
       for (int u = 0; u < labels.width(); ++u) {
-        if (!mask(u, v)) continue;
-        ++area;
         const std::uint32_t L = labels(u, v);
+        if (!mask(u, v) || L == kUnscoredLabel) continue;
+        ++area;
         if (L >= 20) ++inter[L / 10];
       }
     for (std::size_t o = 0; o < objects.size(); ++o) {
@@ -108,8 +114,9 @@ inline std::vector<bool> objects_reached(const std::vector<grouping2d::Shape>& s
       if (A + perimeter < min_iou * P || P < min_iou * (A - perimeter)) continue;
       std::size_t area = 0, inter = 0;
       grouping2d::detail::for_each_pixel_in_polygon(p, W, H, [&](int u, int v) {
-        ++area;
         const std::uint32_t L = labels(u, v);
+        if (L == kUnscoredLabel) return;
+        ++area;
         if (L >= 20 && L / 10 == ob.id) ++inter;
       });
       const double uni = double(area) + P - double(inter);
@@ -123,7 +130,7 @@ inline std::vector<bool> objects_reached(const std::vector<grouping2d::Shape>& s
 struct ShapeScore {
   std::size_t objects = 0, detected = 0, detected_any_class = 0;
   std::size_t shapes = 0, correct = 0, correct_any_class = 0;
-  std::vector<int> object_shape;  ///< per object: the best class-aware matching shape, or −1
+  std::vector<int> object_shape;  ///< per object: the class-aware matched shape, or −1
   ShapeScore& operator+=(const ShapeScore& o) {
     objects += o.objects, detected += o.detected, detected_any_class += o.detected_any_class;
     shapes += o.shapes, correct += o.correct, correct_any_class += o.correct_any_class;
@@ -135,39 +142,83 @@ struct ShapeScore {
   double precision_any_class() const { return shapes ? double(correct_any_class) / double(shapes) : 0.0; }
 };
 
-/// Scores shapes against objects: IoU ≥ min_iou detects; class-aware where an object's expected
-/// class is set.
+namespace detail {
+/// One-to-one matching of objects (rows) to shapes among the eligible pairs: the most pairs, and
+/// of those the largest summed IoU (weight 1 + IoU, so one more pair outweighs any IoU gain).
+/// Returns per object the matched shape or −1.
+template <class Eligible>
+std::vector<int> match_objects_to_shapes(const std::vector<std::vector<double>>& iou, std::size_t objects, std::size_t shapes,
+                                         Eligible&& eligible) {
+  std::vector<std::vector<double>> w(objects, std::vector<double>(shapes, 0.0));
+  for (std::size_t o = 0; o < objects; ++o)
+    for (std::size_t s = 0; s < shapes; ++s)
+      if (eligible(o, s)) w[o][s] = 1.0 + iou[s][o];
+  std::vector<int> m = hungarian_max(w, shapes);
+  m.resize(objects, -1);
+  for (std::size_t o = 0; o < objects; ++o)
+    if (m[o] >= 0 && w[o][std::size_t(m[o])] <= 0) m[o] = -1;
+  return m;
+}
+}  // namespace detail
+
+/// Scores shapes against objects, matched one to one among the pairs with IoU ≥ min_iou;
+/// class-aware where an object's expected class is set (the any-class figures match again
+/// without that condition).
 inline ShapeScore score_shapes(const std::vector<grouping2d::Shape>& shapes, const std::vector<GtObject>& objects, const LabelImage& labels,
                                double min_iou = 0.5) {
   ShapeScore sc;
   sc.objects = objects.size();
   sc.shapes = shapes.size();
-  sc.object_shape.assign(objects.size(), -1);
   const auto iou = shape_object_iou(shapes, objects, labels);
-  std::vector<char> ok(shapes.size(), 0), ok_any(shapes.size(), 0);
+  const auto overlaps = [&](std::size_t o, std::size_t s) { return iou[s][o] >= min_iou; };
+  sc.object_shape = detail::match_objects_to_shapes(iou, objects.size(), shapes.size(), [&](std::size_t o, std::size_t s) {
+    return overlaps(o, s) && (!objects[o].expected || *objects[o].expected == shapes[s].cls);
+  });
+  const std::vector<int> any = detail::match_objects_to_shapes(iou, objects.size(), shapes.size(), overlaps);
   for (std::size_t o = 0; o < objects.size(); ++o) {
-    bool any = false;
-    double best = 0;
-    for (std::size_t s = 0; s < shapes.size(); ++s) {
-      if (iou[s][o] < min_iou) continue;
-      any = true;
-      ok_any[s] = 1;
-      if (!objects[o].expected || *objects[o].expected == shapes[s].cls) {
-        ok[s] = 1;
-        if (iou[s][o] > best) {
-          best = iou[s][o];
-          sc.object_shape[o] = int(s);
-        }
-      }
-    }
-    sc.detected_any_class += any;
     sc.detected += sc.object_shape[o] >= 0;
+    sc.detected_any_class += any[o] >= 0;
   }
-  for (std::size_t s = 0; s < shapes.size(); ++s) sc.correct += ok[s], sc.correct_any_class += ok_any[s];
+  sc.correct = sc.detected;  // one to one: every matched shape is a correct one
+  sc.correct_any_class = sc.detected_any_class;
   return sc;
 }
 
-/// 3D error of a lifted shape against the object's points: the ground-truth box is the
+/// An object's exact box (camera frame), where it is known, as on synthetic scenes: centre of
+/// the box, axes (columns: footprint axis 1, footprint axis 2, up), full extents along them.
+struct TrueBox {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  bool has_yaw = true;  ///< false for bodies of revolution, whose footprint axes are arbitrary
+};
+
+/// 3D error of a lifted shape against the object's exact box.
+struct ExactLiftError {
+  double centroid_m = 0;  ///< distance between the lifted and the true box centres
+  double size_m = 0;      ///< largest absolute difference of height and of the sorted footprint sides
+  double yaw_rad = 0;     ///< footprint orientation error modulo a quarter turn (0 where the true box has no yaw)
+};
+
+inline ExactLiftError lift_error_exact(const grouping2d::LiftedShape& L, const TrueBox& T) {
+  ExactLiftError e;
+  e.centroid_m = (L.centroid - T.centroid).norm();
+  const double l0 = std::min(L.size.x(), L.size.y()), l1 = std::max(L.size.x(), L.size.y());
+  const double t0 = std::min(T.size.x(), T.size.y()), t1 = std::max(T.size.x(), T.size.y());
+  e.size_m = std::max({std::abs(l0 - t0), std::abs(l1 - t1), std::abs(L.size.z() - T.size.z())});
+  if (T.has_yaw) {
+    // The lifted footprint axis in the true box's footprint coordinates; a box looks the same
+    // turned by a quarter, so the angle is taken modulo pi/2 into [0, pi/4].
+    const Eigen::Vector3d a = L.axes.col(0);
+    const double ang = std::atan2(a.dot(T.axes.col(1)), a.dot(T.axes.col(0)));
+    const double q = std::fmod(std::abs(ang), M_PI / 2);
+    e.yaw_rad = std::min(q, M_PI / 2 - q);
+  }
+  return e;
+}
+
+/// 3D error of a lifted shape against the object's points (agreement with the visible points,
+/// not accuracy: the lifted box is fitted to largely the same points): the ground-truth box is the
 /// object's points expressed in the lifted shape's axes, its footprint their extent along the
 /// two plane axes, its height their largest distance above the plane (the box stands on it).
 struct LiftError {
