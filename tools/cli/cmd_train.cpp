@@ -3,6 +3,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <tuple>
 
 #include "args.hpp"
 #include "commands.hpp"
@@ -11,10 +12,12 @@
 #include "gestalt/io/pcd.hpp"
 #include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/objects.hpp"
+#include "gestalt/eval/segmentation_errors.hpp"
 #include "gestalt/learn/analysis.hpp"
 #include "gestalt/learn/composite.hpp"
 #include "model.hpp"
 #include "gestalt/learn/training_pairs.hpp"
+#include "gestalt/synth/scene.hpp"
 #include "progress.hpp"
 
 namespace gestalt::cli {
@@ -63,7 +66,14 @@ inline LabeledFrame materialize(const TrainingFrame& t, const std::vector<Labele
 /// lacks). The held-out category's own composites in `scored` (objects of that category pasted
 /// against each other; made with a fixed seed, apart from any training composites) are segmented
 /// too: they measure how well touching objects are kept apart.
-inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, const std::vector<LabeledFrame>& frames,
+/// The category a training frame is held out with: its mOSD category, or "synthetic" for the
+/// synthetic scenes --synth-train adds (in the training data of every fold, never held out).
+inline std::string training_category(const std::vector<std::string>& files, std::size_t i, std::size_t n_mosd) {
+  return i < n_mosd ? mosd_category(files[i]) : std::string("synthetic");
+}
+
+inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, std::size_t n_mosd,
+                       const std::vector<LabeledFrame>& frames,
                        const std::vector<TrainingFrame>& tframes, const std::vector<TrainingFrame>& scored, const FeatureMatrix& X,
                        const std::vector<int>& y, const std::vector<int>& tframe_of, const std::vector<DepthStepCounts>& steps, bool fixed_step,
                        const std::string& json_path) {
@@ -78,14 +88,17 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   }
   j.field("C", proto.classifier.params.svm.C)
       .field("gamma", proto.classifier.params.svm.gamma)
-      .field("training_composites", double(tframes.size() - files.size()));
+      .field("training_composites", double(tframes.size() - files.size()))
+      .field("synthetic_training_frames", double(files.size() - n_mosd));
   j.key("per_category").begin_object();
   std::vector<std::string> cat(files.size());
   std::map<std::string, int> cats;
-  for (std::size_t i = 0; i < files.size(); ++i) cats[cat[i] = mosd_category(files[i])] = 0;
+  for (std::size_t i = 0; i < files.size(); ++i) cat[i] = training_category(files, i, n_mosd);
+  for (std::size_t i = 0; i < n_mosd; ++i) cats[cat[i]] = 0;
   auto involves = [&](const TrainingFrame& t, const std::string& c) { return cat[t.dst] == c || (t.src >= 0 && cat[std::size_t(t.src)] == c); };
   auto only = [&](const TrainingFrame& t, const std::string& c) { return cat[t.dst] == c && (t.src < 0 || cat[std::size_t(t.src)] == c); };
   ObjectScores total, total_pasted;
+  std::vector<std::tuple<std::string, SegmentationErrors, SegmentationErrors>> errors;  // per held-out category: frames, composites
   std::printf("leave-one-category-out segmentation (%s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n",
               partition_description(proto.partitioner, step_shown).c_str(), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %",
               "overlapF");
@@ -108,13 +121,21 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
     if (!fixed_step && seg.params.depth_step_same > 0) seg.params.depth_step_same = depth_step_estimate(sc_steps);
     DefaultSegmenter::Workspace ws;
     ObjectScores sc, sp;
+    SegmentationErrors ec, ep;
     for (std::size_t i = 0; i < files.size(); ++i)
-      if (cat[i] == c) sc += score_objects(seg.segment(frames[i].frame, ws).labels, scored_labels(frames[i]));
+      if (cat[i] == c) {
+        const LabelImage truth = scored_labels(frames[i]);
+        sc += score_objects(seg.segment(frames[i].frame, ws).labels, truth);
+        ec += attribute_segmentation_errors(ws, truth);
+      }
     for (const auto& t : scored) {
       if (!only(t, c)) continue;
       const LabeledFrame lf = materialize(t, frames);
-      sp += score_objects(seg.segment(lf.frame, ws).labels, scored_labels(lf));
+      const LabelImage truth = scored_labels(lf);
+      sp += score_objects(seg.segment(lf.frame, ws).labels, truth);
+      ep += attribute_segmentation_errors(ws, truth);
     }
+    errors.emplace_back(c, ec, ep);
     total += sc;
     total_pasted += sp;
     j.key(c)
@@ -160,8 +181,51 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
       .field("precision_with_spurious", all.precision_with_spurious())
       .field("recall", all.recall())
       .field("overlap_f", all.mean(all.overlap_f))
-      .end_object()
       .end_object();
+  // Where the held-out errors come from (eval/segmentation_errors.hpp), in % of object pixels.
+  std::printf("errors of the held-out segmentations, %% of object pixels (frames | composites):\n%-10s %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s %7s %7s %7s %7s\n",
+              "held out", "s:clf", "s:part", "s:step", "s:apart", "s:table", "m:clf", "m:part", "s:clf", "s:part", "s:step", "s:apart", "s:table",
+              "m:clf", "m:part");
+  auto err_cols = [](const SegmentationErrors& e) {
+    const double d = e.object_pixels > 0 ? 100.0 / e.object_pixels : 0.0;
+    std::printf(" %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f", d * e.split_classifier, d * e.split_partition, d * e.split_depth_step,
+                d * e.split_not_adjacent, d * e.split_support, d * e.merge_classifier, d * e.merge_partition);
+  };
+  SegmentationErrors all_f, all_p;
+  j.key("errors").begin_object();
+  auto put_err = [&](const SegmentationErrors& e) {
+    j.begin_object()
+        .field("object_pixels", e.object_pixels)
+        .field("split_classifier", e.split_classifier)
+        .field("split_partition", e.split_partition)
+        .field("split_depth_step", e.split_depth_step)
+        .field("split_not_adjacent", e.split_not_adjacent)
+        .field("split_support", e.split_support)
+        .field("merge_classifier", e.merge_classifier)
+        .field("merge_partition", e.merge_partition)
+        .field("merge_table", e.merge_table)
+        .end_object();
+  };
+  for (const auto& [c, ef, ecomp] : errors) {
+    std::printf("%-10s", c.c_str());
+    err_cols(ef);
+    std::printf(" |");
+    err_cols(ecomp);
+    std::printf("\n");
+    all_f += ef;
+    all_p += ecomp;
+    j.key(c).begin_object().key("frames");
+    put_err(ef);
+    j.key("composites");
+    put_err(ecomp);
+    j.end_object();
+  }
+  std::printf("%-10s", "pooled");
+  err_cols(all_f);
+  std::printf(" |");
+  err_cols(all_p);
+  std::printf("\n");
+  j.end_object().end_object();
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
   std::printf("%-10s %6zu %7.2f %7.2f %9.3f | %9zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(),
               total.mean(total.overlap_f), total_pasted.frames, 100 * total_pasted.precision(), 100 * total_pasted.recall(),
@@ -174,17 +238,17 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
 /// the same or another category pasted against one of its objects (sources, objects and seeds
 /// drawn from `seed`). Only composites whose objects come from one category are used to score a
 /// held-out category, so every category gets some of its own: half of the sources are drawn
-/// from the frame's own category.
-inline std::vector<TrainingFrame> make_composites(const std::vector<std::string>& files, const std::vector<LabeledFrame>& frames, long per_frame,
-                                                  std::uint64_t seed) {
+/// from the frame's own category. Only the first n_mosd frames (the mOSD scenes) take part.
+inline std::vector<TrainingFrame> make_composites(const std::vector<std::string>& files, const std::vector<LabeledFrame>& frames, std::size_t n_mosd,
+                                                  long per_frame, std::uint64_t seed) {
   std::vector<TrainingFrame> out;
   if (per_frame <= 0) return out;
-  std::vector<std::vector<std::uint32_t>> pasteable(frames.size());
-  for (std::size_t i = 0; i < frames.size(); ++i) pasteable[i] = pasteable_objects(frames[i]);
+  std::vector<std::vector<std::uint32_t>> pasteable(n_mosd);
+  for (std::size_t i = 0; i < n_mosd; ++i) pasteable[i] = pasteable_objects(frames[i]);
   detail::Rng rng(seed);
-  for (std::size_t d = 0; d < frames.size(); ++d) {
+  for (std::size_t d = 0; d < n_mosd; ++d) {
     std::vector<std::size_t> same, any;
-    for (std::size_t s = 0; s < frames.size(); ++s) {
+    for (std::size_t s = 0; s < n_mosd; ++s) {
       if (pasteable[s].empty()) continue;
       any.push_back(s);
       if (mosd_category(files[s]) == mosd_category(files[d])) same.push_back(s);
@@ -227,12 +291,17 @@ int cmd_train(int argc, char** argv) {
           "0")
       .option("paste-seed", "N", "seed of the training composites", "1")
       .option("cv-paste", "N", "--cv-segment also scores N composites per frame of the held-out category (their own seed, the same for any --paste)",
-              "2");
+              "2")
+      .option("synth-train", "N",
+              "also train on N synthetic scenes (seeds 1..N, the development range of docs/protocol.md), in every fold of --cv-segment", "0");
   add_partition_options(a, " for --cv-segment");
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
-  const auto files = list_pcd_files(a.get("data"));
+  auto files = list_pcd_files(a.get("data"));
   if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
+  const std::size_t n_mosd = files.size();
+  const long n_synth = a.get_int("synth-train");
+  if (n_synth < 0 || n_synth > 1000) throw UsageError("--synth-train must be in [0, 1000]");
   const long n_aug = a.get_int("augment");
   if (n_aug < 1 || n_aug > 9) throw UsageError("--augment must be in [1, 9]");
   const long n_paste = a.get_int("paste");
@@ -246,10 +315,14 @@ int cmd_train(int argc, char** argv) {
     frames.push_back(read_pcd_frame(file));
     if (frames.back().labels.empty()) throw IoError(file, "has no label field: training needs ground truth");
   }
+  for (long k = 1; k <= n_synth; ++k) {
+    frames.push_back(synth_frame(std::uint64_t(k)));
+    files.push_back("synth_" + std::to_string(k) + ".pcd");
+  }
   std::vector<TrainingFrame> tframes(files.size());
   for (std::size_t i = 0; i < files.size(); ++i) tframes[i].dst = i;
   {
-    const auto comp = make_composites(files, frames, n_paste, std::uint64_t(a.get_int("paste-seed")));
+    const auto comp = make_composites(files, frames, n_mosd, n_paste, std::uint64_t(a.get_int("paste-seed")));
     tframes.insert(tframes.end(), comp.begin(), comp.end());
   }
   std::vector<StructuralRelations::Vector> rows;
@@ -325,8 +398,8 @@ int cmd_train(int argc, char** argv) {
     apply_partition_options(a, cv);
     const long n_cv = a.get_int("cv-paste");
     if (n_cv < 0 || n_cv > 20) throw UsageError("--cv-paste must be in [0, 20]");
-    const auto scored = make_composites(files, frames, n_cv, 0xC0FFEEull);
-    cv_segment(cv, files, frames, tframes, scored, X, y, tframe_of, steps, a.has("depth-step-p"),
+    const auto scored = make_composites(files, frames, n_mosd, n_cv, 0xC0FFEEull);
+    cv_segment(cv, files, n_mosd, frames, tframes, scored, X, y, tframe_of, steps, a.has("depth-step-p"),
                a.has("cv-json") ? a.get("cv-json") : std::string());
   }
   seg.classifier.train(X, y);
