@@ -8,7 +8,9 @@
 #include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/eval/presegmentation.hpp"
+#include "gestalt/eval/segmentation_errors.hpp"
 #include "gestalt/eval/shapes.hpp"
+#include "gestalt/core/weighted_edge.hpp"
 
 using namespace gestalt;
 using grouping2d::Shape;
@@ -181,4 +183,62 @@ TEST_CASE("lift error against an exact box: centre, sorted sides, yaw modulo a q
   CHECK(e.yaw_rad == Approx(0.05));
   T.has_yaw = false;
   CHECK(lift_error_exact(L, T).yaw_rad == 0);
+}
+
+namespace {
+// The parts of a Segmenter::Workspace attribute_segmentation_errors reads.
+struct FakeMap {
+  std::vector<std::int32_t> labels;
+};
+struct FakeSurfaces {
+  FakeMap map;
+  std::size_t n = 0;
+  std::size_t size() const { return n; }
+};
+struct FakeObject {
+  std::vector<int> surfaces;
+};
+struct FakeResult {
+  FakeSurfaces surfaces;
+  std::vector<FakeObject> objects;
+};
+struct FakeEdge {
+  bool neighbors_3d = true;
+};
+struct FakeGraph {
+  std::vector<FakeEdge> edges;
+};
+struct FakeWorkspace {
+  FakeResult result;
+  std::vector<WeightedEdge> weighted;
+  std::vector<int> edge_index;
+  FakeGraph graph;
+};
+}  // namespace
+
+TEST_CASE("segmentation errors: splits and merges by the decision to blame", "[eval]") {
+  // Pixels: surface 0 (A, 2 px), 1 (A), 2 (B, 2 px), 3 (A, apart). Predicted objects {0}, {1, 2}, {3}.
+  LabelImage truth(6, 1);
+  const std::uint32_t g[6] = {20, 20, 20, 30, 30, 20};
+  for (std::size_t i = 0; i < 6; ++i) truth[i] = g[i];
+  FakeWorkspace ws;
+  ws.result.surfaces.map.labels = {0, 0, 1, 2, 2, 3};
+  ws.result.surfaces.n = 4;
+  ws.result.objects = {{{0}}, {{1, 2}}, {{3}}};
+  ws.graph.edges = {FakeEdge{true}, FakeEdge{true}};
+  ws.weighted = {{0, 1, 0.7, 1.0}, {1, 2, 0.3, 1.0}};  // P(same) 0.3 between A's pieces, 0.7 across A and B
+  ws.edge_index = {0, 1};
+  const SegmentationErrors e = attribute_segmentation_errors(ws, truth);
+  CHECK(e.object_pixels == 6);
+  CHECK(e.split_classifier == 1);    // surface 1: its edge to A's main part said "different"
+  CHECK(e.split_not_adjacent == 1);  // surface 3: no edge at all
+  CHECK(e.split_partition == 0);
+  CHECK(e.merge_classifier == 1);  // surface 1 sits in B's object, joined by a confident edge
+  CHECK(e.merge_partition == 0);
+  // The same edge confident about A, and the partition still keeping them apart: the partition's split.
+  ws.weighted[0].w = 0.2;
+  ws.weighted[1].w = 0.8;
+  const SegmentationErrors f = attribute_segmentation_errors(ws, truth);
+  CHECK(f.split_partition == 1);
+  CHECK(f.merge_partition == 1);  // joined with B although the edge said "different"
 }
