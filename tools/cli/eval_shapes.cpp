@@ -61,6 +61,55 @@ TrueBox true_box(const SynthScene& scene, std::size_t k) {
   return t;
 }
 
+/// Objects some candidate matches that were not reported, by the first step that loses every
+/// matching candidate: the support region (off_region), the depth check, masking by a reported
+/// shape (an IoU above GroupingParams::max_shape_overlap with it, or a shared element), or none
+/// of these (ranked: below the relative cut, or not weighed before the budget ran out).
+struct LostObjects {
+  std::size_t off_region = 0, depth_check = 0, masked = 0, ranked = 0;
+  LostObjects& operator+=(const LostObjects& o) {
+    off_region += o.off_region, depth_check += o.depth_check, masked += o.masked, ranked += o.ranked;
+    return *this;
+  }
+  std::size_t total() const { return off_region + depth_check + masked + ranked; }
+};
+
+template <class Frame>
+LostObjects why_lost(const grouping2d::AnytimeGrouper& g, const std::vector<grouping2d::Shape>& cands, const std::vector<bool>& reached,
+                     const ShapeScore& s, const std::vector<GtObject>& objs, const Frame& F, const grouping2d::GroupingResult& snap,
+                     const grouping2d::SupportPlane* plane, bool depth_checked, const grouping2d::RgbdShapeDetector::Params& dp) {
+  LostObjects l;
+  std::optional<grouping2d::DepthCheck> dc;
+  if (depth_checked && plane) dc.emplace(F.lf.frame, *plane, dp.depth_check);
+  for (std::size_t o = 0; o < objs.size(); ++o) {
+    if (!reached[o] || s.object_shape[o] >= 0) continue;
+    bool on_region = false, accepted = false, unmasked = false;
+    for (std::size_t i = 0; i < cands.size() && !unmasked; ++i) {
+      if (!shape_matches(cands[i], objs[o], F.truth)) continue;
+      const double score = g.ranking_score(i);
+      if (score < 0) continue;
+      on_region = true;
+      if (dc) {
+        grouping2d::Shape in = cands[i];
+        in.significance = score;
+        if ((*dc)(i, in) <= 0) continue;
+      }
+      accepted = true;
+      const bool masked = std::any_of(snap.shapes.begin(), snap.shapes.end(), [&](const grouping2d::Shape& k) {
+        if (grouping2d::detail::convex_iou(k.outline, cands[i].outline) > dp.grouping.max_shape_overlap) return true;
+        return std::any_of(k.elements.begin(), k.elements.end(),
+                           [&](int e) { return std::find(cands[i].elements.begin(), cands[i].elements.end(), e) != cands[i].elements.end(); });
+      });
+      if (!masked) unmasked = true;
+    }
+    if (!on_region) ++l.off_region;
+    else if (!accepted) ++l.depth_check;
+    else if (!unmasked) ++l.masked;
+    else ++l.ranked;
+  }
+  return l;
+}
+
 double median_of(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(v.begin(), v.end());
@@ -116,6 +165,8 @@ int eval_shapes(const Args& a) {
   };
   std::vector<Acc> acc(budgets.size());
   std::size_t reachable = 0;  // objects some candidate matches at the last budget
+  LostObjects lost;           // of those, the ones not detected, by why
+  std::map<std::string, LostObjects> lost_per_cat;
   std::map<std::string, std::size_t> reachable_per_cat;
   std::size_t frames = 0;
   const std::size_t n_items = synth ? std::size_t(synth) : files.size();
@@ -179,11 +230,13 @@ int eval_shapes(const Args& a) {
       const std::optional<grouping2d::AnytimeGrouper>& grouper = D.grouper;
       // What a perfect selection would reach at the last budget: objects that some candidate
       // (unranked and unmasked, before the support region and the depth check) matches.
+      std::vector<grouping2d::Shape> cands;
+      std::vector<bool> reached(objs.size(), false);
       if (grouper) {
-        std::vector<grouping2d::Shape> cands = grouper->candidate_shapes();
+        cands = grouper->candidate_shapes();
         for (auto& c : cands)
           for (auto& q : c.outline) q *= grouper->scale();
-        const std::vector<bool> reached = objects_reached(cands, objs, F.truth);
+        reached = objects_reached(cands, objs, F.truth);
         const auto n = std::size_t(std::count(reached.begin(), reached.end(), true));
         reachable += n;
         reachable_per_cat[F.category] += n;
@@ -205,7 +258,14 @@ int eval_shapes(const Args& a) {
         }
         acc[b].total += s;
         acc[b].per_cat[F.category] += s;
-        if (b + 1 == budgets.size()) detected_last += s.detected;
+        if (b + 1 == budgets.size()) {
+          detected_last += s.detected;
+          if (grouper && !roi) {
+            const LostObjects l = why_lost(*grouper, cands, reached, s, objs, F, snap, plane ? &*plane : nullptr, D.depth_check, dp);
+            lost += l;
+            lost_per_cat[F.category] += l;
+          }
+        }
         const std::vector<std::optional<grouping2d::LiftedShape>>& lifted = D.polls[b].lifted;
         for (std::size_t o = 0; o < objs.size(); ++o) {
           const int si = s.object_shape[o];
@@ -316,6 +376,24 @@ int eval_shapes(const Args& a) {
   j.key("candidate_detection_rate_per_category").begin_object();
   for (const auto& [c, s] : acc.back().per_cat) j.field(c, rate(reachable_per_cat[c], s.objects));
   j.end_object();
+  auto put_lost = [&](const LostObjects& l) {
+    j.begin_object()
+        .field("off_region", double(l.off_region))
+        .field("depth_check", double(l.depth_check))
+        .field("masked", double(l.masked))
+        .field("ranked", double(l.ranked))
+        .end_object();
+  };
+  if (!roi) {
+    j.key("lost_candidates");
+    put_lost(lost);
+    j.key("lost_candidates_per_category").begin_object();
+    for (const auto& [c, l] : lost_per_cat) {
+      j.key(c);
+      put_lost(l);
+    }
+    j.end_object();
+  }
   j.key("budgets").begin_array();
   for (std::size_t b = 0; b < budgets.size(); ++b) {
     j.begin_object();
@@ -340,6 +418,10 @@ int eval_shapes(const Args& a) {
                 100 * s.detection_rate(), 100 * s.precision(), 100 * rate(reachable_per_cat[c], s.objects));
   std::printf("  some candidate matches %.1f %% of the objects at %g ms (a perfect selection's detection)\n",
               100 * rate(reachable, acc.back().total.objects), budgets.back());
+  if (!roi)
+    std::printf("  of those not detected (%zu): every matching candidate off the support region %zu, rejected by the depth check %zu, masked by a "
+                "reported shape %zu; ranked out or not weighed in time %zu\n",
+                lost.total(), lost.off_region, lost.depth_check, lost.masked, lost.ranked);
   if (a.has("json")) {
     std::ofstream f(a.get("json"));
     if (!f) throw IoError(a.get("json"), "cannot open for writing");

@@ -84,45 +84,50 @@ inline std::vector<std::vector<double>> shape_object_iou(const std::vector<group
   return iou;
 }
 
-/// Per object: whether some shape of its expected class (any class where none is expected) has
-/// IoU >= min_iou with it. Run over the unranked candidates (AnytimeGrouper::candidate_shapes,
-/// in input-image pixels) it gives the detection a perfect selection would reach: what ranking,
-/// masking and checks lose against what the grouping never hypothesised. Pixels count as in
-/// shape_object_iou (the outline's scanline fill).
+/// Whether shape sh matches object ob: its expected class (any class where none is expected)
+/// and IoU >= min_iou, pixels counted as in shape_object_iou (the outline's scanline fill).
+/// Cheap bounds reject most shapes before any pixel is filled, so it scales to the thousands of
+/// candidates of a frame.
+inline bool shape_matches(const grouping2d::Shape& sh, const GtObject& ob, const LabelImage& labels, double min_iou = 0.5) {
+  if (ob.expected && *ob.expected != sh.cls) return false;
+  const auto& p = sh.outline;
+  if (p.size() < 3) return false;
+  const double P = double(ob.pixels);
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const auto& q : p) x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
+  // Bounds first: the intersection is at most the pixels of the boxes' overlap (IoU <= I / P),
+  // and the IoU at most the ratio of the areas; the filled pixels differ from the polygon's
+  // area by less than its perimeter (+ 4).
+  double A = std::abs(grouping2d::detail::polygon_area(p)), perimeter = 4;
+  for (std::size_t i = 0, n = p.size(), j = n - 1; i < n; j = i++) perimeter += (p[i] - p[j]).norm();
+  const double bw = std::min(x1, double(ob.u1)) - std::max(x0, double(ob.u0)) + 1;
+  const double bh = std::min(y1, double(ob.v1)) - std::max(y0, double(ob.v0)) + 1;
+  if (bw <= 0 || bh <= 0 || bw * bh < min_iou * P) return false;
+  if (A + perimeter < min_iou * P || P < min_iou * (A - perimeter)) return false;
+  std::size_t area = 0, inter = 0;
+  grouping2d::detail::for_each_pixel_in_polygon(p, labels.width(), labels.height(), [&](int u, int v) {
+    const std::uint32_t L = labels(u, v);
+    if (L == kUnscoredLabel) return;
+    ++area;
+    if (L >= 20 && L / 10 == ob.id) ++inter;
+  });
+  const double uni = double(area) + P - double(inter);
+  return uni > 0 && double(inter) >= min_iou * uni;
+}
+
+/// Per object: whether some shape matches it (shape_matches). Run over the unranked candidates
+/// (AnytimeGrouper::candidate_shapes, in input-image pixels) it gives the detection a perfect
+/// selection would reach: what ranking, masking and checks lose against what the grouping never
+/// hypothesised.
 inline std::vector<bool> objects_reached(const std::vector<grouping2d::Shape>& shapes, const std::vector<GtObject>& objects, const LabelImage& labels,
                                          double min_iou = 0.5) {
   std::vector<bool> reached(objects.size(), false);
-  const int W = labels.width(), H = labels.height();
-  for (std::size_t o = 0; o < objects.size(); ++o) {
-    const GtObject& ob = objects[o];
-    const double P = double(ob.pixels);
-    for (const auto& sh : shapes) {
-      if (reached[o]) break;
-      if (ob.expected && *ob.expected != sh.cls) continue;
-      const auto& p = sh.outline;
-      if (p.size() < 3) continue;
-      double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-      for (const auto& q : p) x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
-      // Bounds first: the intersection is at most the pixels of the boxes' overlap (IoU <= I / P),
-      // and the IoU at most the ratio of the areas; the filled pixels differ from the polygon's
-      // area by less than its perimeter (+ 4).
-      double A = std::abs(grouping2d::detail::polygon_area(p)), perimeter = 4;
-      for (std::size_t i = 0, n = p.size(), j = n - 1; i < n; j = i++) perimeter += (p[i] - p[j]).norm();
-      const double bw = std::min(x1, double(ob.u1)) - std::max(x0, double(ob.u0)) + 1;
-      const double bh = std::min(y1, double(ob.v1)) - std::max(y0, double(ob.v0)) + 1;
-      if (bw <= 0 || bh <= 0 || bw * bh < min_iou * P) continue;
-      if (A + perimeter < min_iou * P || P < min_iou * (A - perimeter)) continue;
-      std::size_t area = 0, inter = 0;
-      grouping2d::detail::for_each_pixel_in_polygon(p, W, H, [&](int u, int v) {
-        const std::uint32_t L = labels(u, v);
-        if (L == kUnscoredLabel) return;
-        ++area;
-        if (L >= 20 && L / 10 == ob.id) ++inter;
-      });
-      const double uni = double(area) + P - double(inter);
-      if (uni > 0 && double(inter) >= min_iou * uni) reached[o] = true;
-    }
-  }
+  for (std::size_t o = 0; o < objects.size(); ++o)
+    for (const auto& sh : shapes)
+      if (shape_matches(sh, objects[o], labels, min_iou)) {
+        reached[o] = true;
+        break;
+      }
   return reached;
 }
 
