@@ -56,9 +56,12 @@ TEST_CASE("ground truth on points without depth counts in no metric", "[eval]") 
   CHECK(score_objects(wide, lf.labels, 0).precision() == 1.0);
   // Pre-segmentation: the pixels without depth are in no segment, and are not lost.
   const long seg[8] = {0, 1, 1, -1, -1, 2, 2, 0};
-  const auto c = score_segments(3, [&](std::size_t i) { return seg[i]; }, truth);
+  const auto c = score_segments(
+      3, [&](std::size_t i) { return seg[i]; }, truth);
   CHECK(c.fn == 0);
-  CHECK(score_segments(3, [&](std::size_t i) { return seg[i]; }, lf.labels).fn == 2);
+  CHECK(score_segments(
+            3, [&](std::size_t i) { return seg[i]; }, lf.labels)
+            .fn == 2);
   // 2D: the object's mask and a shape's area leave them out.
   const auto objs = gt_objects(truth, 1);
   REQUIRE(objs.size() == 2);

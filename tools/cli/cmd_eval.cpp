@@ -282,7 +282,8 @@ int cmd_eval(int argc, char** argv) {
       .option("steps", "N", "stage shapes: one poll after N grouping steps instead of the time budgets (reproducible; reported as budget 0)")
       .flag("roi-from-gt", "stage shapes: one run per object with attention on its ground-truth box")
       .option("synth", "N", "stage shapes: evaluate on N synthetic scenes (classes and boxes known exactly) instead of --data")
-      .option("synth-first", "SEED", "stage shapes: the first synthetic scene's seed (seeds SEED..SEED+N-1; docs/protocol.md: 1-1000 to choose, 1001- to report)", "1")
+      .option("synth-first", "SEED",
+              "stage shapes: the first synthetic scene's seed (seeds SEED..SEED+N-1; docs/protocol.md: 1-1000 to choose, 1001- to report)", "1")
       .option("categories", "LIST", "stage shapes: only these mOSD categories (e.g. boxes,stacked,cylindric)");
   add_shape_options(a, "stage shapes: ");
   add_partition_options(a, " (stage objects)");

@@ -73,10 +73,9 @@ inline std::string training_category(const std::vector<std::string>& files, std:
 }
 
 inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, std::size_t n_mosd,
-                       const std::vector<LabeledFrame>& frames,
-                       const std::vector<TrainingFrame>& tframes, const std::vector<TrainingFrame>& scored, const FeatureMatrix& X,
-                       const std::vector<int>& y, const std::vector<int>& tframe_of, const std::vector<DepthStepCounts>& steps, bool fixed_step,
-                       const std::string& json_path) {
+                       const std::vector<LabeledFrame>& frames, const std::vector<TrainingFrame>& tframes, const std::vector<TrainingFrame>& scored,
+                       const FeatureMatrix& X, const std::vector<int>& y, const std::vector<int>& tframe_of,
+                       const std::vector<DepthStepCounts>& steps, bool fixed_step, const std::string& json_path) {
   Json j;
   j.begin_object().field("stage", "objects_leave_one_category_out");
   const double step_shown = fixed_step || proto.params.depth_step_same == 0 ? proto.params.depth_step_same : -1.0;
@@ -183,9 +182,11 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
       .field("overlap_f", all.mean(all.overlap_f))
       .end_object();
   // Where the held-out errors come from (eval/segmentation_errors.hpp), in % of object pixels.
-  std::printf("errors of the held-out segmentations, %% of object pixels (frames | composites):\n%-10s %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s %7s %7s %7s %7s\n",
-              "held out", "s:clf", "s:part", "s:step", "s:apart", "s:table", "m:clf", "m:part", "s:clf", "s:part", "s:step", "s:apart", "s:table",
-              "m:clf", "m:part");
+  std::printf(
+      "errors of the held-out segmentations, %% of object pixels (frames | composites):\n%-10s %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s %7s %7s %7s "
+      "%7s\n",
+      "held out", "s:clf", "s:part", "s:step", "s:apart", "s:table", "m:clf", "m:part", "s:clf", "s:part", "s:step", "s:apart", "s:table", "m:clf",
+      "m:part");
   auto err_cols = [](const SegmentationErrors& e) {
     const double d = e.object_pixels > 0 ? 100.0 / e.object_pixels : 0.0;
     std::printf(" %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f", d * e.split_classifier, d * e.split_partition, d * e.split_depth_step,

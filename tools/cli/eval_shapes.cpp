@@ -102,10 +102,14 @@ LostObjects why_lost(const grouping2d::AnytimeGrouper& g, const std::vector<grou
       });
       if (!masked) unmasked = true;
     }
-    if (!on_region) ++l.off_region;
-    else if (!accepted) ++l.depth_check;
-    else if (!unmasked) ++l.masked;
-    else ++l.ranked;
+    if (!on_region)
+      ++l.off_region;
+    else if (!accepted)
+      ++l.depth_check;
+    else if (!unmasked)
+      ++l.masked;
+    else
+      ++l.ranked;
   }
   return l;
 }
@@ -353,8 +357,7 @@ int eval_shapes(const Args& a) {
       .field("frames", double(frames))
       .field("source", synth ? std::string("synthetic") : a.get("data"));
   if (synth) j.field("synth_first", double(synth_first)).field("synth_last", double(synth_first + synth - 1));
-  j
-      .field("seed", double(seed))
+  j.field("seed", double(seed))
       .field("stacking", dp.lift.stacking)
       .field("depth_support", depth_support)
       .field("depth_height", depth_support && dp.depth_support.cuboid_height)
@@ -419,9 +422,10 @@ int eval_shapes(const Args& a) {
   std::printf("  some candidate matches %.1f %% of the objects at %g ms (a perfect selection's detection)\n",
               100 * rate(reachable, acc.back().total.objects), budgets.back());
   if (!roi)
-    std::printf("  of those not detected (%zu): every matching candidate off the support region %zu, rejected by the depth check %zu, masked by a "
-                "reported shape %zu; ranked out or not weighed in time %zu\n",
-                lost.total(), lost.off_region, lost.depth_check, lost.masked, lost.ranked);
+    std::printf(
+        "  of those not detected (%zu): every matching candidate off the support region %zu, rejected by the depth check %zu, masked by a "
+        "reported shape %zu; ranked out or not weighed in time %zu\n",
+        lost.total(), lost.off_region, lost.depth_check, lost.masked, lost.ranked);
   if (a.has("json")) {
     std::ofstream f(a.get("json"));
     if (!f) throw IoError(a.get("json"), "cannot open for writing");

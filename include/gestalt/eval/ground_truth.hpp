@@ -15,8 +15,7 @@ namespace gestalt {
 
 /// lf.labels with kUnscoredLabel on every pixel whose point is not valid.
 inline LabelImage scored_labels(const LabeledFrame& lf) {
-  detail::require(lf.labels.width() == lf.frame.width() && lf.labels.height() == lf.frame.height(),
-                  "scored_labels: labels and frame differ in size");
+  detail::require(lf.labels.width() == lf.frame.width() && lf.labels.height() == lf.frame.height(), "scored_labels: labels and frame differ in size");
   LabelImage out = lf.labels;
   for (std::size_t i = 0; i < out.size(); ++i)
     if (!lf.frame.valid(i)) out[i] = kUnscoredLabel;

@@ -109,7 +109,10 @@ struct ObjectScores {
     overlap_p += o.overlap_p; overlap_r += o.overlap_r; overlap_f += o.overlap_f;
     boundary_p += o.boundary_p; boundary_r += o.boundary_r; boundary_f += o.boundary_f;
     objects += o.objects; objects_f75 += o.objects_f75; frames += o.frames;
-    predicted += o.predicted; spurious += o.spurious; spurious_pixels += o.spurious_pixels; fragments += o.fragments;
+    predicted += o.predicted;
+    spurious += o.spurious;
+    spurious_pixels += o.spurious_pixels;
+    fragments += o.fragments;
     return *this;
   }
 };

@@ -134,10 +134,14 @@ SegmentationErrors attribute_segmentation_errors(const Workspace& ws, const Labe
     };
     double p = strongest(true);
     if (p < -1.5) p = strongest(false);
-    if (p < -1.5) e.split_not_adjacent += mine;
-    else if (p < 0) e.split_depth_step += mine;
-    else if (p < 0.5) e.split_classifier += mine;
-    else e.split_partition += mine;
+    if (p < -1.5)
+      e.split_not_adjacent += mine;
+    else if (p < 0)
+      e.split_depth_step += mine;
+    else if (p < 0.5)
+      e.split_classifier += mine;
+    else
+      e.split_partition += mine;
   }
   return e;
 }

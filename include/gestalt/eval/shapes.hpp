@@ -152,8 +152,7 @@ namespace detail {
 /// of those the largest summed IoU (weight 1 + IoU, so one more pair outweighs any IoU gain).
 /// Returns per object the matched shape or −1.
 template <class Eligible>
-std::vector<int> match_objects_to_shapes(const std::vector<std::vector<double>>& iou, std::size_t objects, std::size_t shapes,
-                                         Eligible&& eligible) {
+std::vector<int> match_objects_to_shapes(const std::vector<std::vector<double>>& iou, std::size_t objects, std::size_t shapes, Eligible&& eligible) {
   std::vector<std::vector<double>> w(objects, std::vector<double>(shapes, 0.0));
   for (std::size_t o = 0; o < objects; ++o)
     for (std::size_t s = 0; s < shapes; ++s)
