@@ -43,9 +43,11 @@ int main(int argc, char** argv) try {
   const double med = ms.empty() ? 0 : ms[ms.size() / 2];
   FILE* f = std::fopen(argv[2], "w");
   if (!f) throw gestalt::IoError(argv[2], "cannot open for writing");
-  std::fprintf(f, "{\"method\":\"pcl_supervoxel_lccp\",\"frames\":%zu,\"precision\":%.6f,\"recall\":%.6f,\"overlap_f\":%.6f,\"boundary_f\":%.6f,"
-                  "\"objects_f75\":%.6f,\"ms_median\":{\"total\":%.3f}}\n",
-               total.frames, total.precision(), total.recall(), total.mean(total.overlap_f), total.mean(total.boundary_f), total.share_f75(), med);
+  std::fprintf(f,
+               "{\"method\":\"pcl_supervoxel_lccp\",\"frames\":%zu,\"precision\":%.6f,\"recall\":%.6f,\"precision_with_spurious\":%.6f,"
+               "\"spurious\":%.0f,\"overlap_f\":%.6f,\"boundary_f\":%.6f,\"objects_f75\":%.6f,\"ms_median\":{\"total\":%.3f}}\n",
+               total.frames, total.precision(), total.recall(), total.precision_with_spurious(), total.spurious, total.mean(total.overlap_f),
+               total.mean(total.boundary_f), total.share_f75(), med);
   std::fclose(f);
   std::printf("LCCP on %zu frames: P %.2f %% R %.2f %% overlap F %.3f boundary F %.3f, median %.1f ms\n", total.frames, 100 * total.precision(),
               100 * total.recall(), total.mean(total.overlap_f), total.mean(total.boundary_f), med);

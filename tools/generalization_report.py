@@ -58,6 +58,18 @@ def main():
                 pooled[part][k] = pooled[part].get(k, 0) + v
     for part in ("frames", "composites"):
         L.append(row(f"**pooled, {part}**", pooled[part]))
+    rel = base.get("relations")
+    if rel:
+        groups = [("train_same", "training pairs, same object"), ("train_different", "training pairs, different"),
+                  ("same_joined", "held out, same object, P >= 0.5"), ("same_apart", "held out, same object, P < 0.5 (a missed join)"),
+                  ("different_apart", "held out, different, P < 0.5"), ("different_joined", "held out, different, P >= 0.5 (a false join)")]
+        L += ["", "Which relations the wrong decisions look like: the mean of every relation over the held-out 3D-neighbour edges (frames and",
+              "composites; docs/custom_relations.md says what each relation measures), by the truth and the classifier's P(same), beside the",
+              "training pairs of all of learn:", "",
+              "| edges | n | " + " | ".join(rel["names"]) + " |", "|---|---:|" + "---:|" * len(rel["names"])]
+        for key, name in groups:
+            g = rel[key]
+            L.append(f"| {name} | {int(g['edges'])} | " + " | ".join(f"{v:.3f}" for v in g["mean"]) + " |")
     L += ["", "## 2D grouping thresholds: chosen on one half of learn, confirmed on the other", "",
           f"`gestalt eval --stage shapes --data learn/ --categories boxes,cylindric --steps {steps}` (choose half) and the same with",
           "`--categories stacked,occluded` (confirm half), one threshold moved at a time from the defaults. A fixed step count instead of a",

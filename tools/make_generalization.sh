@@ -16,6 +16,8 @@ mkdir -p $O
 loco=()
 for spec in "the committed configuration (defaults)||base" "synthetic training scenes 1-30 in every fold|--synth-train 30|synth30" \
             "synthetic training scenes 1-100|--synth-train 100|synth100" "synthetic training scenes 1-300|--synth-train 300|synth300" \
+            "synthetic training scenes 1-100, 30 % of the objects cups|--synth-train 100 --synth-cup-share 0.3|cups100" \
+            "synthetic training scenes 1-100, 30 % of the objects bowls|--synth-train 100 --synth-bowl-share 0.3|bowls100" \
             "classes weighted by inverse frequency|--balance|balance" "one pre-segmentation per frame, no angle augmentation|--augment 1|aug1" \
             "five pre-segmentations per frame|--augment 5|aug5"; do
   IFS='|' read -r what opts tag <<<"$spec"

@@ -16,31 +16,30 @@ $G eval --stage objects --data "$data/test" --model models/structural --json res
 # test/ is run for the reported configuration only (the default partition with the committed
 # model); the alternatives are compared on learn, leave-one-category-out, below.
 # Retrains the committed model (must reproduce models/structural) and reports leave-one-category-out
-# segmentation on learn, the basis of the partition choice. C and gamma are fixed (see README: the
-# grid's pair-BER optimum, C 512 / gamma 0.03, merges two stacked objects of learn41 in-sample and
-# segments no better leave-one-category-out: overlap F 0.946 against 0.949).
-$G train --data "$data/learn" --out results-out/model --C 8 --gamma 0.3 --cv-segment --cv-json results-out/loco_learn.json
+# segmentation on learn, the basis of the partition choice. gestalt train's defaults are the committed
+# C 8 and gamma 0.3 (docs/tuning.md says why not the grid's pair-error optimum).
+$G train --data "$data/learn" --out results-out/model --cv-segment --cv-json results-out/loco_learn.json
 # The partition choice: the same leave-one-category-out runs with other partitions.
-$G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --partitioner fh --cv-json results-out/loco_learn_fh.json
+$G train --data "$data/learn" --out results-out/model_x --cv-segment --partitioner fh --cv-json results-out/loco_learn_fh.json
 for prior in 0.7 0.8 0.9; do
-  $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --prior $prior \
+  $G train --data "$data/learn" --out results-out/model_x --cv-segment --prior $prior \
     --cv-json results-out/loco_learn_prior$prior.json
 done
 for px in 0 300 3000; do
-  $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --min-pixels $px \
+  $G train --data "$data/learn" --out results-out/model_x --cv-segment --min-pixels $px \
     --cv-json results-out/loco_learn_minpx$px.json
 done
 for e in 0.5 1; do
-  $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --border-exponent $e \
+  $G train --data "$data/learn" --out results-out/model_x --cv-segment --border-exponent $e \
     --cv-json results-out/loco_learn_bexp$e.json
 done
 # Depth-step edges left out, or with a fixed P instead of each fold's estimate.
 for p in 0 0.1 0.5; do
-  $G train --data "$data/learn" --out results-out/model_x --C 8 --gamma 0.3 --cv-segment --depth-step-p $p \
+  $G train --data "$data/learn" --out results-out/model_x --cv-segment --depth-step-p $p \
     --cv-json results-out/loco_learn_step$p.json
 done
 # The same with copy-paste composites in the training data (reported, not committed).
-$G train --data "$data/learn" --out results-out/model_paste2 --C 8 --gamma 0.3 --paste 2 --cv-segment --cv-json results-out/loco_learn_paste2.json
+$G train --data "$data/learn" --out results-out/model_paste2 --paste 2 --cv-segment --cv-json results-out/loco_learn_paste2.json
 cmp results-out/model/structural.model models/structural/structural.model && cmp results-out/model/manifest.txt models/structural/manifest.txt &&
   echo "models/structural reproduced"
 if cmake --build build -j2 --target lccp_eval >/dev/null 2>&1; then

@@ -54,28 +54,33 @@ if surf:
              "The default Segmenter still uses PlaneSurfaceModel; MdlSurfaceModel is a drop-in policy.\n")
 if obj:
     L.append("## Object segmentation, structural level (SVM_st), mOSD test even half\n")
-    L.append("Model: `models/structural` (trained on the 45 learn scenes by `gestalt train --C 8 --gamma 0.3`). "
-             "P/R: the seed's metric (best-overlapping segment per object, pixel-weighted). "
-             "Overlap/boundary F and F ≥ 0.75: unseen-object metrics (Hungarian matching), means over frames.\n")
-    L.append("| category | frames | P % | R % | overlap F | boundary F | objects with F ≥ 0.75 |")
-    L.append("|---|---|---|---|---|---|---|")
+    L.append("Model: `models/structural` (trained on the 45 learn scenes by `gestalt train` with its defaults). "
+             "What the metrics count is [protocol.md](protocol.md): points without valid depth are in no figure "
+             f"({obj.get('unscored_object_pixels', 0):.0f} object-labelled pixels of these frames lack depth). "
+             "P/R: the seed's metric (best-overlapping segment per object, pixel-weighted). P+sp: the same precision with the "
+             f"spurious objects' pixels as false positives (predicted objects of at least {obj.get('min_object_pixels', 100):.0f} px "
+             "that are no object's best match). Overlap/boundary F and F ≥ 0.75: unseen-object metrics (Hungarian matching), means over frames.\n")
+    L.append("| category | frames | P % | R % | P+sp % | spurious objects | overlap F | boundary F | objects with F ≥ 0.75 |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    def sp(r):
+        return (f"{100*r['precision_with_spurious']:.2f} | {r['spurious']:.0f}" if "precision_with_spurious" in r else "– | –")
     for cat, r in sorted(obj["per_category"].items()):
-        L.append(f"| {cat} | {r['frames']:.0f} | {100*r['precision']:.2f} | {100*r['recall']:.2f} | {r['overlap_f']:.3f} | "
+        L.append(f"| {cat} | {r['frames']:.0f} | {100*r['precision']:.2f} | {100*r['recall']:.2f} | {sp(r)} | {r['overlap_f']:.3f} | "
                  f"{r['boundary_f']:.3f} | {r['objects_f75']:.3f} |")
-    L.append(f"| **all** | {obj['frames']:.0f} | **{100*obj['precision']:.2f}** | **{100*obj['recall']:.2f}** | {obj['overlap_f']:.3f} | "
+    L.append(f"| **all** | {obj['frames']:.0f} | **{100*obj['precision']:.2f}** | **{100*obj['recall']:.2f}** | {sp(obj)} | {obj['overlap_f']:.3f} | "
              f"{obj['boundary_f']:.3f} | {obj['objects_f75']:.3f} |")
     if nostep:
         L.append(f"| (same model, depth steps left out: `--depth-step-p 0`) | {nostep['frames']:.0f} | {100*nostep['precision']:.2f} | "
-                 f"{100*nostep['recall']:.2f} | {nostep['overlap_f']:.3f} | {nostep['boundary_f']:.3f} | {nostep['objects_f75']:.3f} |")
+                 f"{100*nostep['recall']:.2f} | {sp(nostep)} | {nostep['overlap_f']:.3f} | {nostep['boundary_f']:.3f} | {nostep['objects_f75']:.3f} |")
     if fh:
         L.append(f"| (same model, Felzenszwalb–Huttenlocher k = 1000 over pixels) | {fh['frames']:.0f} | {100*fh['precision']:.2f} | "
-                 f"{100*fh['recall']:.2f} | {fh['overlap_f']:.3f} | {fh['boundary_f']:.3f} | {fh['objects_f75']:.3f} |")
+                 f"{100*fh['recall']:.2f} | {sp(fh)} | {fh['overlap_f']:.3f} | {fh['boundary_f']:.3f} | {fh['objects_f75']:.3f} |")
     if seed_k:
         L.append(f"| (same model, seed's partition: Felzenszwalb–Huttenlocher k = 0.5 over patches) | {seed_k['frames']:.0f} | {100*seed_k['precision']:.2f} | "
-                 f"{100*seed_k['recall']:.2f} | {seed_k['overlap_f']:.3f} | {seed_k['boundary_f']:.3f} | {seed_k['objects_f75']:.3f} |")
+                 f"{100*seed_k['recall']:.2f} | {sp(seed_k)} | {seed_k['overlap_f']:.3f} | {seed_k['boundary_f']:.3f} | {seed_k['objects_f75']:.3f} |")
     if lccp:
         L.append(f"| PCL supervoxels + LCCP (same frames, same evaluator) | {lccp['frames']:.0f} | {100*lccp['precision']:.2f} | "
-                 f"{100*lccp['recall']:.2f} | {lccp['overlap_f']:.3f} | {lccp['boundary_f']:.3f} | {lccp['objects_f75']:.3f} |")
+                 f"{100*lccp['recall']:.2f} | {sp(lccp)} | {lccp['overlap_f']:.3f} | {lccp['boundary_f']:.3f} | {lccp['objects_f75']:.3f} |")
     if nostep:
         L.append("\nWithout depth-step edges, per category P / R %: " + "; ".join(
             f"{cat} {100*r['precision']:.2f} / {100*r['recall']:.2f}" for cat, r in sorted(nostep["per_category"].items())) + ".")
@@ -85,15 +90,17 @@ if obj:
     if loco:
         L.append(f"\nPartition: {obj.get('partition', '?')} (the Segmenter's default), chosen on learn by leave-one-category-out "
                  "segmentation (train the SVM on three learn categories, segment the fourth and composites of its objects; "
-                 "`gestalt train --C 8 --gamma 0.3 --cv-segment`), because test has categories (complex, mixed) that learn lacks. "
+                 "`gestalt train --cv-segment`), because test has categories (complex, mixed) that learn lacks. "
                  "The criterion is the overlap F of the held-out frames and composites together:\n")
-        L.append("| partition (`--cv-segment` options) | frames + composites | P % | R % | overlap F |")
-        L.append("|---|---|---|---|---|")
+        L.append("| partition (`--cv-segment` options) | frames + composites | P % | P+sp % | R % | overlap F |")
+        L.append("|---|---|---|---|---|---|")
         for opts, r in sweep:
             a = r.get("frames_and_composites")
             if a:
                 b = "**" if r is loco else ""
-                L.append(f"| {b}{r.get('partition', '?')}{b} ({opts}) | {a['frames']:.0f} | {100*a['precision']:.2f} | {100*a['recall']:.2f} | {b}{a['overlap_f']:.3f}{b} |")
+                psp = f"{100*a['precision_with_spurious']:.2f}" if "precision_with_spurious" in a else "–"
+                L.append(f"| {b}{r.get('partition', '?')}{b} ({opts}) | {a['frames']:.0f} | {100*a['precision']:.2f} | {psp} | {100*a['recall']:.2f} | {b}{a['overlap_f']:.3f}{b} |")
+        L.append("\nWhere the held-out errors come from, and the training widened in other ways: [generalization.md](generalization.md).")
         if loco.get("depth_step_pairs"):
             n, k = loco["depth_step_pairs"], loco["depth_step_pairs_same"]
             L.append(f"\nDepth steps: 2D neighbours that are not 3D neighbours (their points differ in depth all along the border) "
@@ -120,7 +127,7 @@ if obj:
                  "They measure how well touching objects are kept apart, which the learn frames barely test (75 of their "
                  "1 154 pairs are object–object).")
         if loco_paste:
-            L.append(f"\nTraining on composites as well (`gestalt train --C 8 --gamma 0.3 --paste 2 --cv-segment`, "
+            L.append(f"\nTraining on composites as well (`gestalt train --paste 2 --cv-segment`, "
                      f"{loco_paste.get('training_composites', 0):.0f} composites), same held-out scoring:\n")
             L.append("| held-out learn category | frames | P % | R % | overlap F | its composites | P % | R % | overlap F |")
             L.append("|---|---|---|---|---|---|---|---|---|")

@@ -3,6 +3,7 @@
 // and objects match one to one, and the lifted box is compared with an exact one.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 
 #include "gestalt/eval/ground_truth.hpp"
@@ -216,6 +217,7 @@ struct FakeWorkspace {
   std::vector<WeightedEdge> weighted;
   std::vector<int> edge_index;
   FakeGraph graph;
+  std::vector<std::array<float, 2>> edge_features;
 };
 }  // namespace
 
@@ -231,6 +233,7 @@ TEST_CASE("segmentation errors: splits and merges by the decision to blame", "[e
   ws.graph.edges = {FakeEdge{true}, FakeEdge{true}};
   ws.weighted = {{0, 1, 0.7, 1.0}, {1, 2, 0.3, 1.0}};  // P(same) 0.3 between A's pieces, 0.7 across A and B
   ws.edge_index = {0, 1};
+  ws.edge_features = {{1.0f, 2.0f}, {3.0f, 4.0f}};
   const SegmentationErrors e = attribute_segmentation_errors(ws, truth);
   CHECK(e.object_pixels == 6);
   CHECK(e.split_classifier == 1);    // surface 1: its edge to A's main part said "different"
@@ -238,6 +241,13 @@ TEST_CASE("segmentation errors: splits and merges by the decision to blame", "[e
   CHECK(e.split_partition == 0);
   CHECK(e.merge_classifier == 1);  // surface 1 sits in B's object, joined by a confident edge
   CHECK(e.merge_partition == 0);
+  // The edges by how they were judged, with their relations: A–A kept apart, A–B joined.
+  CHECK(e.edges[SegmentationErrors::same_apart] == 1);
+  CHECK(e.edges[SegmentationErrors::different_joined] == 1);
+  CHECK(e.edges[SegmentationErrors::same_joined] == 0);
+  CHECK(e.relation_mean(SegmentationErrors::same_apart, 1) == 2.0);
+  CHECK(e.relation_mean(SegmentationErrors::different_joined, 0) == 3.0);
+  CHECK(std::isnan(e.relation_mean(SegmentationErrors::same_joined, 0)));
   // The same edge confident about A, and the partition still keeping them apart: the partition's split.
   ws.weighted[0].w = 0.2;
   ws.weighted[1].w = 0.8;

@@ -18,18 +18,30 @@ std::filesystem::path temp_dir(const char* name) {
   std::filesystem::create_directories(d);
   return d;
 }
+/// The depth-step P the committed folder's manifest records (what its trainer estimated).
+double manifest_depth_step() {
+  std::ifstream in(kModel + "/manifest.txt");
+  std::string key;
+  double v = -1;
+  while (in >> key)
+    if (key == "depth_step_same") in >> v;
+  return v;
+}
 }  // namespace
 
 TEST_CASE("model folder: loading sets classifier and the folder's own depth_step_same, and saving round-trips", "[pipeline]") {
   Segmenter<> seg;
   seg.params.depth_step_same = 0.5;  // not the folder's
+  const double step = manifest_depth_step();
+  REQUIRE(step > 0);
+  REQUIRE(step != Approx(0.5));
   load_model_folder(seg, kModel);
-  CHECK(seg.params.depth_step_same == Approx(0.2133));
+  CHECK(seg.params.depth_step_same == Approx(step));
   CHECK(seg.classifier.dim() == StructuralRelations::size);
   // Same labels as loading the classifier by hand with the folder's depth step.
   Segmenter<> by_hand;
   by_hand.classifier.load(kModel + "/structural");
-  by_hand.params.depth_step_same = 0.2133;
+  by_hand.params.depth_step_same = step;
   const LabeledFrame lf = synth_frame(1);
   CHECK(seg.segment(lf.frame).labels.storage() == by_hand.segment(lf.frame).labels.storage());
 
@@ -41,7 +53,7 @@ TEST_CASE("model folder: loading sets classifier and the folder's own depth_step
   load_model_folder(back, dir.string());
   CHECK(back.partitioner.params.prior == 0.8);
   CHECK(back.partitioner.params.min_pixels == 500);
-  CHECK(back.params.depth_step_same == Approx(0.2133));
+  CHECK(back.params.depth_step_same == Approx(step));
   CHECK(back.segment(lf.frame).labels.storage() == seg.segment(lf.frame).labels.storage());
   std::filesystem::remove_all(dir);
 }

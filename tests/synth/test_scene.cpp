@@ -121,3 +121,38 @@ TEST_CASE("synth: shadows make NaN holes beside depth discontinuities", "[synth]
   bad.max_objects = 40;
   CHECK_THROWS_AS(synth_frame(1, bad), InvalidArgument);
 }
+
+TEST_CASE("synth: cups and bowls are open-topped hollow bodies whose inside is seen, and leave other scenes alone", "[synth]") {
+  SynthParams p;
+  p.cup_share = 0.5;
+  p.bowl_share = 0.5;
+  p.noise_scale = 0;
+  p.quantize = false;
+  std::size_t inside = 0, cups = 0, bowls = 0, inside_bowls = 0;
+  for (std::uint64_t seed : {3u, 7u, 12u, 20u}) {
+    const SynthScene s = make_synth_scene(seed, p);
+    const LabeledFrame lf = render_synth_scene(s, seed, p);
+    std::size_t n = 0;
+    INFO("seed " << seed);
+    CHECK(worst_relative_error(s, lf, p, n) < 1.0);  // every point on the analytic surfaces
+    for (const auto& o : s.objects) cups += o.kind == SynthObject::Kind::cup, bowls += o.kind == SynthObject::Kind::bowl;
+    // Points inside a cup's inner radius below its rim: its inner wall or bottom, seen through the opening.
+    for (std::size_t i = 0; i < lf.frame.size(); ++i) {
+      if (!lf.frame.valid(i) || lf.labels[i] < 20) continue;
+      const SynthObject& o = s.objects[lf.labels[i] / 10 - 2];
+      const Eigen::Vector3d q = s.to_world(lf.frame.point(i).cast<double>()) - o.center;
+      if (o.kind == SynthObject::Kind::cup && std::hypot(q.x(), q.y()) < o.size.x() - o.wall + 1e-4 && q.z() < o.size.z() - 1e-4) ++inside;
+      if (o.kind == SynthObject::Kind::bowl && q.norm() < o.size.x() - o.wall + 1e-4 && q.z() < -1e-4) ++inside_bowls;
+    }
+  }
+  CHECK(cups >= 3);
+  CHECK(bowls >= 3);
+  CHECK(inside > 1000);
+  CHECK(inside_bowls > 1000);
+  // By default no cups (and no extra random draw: tools/compare_outputs.sh shows the synthetic scenes unchanged).
+  for (std::uint64_t seed = 0; seed < 20; ++seed)
+    for (const auto& o : make_synth_scene(seed).objects) CHECK((o.kind != SynthObject::Kind::cup && o.kind != SynthObject::Kind::bowl));
+  SynthParams bad;
+  bad.cup_share = 2;
+  CHECK_THROWS_AS(make_synth_scene(1, bad), InvalidArgument);
+}

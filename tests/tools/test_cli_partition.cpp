@@ -65,8 +65,17 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
   CHECK(j.find("p0 = 0.85") != std::string::npos);
   CHECK(j.find("\"border_exponent\":0") != std::string::npos);
   // The committed model records the depth-step P its trainer estimated; --depth-step-p overrides it.
-  CHECK(j.find("\"depth_step_same\":0.2133") != std::string::npos);
-  CHECK(j.find("depth steps P = 0.213") != std::string::npos);
+  std::string step;  // as the manifest writes it
+  {
+    std::ifstream in(model + "/manifest.txt");
+    for (std::string key; in >> key;)
+      if (key == "depth_step_same") in >> step;
+  }
+  REQUIRE(!step.empty());
+  CHECK(j.find("\"depth_step_same\":" + step) != std::string::npos);
+  char shown[64];
+  std::snprintf(shown, sizeof shown, "depth steps P = %.3g", std::stod(step));  // as the report describes the partition
+  CHECK(j.find(shown) != std::string::npos);
   REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --depth-step-p 0 --json \"" + json.string() + "\"", dir).rc == 0);
   CHECK(slurp(json).find("\"depth_step_same\":0,") != std::string::npos);
   CHECK(slurp(json).find("depth steps") == std::string::npos);

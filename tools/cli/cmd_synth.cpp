@@ -19,6 +19,8 @@ int cmd_synth(int argc, char** argv) {
       .option("out", "DIR", "output folder (created)", ".")
       .option("objects", "MIN,MAX", "objects per scene", "2,4")
       .option("noise", "X", "noise scale (0 = noiseless)", "1")
+      .option("cup-share", "X", "probability that an object is a cup (open-topped hollow cylinder)", "0")
+      .option("bowl-share", "X", "probability that an object is a bowl (lower half of a hollow sphere)", "0")
       .option("encoding", "E", "PCD encoding: ascii, binary, binary_compressed", "binary_compressed");
   if (!a.parse(argc, argv)) return 0;
   SynthParams p;
@@ -33,6 +35,10 @@ int cmd_synth(int argc, char** argv) {
     p.min_objects = lo;
     p.max_objects = hi;
   }
+  p.cup_share = a.get_double("cup-share");
+  if (!(p.cup_share >= 0 && p.cup_share <= 1)) throw UsageError("--cup-share must be in [0, 1]");
+  p.bowl_share = a.get_double("bowl-share");
+  if (!(p.bowl_share >= 0 && p.bowl_share <= 1)) throw UsageError("--bowl-share must be in [0, 1]");
   p.noise_scale = a.get_double("noise");
   if (p.noise_scale < 0) throw UsageError("--noise must be >= 0");
   const std::string enc_s = a.get("encoding");

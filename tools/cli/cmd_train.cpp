@@ -226,7 +226,40 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   std::printf(" |");
   err_cols(all_p);
   std::printf("\n");
-  j.end_object().end_object();
+  j.end_object();
+  // Which relations the wrong decisions look like: mean relation values of the held-out edges
+  // (frames and composites) by how the classifier judged them, beside the training pairs'.
+  {
+    SegmentationErrors both = all_f;
+    both += all_p;
+    const auto names = StructuralRelations::names();
+    std::vector<double> tr_same(names.size(), 0.0), tr_diff(names.size(), 0.0);
+    double n_same = 0, n_diff = 0;
+    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+      auto& acc = y[std::size_t(i)] ? tr_same : tr_diff;
+      (y[std::size_t(i)] ? n_same : n_diff) += 1;
+      for (std::size_t k = 0; k < names.size(); ++k) acc[k] += X(i, Eigen::Index(k));
+    }
+    const char* groups[] = {"same_joined", "same_apart", "different_apart", "different_joined"};
+    j.key("relations").begin_object();
+    j.key("names").begin_array();
+    for (const auto& nm : names) j.value(nm);
+    j.end_array();
+    auto put_means = [&](const char* key, const std::vector<double>& sum, double n) {
+      j.key(key).begin_object().field("edges", n).key("mean").begin_array();
+      for (double v : sum) j.value(n > 0 ? v / n : 0.0);
+      j.end_array().end_object();
+    };
+    put_means("train_same", tr_same, n_same);
+    put_means("train_different", tr_diff, n_diff);
+    for (int g = 0; g < SegmentationErrors::edge_groups; ++g) {
+      std::vector<double> sum = both.relation_sum[g];
+      sum.resize(names.size(), 0.0);
+      put_means(groups[g], sum, both.edges[g]);
+    }
+    j.end_object();
+  }
+  j.end_object();
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
   std::printf("%-10s %6zu %7.2f %7.2f %9.3f | %9zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(),
               total.mean(total.overlap_f), total_pasted.frames, 100 * total_pasted.precision(), 100 * total_pasted.recall(),
@@ -294,7 +327,12 @@ int cmd_train(int argc, char** argv) {
       .option("cv-paste", "N", "--cv-segment also scores N composites per frame of the held-out category (their own seed, the same for any --paste)",
               "2")
       .option("synth-train", "N",
-              "also train on N synthetic scenes (seeds 1..N, the development range of docs/protocol.md), in every fold of --cv-segment", "0");
+              "also train on N synthetic scenes (seeds 1..N, the development range of docs/protocol.md), in every fold of --cv-segment; the "
+              "default is the committed model's",
+              "100")
+      .option("synth-cup-share", "X", "--synth-train: probability that a synthetic object is a cup (open-topped: concave inside)", "0")
+      .option("synth-bowl-share", "X",
+              "--synth-train: probability that a synthetic object is a bowl (smoothly concave inside); the default is the committed model's", "0.15");
   add_partition_options(a, " for --cv-segment");
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
@@ -316,8 +354,13 @@ int cmd_train(int argc, char** argv) {
     frames.push_back(read_pcd_frame(file));
     if (frames.back().labels.empty()) throw IoError(file, "has no label field: training needs ground truth");
   }
+  SynthParams synth_params;
+  synth_params.cup_share = a.get_double("synth-cup-share");
+  if (!(synth_params.cup_share >= 0 && synth_params.cup_share <= 1)) throw UsageError("--synth-cup-share must be in [0, 1]");
+  synth_params.bowl_share = a.get_double("synth-bowl-share");
+  if (!(synth_params.bowl_share >= 0 && synth_params.bowl_share <= 1)) throw UsageError("--synth-bowl-share must be in [0, 1]");
   for (long k = 1; k <= n_synth; ++k) {
-    frames.push_back(synth_frame(std::uint64_t(k)));
+    frames.push_back(synth_frame(std::uint64_t(k), synth_params));
     files.push_back("synth_" + std::to_string(k) + ".pcd");
   }
   std::vector<TrainingFrame> tframes(files.size());

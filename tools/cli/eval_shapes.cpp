@@ -50,8 +50,13 @@ TrueBox true_box(const SynthScene& scene, std::size_t k) {
   Eigen::Vector3d c = o.center;
   switch (o.kind) {
     case SynthObject::Kind::box: t.size = 2 * o.size; break;
-    case SynthObject::Kind::cylinder: t.size = {2 * o.size.x(), 2 * o.size.x(), 2 * o.size.z()}, t.has_yaw = false; break;
+    case SynthObject::Kind::cylinder:
+    case SynthObject::Kind::cup: t.size = {2 * o.size.x(), 2 * o.size.x(), 2 * o.size.z()}, t.has_yaw = false; break;
     case SynthObject::Kind::sphere: t.size = Eigen::Vector3d::Constant(2 * o.size.x()), t.has_yaw = false; break;
+    case SynthObject::Kind::bowl:
+      t.size = {2 * o.size.x(), 2 * o.size.x(), o.size.x()}, t.has_yaw = false;
+      c.z() -= 0.5 * o.size.x();  // the bowl's centre is at its rim; the box's half its height below
+      break;
     case SynthObject::Kind::cone:
       t.size = {2 * o.size.x(), 2 * o.size.x(), o.size.z()}, t.has_yaw = false;
       c.z() += 0.5 * o.size.z();  // the cone's centre is its base centre; the box's is half its height up
@@ -196,6 +201,8 @@ int eval_shapes(const Args& a) {
             case SynthObject::Kind::cylinder: o.expected = grouping2d::ShapeClass::cylinder; break;
             case SynthObject::Kind::sphere: o.expected = grouping2d::ShapeClass::sphere; break;
             case SynthObject::Kind::cone: o.expected = grouping2d::ShapeClass::cone; break;
+            case SynthObject::Kind::cup: o.expected = grouping2d::ShapeClass::cylinder; break;
+            case SynthObject::Kind::bowl: break;  // no shape class of the grouping is a bowl: any class
           }
         }
       }

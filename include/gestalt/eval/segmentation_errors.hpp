@@ -9,6 +9,7 @@
 /// assigned to the ground-truth object most of their scored pixels belong to.
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "gestalt/core/image.hpp"
@@ -32,6 +33,15 @@ struct SegmentationErrors {
   double merge_table = 0;       ///< pixels of the table inside a predicted object
   double object_pixels = 0;     ///< scored ground-truth object pixels (the denominator of the splits)
   std::size_t frames = 0;
+  /// Relation vectors of the 3D-neighbour edges between labelled surfaces (not table–table), summed
+  /// by how the classifier judged them: which relations the wrong decisions look like.
+  enum EdgeGroup { same_joined, same_apart, different_apart, different_joined, edge_groups };
+  std::vector<double> relation_sum[edge_groups];
+  double edges[edge_groups] = {0, 0, 0, 0};
+  /// Mean of relation k over the edges of group g (NaN where the group is empty).
+  double relation_mean(int g, std::size_t k) const {
+    return edges[g] > 0 && k < relation_sum[g].size() ? relation_sum[g][k] / edges[g] : std::numeric_limits<double>::quiet_NaN();
+  }
 
   double splits() const { return split_classifier + split_partition + split_depth_step + split_not_adjacent + split_support; }
   double merges() const { return merge_classifier + merge_partition; }
@@ -40,6 +50,11 @@ struct SegmentationErrors {
     split_not_adjacent += o.split_not_adjacent, split_support += o.split_support;
     merge_classifier += o.merge_classifier, merge_partition += o.merge_partition, merge_table += o.merge_table;
     object_pixels += o.object_pixels, frames += o.frames;
+    for (int g = 0; g < edge_groups; ++g) {
+      edges[g] += o.edges[g];
+      if (relation_sum[g].size() < o.relation_sum[g].size()) relation_sum[g].resize(o.relation_sum[g].size(), 0.0);
+      for (std::size_t k = 0; k < o.relation_sum[g].size(); ++k) relation_sum[g][k] += o.relation_sum[g][k];
+    }
     return *this;
   }
 };
@@ -98,10 +113,21 @@ SegmentationErrors attribute_segmentation_errors(const Workspace& ws, const Labe
   std::vector<std::vector<std::pair<int, double>>> adj(n);
   for (std::size_t q = 0; q < ws.weighted.size(); ++q) {
     const auto& w = ws.weighted[q];
-    const bool is3d = ws.graph.edges[std::size_t(ws.edge_index[q])].neighbors_3d;
+    const std::size_t k = std::size_t(ws.edge_index[q]);
+    const bool is3d = ws.graph.edges[k].neighbors_3d;
     const double p = is3d ? 1.0 - w.w : -1.0;
     adj[std::size_t(w.a)].push_back({w.b, p});
     adj[std::size_t(w.b)].push_back({w.a, p});
+    const std::uint32_t ga = gt[std::size_t(w.a)], gb = gt[std::size_t(w.b)];
+    if (!is3d || ga == 0 || gb == 0 || (ga == 1 && gb == 1) || k >= ws.edge_features.size()) continue;
+    const bool same = ga == gb, joined = p >= 0.5;
+    const int g = same ? (joined ? SegmentationErrors::same_joined : SegmentationErrors::same_apart)
+                       : (joined ? SegmentationErrors::different_joined : SegmentationErrors::different_apart);
+    const auto& f = ws.edge_features[k];
+    auto& sum = e.relation_sum[g];
+    if (sum.size() < f.size()) sum.resize(f.size(), 0.0);
+    for (std::size_t r = 0; r < f.size(); ++r) sum[r] += double(f[r]);
+    e.edges[g] += 1;
   }
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t g = gt[k];

@@ -59,9 +59,9 @@ public:
     double support_max_distance = 0.02;   ///< ...and distance (metres) of the support plane belong to it
     /// 2D neighbours that are not 3D neighbours (a depth step all along their border) enter the
     /// partition as edges of this P(same), evidence against joining them (0: left out). The
-    /// default is the share of such pairs on one object in mOSD learn as `gestalt train` counts
-    /// it, (31 + 1) / (148 + 2) (count_depth_step_pairs, depth_step_estimate); a model folder
-    /// records its own.
+    /// default is the share of such pairs on one object in mOSD learn alone, (31 + 1) / (148 + 2)
+    /// (count_depth_step_pairs, depth_step_estimate); a model folder records the share in its
+    /// own training frames.
     double depth_step_same = 0.2133;
   };
 

@@ -23,11 +23,16 @@ namespace gestalt {
 
 /// One synthetic object in the world frame (table top is z = 0, z up, metres).
 struct SynthObject {
-  enum class Kind { box, cylinder, sphere, cone };
+  enum class Kind { box, cylinder, sphere, cone, cup, bowl };
   Kind kind = Kind::box;
   Eigen::Vector3d center{0, 0, 0};  ///< box/cylinder/sphere centre; cone base centre
   double yaw = 0;                   ///< rotation about world z (radians), boxes only
-  Eigen::Vector3d size{0.05, 0.05, 0.05};  ///< box: half extents; cylinder: (r, r, half height); sphere: (r, r, r); cone: (r, r, height)
+  /// box: half extents; cylinder and cup: (r, r, half height); sphere and bowl: (r, r, r); cone: (r, r, height)
+  Eigen::Vector3d size{0.05, 0.05, 0.05};
+  /// cup and bowl: wall thickness (metres). A cup is an open-topped hollow cylinder (a pot, a mug
+  /// without its handle), a bowl the lower half of a hollow sphere (its centre is at the rim's
+  /// height): their inside is a concave surface of the same object.
+  double wall = 0.005;
   Rgb8 color{200, 60, 60};
   bool textured = false;
 
@@ -49,6 +54,22 @@ struct SynthObject {
         return std::abs(outside + std::min(std::max(dr, dz), 0.0));
       }
       case Kind::sphere: return std::abs(q.norm() - size.x());
+      case Kind::cup: {
+        const double r = std::hypot(q.x(), q.y()), ro = size.x(), ri = size.x() - wall, hz = size.z(), zb = -hz + wall;
+        double d = std::numeric_limits<double>::infinity();
+        if (std::abs(q.z()) <= hz) d = std::min(d, std::abs(r - ro));       // outer side
+        if (q.z() >= zb && q.z() <= hz) d = std::min(d, std::abs(r - ri));  // inner side
+        if (r >= ri && r <= ro) d = std::min(d, std::abs(q.z() - hz));      // rim
+        if (r <= ri) d = std::min(d, std::abs(q.z() - zb));                 // inner bottom
+        return std::isfinite(d) ? d : std::hypot(std::max(r - ro, 0.0), std::max(std::abs(q.z()) - hz, 0.0));
+      }
+      case Kind::bowl: {
+        const double r = std::hypot(q.x(), q.y()), ro = size.x(), ri = size.x() - wall, d3 = q.norm();
+        double d = std::numeric_limits<double>::infinity();
+        if (q.z() <= 0) d = std::min(std::abs(d3 - ro), std::abs(d3 - ri));  // outer and inner sphere
+        if (r >= ri && r <= ro) d = std::min(d, std::abs(q.z()));            // the rim
+        return std::isfinite(d) ? d : std::hypot(std::max({r - ro, ri - r, 0.0}), q.z());
+      }
       case Kind::cone: {
         // Distance to the slanted side in the (r, z) half plane.
         const double r = std::hypot(q.x(), q.y());
@@ -108,6 +129,62 @@ struct SynthObject {
           const double t = (hz - lo.z()) / ld.z();
           const Eigen::Vector3d p = lo + t * ld;
           if (p.x() * p.x() + p.y() * p.y() <= r * r) consider(t, Eigen::Vector3d(0, 0, 1));
+        }
+        break;
+      }
+      case Kind::cup: {
+        // Outer side (entering), the rim annulus, the inner side seen from inside (leaving the
+        // inner cylinder: a ray reaches it only through the opening) and the inner bottom.
+        const double ro = size.x(), ri = size.x() - wall, hz = size.z(), zb = -hz + wall;
+        const double a = ld.x() * ld.x() + ld.y() * ld.y();
+        const double b = 2 * (lo.x() * ld.x() + lo.y() * ld.y());
+        const double r2 = lo.x() * lo.x() + lo.y() * lo.y();
+        if (a > 1e-15) {
+          const double disc_o = b * b - 4 * a * (r2 - ro * ro);
+          if (disc_o >= 0) {
+            const double t = (-b - std::sqrt(disc_o)) / (2 * a);
+            const Eigen::Vector3d p = lo + t * ld;
+            if (std::abs(p.z()) <= hz) consider(t, Eigen::Vector3d(p.x(), p.y(), 0).normalized());
+          }
+          const double disc_i = b * b - 4 * a * (r2 - ri * ri);
+          if (disc_i >= 0) {
+            const double t = (-b + std::sqrt(disc_i)) / (2 * a);
+            const Eigen::Vector3d p = lo + t * ld;
+            if (p.z() >= zb && p.z() <= hz) consider(t, Eigen::Vector3d(-p.x(), -p.y(), 0).normalized());
+          }
+        }
+        if (std::abs(ld.z()) > 1e-15) {
+          const double t = (hz - lo.z()) / ld.z();
+          const Eigen::Vector3d p = lo + t * ld;
+          const double q2 = p.x() * p.x() + p.y() * p.y();
+          if (q2 <= ro * ro && q2 >= ri * ri) consider(t, Eigen::Vector3d(0, 0, 1));
+          const double tb = (zb - lo.z()) / ld.z();
+          const Eigen::Vector3d pb = lo + tb * ld;
+          if (pb.x() * pb.x() + pb.y() * pb.y() <= ri * ri) consider(tb, Eigen::Vector3d(0, 0, 1));
+        }
+        break;
+      }
+      case Kind::bowl: {
+        // The outer sphere below the rim (entering), the inner sphere below the rim seen from
+        // inside (leaving it: reached through the opening), and the rim annulus.
+        const double ro = size.x(), ri = size.x() - wall, dd = ld.squaredNorm(), b = lo.dot(ld);
+        const double disc_o = b * b - dd * (lo.squaredNorm() - ro * ro);
+        if (disc_o >= 0) {
+          const double t = (-b - std::sqrt(disc_o)) / dd;
+          const Eigen::Vector3d p = lo + t * ld;
+          if (p.z() <= 0) consider(t, p.normalized());
+        }
+        const double disc_i = b * b - dd * (lo.squaredNorm() - ri * ri);
+        if (disc_i >= 0) {
+          const double t = (-b + std::sqrt(disc_i)) / dd;
+          const Eigen::Vector3d p = lo + t * ld;
+          if (p.z() <= 0) consider(t, -p.normalized());
+        }
+        if (std::abs(ld.z()) > 1e-15) {
+          const double t = -lo.z() / ld.z();
+          const Eigen::Vector3d p = lo + t * ld;
+          const double q2 = p.x() * p.x() + p.y() * p.y();
+          if (q2 <= ro * ro && q2 >= ri * ri) consider(t, Eigen::Vector3d(0, 0, 1));
         }
         break;
       }
@@ -172,6 +249,12 @@ struct SynthParams {
   int min_objects = 2;          ///< objects per scene, drawn uniformly in [min, max]
   int max_objects = 4;
   double textured_share = 0.5;  ///< probability that an object (and the table) is textured
+  /// Probability that an object is a cup (open-topped hollow cylinder) instead of the kind drawn
+  /// among box, cylinder, sphere and cone. 0 (the default) draws no cups, and the scenes of a
+  /// seed are those without the option.
+  double cup_share = 0;
+  /// Likewise for bowls (the lower half of a hollow sphere), drawn after the cups.
+  double bowl_share = 0;
   double noise_scale = 1.0;     ///< multiplies the axial noise σ(z) = 0.0012 + 0.0019 (z − 0.4)² m
   int noise_radius = 2;         ///< noise correlation: box filter radius in pixels (0 = white noise)
   bool quantize = true;         ///< Kinect disparity quantization (1/8 px, baseline 7.5 cm)
@@ -205,6 +288,8 @@ struct SynthScene {
 inline SynthScene make_synth_scene(std::uint64_t seed, const SynthParams& p = {}) {
   detail::require(p.min_objects >= 0 && p.max_objects >= p.min_objects && p.max_objects <= 12,
                   "SynthParams: need 0 <= min_objects <= max_objects <= 12");
+  detail::require(p.cup_share >= 0 && p.cup_share <= 1 && p.bowl_share >= 0 && p.bowl_share <= 1,
+                  "SynthParams: cup_share and bowl_share must be in [0, 1]");
   detail::Rng rng(seed);
   SynthScene s;
   s.layout = SynthScene::Layout(rng.integer(0, 3));
@@ -241,6 +326,20 @@ inline SynthScene make_synth_scene(std::uint64_t seed, const SynthParams& p = {}
         o.center.z() = 0;
         break;
       }
+      case SynthObject::Kind::bowl: {
+        const double r = rng.uniform(0.04, 0.08);
+        o.size = {r, r, r};
+        o.wall = std::max(0.004, 0.06 * r);
+        o.center.z() = r;  // the sphere's centre at the rim, its lowest point on the table
+        break;
+      }
+      case SynthObject::Kind::cup: {  // low and wide, like a pot, or tall like a mug
+        const double r = rng.uniform(0.035, 0.075);
+        o.size = {r, r, rng.uniform(0.02, 0.055)};
+        o.wall = std::max(0.004, 0.08 * r);
+        o.center.z() = o.size.z();
+        break;
+      }
     }
     return o;
   };
@@ -250,14 +349,18 @@ inline SynthScene make_synth_scene(std::uint64_t seed, const SynthParams& p = {}
   auto height_of = [](const SynthObject& o) {
     switch (o.kind) {
       case SynthObject::Kind::box:
-      case SynthObject::Kind::cylinder: return 2 * o.size.z();
+      case SynthObject::Kind::cylinder:
+      case SynthObject::Kind::cup: return 2 * o.size.z();
       case SynthObject::Kind::sphere: return 2 * o.size.x();
       default: return o.size.z();
     }
   };
   double x = -0.05 * (n - 1) * 2.2;
   for (int k = 0; k < n; ++k) {
-    SynthObject o = random_object(SynthObject::Kind(rng.integer(0, 3)));
+    SynthObject::Kind kind = SynthObject::Kind(rng.integer(0, 3));
+    if (p.cup_share > 0 && rng.uniform() < p.cup_share) kind = SynthObject::Kind::cup;
+    if (p.bowl_share > 0 && rng.uniform() < p.bowl_share) kind = SynthObject::Kind::bowl;
+    SynthObject o = random_object(kind);
     bool placed = false;
     if (s.layout == SynthScene::Layout::stacked && k % 2 == 1 && !s.objects.empty() &&
         s.objects.back().kind == SynthObject::Kind::box && o.kind != SynthObject::Kind::cone) {
