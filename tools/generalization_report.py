@@ -65,7 +65,7 @@ def main():
                   ("different_apart", "held out, different, P < 0.5"), ("different_joined", "held out, different, P >= 0.5 (a false join)")]
         L += ["", "Which relations the wrong decisions look like: the mean of every relation over the held-out 3D-neighbour edges (frames and",
               "composites; docs/custom_relations.md says what each relation measures), by the truth and the classifier's P(same), beside the",
-              "training pairs of all of learn:", "",
+              "training pairs of the committed configuration (learn and its synthetic scenes):", "",
               "| edges | n | " + " | ".join(rel["names"]) + " |", "|---|---:|" + "---:|" * len(rel["names"])]
         for key, name in groups:
             g = rel[key]

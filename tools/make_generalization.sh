@@ -14,16 +14,25 @@ G=build/tools/gestalt
 O=results-out/generalization
 mkdir -p $O
 loco=()
-for spec in "the committed configuration (defaults)||base" "synthetic training scenes 1-30 in every fold|--synth-train 30|synth30" \
-            "synthetic training scenes 1-100|--synth-train 100|synth100" "synthetic training scenes 1-300|--synth-train 300|synth300" \
-            "synthetic training scenes 1-100, 30 % of the objects cups|--synth-train 100 --synth-cup-share 0.3|cups100" \
-            "synthetic training scenes 1-100, 30 % of the objects bowls|--synth-train 100 --synth-bowl-share 0.3|bowls100" \
-            "classes weighted by inverse frequency|--balance|balance" "one pre-segmentation per frame, no angle augmentation|--augment 1|aug1" \
-            "five pre-segmentations per frame|--augment 5|aug5"; do
+for spec in "the committed configuration: learn + synthetic scenes 1-100, 15 % of the objects bowls||base" \
+            "learn alone|--synth-train 0|learn" \
+            "learn + synthetic scenes 1-30, no bowls|--synth-train 30 --synth-bowl-share 0|synth30" \
+            "learn + synthetic scenes 1-100, no bowls|--synth-train 100 --synth-bowl-share 0|synth100" \
+            "learn + synthetic scenes 1-300, no bowls|--synth-train 300 --synth-bowl-share 0|synth300" \
+            "learn + synthetic scenes 1-100, 10 % bowls|--synth-bowl-share 0.1|bowls10" \
+            "learn + synthetic scenes 1-100, 20 % bowls|--synth-bowl-share 0.2|bowls20" \
+            "learn + synthetic scenes 1-100, 30 % bowls|--synth-bowl-share 0.3|bowls30" \
+            "learn + synthetic scenes 1-100, 50 % bowls|--synth-bowl-share 0.5|bowls50" \
+            "learn + synthetic scenes 1-50, 15 % bowls|--synth-train 50|bowls15_50" \
+            "learn + synthetic scenes 1-200, 15 % bowls|--synth-train 200|bowls15_200" \
+            "learn + synthetic scenes 1-100, 30 % cups, no bowls|--synth-bowl-share 0 --synth-cup-share 0.3|cups30" \
+            "the committed configuration, classes weighted by inverse frequency|--balance|balance" \
+            "the committed configuration, one pre-segmentation per frame (no angle augmentation)|--augment 1|aug1" \
+            "the committed configuration, five pre-segmentations per frame|--augment 5|aug5"; do
   IFS='|' read -r what opts tag <<<"$spec"
   # shellcheck disable=SC2086
   $G train --data "$learn" --out $O/model_$tag $opts --cv-segment --cv-json $O/loco_$tag.json >$O/loco_$tag.txt
-  loco+=("$what ($([ -n "$opts" ] && echo "$opts" || echo "defaults"))=$O/loco_$tag.json")
+  loco+=("$what$([ -n "$opts" ] && echo " ($opts)")=$O/loco_$tag.json")
 done
 steps=30000
 shapes=()
@@ -39,6 +48,6 @@ for spec in "defaults||base" "outline contrast 0.3|--depth-contrast 0.3|c03" "ou
     # shellcheck disable=SC2086
     $G eval --stage shapes --data "$learn" --categories $cats --steps $steps $opts --json $O/shapes_${half}_$tag.json >/dev/null
   done
-  shapes+=("$what ($([ -n "$opts" ] && echo "$opts" || echo "defaults"))=$O/shapes_choose_$tag.json,$O/shapes_confirm_$tag.json")
+  shapes+=("$what$([ -n "$opts" ] && echo " ($opts)")=$O/shapes_choose_$tag.json,$O/shapes_confirm_$tag.json")
 done
 python3 tools/generalization_report.py docs/generalization.md $steps "${loco[@]}" -- "${shapes[@]}"

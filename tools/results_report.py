@@ -54,7 +54,8 @@ if surf:
              "The default Segmenter still uses PlaneSurfaceModel; MdlSurfaceModel is a drop-in policy.\n")
 if obj:
     L.append("## Object segmentation, structural level (SVM_st), mOSD test even half\n")
-    L.append("Model: `models/structural` (trained on the 45 learn scenes by `gestalt train` with its defaults). "
+    L.append("Model: `models/structural` (trained by `gestalt train` with its defaults: the 45 learn scenes and 100 synthetic "
+             "scenes in which 15 % of the objects are bowls; [tuning.md](tuning.md#training-data-learn-plus-synthetic-bowls-issue-35)). "
              "What the metrics count is [protocol.md](protocol.md): points without valid depth are in no figure "
              f"({obj.get('unscored_object_pixels', 0):.0f} object-labelled pixels of these frames lack depth). "
              "P/R: the seed's metric (best-overlapping segment per object, pixel-weighted). P+sp: the same precision with the "
@@ -88,7 +89,7 @@ if obj:
     L.append(f"\nMedian ms per frame: " + ", ".join(f"{k} {v:.2f}" for k, v in ms.items()) +
              (f"; LCCP {lccp['ms_median']['total']:.1f}" if lccp else "") + ".")
     if loco:
-        L.append(f"\nPartition: {obj.get('partition', '?')} (the Segmenter's default), chosen on learn by leave-one-category-out "
+        L.append(f"\nPartition: {obj.get('partition', '?')} (the Segmenter's defaults; the depth-step P is the committed model's), chosen on learn by leave-one-category-out "
                  "segmentation (train the SVM on three learn categories, segment the fourth and composites of its objects; "
                  "`gestalt train --cv-segment`), because test has categories (complex, mixed) that learn lacks. "
                  "The criterion is the overlap F of the held-out frames and composites together:\n")
@@ -105,7 +106,7 @@ if obj:
             n, k = loco["depth_step_pairs"], loco["depth_step_pairs_same"]
             L.append(f"\nDepth steps: 2D neighbours that are not 3D neighbours (their points differ in depth all along the border) "
                      f"enter the partition as edges of P(same) = the share of such pairs on one object in the training frames, "
-                     f"(same + 1) / (pairs + 2); on all of learn ({k:.0f} of {n:.0f}) that is {(k + 1) / (n + 2):.4f}, which "
+                     f"(same + 1) / (pairs + 2); on the committed model's training frames, learn and the synthetic scenes ({k:.0f} of {n:.0f}), that is {(k + 1) / (n + 2):.4f}, which "
                      "`gestalt train` prints and records in the model's manifest.txt. Leave-one-category-out estimates it "
                      "from each fold's training categories. Without them the greedy contraction can join two objects through one "
                      "short 3D contact although one stands in front of the other along a long border.")
@@ -138,7 +139,8 @@ if obj:
             if a and b:
                 L.append(f"\nHeld-out frames and composites together: overlap F {a['overlap_f']:.4f} with composites in training, "
                          f"{b['overlap_f']:.4f} without; the committed model is trained without them.")
-    L.append("\nSeed on OSD: P 90.85 %, R 93.88 % (Ückermann: P 94.91 %, R 88.79 %); target here P ≥ 93 %, R ≥ 94 %. "
+    L.append("\nSeed on OSD: P 90.85 %, R 93.88 % (Ückermann: P 94.91 %, R 88.79 %). Targets of issue #35: on test-even "
+             "P ≥ 95 %, R ≥ 95 %, overlap F ≥ 0.95; leave-one-category-out on learn, overlap F ≥ 0.95 (frames and composites). "
              "The seed's per-category values (its Table 4.7) are not quoted: the thesis is not available here, and OSD's "
              "scenes differ from mOSD's.\n")
 open(out, "w").write("\n".join(L) + "\n")
