@@ -19,7 +19,9 @@ def load(spec):
     for path in paths.split(","):
         with open(path) as f:
             runs.append(json.load(f))
-    return label, paths.split(",")[0] if len(runs) == 1 else paths, combine(runs)
+    files = paths.split(",")
+    shown = files[0] if len(files) == 1 else f"{files[0]} and {len(files) - 1} more (one per seed)"
+    return label, shown, combine(runs)
 
 
 def med(values):
