@@ -59,6 +59,92 @@ inline LabeledFrame materialize(const TrainingFrame& t, const std::vector<Labele
   return std::move(r->frame);
 }
 
+using HeldOutErrors = std::vector<std::tuple<std::string, SegmentationErrors, SegmentationErrors>>;  // per category: frames, composites
+
+/// Prints and writes (keys "errors" and "relations") where the held-out segmentations' errors
+/// come from (eval/segmentation_errors.hpp), and which relations the wrong decisions look like
+/// beside the training pairs X, y.
+inline void report_errors(Json& j, const HeldOutErrors& errors, const FeatureMatrix& X, const std::vector<int>& y) {
+  // Where the held-out errors come from (eval/segmentation_errors.hpp), in % of object pixels.
+  std::printf(
+      "errors of the held-out segmentations, %% of object pixels (frames | composites):\n%-10s %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s %7s %7s %7s "
+      "%7s\n",
+      "held out", "s:clf", "s:part", "s:step", "s:apart", "s:table", "m:clf", "m:part", "s:clf", "s:part", "s:step", "s:apart", "s:table", "m:clf",
+      "m:part");
+  auto err_cols = [](const SegmentationErrors& e) {
+    const double d = e.object_pixels > 0 ? 100.0 / e.object_pixels : 0.0;
+    std::printf(" %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f", d * e.split_classifier, d * e.split_partition, d * e.split_depth_step,
+                d * e.split_not_adjacent, d * e.split_support, d * e.merge_classifier, d * e.merge_partition);
+  };
+  SegmentationErrors all_f, all_p;
+  j.key("errors").begin_object();
+  auto put_err = [&](const SegmentationErrors& e) {
+    j.begin_object()
+        .field("object_pixels", e.object_pixels)
+        .field("split_classifier", e.split_classifier)
+        .field("split_partition", e.split_partition)
+        .field("split_depth_step", e.split_depth_step)
+        .field("split_not_adjacent", e.split_not_adjacent)
+        .field("split_support", e.split_support)
+        .field("merge_classifier", e.merge_classifier)
+        .field("merge_partition", e.merge_partition)
+        .field("merge_table", e.merge_table)
+        .end_object();
+  };
+  for (const auto& [c, ef, ecomp] : errors) {
+    std::printf("%-10s", c.c_str());
+    err_cols(ef);
+    std::printf(" |");
+    err_cols(ecomp);
+    std::printf("\n");
+    all_f += ef;
+    all_p += ecomp;
+    j.key(c).begin_object().key("frames");
+    put_err(ef);
+    j.key("composites");
+    put_err(ecomp);
+    j.end_object();
+  }
+  std::printf("%-10s", "pooled");
+  err_cols(all_f);
+  std::printf(" |");
+  err_cols(all_p);
+  std::printf("\n");
+  j.end_object();
+  // Which relations the wrong decisions look like: mean relation values of the held-out edges
+  // (frames and composites) by how the classifier judged them, beside the training pairs'.
+  {
+    SegmentationErrors both = all_f;
+    both += all_p;
+    const auto names = StructuralRelations::names();
+    std::vector<double> tr_same(names.size(), 0.0), tr_diff(names.size(), 0.0);
+    double n_same = 0, n_diff = 0;
+    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+      auto& acc = y[std::size_t(i)] ? tr_same : tr_diff;
+      (y[std::size_t(i)] ? n_same : n_diff) += 1;
+      for (std::size_t k = 0; k < names.size(); ++k) acc[k] += X(i, Eigen::Index(k));
+    }
+    const char* groups[] = {"same_joined", "same_apart", "different_apart", "different_joined"};
+    j.key("relations").begin_object();
+    j.key("names").begin_array();
+    for (const auto& nm : names) j.value(nm);
+    j.end_array();
+    auto put_means = [&](const char* key, const std::vector<double>& sum, double n) {
+      j.key(key).begin_object().field("edges", n).key("mean").begin_array();
+      for (double v : sum) j.value(n > 0 ? v / n : 0.0);
+      j.end_array().end_object();
+    };
+    put_means("train_same", tr_same, n_same);
+    put_means("train_different", tr_diff, n_diff);
+    for (int g = 0; g < SegmentationErrors::edge_groups; ++g) {
+      std::vector<double> sum = both.relation_sum[g];
+      sum.resize(names.size(), 0.0);
+      put_means(groups[g], sum, both.edges[g]);
+    }
+    j.end_object();
+  }
+}
+
 /// Leave-one-category-out: for every mOSD category, train on the pairs of the other categories'
 /// frames (and of composites made only of them) and segment the held-out frames; prints P/R per
 /// held-out category and pooled. This is the honest estimate on learn of how the grouping carries
@@ -97,7 +183,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   auto involves = [&](const TrainingFrame& t, const std::string& c) { return cat[t.dst] == c || (t.src >= 0 && cat[std::size_t(t.src)] == c); };
   auto only = [&](const TrainingFrame& t, const std::string& c) { return cat[t.dst] == c && (t.src < 0 || cat[std::size_t(t.src)] == c); };
   ObjectScores total, total_pasted;
-  std::vector<std::tuple<std::string, SegmentationErrors, SegmentationErrors>> errors;  // per held-out category: frames, composites
+  HeldOutErrors errors;
   std::printf("leave-one-category-out segmentation (%s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n",
               partition_description(proto.partitioner, step_shown).c_str(), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %",
               "overlapF");
@@ -181,84 +267,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
       .field("recall", all.recall())
       .field("overlap_f", all.mean(all.overlap_f))
       .end_object();
-  // Where the held-out errors come from (eval/segmentation_errors.hpp), in % of object pixels.
-  std::printf(
-      "errors of the held-out segmentations, %% of object pixels (frames | composites):\n%-10s %7s %7s %7s %7s %7s %7s %7s | %7s %7s %7s %7s %7s %7s "
-      "%7s\n",
-      "held out", "s:clf", "s:part", "s:step", "s:apart", "s:table", "m:clf", "m:part", "s:clf", "s:part", "s:step", "s:apart", "s:table", "m:clf",
-      "m:part");
-  auto err_cols = [](const SegmentationErrors& e) {
-    const double d = e.object_pixels > 0 ? 100.0 / e.object_pixels : 0.0;
-    std::printf(" %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f", d * e.split_classifier, d * e.split_partition, d * e.split_depth_step,
-                d * e.split_not_adjacent, d * e.split_support, d * e.merge_classifier, d * e.merge_partition);
-  };
-  SegmentationErrors all_f, all_p;
-  j.key("errors").begin_object();
-  auto put_err = [&](const SegmentationErrors& e) {
-    j.begin_object()
-        .field("object_pixels", e.object_pixels)
-        .field("split_classifier", e.split_classifier)
-        .field("split_partition", e.split_partition)
-        .field("split_depth_step", e.split_depth_step)
-        .field("split_not_adjacent", e.split_not_adjacent)
-        .field("split_support", e.split_support)
-        .field("merge_classifier", e.merge_classifier)
-        .field("merge_partition", e.merge_partition)
-        .field("merge_table", e.merge_table)
-        .end_object();
-  };
-  for (const auto& [c, ef, ecomp] : errors) {
-    std::printf("%-10s", c.c_str());
-    err_cols(ef);
-    std::printf(" |");
-    err_cols(ecomp);
-    std::printf("\n");
-    all_f += ef;
-    all_p += ecomp;
-    j.key(c).begin_object().key("frames");
-    put_err(ef);
-    j.key("composites");
-    put_err(ecomp);
-    j.end_object();
-  }
-  std::printf("%-10s", "pooled");
-  err_cols(all_f);
-  std::printf(" |");
-  err_cols(all_p);
-  std::printf("\n");
-  j.end_object();
-  // Which relations the wrong decisions look like: mean relation values of the held-out edges
-  // (frames and composites) by how the classifier judged them, beside the training pairs'.
-  {
-    SegmentationErrors both = all_f;
-    both += all_p;
-    const auto names = StructuralRelations::names();
-    std::vector<double> tr_same(names.size(), 0.0), tr_diff(names.size(), 0.0);
-    double n_same = 0, n_diff = 0;
-    for (Eigen::Index i = 0; i < X.rows(); ++i) {
-      auto& acc = y[std::size_t(i)] ? tr_same : tr_diff;
-      (y[std::size_t(i)] ? n_same : n_diff) += 1;
-      for (std::size_t k = 0; k < names.size(); ++k) acc[k] += X(i, Eigen::Index(k));
-    }
-    const char* groups[] = {"same_joined", "same_apart", "different_apart", "different_joined"};
-    j.key("relations").begin_object();
-    j.key("names").begin_array();
-    for (const auto& nm : names) j.value(nm);
-    j.end_array();
-    auto put_means = [&](const char* key, const std::vector<double>& sum, double n) {
-      j.key(key).begin_object().field("edges", n).key("mean").begin_array();
-      for (double v : sum) j.value(n > 0 ? v / n : 0.0);
-      j.end_array().end_object();
-    };
-    put_means("train_same", tr_same, n_same);
-    put_means("train_different", tr_diff, n_diff);
-    for (int g = 0; g < SegmentationErrors::edge_groups; ++g) {
-      std::vector<double> sum = both.relation_sum[g];
-      sum.resize(names.size(), 0.0);
-      put_means(groups[g], sum, both.edges[g]);
-    }
-    j.end_object();
-  }
+  report_errors(j, errors, X, y);
   j.end_object();
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
   std::printf("%-10s %6zu %7.2f %7.2f %9.3f | %9zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(),
@@ -305,6 +314,33 @@ inline std::vector<TrainingFrame> make_composites(const std::vector<std::string>
     }
   }
   return out;
+}
+
+/// --synth-train: synthetic scenes 1..n (with --synth-cup-share, --synth-bowl-share) after the
+/// mOSD frames, named synth_<seed>.pcd.
+inline void append_synthetic_frames(const Args& a, long n, std::vector<LabeledFrame>& frames, std::vector<std::string>& files) {
+  SynthParams p;
+  p.cup_share = a.get_double("synth-cup-share");
+  if (!(p.cup_share >= 0 && p.cup_share <= 1)) throw UsageError("--synth-cup-share must be in [0, 1]");
+  p.bowl_share = a.get_double("synth-bowl-share");
+  if (!(p.bowl_share >= 0 && p.bowl_share <= 1)) throw UsageError("--synth-bowl-share must be in [0, 1]");
+  for (long k = 1; k <= n; ++k) {
+    frames.push_back(synth_frame(std::uint64_t(k), p));
+    files.push_back("synth_" + std::to_string(k) + ".pcd");
+  }
+}
+
+/// --dump: the training pairs in libsvm text format (label 1 = same object).
+inline void dump_pairs(const std::string& path, const FeatureMatrix& X, const std::vector<int>& y) {
+  std::ofstream out(path);
+  if (!out) throw IoError(path, "cannot open for writing");
+  out.precision(9);
+  for (Eigen::Index i = 0; i < X.rows(); ++i) {
+    out << y[std::size_t(i)];
+    for (Eigen::Index k = 0; k < X.cols(); ++k) out << ' ' << k + 1 << ':' << X(i, k);
+    out << '\n';
+  }
+  if (!out) throw IoError(path, "write failed");
 }
 
 int cmd_train(int argc, char** argv) {
@@ -354,15 +390,7 @@ int cmd_train(int argc, char** argv) {
     frames.push_back(read_pcd_frame(file));
     if (frames.back().labels.empty()) throw IoError(file, "has no label field: training needs ground truth");
   }
-  SynthParams synth_params;
-  synth_params.cup_share = a.get_double("synth-cup-share");
-  if (!(synth_params.cup_share >= 0 && synth_params.cup_share <= 1)) throw UsageError("--synth-cup-share must be in [0, 1]");
-  synth_params.bowl_share = a.get_double("synth-bowl-share");
-  if (!(synth_params.bowl_share >= 0 && synth_params.bowl_share <= 1)) throw UsageError("--synth-bowl-share must be in [0, 1]");
-  for (long k = 1; k <= n_synth; ++k) {
-    frames.push_back(synth_frame(std::uint64_t(k), synth_params));
-    files.push_back("synth_" + std::to_string(k) + ".pcd");
-  }
+  append_synthetic_frames(a, n_synth, frames, files);
   std::vector<TrainingFrame> tframes(files.size());
   for (std::size_t i = 0; i < files.size(); ++i) tframes[i].dst = i;
   {
@@ -404,17 +432,7 @@ int cmd_train(int argc, char** argv) {
     std::printf("depth-step pairs (2D but not 3D neighbours): %zu, %zu on one object: depth_step_same = (%zu + 1) / (%zu + 2) = %.4g\n", all.total,
                 all.same, all.same, all.total, seg.params.depth_step_same);
   }
-  if (a.has("dump")) {
-    std::ofstream out(a.get("dump"));
-    if (!out) throw IoError(a.get("dump"), "cannot open for writing");
-    out.precision(9);
-    for (Eigen::Index i = 0; i < X.rows(); ++i) {
-      out << y[std::size_t(i)];
-      for (Eigen::Index k = 0; k < X.cols(); ++k) out << ' ' << k + 1 << ':' << X(i, k);
-      out << '\n';
-    }
-    if (!out) throw IoError(a.get("dump"), "write failed");
-  }
+  if (a.has("dump")) dump_pairs(a.get("dump"), X, y);
   const auto fs = feature_fscores(X, y);
   const auto names = StructuralRelations::names();
   std::printf("%-8s %10s %10s\n", "relation", "F-score", "BER");
