@@ -30,6 +30,8 @@ include(GNUInstallDirs)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+# kd-trees over the surfaces' contours at the assembly level (assembly/contours.hpp).
+find_package(nanoflann REQUIRED)
 
 # ---- the library: header-only, Eigen is its only required dependency ----
 add_library(gestalt INTERFACE)
@@ -38,7 +40,7 @@ target_include_directories(gestalt INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(gestalt INTERFACE cxx_std_17)
-target_link_libraries(gestalt INTERFACE Eigen3::Eigen Threads::Threads)
+target_link_libraries(gestalt INTERFACE Eigen3::Eigen nanoflann::nanoflann Threads::Threads)
 
 # ---- OpenCV adapters (optional) ----
 set(GESTALT_HAVE_OPENCV OFF)

@@ -175,6 +175,7 @@ inline int eval_objects(const Args& a) {
   DefaultSegmenter seg;
   load_model(seg, a.get("model"));
   apply_partition_options(a, seg);
+  apply_no_assembly_flag(a, seg);
   const auto files = list_pcd_files(a.get("data"));
   if (files.empty()) throw IoError(a.get("data"), "contains no .pcd files");
   DefaultSegmenter::Workspace ws;
@@ -186,6 +187,7 @@ inline int eval_objects(const Args& a) {
   Json j;
   j.begin_object().field("stage", "objects").field("model", a.get("model"));
   partition_fields(j, seg.partitioner, seg.params.depth_step_same);
+  j.field("assembly", seg.assembly.active());
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
     const LabeledFrame lf = read_pcd_frame(file);
@@ -198,6 +200,14 @@ inline int eval_objects(const Args& a) {
     times.add_ms("relations", t.relations);
     times.add_ms("classification", t.classification);
     times.add_ms("partition", t.partition);
+    if (seg.assembly.active()) {
+      const auto& at = ws.assembly.timings;
+      times.add_ms("assembly", t.assembly);
+      times.add_ms("assembly_candidates", at.candidates);
+      times.add_ms("contour_grouping", at.grouping);
+      times.add_ms("assembly_relations", at.relations);
+      times.add_ms("assembly_svm", at.classification);
+    }
     times.add_ms("total", t.total);
     const ObjectScores s = score_objects(r.labels, scored_labels(lf));
     unscored += double(unscored_object_pixels(lf));
@@ -287,6 +297,7 @@ int cmd_eval(int argc, char** argv) {
       .option("categories", "LIST", "stage shapes: only these mOSD categories (e.g. boxes,stacked,cylindric)");
   add_shape_options(a, "stage shapes: ");
   add_partition_options(a, " (stage objects)");
+  add_no_assembly_flag(a);
   if (!a.parse(argc, argv)) return 0;
   const std::string stage = a.get("stage");
   if (stage == "shapes") return eval_shapes(a);

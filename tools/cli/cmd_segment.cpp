@@ -70,9 +70,11 @@ int cmd_segment(int argc, char** argv) {
       .option("model", "DIR", "model folder written by gestalt train", default_model_dir())
       .option("out", "DIR", "output folder (created)", ".")
       .option("seed", "N", "synthetic scene seed when FILE is omitted", "1");
+  add_no_assembly_flag(a);
   if (!a.parse(argc, argv)) return 0;
   DefaultSegmenter seg;
   load_model(seg, a.get("model"));
+  apply_no_assembly_flag(a, seg);
   LabeledFrame lf;
   std::string name;
   if (a.has("FILE")) {

@@ -21,6 +21,7 @@ int cmd_synth(int argc, char** argv) {
       .option("noise", "X", "noise scale (0 = noiseless)", "1")
       .option("cup-share", "X", "probability that an object is a cup (open-topped hollow cylinder)", "0")
       .option("bowl-share", "X", "probability that an object is a bowl (lower half of a hollow sphere)", "0")
+      .option("occluder-share", "X", "probability that a scene has a thin pole in front of an object, cutting it in two", "0")
       .option("encoding", "E", "PCD encoding: ascii, binary, binary_compressed", "binary_compressed");
   if (!a.parse(argc, argv)) return 0;
   SynthParams p;
@@ -39,6 +40,8 @@ int cmd_synth(int argc, char** argv) {
   if (!(p.cup_share >= 0 && p.cup_share <= 1)) throw UsageError("--cup-share must be in [0, 1]");
   p.bowl_share = a.get_double("bowl-share");
   if (!(p.bowl_share >= 0 && p.bowl_share <= 1)) throw UsageError("--bowl-share must be in [0, 1]");
+  p.occluder_share = a.get_double("occluder-share");
+  if (!(p.occluder_share >= 0 && p.occluder_share <= 1)) throw UsageError("--occluder-share must be in [0, 1]");
   p.noise_scale = a.get_double("noise");
   if (p.noise_scale < 0) throw UsageError("--noise must be >= 0");
   const std::string enc_s = a.get("encoding");

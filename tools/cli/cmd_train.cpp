@@ -14,6 +14,7 @@
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/eval/segmentation_errors.hpp"
 #include "gestalt/learn/analysis.hpp"
+#include "gestalt/learn/assembly_pairs.hpp"
 #include "gestalt/learn/composite.hpp"
 #include "model.hpp"
 #include "gestalt/learn/training_pairs.hpp"
@@ -58,6 +59,35 @@ inline LabeledFrame materialize(const TrainingFrame& t, const std::vector<Labele
   if (pasted) *pasted = r->object_id;
   return std::move(r->frame);
 }
+
+/// Labelled pairs of one level, with the training frame each comes from.
+struct TrainingSet {
+  FeatureMatrix X;
+  std::vector<int> y;
+  std::vector<int> tframe_of;
+};
+
+/// The assembly pairs (learn/assembly_pairs.hpp) of the training frames t with keep(t), between
+/// the structural groups of seg's structural level (trained).
+template <class Keep>
+TrainingSet collect_assembly_pairs(const DefaultSegmenter& seg, const std::vector<LabeledFrame>& frames, const std::vector<TrainingFrame>& tframes,
+                                   Keep&& keep) {
+  TrainingSet s;
+  std::vector<AssemblyRelations::Vector> rows;
+  DefaultSegmenter::Workspace ws;
+  for (std::size_t t = 0; t < tframes.size(); ++t) {
+    if (!keep(t)) continue;
+    std::uint32_t pasted = 0;
+    const LabeledFrame lf = materialize(tframes[t], frames, &pasted);
+    append_assembly_pairs(seg, lf.frame, lf.labels, ws, rows, s.y, pasted);
+    s.tframe_of.resize(s.y.size(), int(t));
+  }
+  s.X.resize(Eigen::Index(rows.size()), Eigen::Index(AssemblyRelations::size));
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    for (std::size_t k = 0; k < AssemblyRelations::size; ++k) s.X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
+  return s;
+}
+
 
 using HeldOutErrors = std::vector<std::tuple<std::string, SegmentationErrors, SegmentationErrors>>;  // per category: frames, composites
 
@@ -174,7 +204,13 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   j.field("C", proto.classifier.params.svm.C)
       .field("gamma", proto.classifier.params.svm.gamma)
       .field("training_composites", double(tframes.size() - files.size()))
-      .field("synthetic_training_frames", double(files.size() - n_mosd));
+      .field("synthetic_training_frames", double(files.size() - n_mosd))
+      .field("assembly", proto.assembly.active());
+  std::size_t assembly_pairs = 0;  // over the folds
+  if (proto.assembly.active())
+    j.field("assembly_neutral_p", proto.assembly.params.neutral_p)
+        .field("assembly_min_pixels", double(proto.assembly.params.candidates.min_pixels))
+        .field("assembly_max_distance", proto.assembly.params.candidates.max_distance);
   j.key("per_category").begin_object();
   std::vector<std::string> cat(files.size());
   std::map<std::string, int> cats;
@@ -184,8 +220,8 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   auto only = [&](const TrainingFrame& t, const std::string& c) { return cat[t.dst] == c && (t.src < 0 || cat[std::size_t(t.src)] == c); };
   ObjectScores total, total_pasted;
   HeldOutErrors errors;
-  std::printf("leave-one-category-out segmentation (%s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n",
-              partition_description(proto.partitioner, step_shown).c_str(), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %",
+  std::printf("leave-one-category-out segmentation (%s; %s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n",
+              proto.assembly.active() ? "structural + assembly" : "structural only", partition_description(proto.partitioner, step_shown).c_str(), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %",
               "overlapF");
   for (const auto& [c, unused] : cats) {
     std::vector<Eigen::Index> rows;
@@ -199,6 +235,11 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
     }
     DefaultSegmenter seg = proto;
     seg.classifier.train(Xs, ys);
+    if (seg.assembly.active()) {
+      const TrainingSet as = collect_assembly_pairs(seg, frames, tframes, [&](std::size_t t) { return !involves(tframes[t], c); });
+      seg.assembly.classifier.train(as.X, as.y);
+      assembly_pairs += as.y.size();
+    }
     // The depth-step P from the training frames of this fold, as the trainer would estimate it.
     DepthStepCounts sc_steps;
     for (std::size_t t = 0; t < tframes.size(); ++t)
@@ -268,6 +309,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
       .field("overlap_f", all.mean(all.overlap_f))
       .end_object();
   report_errors(j, errors, X, y);
+  if (proto.assembly.active()) j.field("assembly_training_pairs_over_folds", double(assembly_pairs));
   j.end_object();
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
   std::printf("%-10s %6zu %7.2f %7.2f %9.3f | %9zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(),
@@ -324,6 +366,8 @@ inline void append_synthetic_frames(const Args& a, long n, std::vector<LabeledFr
   if (!(p.cup_share >= 0 && p.cup_share <= 1)) throw UsageError("--synth-cup-share must be in [0, 1]");
   p.bowl_share = a.get_double("synth-bowl-share");
   if (!(p.bowl_share >= 0 && p.bowl_share <= 1)) throw UsageError("--synth-bowl-share must be in [0, 1]");
+  p.occluder_share = a.get_double("synth-occluder-share");
+  if (!(p.occluder_share >= 0 && p.occluder_share <= 1)) throw UsageError("--synth-occluder-share must be in [0, 1]");
   for (long k = 1; k <= n; ++k) {
     frames.push_back(synth_frame(std::uint64_t(k), p));
     files.push_back("synth_" + std::to_string(k) + ".pcd");
@@ -343,6 +387,45 @@ inline void dump_pairs(const std::string& path, const FeatureMatrix& X, const st
   if (!out) throw IoError(path, "write failed");
 }
 
+/// The assembly training pairs (Table 4.6 of the thesis): how many, the prior of positives, the
+/// F-score and best-stump balanced error of every relation, and the F-score and balanced error
+/// of the class-weighted SVM in 5-fold cross-validation by frame.
+inline void report_assembly_training(const DefaultSegmenter& seg, const TrainingSet& s, const std::vector<TrainingFrame>& tframes) {
+  const std::size_t pos = std::size_t(std::count(s.y.begin(), s.y.end(), 1));
+  std::printf("assembly pairs: %zu (%zu positive, %.2f %%)\n", s.y.size(), pos, s.y.empty() ? 0.0 : 100.0 * double(pos) / double(s.y.size()));
+  if (pos == 0 || pos == s.y.size()) throw Error("train: the assembly pairs have only one class; train with --no-assembly");
+  {
+    // How often the contour grouping speaks: pairs with a collinearity (r_cs below its
+    // no-collinearity value) and with a closure (r_ls > 0).
+    const auto nm = AssemblyRelations::names();
+    const auto col_k = Eigen::Index(std::find(nm.begin(), nm.end(), "r_cs") - nm.begin());
+    const auto clo_k = Eigen::Index(std::find(nm.begin(), nm.end(), "r_ls") - nm.begin());
+    double col = 0, clo = 0;
+    for (Eigen::Index i = 0; i < s.X.rows(); ++i) {
+      col += s.X(i, col_k) < 3.14159265358979 / 2 + 1 - 1e-9;
+      clo += s.X(i, clo_k) > 0;
+    }
+    std::printf("pairs with a contour collinearity: %.1f %%, with a closure: %.1f %%\n", 100 * col / double(s.X.rows()), 100 * clo / double(s.X.rows()));
+  }
+  const auto fs = feature_fscores(s.X, s.y);
+  const auto names = AssemblyRelations::names();
+  std::printf("%-8s %10s %10s\n", "relation", "F-score", "BER");
+  for (std::size_t k = 0; k < names.size(); ++k) std::printf("%-8s %10.4f %10.4f\n", names[k].c_str(), fs[k], stump_ber(s.X, s.y, Eigen::Index(k)));
+  std::vector<int> frame_of(s.y.size());
+  for (std::size_t i = 0; i < s.y.size(); ++i) frame_of[i] = int(tframes[std::size_t(s.tframe_of[i])].dst);
+  const auto p = cross_validate(seg.assembly.classifier, s.X, s.y, 5, 1, frame_of);
+  std::vector<int> pred(p.size());
+  double tp = 0, fp = 0, fn = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    pred[i] = p[i] >= seg.assembly.params.neutral_p;
+    tp += pred[i] && s.y[i];
+    fp += pred[i] && !s.y[i];
+    fn += !pred[i] && s.y[i];
+  }
+  std::printf("5-fold cross-validated assembly SVM (folds by frame, P >= %g): BER %.4f, F-score %.4f\n", seg.assembly.params.neutral_p,
+              balanced_error_rate(s.y, pred), tp > 0 ? 2 * tp / (2 * tp + fp + fn) : 0.0);
+}
+
 int cmd_train(int argc, char** argv) {
   Args a("train", "Train the structural grouping SVM on labelled mOSD scenes and write a model folder.");
   a.option("data", "DIR", "folder of labelled .pcd scenes (the learn split)")
@@ -352,6 +435,7 @@ int cmd_train(int argc, char** argv) {
       .flag("balance", "weight the classes by their inverse frequency")
       .flag("grid", "choose C and gamma by 5-fold cross-validated balanced error (folds by frame)")
       .option("dump", "FILE", "also write the training pairs in libsvm text format (label 1 = same object)")
+      .option("assembly-dump", "FILE", "also write the assembly training pairs so, and their frames' names to FILE.frames")
       .flag("cv-segment", "also report leave-one-category-out segmentation P/R on --data (train on the other categories, segment the held-out one)")
       .option("cv-json", "FILE", "write the --cv-segment report as JSON")
       .option("augment", "N", "pre-segment every frame with N clusterer angle thresholds around the default (more, more varied pairs)", "3")
@@ -368,7 +452,17 @@ int cmd_train(int argc, char** argv) {
               "100")
       .option("synth-cup-share", "X", "--synth-train: probability that a synthetic object is a cup (open-topped: concave inside)", "0")
       .option("synth-bowl-share", "X",
-              "--synth-train: probability that a synthetic object is a bowl (smoothly concave inside); the default is the committed model's", "0.15");
+              "--synth-train: probability that a synthetic object is a bowl (smoothly concave inside); the default is the committed model's", "0.15")
+      .option("synth-occluder-share", "X",
+              "--synth-train: probability that a synthetic scene has a thin pole in front of an object, cutting it in two (the assembly level's case)",
+              "0");
+  a.flag("no-assembly", "train the structural level only (the model folder then has no assembly model) and run --cv-segment without it")
+      .option("assembly-C", "X", "assembly SVM C; the default is the committed model's", "8")
+      .option("assembly-gamma", "X", "assembly RBF gamma (0 = 1/features); the default is the committed model's", "0.1")
+      .option("assembly-neutral-p", "P", "P(same) of the assembly SVM at which a pair is neutral in the partition, in (0, 1)", "0.5")
+      .option("assembly-min-pixels", "N", "surfaces below N pixels take no part in the assembly level", "300")
+      .option("assembly-max-distance", "M", "assembly candidates: contours at most M metres apart", "0.1")
+      .option("assembly-grouping-steps", "N", "search-line steps of the one contour grouping per frame", "3000");
   add_partition_options(a, " for --cv-segment");
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
@@ -383,6 +477,7 @@ int cmd_train(int argc, char** argv) {
   if (n_paste < 0 || n_paste > 20) throw UsageError("--paste must be in [0, 20]");
   DefaultSegmenter seg;
   seg.classifier.params.balance_classes = a.has("balance");
+  apply_assembly_options(a, seg);
   DefaultSegmenter::Workspace ws;
   std::vector<LabeledFrame> frames;
   frames.reserve(files.size());
@@ -465,8 +560,22 @@ int cmd_train(int argc, char** argv) {
                a.has("cv-json") ? a.get("cv-json") : std::string());
   }
   seg.classifier.train(X, y);
+  if (seg.assembly.active()) {
+    // The assembly pairs lie between the structural groups of the model just trained.
+    const TrainingSet as = collect_assembly_pairs(seg, frames, tframes, [](std::size_t) { return true; });
+    report_assembly_training(seg, as, tframes);
+    if (a.has("assembly-dump")) {
+      dump_pairs(a.get("assembly-dump"), as.X, as.y);
+      std::string names;
+      for (int t : as.tframe_of) names += std::filesystem::path(files[tframes[std::size_t(t)].dst]).filename().string() + "\n";
+      detail::write_text_file(a.get("assembly-dump") + ".frames", names);
+    }
+    seg.assembly.classifier.train(as.X, as.y);
+  }
   save_model(seg, a.get("out"));
-  std::printf("model: %zu support vectors, written to %s/\n", seg.classifier.model.support_vectors(), a.get("out").c_str());
+  std::printf("model: %zu support vectors", seg.classifier.model.support_vectors());
+  if (seg.assembly.active()) std::printf(", assembly %zu", seg.assembly.classifier.model.support_vectors());
+  std::printf(", written to %s/\n", a.get("out").c_str());
   return 0;
 }
 

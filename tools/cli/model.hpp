@@ -113,6 +113,37 @@ inline void apply_partition_options(const Args& a, DefaultSegmenter& seg) {
   }
 }
 
+/// --no-assembly (segment, eval, train): the assembly level off at run time. A model folder
+/// without an assembly model turns it off too (pipeline/model_folder.hpp).
+inline void add_no_assembly_flag(Args& a) {
+  a.flag("no-assembly", "run without the assembly level (structural only, SVM_st); also off when the model folder has no assembly model");
+}
+inline void apply_no_assembly_flag(const Args& a, DefaultSegmenter& seg) {
+  if (a.has("no-assembly")) seg.assembly.params.enabled = false;
+}
+
+/// gestalt train's assembly options (a.has("assembly-C") etc. are declared there): the level's
+/// classifier weighs its classes (few candidate pairs lie on one object) and its parameters.
+inline void apply_assembly_options(const Args& a, DefaultSegmenter& seg) {
+  auto& A = seg.assembly;
+  A.params.enabled = !a.has("no-assembly");
+  A.classifier.params.balance_classes = true;
+  A.classifier.params.svm.C = a.get_double("assembly-C");
+  A.classifier.params.svm.gamma = a.get_double("assembly-gamma");
+  if (!(A.classifier.params.svm.C > 0)) throw UsageError("--assembly-C must be > 0");
+  if (!(A.classifier.params.svm.gamma >= 0)) throw UsageError("--assembly-gamma must be >= 0");
+  A.params.neutral_p = a.get_double("assembly-neutral-p");
+  if (!(A.params.neutral_p > 0 && A.params.neutral_p < 1)) throw UsageError("--assembly-neutral-p must be in (0, 1)");
+  const double mp = a.get_double("assembly-min-pixels");
+  if (!(mp >= 0 && mp <= 1e7)) throw UsageError("--assembly-min-pixels must be in [0, 1e7]");
+  A.params.candidates.min_pixels = std::size_t(mp);
+  const double steps = a.get_double("assembly-grouping-steps");
+  if (!(steps >= 0 && steps <= 1e7)) throw UsageError("--assembly-grouping-steps must be in [0, 1e7]");
+  A.params.grouping.steps = std::size_t(steps);
+  A.params.candidates.max_distance = a.get_double("assembly-max-distance");
+  if (!(A.params.candidates.max_distance > 0 && A.params.candidates.max_distance <= 10)) throw UsageError("--assembly-max-distance must be in (0, 10]");
+}
+
 /// JSON fields describing the partition.
 inline void partition_fields(Json& j, const RuntimePartitioner& p, double step) {
   j.field("partitioner", partitioner_name(p)).field("partition", partition_description(p, step))

@@ -113,9 +113,12 @@ SegmentationErrors attribute_segmentation_errors(const Workspace& ws, const Labe
   std::vector<std::vector<std::pair<int, double>>> adj(n);
   for (std::size_t q = 0; q < ws.weighted.size(); ++q) {
     const auto& w = ws.weighted[q];
-    const std::size_t k = std::size_t(ws.edge_index[q]);
-    const bool is3d = ws.graph.edges[k].neighbors_3d;
-    const double p = is3d ? 1.0 - w.w : -1.0;
+    // edge_index < 0: an assembly pair, judged by the assembly classifier like a 3D neighbour by
+    // the structural one (its relation means are not kept: they are other relations).
+    const bool assembly = ws.edge_index[q] < 0;
+    const std::size_t k = assembly ? 0 : std::size_t(ws.edge_index[q]);
+    const bool is3d = !assembly && ws.graph.edges[k].neighbors_3d;
+    const double p = is3d || assembly ? 1.0 - w.w : -1.0;
     adj[std::size_t(w.a)].push_back({w.b, p});
     adj[std::size_t(w.b)].push_back({w.a, p});
     const std::uint32_t ga = gt[std::size_t(w.a)], gb = gt[std::size_t(w.b)];

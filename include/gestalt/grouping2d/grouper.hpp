@@ -194,6 +194,12 @@ public:
     return ranking_score(i, params.support_region.empty() ? std::vector<Vec2>{} : detail::convex_hull(params.support_region));
   }
   const std::vector<SearchLine>& search_lines() const { return sls_; }
+  /// The line that line l was split from (T-junctions split lines into virtual halves, appended
+  /// to lines()); l itself for a line of the input or the edges.
+  int line_origin(int l) const {
+    gestalt::detail::require(l >= 0 && std::size_t(l) < lines_.size(), "AnytimeGrouper::line_origin: no such line");
+    return root(l);
+  }
   double scale() const { return scale_; }
   int width() const { return W_; }
   int height() const { return H_; }

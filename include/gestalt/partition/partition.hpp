@@ -224,4 +224,22 @@ struct RuntimePartitioner {
   }
 };
 
+namespace detail {
+/// The greedy-contraction partitioner a segmenter's partitioner holds, if any.
+template <class P>
+GreedyContractionPartitioner* greedy_of(P& p) {
+  if constexpr (std::is_same_v<std::remove_const_t<P>, GreedyContractionPartitioner>)
+    return &p;
+  else if constexpr (std::is_same_v<std::remove_const_t<P>, RuntimePartitioner>)
+    return &p.greedy_contraction;
+  else
+    return nullptr;
+}
+template <class P>
+const GreedyContractionPartitioner* greedy_of(const P& p) {
+  return greedy_of(const_cast<P&>(p));
+}
+
+}  // namespace detail
+
 }  // namespace gestalt

@@ -10,6 +10,11 @@
 ///                          and, for a greedy-contraction partition, partition_prior,
 ///                          partition_min_pixels, partition_border_exponent. Keys a folder lacks
 ///                          keep the segmenter's defaults.
+///   DIR/assembly.model     the assembly level's P(same) (assembly/level.hpp), when trained;
+///   DIR/assembly.scale     the manifest then names its relations (`assembly_relations ...`) and
+///                          holds assembly_neutral_p, assembly_min_pixels, assembly_max_distance
+///                          and assembly_grouping_steps. A folder without them turns the level off
+///                          (assembly.params.enabled = false): it was trained without it.
 ///
 ///   gestalt::Segmenter<> seg;
 ///   gestalt::load_model_folder(seg, "/usr/share/gestalt/models/structural");
@@ -30,26 +35,17 @@
 namespace gestalt {
 
 namespace detail {
-/// The greedy-contraction partitioner a segmenter's partitioner holds, if any.
-template <class P>
-GreedyContractionPartitioner* greedy_of(P& p) {
-  if constexpr (std::is_same_v<std::remove_const_t<P>, GreedyContractionPartitioner>)
-    return &p;
-  else if constexpr (std::is_same_v<std::remove_const_t<P>, RuntimePartitioner>)
-    return &p.greedy_contraction;
-  else
-    return nullptr;
-}
-template <class P>
-const GreedyContractionPartitioner* greedy_of(const P& p) {
-  return greedy_of(const_cast<P&>(p));
-}
-
 template <class Relations>
 std::string manifest_head() {
   std::string s = "gestalt-model 1\nrelations";
   for (const auto& n : Relations::names()) s += " " + n;
   return s + "\n";
+}
+template <class Relations>
+std::string assembly_relations_line() {
+  std::string s = "assembly_relations";
+  for (const auto& n : Relations::names()) s += " " + n;
+  return s;
 }
 }  // namespace detail
 
@@ -71,6 +67,16 @@ void save_model_folder(const Seg& seg, const std::string& dir) {
                   g->params.min_pixels, g->params.border_exponent);
     text += line;
   }
+  if constexpr (std::decay_t<decltype(seg.assembly)>::compiled) {
+    const auto& A = seg.assembly;
+    if (A.classifier.dim() > 0) {
+      A.classifier.save(dir + "/assembly");
+      text += detail::assembly_relations_line<std::decay_t<decltype(A.relations)>>() + "\n";
+      std::snprintf(line, sizeof line, "assembly_neutral_p %.15g\nassembly_min_pixels %zu\nassembly_max_distance %.15g\nassembly_grouping_steps %zu\n",
+                    A.params.neutral_p, A.params.candidates.min_pixels, A.params.candidates.max_distance, A.params.grouping.steps);
+      text += line;
+    }
+  }
   detail::write_text_file(dir + "/manifest.txt", text);
 }
 
@@ -86,11 +92,47 @@ void load_model_folder(Seg& seg, const std::string& dir) {
     throw IoError(manifest, "model was trained for other relations than this build's (expected: " + head.substr(head.find("relations")) + ")");
   auto params = seg.params;
   auto partitioner = seg.partitioner;
+  auto assembly = seg.assembly;
+  using Assembly = std::decay_t<decltype(seg.assembly)>;
+  bool has_assembly = false;
   std::istringstream rest(text.substr(head.size()));
   std::string line;
   while (std::getline(rest, line)) {
     const auto t = detail::split_ws(line);
     if (t.empty()) continue;
+    if (t[0].rfind("assembly_", 0) == 0) {
+      if (t[0] == "assembly_relations") {
+        has_assembly = true;
+        if constexpr (Assembly::compiled) {
+          const std::string want = detail::assembly_relations_line<std::decay_t<decltype(seg.assembly.relations)>>();
+          if (detail::split_ws(want) != t) throw IoError(manifest, "assembly model was trained for other relations than this build's (expected: " + want + ")");
+        }
+        continue;
+      }
+      double value = 0;
+      if (t.size() != 2 || !detail::parse_f64(t[1], value) || !std::isfinite(value))
+        throw IoError(manifest, "line '" + line + "': expected `key value` with a finite number");
+      auto bad = [&](const char* range) { return IoError(manifest, "line '" + line + "': " + t[0] + " must be " + range); };
+      if constexpr (Assembly::compiled) {
+        auto& P = assembly.params;
+        if (t[0] == "assembly_neutral_p") {
+          if (!(value > 0 && value < 1)) throw bad("in (0, 1)");
+          P.neutral_p = value;
+        } else if (t[0] == "assembly_min_pixels") {
+          if (!(value >= 0 && value <= 1e9)) throw bad("in [0, 1e9]");
+          P.candidates.min_pixels = std::size_t(value);
+        } else if (t[0] == "assembly_max_distance") {
+          if (!(value > 0)) throw bad("> 0");
+          P.candidates.max_distance = value;
+        } else if (t[0] == "assembly_grouping_steps") {
+          if (!(value >= 0 && value <= 1e9)) throw bad("in [0, 1e9]");
+          P.grouping.steps = std::size_t(value);
+        } else {
+          throw IoError(manifest, "line '" + line + "': unknown key '" + t[0] + "'");
+        }
+      }
+      continue;
+    }
     if (t[0] != "depth_step_same" && t[0].rfind("partition_", 0) != 0) throw IoError(manifest, "line '" + line + "': unknown key '" + t[0] + "'");
     double value = 0;
     if (t.size() != 2 || !detail::parse_f64(t[1], value) || !std::isfinite(value))
@@ -118,7 +160,18 @@ void load_model_folder(Seg& seg, const std::string& dir) {
   if (classifier.dim() != Relations::size)
     throw IoError(dir + "/structural.model",
                   "has " + std::to_string(classifier.dim()) + " features, the relation set has " + std::to_string(Relations::size));
+  if constexpr (Assembly::compiled) {
+    assembly.params.enabled = has_assembly;
+    if (has_assembly) {
+      assembly.classifier.load(dir + "/assembly");
+      using AR = std::decay_t<decltype(seg.assembly.relations)>;
+      if (assembly.classifier.dim() != AR::size)
+        throw IoError(dir + "/assembly.model",
+                      "has " + std::to_string(assembly.classifier.dim()) + " features, the assembly relation set has " + std::to_string(AR::size));
+    }
+  }
   // Only a folder that loaded whole changes the segmenter.
+  seg.assembly = std::move(assembly);
   seg.classifier = std::move(classifier);
   seg.params = params;
   seg.partitioner = partitioner;

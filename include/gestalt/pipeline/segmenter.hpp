@@ -5,9 +5,13 @@
 ///
 ///   gestalt::Segmenter<> seg;                       // defaults of every level
 ///   seg.clusterer.params.angle_offset = 0.58;       // every stage's Params is a public member
-///   seg.classifier.load("models/structural");       // a trained SvmClassifier
+///   gestalt::load_model_folder(seg, "models/structural");  // both SVMs (pipeline/model_folder.hpp)
 ///   gestalt::Segmenter<>::Workspace ws;             // per thread; reused across frames
 ///   const gestalt::ObjectHypotheses& objects = seg.segment(frame, ws);
+///
+/// The last stage, the assembly level (assembly/level.hpp), joins surfaces that are not 3D
+/// neighbours — the parts of an occluded object — with its own classifier; NoAssembly compiles
+/// it out.
 ///
 /// segment() is const: one Segmenter may serve several threads, each with its own Workspace.
 #include <algorithm>
@@ -20,6 +24,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "gestalt/assembly/level.hpp"
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/pca.hpp"
 #include "gestalt/core/frame.hpp"
@@ -38,10 +43,12 @@ namespace gestalt {
 /// Wall-clock milliseconds of each stage of the last segment() call.
 struct StageTimings {
   double normals = 0, clustering = 0, surfaces = 0, relations = 0, classification = 0, partition = 0, total = 0;
+  /// The assembly level, all of it (its parts: Workspace::assembly.timings); 0 when it is off.
+  double assembly = 0;
 };
 
 template <class Clusterer = NormalsClusterer, class SurfaceModel = PlaneSurfaceModel, class Relations = StructuralRelations,
-          class Classifier = SvmClassifier, class Partitioner = GreedyContractionPartitioner>
+          class Classifier = SvmClassifier, class Partitioner = GreedyContractionPartitioner, class Assembly = AssemblyLevel<>>
 class Segmenter {
   static_assert(check_clusterer<Clusterer>());
   static_assert(check_surface_model<SurfaceModel>());
@@ -71,6 +78,7 @@ public:
   Relations relations;
   Classifier classifier;
   Partitioner partitioner;  ///< starts with its own Params defaults
+  Assembly assembly;        ///< the assembly level (or NoAssembly)
   Params params;
 
   /// Per-thread buffers, reused across frames: the stages' results and each stage's own
@@ -90,6 +98,7 @@ public:
     std::vector<int> components;
     ObjectHypotheses result;
     StageTimings timings;
+    detail::workspace_of_t<Assembly> assembly;  ///< candidates, their relations and P(same)
   };
 
   /// Runs the levels up to the relation features (used by training and by segment()).
@@ -120,14 +129,53 @@ public:
   const ObjectHypotheses& segment(const RgbdFrame& f, Workspace& ws) const {
     using clock = std::chrono::steady_clock;
     auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    check_params();
+    auto t0 = clock::now();
+    compute_relations(f, ws);
+    auto t1 = clock::now();
+    const SurfaceSet& S = ws.result.surfaces;
+    structural_edges(ws);
+    ws.timings.assembly = 0;
+    if constexpr (Assembly::compiled)
+      if (assembly.active()) add_assembly_edges(f, ws);
+    auto t2 = clock::now();
+    partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
+    build_objects(f, ws);
+    auto t3 = clock::now();
+    ws.timings.classification = ms(t1, t2) - ws.timings.assembly;
+    ws.timings.partition = ms(t2, t3);
+    ws.timings.total = ms(t0, t3);
+    return ws.result;
+  }
+
+  /// The structural groups of a frame: ws.components after the partition of the structural
+  /// edges alone (3D neighbours and depth steps), before the assembly level and the support
+  /// plane. The assembly level's candidates lie between them; its trainer takes them from here.
+  void structural_groups(const RgbdFrame& f, Workspace& ws) const {
+    check_params();
+    compute_relations(f, ws);
+    structural_edges(ws);
+    partitioner.partition(ws.result.surfaces.size(), ws.weighted, ws.node_pixels, ws.components);
+  }
+
+  /// Convenience overload with a temporary workspace (allocates; prefer the one above per frame).
+  ObjectHypotheses segment(const RgbdFrame& f) const {
+    Workspace ws;
+    return segment(f, ws);
+  }
+
+private:
+  void check_params() const {
     if (classifier.dim() != Relations::size)
       throw InvalidArgument("Segmenter: classifier expects " + std::to_string(classifier.dim()) + " features but the RelationSet has " +
                             std::to_string(Relations::size) + " (model trained for another set of relations?)");
     if (!(params.depth_step_same >= 0 && params.depth_step_same < 1))
       throw InvalidArgument("Segmenter::Params::depth_step_same must be in [0, 1), got " + std::to_string(params.depth_step_same));
-    auto t0 = clock::now();
-    compute_relations(f, ws);
-    auto t1 = clock::now();
+  }
+
+  /// The weighted edges of the structural level: P(same) of every 3D-neighbour pair, and the
+  /// depth-step prior of the other 2D neighbours; and the pixels of every node.
+  void structural_edges(Workspace& ws) const {
     const SurfaceSet& S = ws.result.surfaces;
     ws.weighted.clear();
     ws.edge_index.clear();
@@ -145,25 +193,48 @@ public:
         ws.weighted.push_back({e.a, e.b, 1.0 - params.depth_step_same, 0.0});  // in (0, 1]: checked above
         ws.edge_index.push_back(int(k));
       }
-    auto t2 = clock::now();
     ws.node_pixels.resize(S.size());
     for (std::size_t k = 0; k < S.size(); ++k) ws.node_pixels[k] = S.map.patches[k].count;
+  }
+
+  /// The assembly level: the structural edges' partition gives the groups; the candidate pairs
+  /// between groups get the assembly classifier's P(same) and join the weighted edges, in place
+  /// of the depth-step prior on the pairs that are both.
+  void add_assembly_edges(const RgbdFrame& f, Workspace& ws) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    const SurfaceSet& S = ws.result.surfaces;
     partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
-    build_objects(f, ws);
-    auto t3 = clock::now();
-    ws.timings.classification = ms(t1, t2);
-    ws.timings.partition = ms(t2, t3);
-    ws.timings.total = ms(t0, t3);
-    return ws.result;
+    const RelationContext ctx{f, ws.normal_map, S, ws.graph, ws.features};
+    auto& A = ws.assembly;
+    assembly.compute_relations(ctx, ws.components, A);
+    const GreedyContractionPartitioner* g = detail::greedy_of(partitioner);
+    assembly.classify(g ? g->params.prior : 0.5, A);
+    if (!A.candidates.pairs.empty()) {
+      std::size_t out = 0;
+      for (std::size_t q = 0; q < ws.weighted.size(); ++q) {
+        const bool step = !ws.graph.edges[std::size_t(ws.edge_index[q])].neighbors_3d;
+        if (step && is_candidate(A.candidates, ws.weighted[q].a, ws.weighted[q].b)) continue;
+        ws.weighted[out] = ws.weighted[q];
+        ws.edge_index[out++] = ws.edge_index[q];
+      }
+      ws.weighted.resize(out);
+      ws.edge_index.resize(out);
+    }
+    for (std::size_t k = 0; k < A.candidates.pairs.size(); ++k) {
+      const auto& e = A.candidates.pairs[k];
+      ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - A.probability[k], 0.0, 1.0), 0.0});
+      ws.edge_index.push_back(-1);
+    }
+    ws.timings.assembly = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+  static bool is_candidate(const AssemblyCandidates& C, int a, int b) {
+    if (a > b) std::swap(a, b);
+    // pairs are sorted by (a, b)
+    const auto it = std::lower_bound(C.pairs.begin(), C.pairs.end(), std::make_pair(a, b),
+                                     [](const AssemblyPair& e, const std::pair<int, int>& k) { return std::make_pair(int(e.a), int(e.b)) < k; });
+    return it != C.pairs.end() && it->a == a && it->b == b;
   }
 
-  /// Convenience overload with a temporary workspace (allocates; prefer the one above per frame).
-  ObjectHypotheses segment(const RgbdFrame& f) const {
-    Workspace ws;
-    return segment(f, ws);
-  }
-
-private:
   /// Surface k lies on the support plane: normals within support_max_angle, centroid within
   /// support_max_distance of it.
   bool on_support_plane(const SurfaceSet& S, std::size_t k, const Eigen::Vector4f& plane) const {

@@ -16,12 +16,18 @@
 
 namespace gestalt {
 
-template <class R, class = void>
-struct is_relation : std::false_type {};
-template <class R>
-struct is_relation<R, std::void_t<decltype(R::name), decltype(R::needs),
-                                  decltype(double(std::declval<const R&>()(std::declval<const RelationContext&>(), std::declval<const PatchGraph::Edge&>())))>>
+/// R is a relation over pairs of type Pair seen through Context: it has a name, its needs and
+/// `double operator()(const Context&, const Pair&) const`.
+template <class Context, class Pair, class R, class = void>
+struct is_relation_of : std::false_type {};
+template <class Context, class Pair, class R>
+struct is_relation_of<Context, Pair, R,
+                      std::void_t<decltype(R::name), decltype(R::needs),
+                                  decltype(double(std::declval<const R&>()(std::declval<const Context&>(), std::declval<const Pair&>())))>>
     : std::true_type {};
+/// A structural relation: over patch-graph edges, seen through a RelationContext.
+template <class R>
+using is_relation = is_relation_of<RelationContext, PatchGraph::Edge, R>;
 
 template <class R>
 constexpr bool check_relation() {
@@ -31,9 +37,11 @@ constexpr bool check_relation() {
   return true;
 }
 
-template <class... R>
-struct RelationSet {
-  static_assert((check_relation<R>() && ...), "every member of a RelationSet must be a Relation");
+/// The relations R... over pairs of type Pair seen through Context, composed at compile time.
+/// RelationSet (structural, below) and AssemblyRelationSet (assembly/relation_set.hpp) are its
+/// two uses; each checks its members with its own message.
+template <class Context, class Pair, class... R>
+struct BasicRelationSet {
   static constexpr std::size_t size = sizeof...(R);
   static constexpr unsigned needs = (features::none | ... | R::needs);
   using Vector = std::array<double, size>;
@@ -43,21 +51,23 @@ struct RelationSet {
   /// Names of the relations, in feature order.
   static std::array<std::string, size> names() { return {std::string(R::name)...}; }
 
+  /// Evaluates all relations for pair e into out.
+  void evaluate(const Context& c, const Pair& e, Vector& out) const { evaluate_impl(c, e, out, std::index_sequence_for<R...>{}); }
+
+private:
+  template <std::size_t... I>
+  void evaluate_impl(const Context& c, const Pair& e, Vector& out, std::index_sequence<I...>) const {
+    ((out[I] = std::get<I>(relations)(c, e)), ...);
+  }
+};
+
+template <class... R>
+struct RelationSet : BasicRelationSet<RelationContext, PatchGraph::Edge, R...> {
+  static_assert((check_relation<R>() && ...), "every member of a RelationSet must be a Relation");
   /// This set with more relations appended, e.g. `StructuralRelations::with<NormalAngle>`: the
   /// eleven structural ones keep their order and the new ones follow.
   template <class... More>
   using with = RelationSet<R..., More...>;
-
-  /// Evaluates all relations for edge e into out.
-  void evaluate(const RelationContext& c, const PatchGraph::Edge& e, Vector& out) const {
-    evaluate_impl(c, e, out, std::index_sequence_for<R...>{});
-  }
-
-private:
-  template <std::size_t... I>
-  void evaluate_impl(const RelationContext& c, const PatchGraph::Edge& e, Vector& out, std::index_sequence<I...>) const {
-    ((out[I] = std::get<I>(relations)(c, e)), ...);
-  }
 };
 
 /// The eleven structural relations of §4.7.1 in the order of Eq. 4.11.

@@ -262,6 +262,10 @@ struct SynthParams {
   int hole_width = 2;           ///< shadow width in pixels
   double camera_distance = 0.72; ///< camera distance to the table centre (metres)
   double camera_tilt = 0.85;    ///< angle below the horizontal (radians)
+  /// Probability that a scene gets a thin pole (a tall narrow cylinder) standing just in front of
+  /// one of its objects, which then shows as two disjoint parts: the assembly level's case.
+  /// Drawn after everything else, so 0 (the default) leaves the scenes of a seed as they were.
+  double occluder_share = 0;
 };
 
 /// A sampled scene: the table, the objects, and the camera pose.
@@ -288,8 +292,8 @@ struct SynthScene {
 inline SynthScene make_synth_scene(std::uint64_t seed, const SynthParams& p = {}) {
   detail::require(p.min_objects >= 0 && p.max_objects >= p.min_objects && p.max_objects <= 12,
                   "SynthParams: need 0 <= min_objects <= max_objects <= 12");
-  detail::require(p.cup_share >= 0 && p.cup_share <= 1 && p.bowl_share >= 0 && p.bowl_share <= 1,
-                  "SynthParams: cup_share and bowl_share must be in [0, 1]");
+  detail::require(p.cup_share >= 0 && p.cup_share <= 1 && p.bowl_share >= 0 && p.bowl_share <= 1 && p.occluder_share >= 0 && p.occluder_share <= 1,
+                  "SynthParams: cup_share, bowl_share and occluder_share must be in [0, 1]");
   detail::Rng rng(seed);
   SynthScene s;
   s.layout = SynthScene::Layout(rng.integer(0, 3));
@@ -412,6 +416,16 @@ inline SynthScene make_synth_scene(std::uint64_t seed, const SynthParams& p = {}
   s.R_wc.col(0) = xx;
   s.R_wc.col(1) = y;
   s.R_wc.col(2) = z;
+  if (p.occluder_share > 0 && !s.objects.empty() && rng.uniform() < p.occluder_share) {
+    const SynthObject b = s.objects[std::size_t(rng.integer(0, int(s.objects.size()) - 1))];
+    SynthObject pole = random_object(SynthObject::Kind::cylinder);
+    const double r = rng.uniform(0.008, 0.02);
+    pole.size = {r, r, rng.uniform(0.12, 0.18)};
+    pole.center.z() = pole.size.z();
+    pole.center.x() = b.center.x() + rng.uniform(-0.4, 0.4) * footprint(b);
+    pole.center.y() = b.center.y() - footprint(b) - r - rng.uniform(0.01, 0.06);
+    s.objects.push_back(pole);
+  }
   return s;
 }
 

@@ -1,0 +1,121 @@
+#pragma once
+/// \file contours.hpp
+/// The contours of a frame's surfaces, for the assembly level: every surface pixel with a
+/// 4-neighbour outside the surface, with its 3D point, the surface normal there and the
+/// outward contour direction in the image; and a nanoflann kd-tree over the 3D contour points of
+/// every surface that asks for one, so that the nearest contour points of two surfaces are found
+/// in O(n log m).
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nanoflann.hpp>
+
+#include "gestalt/core/frame.hpp"
+#include "gestalt/core/normal_map.hpp"
+#include "gestalt/core/surface_set.hpp"
+
+namespace gestalt {
+
+struct SurfaceContours {
+  /// One contour pixel of a surface.
+  struct Point {
+    std::uint32_t pixel = 0;
+    Eigen::Vector3f p = Eigen::Vector3f::Zero();       ///< 3D point (metres)
+    Eigen::Vector3f normal = Eigen::Vector3f::Zero();  ///< surface normal there (zero if none)
+    Eigen::Vector2f out = Eigen::Vector2f::Zero();     ///< unit image direction out of the surface
+  };
+  std::vector<Point> points;          ///< grouped by surface
+  std::vector<std::uint32_t> first;   ///< points of surface k: [first[k], first[k + 1])
+
+  std::size_t size() const { return first.empty() ? 0 : first.size() - 1; }
+  const Point* begin(std::size_t k) const { return points.data() + first[k]; }
+  const Point* end(std::size_t k) const { return points.data() + first[k + 1]; }
+  std::size_t count(std::size_t k) const { return first[k + 1] - first[k]; }
+
+  /// The contours of every surface of S (labels: S.map.labels).
+  void compute(const RgbdFrame& f, const NormalMap& nm, const SurfaceSet& S) {
+    const auto& L = S.map.labels;
+    const int W = L.width(), H = L.height();
+    const std::size_t n = S.size();
+    first.assign(n + 1, 0);
+    points.clear();
+    static const int du[8] = {1, 0, -1, 0, 1, -1, -1, 1}, dv[8] = {0, 1, 0, -1, 1, 1, -1, -1};
+    for (std::size_t k = 0; k < n; ++k) {
+      first[k] = std::uint32_t(points.size());
+      for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {
+        const std::uint32_t i = *it;
+        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+        bool contour = false;
+        Eigen::Vector2f out = Eigen::Vector2f::Zero();
+        for (int d = 0; d < 8; ++d) {
+          const int x = u + du[d], y = v + dv[d];
+          const bool inside = x >= 0 && y >= 0 && x < W && y < H && L(x, y) == std::int32_t(k);
+          if (inside) continue;
+          if (d < 4) contour = true;
+          out += Eigen::Vector2f(float(du[d]), float(dv[d]));
+        }
+        if (!contour) continue;
+        Point q;
+        q.pixel = i;
+        q.p = f.point(i);
+        if (i < nm.valid.size() && nm.valid[i]) q.normal = nm.normals[i];
+        const float len = out.norm();
+        q.out = len > 0 ? Eigen::Vector2f(out / len) : Eigen::Vector2f::Zero();
+        points.push_back(q);
+      }
+    }
+    first[n] = std::uint32_t(points.size());
+    trees.clear();
+    trees.resize(n);
+  }
+
+  /// The nanoflann dataset of one surface's contour points.
+  struct Cloud {
+    const Point* p = nullptr;
+    std::size_t n = 0;
+    std::size_t kdtree_get_point_count() const { return n; }
+    float kdtree_get_pt(std::size_t i, std::size_t d) const { return p[i].p[Eigen::Index(d)]; }
+    template <class BBox>
+    bool kdtree_get_bbox(BBox&) const {
+      return false;
+    }
+  };
+  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Cloud>, Cloud, 3, std::uint32_t>;
+
+  /// The kd-tree over surface k's contour points, built on first use (not thread-safe: one
+  /// SurfaceContours per thread, as in a Segmenter::Workspace). Null for an empty contour.
+  const Tree* tree(std::size_t k) const {
+    auto& t = trees[k];
+    if (!t && count(k) > 0) {
+      t = std::make_unique<TreeData>();
+      t->cloud = Cloud{begin(k), count(k)};
+      t->tree = std::make_unique<Tree>(3, t->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    }
+    return t ? t->tree.get() : nullptr;
+  }
+
+  /// The contour point of surface k nearest to x (index into points) and its squared distance;
+  /// {-1, inf} when k has no contour.
+  std::pair<long, float> nearest(std::size_t k, const Eigen::Vector3f& x) const {
+    const Tree* t = tree(k);
+    if (!t) return {-1, std::numeric_limits<float>::infinity()};
+    std::uint32_t idx = 0;
+    float d2 = 0;
+    t->knnSearch(x.data(), 1, &idx, &d2);
+    return {long(first[k] + idx), d2};
+  }
+
+private:
+  struct TreeData {
+    Cloud cloud;
+    std::unique_ptr<Tree> tree;
+  };
+  mutable std::vector<std::unique_ptr<TreeData>> trees;
+};
+
+}  // namespace gestalt

@@ -1,0 +1,329 @@
+#pragma once
+/// \file relations.hpp
+/// The fifteen assembly relations between surfaces that are not 3D neighbours (Richtsfeld's
+/// thesis §4.7.2, Eq. 4.12), as functors like the structural ones:
+///   static constexpr const char* name;  static constexpr unsigned needs;
+///   double operator()(const AssemblyContext&, const AssemblyPair&) const;
+/// composed in an AssemblyRelationSet, so that a user swaps or adds one the same way. Every
+/// relation is symmetric in the two surfaces; value ranges are documented per functor.
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gestalt/assembly/candidates.hpp"
+#include "gestalt/assembly/contour_grouping.hpp"
+#include "gestalt/assembly/contours.hpp"
+#include "gestalt/structural/relation_set.hpp"
+#include "gestalt/structural/relations.hpp"
+
+namespace gestalt {
+
+/// Per-surface normal statistics: the mean resultant length R of the pixel normals (1: all
+/// alike; 1 − R is their circular variance).
+struct AssemblyFeatures {
+  std::vector<float> normal_resultant;
+  void compute(const NormalMap& nm, const SurfaceSet& S) {
+    normal_resultant.assign(S.size(), 0.f);
+    for (std::size_t k = 0; k < S.size(); ++k) {
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      float n = 0;
+      for (auto it = S.map.begin(k); it != S.map.end(k); ++it)
+        if (nm.valid[*it]) {
+          sum += nm.normals[*it];
+          n += 1;
+        }
+      normal_resultant[k] = n > 0 ? sum.norm() / n : 0.f;
+    }
+  }
+};
+
+/// Everything an assembly relation may read for one frame: what the structural relations see,
+/// the contours with their kd-trees, the candidate pairs' nearest contour points and the one
+/// contour grouping of the frame.
+struct AssemblyContext {
+  const RelationContext& base;
+  const SurfaceContours& contours;
+  const AssemblyCandidates& candidates;
+  const ContourGrouping& grouping;
+  const AssemblyFeatures& features;
+};
+
+template <class R>
+using is_assembly_relation = is_relation_of<AssemblyContext, AssemblyPair, R>;
+
+template <class R>
+constexpr bool check_assembly_relation() {
+  static_assert(is_assembly_relation<R>::value,
+                "Assembly relation: needs `static constexpr const char* name`, `static constexpr unsigned needs` (features:: flags) and "
+                "`double operator()(const AssemblyContext&, const AssemblyPair&) const`");
+  return true;
+}
+
+/// The assembly relations R..., evaluated per candidate pair into a fixed-size vector.
+template <class... R>
+struct AssemblyRelationSet : BasicRelationSet<AssemblyContext, AssemblyPair, R...> {
+  static_assert((check_assembly_relation<R>() && ...), "every member of an AssemblyRelationSet must be an assembly relation");
+  template <class... More>
+  using with = AssemblyRelationSet<R..., More...>;
+};
+
+namespace assembly_relations {
+
+/// A structural relation that looks only at the two surfaces (not their border): the same
+/// value for a candidate pair. r_co, r_rs, r_tr, r_ga, r_fo.
+template <class R>
+struct Similarity {
+  static constexpr const char* name = R::name;
+  static constexpr unsigned needs = R::needs;
+  R relation;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
+    PatchGraph::Edge edge;
+    edge.a = e.a;
+    edge.b = e.b;
+    return relation(c.base, edge);
+  }
+};
+
+/// r_md: smallest 3D distance between the two contours (kd-trees over contour points). [0, max_distance], metres
+struct MinDistance {
+  static constexpr const char* name = "r_md";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext&, const AssemblyPair& e) const { return e.min_distance; }
+};
+
+/// r_nm: angle between the surfaces' mean normals. [0, π]
+struct NormalMean {
+  static constexpr const char* name = "r_nm";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
+    const auto& P = c.base.surfaces.map.patches;
+    const double d = P[std::size_t(e.a)].mean_normal.dot(P[std::size_t(e.b)].mean_normal);
+    return std::acos(std::clamp(d, -1.0, 1.0));
+  }
+};
+
+/// r_nv: difference of the circular variances (1 − mean resultant length) of the surfaces' normals. [0, 1]
+struct NormalVariance {
+  static constexpr const char* name = "r_nv";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
+    return std::abs(double(c.features.normal_resultant[std::size_t(e.a)]) - double(c.features.normal_resultant[std::size_t(e.b)]));
+  }
+};
+
+/// r_ac: over the nearest contour points (AssemblyCandidates::Params::near_share of each
+/// contour), the mean angle between the surface normal at a point and at its nearest point on
+/// the other surface. [0, π]
+struct ContourNormalAngle {
+  static constexpr const char* name = "r_ac";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
+    double s = 0, n = 0;
+    for (auto q = c.candidates.begin(e); q != c.candidates.end(e); ++q) {
+      const Eigen::Vector3f& na = c.contours.points[q->p].normal;
+      const Eigen::Vector3f& nb = c.contours.points[q->q].normal;
+      if (na.isZero() || nb.isZero()) continue;
+      s += std::acos(std::clamp(double(na.dot(nb)), -1.0, 1.0));
+      n += 1;
+    }
+    return n > 0 ? s / n : 3.14159265358979 / 2;
+  }
+};
+
+/// r_dn: over the same nearest contour points, the mean distance to the nearest point of the
+/// other surface along the surface normal, |n_p · (q − p)|: small when the gap lies in the
+/// surfaces' continuation, large when one stands in front of the other. [0, max_distance], metres
+struct ContourNormalDistance {
+  static constexpr const char* name = "r_dn";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
+    double s = 0, n = 0;
+    for (auto q = c.candidates.begin(e); q != c.candidates.end(e); ++q) {
+      const auto& P = c.contours.points[q->p];
+      if (P.normal.isZero()) continue;
+      s += std::abs(double(P.normal.dot(c.contours.points[q->q].p - P.p)));
+      n += 1;
+    }
+    return n > 0 ? s / n : double(e.min_distance);
+  }
+};
+
+namespace detail {
+/// The 3D point of image position x (nearest pixel with valid depth within 2 px), if any.
+inline bool point_at(const RgbdFrame& f, const grouping2d::Vec2& x, Eigen::Vector3f& out) {
+  const int u0 = int(std::lround(x.x())), v0 = int(std::lround(x.y()));
+  for (int r = 0; r <= 2; ++r)
+    for (int dv = -r; dv <= r; ++dv)
+      for (int du = -r; du <= r; ++du) {
+        const int u = u0 + du, v = v0 + dv;
+        if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(u, v)) continue;
+        out = f.point(u, v);
+        return true;
+      }
+  return false;
+}
+
+/// A collinearity between lines of the two surfaces, measured in 3D: the angle between the two
+/// lines and the distance of the second line's joining end from the first line.
+struct Collinearity3d {
+  double angle = 0, distance = 0;
+  int junction = -1;
+  double cost() const { return angle + distance / 0.1; }  // radians + tenths of a metre
+};
+inline Collinearity3d best_collinearity(const AssemblyContext& c, const AssemblyPair& e) {
+  Collinearity3d best;
+  best.angle = 3.14159265358979 / 2;
+  best.distance = 0.1;
+  for (int id : c.grouping.collinearities_of(e.a, e.b)) {
+    const auto& j = c.grouping.collinearities[std::size_t(id)];
+    const auto& la = c.grouping.lines[std::size_t(j.a)];
+    const auto& lb = c.grouping.lines[std::size_t(j.b)];
+    Eigen::Vector3f a0, a1, b0, b1;
+    if (!point_at(c.base.frame, la.p[0], a0) || !point_at(c.base.frame, la.p[1], a1) || !point_at(c.base.frame, lb.p[0], b0) ||
+        !point_at(c.base.frame, lb.p[1], b1))
+      continue;
+    const Eigen::Vector3f da = a1 - a0, db = b1 - b0;
+    if (da.norm() < 1e-6f || db.norm() < 1e-6f) continue;
+    Collinearity3d k;
+    k.angle = std::acos(std::clamp(double(std::abs(da.normalized().dot(db.normalized()))), 0.0, 1.0));
+    const Eigen::Vector3f end_b = j.eb == 0 ? b0 : b1;
+    k.distance = double((end_b - a0).cross(da.normalized()).norm());
+    k.junction = id;
+    if (k.cost() < best.cost()) best = k;
+  }
+  return best;
+}
+}  // namespace detail
+
+/// r_cs: collinearity continuity: of the collinearities the contour grouping found between lines
+/// of the two surfaces, the best one's 3D angle (radians) plus its normal distance in tenths of
+/// a metre (the distance of one line's joining end from the other line). π/2 + 1 without one. [0, ∞)
+struct CollinearityContinuity {
+  static constexpr const char* name = "r_cs";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const { return detail::best_collinearity(c, e).cost(); }
+};
+
+/// r_oc: mean collinearity occlusion: along the gap of the best collinearity (r_cs), the depth
+/// interpolated between the two joining line ends minus the measured depth, averaged over the
+/// gap pixels with depth: positive when something stands in front of the gap (the surfaces may
+/// continue behind it), about 0 when the gap is empty space at their depth. 0 without a
+/// collinearity. Metres
+struct CollinearityOcclusion {
+  static constexpr const char* name = "r_oc";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
+    const auto best = detail::best_collinearity(c, e);
+    if (best.junction < 0) return 0;
+    const auto& j = c.grouping.collinearities[std::size_t(best.junction)];
+    const grouping2d::Vec2 pa = c.grouping.lines[std::size_t(j.a)].p[j.ea], pb = c.grouping.lines[std::size_t(j.b)].p[j.eb];
+    Eigen::Vector3f A, B;
+    const RgbdFrame& f = c.base.frame;
+    if (!detail::point_at(f, pa, A) || !detail::point_at(f, pb, B)) return 0;
+    const int steps = std::max(2, int(std::ceil((pb - pa).norm())));
+    double s = 0, n = 0;
+    for (int t = 1; t < steps; ++t) {
+      const double w = double(t) / steps;
+      const grouping2d::Vec2 x = pa + w * (pb - pa);
+      const int u = int(std::lround(x.x())), v = int(std::lround(x.y()));
+      if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(u, v)) continue;
+      const double z_hyp = (1 - w) * A.z() + w * B.z();
+      s += z_hyp - double(f.point(u, v).z());
+      n += 1;
+    }
+    return n > 0 ? s / n : 0.0;
+  }
+};
+
+namespace detail {
+/// Support of a closure joining lines of the two surfaces: the share of its perimeter their
+/// lines cover, the share of its area their pixels fill, and the share of its perimeter in gaps
+/// between consecutive lines.
+struct ClosureSupport {
+  double line = 0, area = 0, gaps = 1;
+};
+inline ClosureSupport closure_support(const AssemblyContext& c, const AssemblyPair& e, const grouping2d::Closure& cl) {
+  ClosureSupport s;
+  const auto& poly = cl.polygon;
+  if (poly.size() < 3) return s;
+  double perimeter = 0;
+  for (std::size_t k = 0; k < poly.size(); ++k) perimeter += (poly[(k + 1) % poly.size()] - poly[k]).norm();
+  if (!(perimeter > 0)) return s;
+  double own = 0, covered = 0;
+  for (int l : cl.lines) {
+    const double len = c.grouping.lines[std::size_t(l)].length();
+    covered += len;
+    const int o = c.grouping.owner[std::size_t(l)];
+    if (o == e.a || o == e.b) own += len;
+  }
+  s.line = std::min(1.0, own / perimeter);
+  s.gaps = std::clamp(1.0 - covered / perimeter, 0.0, 1.0);
+  // Area: every second pixel of the polygon's box, inside the polygon.
+  double lo_u = 1e30, lo_v = 1e30, hi_u = -1e30, hi_v = -1e30;
+  for (const auto& p : poly) {
+    lo_u = std::min(lo_u, p.x()), hi_u = std::max(hi_u, p.x());
+    lo_v = std::min(lo_v, p.y()), hi_v = std::max(hi_v, p.y());
+  }
+  const auto& L = c.base.surfaces.map.labels;
+  double inside = 0, theirs = 0;
+  for (int v = std::max(0, int(lo_v)); v <= std::min(L.height() - 1, int(hi_v)); v += 2)
+    for (int u = std::max(0, int(lo_u)); u <= std::min(L.width() - 1, int(hi_u)); u += 2) {
+      if (!grouping2d::detail::point_in_polygon(poly, grouping2d::Vec2(u, v))) continue;
+      inside += 1;
+      const std::int32_t k = L(u, v);
+      theirs += (k == e.a || k == e.b) ? 1 : 0;
+    }
+  s.area = inside > 0 ? theirs / inside : 0.0;
+  return s;
+}
+/// The closure joining the two surfaces with the most line and area support.
+inline ClosureSupport best_closure(const AssemblyContext& c, const AssemblyPair& e) {
+  ClosureSupport best;
+  double score = -1;
+  for (int id : c.grouping.closures_of(e.a, e.b)) {
+    const ClosureSupport s = closure_support(c, e, c.grouping.closures[std::size_t(id)]);
+    if (s.line + s.area > score) {
+      score = s.line + s.area;
+      best = s;
+    }
+  }
+  return best;
+}
+}  // namespace detail
+
+/// r_ls: closure line support: of the best closure through lines of both surfaces, the share of
+/// its perimeter their lines cover. 0 without a closure. [0, 1]
+struct ClosureLineSupport {
+  static constexpr const char* name = "r_ls";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const { return detail::best_closure(c, e).line; }
+};
+
+/// r_as: closure area support: the share of that closure's area the two surfaces' pixels fill. 0 without a closure. [0, 1]
+struct ClosureAreaSupport {
+  static constexpr const char* name = "r_as";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const { return detail::best_closure(c, e).area; }
+};
+
+/// r_gl: closure line gaps: the share of that closure's perimeter not covered by lines. 1 without a closure. [0, 1]
+struct ClosureGaps {
+  static constexpr const char* name = "r_gl";
+  static constexpr unsigned needs = features::none;
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const { return detail::best_closure(c, e).gaps; }
+};
+
+}  // namespace assembly_relations
+
+/// The fifteen assembly relations of Eq. 4.12, in its order.
+using AssemblyRelations = AssemblyRelationSet<
+    assembly_relations::Similarity<relations::ColorSimilarity>, assembly_relations::Similarity<relations::RelativeSize>,
+    assembly_relations::Similarity<relations::TextureRate>, assembly_relations::Similarity<relations::GaborMatch>,
+    assembly_relations::Similarity<relations::FourierMatch>, assembly_relations::MinDistance, assembly_relations::NormalMean,
+    assembly_relations::NormalVariance, assembly_relations::ContourNormalAngle, assembly_relations::ContourNormalDistance,
+    assembly_relations::CollinearityContinuity, assembly_relations::CollinearityOcclusion, assembly_relations::ClosureLineSupport,
+    assembly_relations::ClosureAreaSupport, assembly_relations::ClosureGaps>;
+
+}  // namespace gestalt
