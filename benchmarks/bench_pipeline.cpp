@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_frames.hpp"
+#include "gestalt/pipeline/model_folder.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
 
 #ifdef GESTALT_BENCH_WITH_PCL
@@ -15,12 +16,13 @@ namespace {
 void bm_segment(benchmark::State& st, const LabeledFrame* lf) {
   static const Segmenter<> seg = [] {
     Segmenter<> s;
-    s.classifier.load(std::string(GESTALT_SOURCE_DIR) + "/models/structural/structural");
+    load_model_folder(s, std::string(GESTALT_SOURCE_DIR) + "/models/structural");
     return s;
   }();
   Segmenter<>::Workspace ws;
   seg.segment(lf->frame, ws);
   StageTimings sum;
+  AssemblyTimings as;
   for (auto _ : st) {
     const auto& r = seg.segment(lf->frame, ws);
     benchmark::DoNotOptimize(r.objects.data());
@@ -29,6 +31,11 @@ void bm_segment(benchmark::State& st, const LabeledFrame* lf) {
     sum.relations += ws.timings.relations;
     sum.classification += ws.timings.classification;
     sum.partition += ws.timings.partition;
+    sum.assembly += ws.timings.assembly;
+    as.candidates += ws.assembly.timings.candidates;
+    as.grouping += ws.assembly.timings.grouping;
+    as.relations += ws.assembly.timings.relations;
+    as.classification += ws.assembly.timings.classification;
   }
   const double n = double(st.iterations());
   st.counters["normals_ms"] = sum.normals / n;
@@ -36,6 +43,11 @@ void bm_segment(benchmark::State& st, const LabeledFrame* lf) {
   st.counters["relations_ms"] = sum.relations / n;
   st.counters["svm_ms"] = sum.classification / n;
   st.counters["partition_ms"] = sum.partition / n;
+  st.counters["assembly_ms"] = sum.assembly / n;
+  st.counters["as_candidates_ms"] = as.candidates / n;
+  st.counters["as_grouping_ms"] = as.grouping / n;
+  st.counters["as_relations_ms"] = as.relations / n;
+  st.counters["as_svm_ms"] = as.classification / n;
   st.counters["objects"] = double(ws.result.objects.size());
 }
 

@@ -67,6 +67,7 @@ gestalt::ObjectScores train_and_test(const std::vector<gestalt::LabeledFrame>& t
   seg.classifier.params.svm.C = 2;
   seg.classifier.params.svm.gamma = 1;
   seg.classifier.train(X, y);  // the same trainer, now on 12 features
+  seg.assembly.params.enabled = false;  // structural relation sets are compared: the assembly level stays out
   gestalt::ObjectScores s;
   for (const auto& lf : test) s += gestalt::score_objects(seg.segment(lf.frame, ws).labels, gestalt::scored_labels(lf));
   return s;

@@ -10,8 +10,9 @@
 #include <gestalt/synth/scene.hpp>
 
 int main(int argc, char** argv) try {
-  gestalt::Segmenter<> seg;  // NormalsClusterer, PlaneSurfaceModel, StructuralRelations, SvmClassifier, GreedyContractionPartitioner
-  // The model folder: classifier, its relation names and the partition settings it was trained with.
+  // NormalsClusterer, PlaneSurfaceModel, StructuralRelations, SvmClassifier, GreedyContractionPartitioner, AssemblyLevel<>
+  gestalt::Segmenter<> seg;
+  // The model folder: both classifiers, their relation names and the partition settings they were trained with.
   gestalt::load_model_folder(seg, argc > 2 ? argv[2] : GESTALT_SOURCE_DIR "/models/structural");
   const gestalt::LabeledFrame lf = argc > 1 ? gestalt::read_pcd_frame(argv[1]) : gestalt::synth_frame(1);
 

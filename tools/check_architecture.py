@@ -20,8 +20,9 @@ below = {
     "core": set(), "io": {"core"}, "synth": {"core"}, "opencv": {"core", "signal", "io"},
     "signal": {"core"}, "primitive": {"core", "signal"}, "structural": {"core", "signal", "primitive"},
     "learn": {"core"}, "partition": {"core"}, "grouping2d": {"core", "signal"},
-    "pipeline": {"core", "signal", "primitive", "structural", "learn", "partition"},
-    "eval": {"core", "signal", "primitive", "structural", "learn", "partition", "pipeline", "grouping2d"},
+    "assembly": {"core", "signal", "structural", "learn", "grouping2d"},
+    "pipeline": {"core", "signal", "primitive", "structural", "learn", "partition", "assembly"},
+    "eval": {"core", "signal", "primitive", "structural", "learn", "partition", "pipeline", "grouping2d", "assembly"},
 }
 layering = []
 for h in headers:

@@ -14,6 +14,7 @@ seed_k, loco = load("objects_test_seed_k.json"), load("loco_learn.json")
 loco_paste = load("loco_learn_paste2.json")
 fh = load("objects_test_fh.json")
 nostep = load("objects_test_nostep.json")
+obj_st = load("objects_test_st.json")  # the same model with --no-assembly (SVM_st)
 # Leave-one-category-out runs behind the partition choice (tools/make_results.sh), default first.
 sweep = [("defaults", loco)] if loco else []
 for opts, name in (("--partitioner fh", "loco_learn_fh.json"), ("--prior 0.7", "loco_learn_prior0.7.json"),
@@ -53,9 +54,10 @@ if surf:
              "(`gestalt eval --stage surfaces`), median over the frames (a shared machine: the normals ms of the pre-segmentation table show how loaded it was). "
              "The default Segmenter still uses PlaneSurfaceModel; MdlSurfaceModel is a drop-in policy.\n")
 if obj:
-    L.append("## Object segmentation, structural level (SVM_st), mOSD test even half\n")
-    L.append("Model: `models/structural` (trained by `gestalt train` with its defaults: the 45 learn scenes and 100 synthetic "
-             "scenes in which 15 % of the objects are bowls; [tuning.md](tuning.md#training-data-learn-plus-synthetic-bowls-issue-35)). "
+    L.append("## Object segmentation, structural + assembly level (SVM_st+as), mOSD test even half\n")
+    L.append("Model: `models/structural` (trained by `gestalt train` with its defaults: the structural SVM on the 45 learn scenes and 100 synthetic "
+             "scenes in which 15 % of the objects are bowls ([tuning.md](tuning.md#training-data-learn-plus-synthetic-bowls-issue-35)), the assembly SVM "
+             "on the candidate pairs of the same frames ([assembly.md](assembly.md))). "
              "What the metrics count is [protocol.md](protocol.md): points without valid depth are in no figure "
              f"({obj.get('unscored_object_pixels', 0):.0f} object-labelled pixels of these frames lack depth). "
              "P/R: the seed's metric (best-overlapping segment per object, pixel-weighted). P+sp: the same precision with the "
@@ -70,6 +72,9 @@ if obj:
                  f"{r['boundary_f']:.3f} | {r['objects_f75']:.3f} |")
     L.append(f"| **all** | {obj['frames']:.0f} | **{100*obj['precision']:.2f}** | **{100*obj['recall']:.2f}** | {sp(obj)} | {obj['overlap_f']:.3f} | "
              f"{obj['boundary_f']:.3f} | {obj['objects_f75']:.3f} |")
+    if obj_st:
+        L.append(f"| (same model, structural level only: `--no-assembly`, SVM_st) | {obj_st['frames']:.0f} | {100*obj_st['precision']:.2f} | "
+                 f"{100*obj_st['recall']:.2f} | {sp(obj_st)} | {obj_st['overlap_f']:.3f} | {obj_st['boundary_f']:.3f} | {obj_st['objects_f75']:.3f} |")
     if nostep:
         L.append(f"| (same model, depth steps left out: `--depth-step-p 0`) | {nostep['frames']:.0f} | {100*nostep['precision']:.2f} | "
                  f"{100*nostep['recall']:.2f} | {sp(nostep)} | {nostep['overlap_f']:.3f} | {nostep['boundary_f']:.3f} | {nostep['objects_f75']:.3f} |")
@@ -85,6 +90,18 @@ if obj:
     if nostep:
         L.append("\nWithout depth-step edges, per category P / R %: " + "; ".join(
             f"{cat} {100*r['precision']:.2f} / {100*r['recall']:.2f}" for cat, r in sorted(nostep["per_category"].items())) + ".")
+    if obj_st:
+        L.append("\nPer category, structural only (SVM_st, `--no-assembly`) against structural + assembly (SVM_st+as), same model and frames. "
+                 "The thesis' Table 4.7 (OSD, not mOSD; as issue #36 quotes it): SVM_st+as P 89.95 %, R 95.00 % overall, occluded P 94.00 %, R 91.62 %.\n")
+        L.append("| category | P % st | P % st+as | R % st | R % st+as | overlap F st | overlap F st+as | boundary F st | boundary F st+as |")
+        L.append("|---|---|---|---|---|---|---|---|---|")
+        for cat, r in sorted(obj["per_category"].items()):
+            q = obj_st["per_category"].get(cat)
+            if q:
+                L.append(f"| {cat} | {100*q['precision']:.2f} | {100*r['precision']:.2f} | {100*q['recall']:.2f} | {100*r['recall']:.2f} | "
+                         f"{q['overlap_f']:.3f} | {r['overlap_f']:.3f} | {q['boundary_f']:.3f} | {r['boundary_f']:.3f} |")
+        L.append(f"| **all** | {100*obj_st['precision']:.2f} | {100*obj['precision']:.2f} | {100*obj_st['recall']:.2f} | {100*obj['recall']:.2f} | "
+                 f"{obj_st['overlap_f']:.3f} | {obj['overlap_f']:.3f} | {obj_st['boundary_f']:.3f} | {obj['boundary_f']:.3f} |")
     ms = obj["ms_median"]
     L.append(f"\nMedian ms per frame: " + ", ".join(f"{k} {v:.2f}" for k, v in ms.items()) +
              (f"; LCCP {lccp['ms_median']['total']:.1f}" if lccp else "") + ".")

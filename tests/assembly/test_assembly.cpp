@@ -1,8 +1,9 @@
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 
-#include "gestalt/learn/assembly_pairs.hpp"
+#include "gestalt/assembly/training_pairs.hpp"
 #include "gestalt/pipeline/model_folder.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
 #include "test_util.hpp"
@@ -81,8 +82,8 @@ TEST_CASE("assembly contours: every surface pixel with an outside 4-neighbour, w
     for (auto q = C.begin(k); q != C.end(k); ++q) {
       const int u = int(q->pixel % kW), v = int(q->pixel / kW);
       REQUIRE(L(u, v) == int(k));
-      const bool border = u == 0 || v == 0 || u == kW - 1 || v == kH - 1 || L(u - 1, v) != int(k) || L(u + 1, v) != int(k) ||
-                          L(u, v - 1) != int(k) || L(u, v + 1) != int(k);
+      const bool border = u == 0 || v == 0 || u == kW - 1 || v == kH - 1 || L(u - 1, v) != int(k) || L(u + 1, v) != int(k) || L(u, v - 1) != int(k) ||
+                          L(u, v + 1) != int(k);
       REQUIRE(border);
     }
   // The nearest contour point of the right half to a point left of the bar lies on its left edge.
@@ -204,22 +205,46 @@ TEST_CASE("assembly level: untrained it refuses to run, off or compiled out it i
   CHECK(st.segment(lf.frame, wst).labels.storage() == labels_off.storage());
 }
 
-TEST_CASE("assembly level: the committed model joins the halves of the occluded wall, the structural level alone does not", "[assembly]") {
-  const auto dir = std::string(GESTALT_SOURCE_DIR) + "/models/structural";
+TEST_CASE("assembly level: a trained assembly SVM joins the halves of an occluded wall, the structural level alone does not", "[assembly]") {
   Seg seg;
-  load_model_folder(seg, dir);
-  REQUIRE(seg.assembly.params.enabled);  // the committed model has both SVMs
-  const LabeledFrame lf = wall_and_bar();
+  load_model_folder(seg, std::string(GESTALT_SOURCE_DIR) + "/models/structural");
+  seg.params.support_min_share = 2;  // no table in these frames: the wall is no support plane
+  // Training: walls cut by a bar at several places, the halves one object (same colour) or two.
   Seg::Workspace ws;
+  std::vector<AssemblyRelations::Vector> rows;
+  std::vector<int> y;
+  for (int u0 : {100, 115, 130, 170, 185, 200}) {
+    const LabeledFrame same = wall_and_bar(u0), two = wall_and_bar(u0, Rgb8{40, 160, 60}, 40);
+    append_assembly_pairs(seg, same.frame, same.labels, ws, rows, y);
+    append_assembly_pairs(seg, two.frame, two.labels, ws, rows, y);
+  }
+  REQUIRE(std::count(y.begin(), y.end(), 1) == 6);
+  REQUIRE(std::count(y.begin(), y.end(), 0) == 6);
+  FeatureMatrix X(Eigen::Index(rows.size()), Eigen::Index(AssemblyRelations::size));
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    for (std::size_t k = 0; k < AssemblyRelations::size; ++k) X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
+  seg.assembly.classifier.params.svm.probability_folds = 3;
+  seg.assembly.classifier.train(X, y);
+  seg.assembly.params.enabled = true;
+  // Held out: the bar at column 150.
+  const LabeledFrame lf = wall_and_bar();
   const auto& r = seg.segment(lf.frame, ws);
-  CHECK(r.labels(60, 100) != 0);
+  REQUIRE(r.labels(60, 100) != 0);
   CHECK(r.labels(60, 100) == r.labels(260, 100));
   CHECK(r.labels(160, 100) != r.labels(60, 100));
   CHECK(ws.timings.assembly > 0);
+  REQUIRE(ws.assembly.probability.size() == 1);
+  CHECK(ws.assembly.probability[0] > seg.partitioner.params.prior);  // past the partition's neutral point
+  const LabeledFrame other = wall_and_bar(150, Rgb8{40, 160, 60}, 40);
+  const auto& r3 = seg.segment(other.frame, ws);
+  CHECK(r3.labels(60, 100) != r3.labels(260, 100));
   Seg off = seg;
   off.assembly.params.enabled = false;
   const auto& r2 = off.segment(lf.frame, ws);
   CHECK(r2.labels(60, 100) != r2.labels(260, 100));
+  CHECK(ws.timings.assembly == 0);
+  // The same on an empty frame: nothing to join, nothing breaks.
+  CHECK(seg.segment(RgbdFrame::allocate(64, 48), ws).empty());
 }
 
 TEST_CASE("model folder: the assembly SVM and its parameters round-trip; a folder without one turns the level off", "[assembly][pipeline]") {

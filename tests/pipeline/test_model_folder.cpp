@@ -42,6 +42,7 @@ TEST_CASE("model folder: loading sets classifier and the folder's own depth_step
   Segmenter<> by_hand;
   by_hand.classifier.load(kModel + "/structural");
   by_hand.params.depth_step_same = step;
+  by_hand.assembly.classifier.load(kModel + "/assembly");
   const LabeledFrame lf = synth_frame(1);
   CHECK(seg.segment(lf.frame).labels.storage() == by_hand.segment(lf.frame).labels.storage());
 
@@ -60,7 +61,8 @@ TEST_CASE("model folder: loading sets classifier and the folder's own depth_step
 
 TEST_CASE("model folder: a bad manifest throws IoError naming the line, and leaves the segmenter as it was", "[pipeline]") {
   const auto dir = temp_dir("gestalt_model_folder_bad");
-  for (const char* f : {"structural.model", "structural.scale"}) std::filesystem::copy_file(kModel + "/" + f, dir / f);
+  for (const char* f : {"structural.model", "structural.scale", "assembly.model", "assembly.scale"})
+    std::filesystem::copy_file(kModel + "/" + f, dir / f);
   const std::string good = detail::read_text_file(kModel + "/manifest.txt");
   auto with = [&](const std::string& text) {
     detail::write_text_file((dir / "manifest.txt").string(), text);

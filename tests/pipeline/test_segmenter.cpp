@@ -3,6 +3,7 @@
 #include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/io/pcd.hpp"
+#include "gestalt/pipeline/model_folder.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
 #include "gestalt/learn/training_pairs.hpp"
 #include "gestalt/primitive/mdl_surface_model.hpp"
@@ -31,6 +32,7 @@ const Seg& synthetic_segmenter() {
     s.classifier.params.svm.C = 8;
     s.classifier.params.svm.gamma = 0.3;
     s.classifier.train(X, y);
+    s.assembly.params.enabled = false;  // the structural level alone (tests/assembly has the assembly level's)
     return s;
   }();
   return seg;
@@ -126,7 +128,7 @@ TEST_CASE("segmenter: the committed model segments mOSD learn scenes", "[pipelin
     return;
   }
   Seg seg;
-  seg.classifier.load(std::string(GESTALT_SOURCE_DIR) + "/models/structural/structural");
+  load_model_folder(seg, std::string(GESTALT_SOURCE_DIR) + "/models/structural");
   Seg::Workspace ws;
   ObjectScores total;
   for (int k : {0, 5, 18, 27, 36, 41}) {
@@ -150,8 +152,8 @@ TEST_CASE("segmenter: with MDL surfaces a bent table is still the support", "[pi
   // or the table is reported as an object and the overlap scores collapse.
   Segmenter<NormalsClusterer, MdlSurfaceModel> mdl;
   Seg plane;
-  mdl.classifier.load(std::string(GESTALT_SOURCE_DIR) + "/models/structural/structural");
-  plane.classifier.load(std::string(GESTALT_SOURCE_DIR) + "/models/structural/structural");
+  load_model_folder(mdl, std::string(GESTALT_SOURCE_DIR) + "/models/structural");
+  load_model_folder(plane, std::string(GESTALT_SOURCE_DIR) + "/models/structural");
   Segmenter<NormalsClusterer, MdlSurfaceModel>::Workspace wm;
   Seg::Workspace wp;
   ObjectScores sm, sp;

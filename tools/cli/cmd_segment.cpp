@@ -56,6 +56,7 @@ inline void write_objects_json(const std::string& path, const std::string& sourc
       .field("relations", t.relations)
       .field("classification", t.classification)
       .field("partition", t.partition)
+      .field("assembly", t.assembly)
       .field("total", t.total)
       .end_object();
   j.end_object();

@@ -14,7 +14,7 @@
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/eval/segmentation_errors.hpp"
 #include "gestalt/learn/analysis.hpp"
-#include "gestalt/learn/assembly_pairs.hpp"
+#include "gestalt/assembly/training_pairs.hpp"
 #include "gestalt/learn/composite.hpp"
 #include "model.hpp"
 #include "gestalt/learn/training_pairs.hpp"
@@ -67,7 +67,7 @@ struct TrainingSet {
   std::vector<int> tframe_of;
 };
 
-/// The assembly pairs (learn/assembly_pairs.hpp) of the training frames t with keep(t), between
+/// The assembly pairs (assembly/training_pairs.hpp) of the training frames t with keep(t), between
 /// the structural groups of seg's structural level (trained).
 template <class Keep>
 TrainingSet collect_assembly_pairs(const DefaultSegmenter& seg, const std::vector<LabeledFrame>& frames, const std::vector<TrainingFrame>& tframes,
@@ -87,7 +87,6 @@ TrainingSet collect_assembly_pairs(const DefaultSegmenter& seg, const std::vecto
     for (std::size_t k = 0; k < AssemblyRelations::size; ++k) s.X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
   return s;
 }
-
 
 using HeldOutErrors = std::vector<std::tuple<std::string, SegmentationErrors, SegmentationErrors>>;  // per category: frames, composites
 
@@ -191,7 +190,8 @@ inline std::string training_category(const std::vector<std::string>& files, std:
 inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, std::size_t n_mosd,
                        const std::vector<LabeledFrame>& frames, const std::vector<TrainingFrame>& tframes, const std::vector<TrainingFrame>& scored,
                        const FeatureMatrix& X, const std::vector<int>& y, const std::vector<int>& tframe_of,
-                       const std::vector<DepthStepCounts>& steps, bool fixed_step, const std::string& json_path) {
+                       const std::vector<DepthStepCounts>& steps, bool fixed_step, const std::vector<TrainingFrame>& atframes,
+                       const std::string& json_path) {
   Json j;
   j.begin_object().field("stage", "objects_leave_one_category_out");
   const double step_shown = fixed_step || proto.params.depth_step_same == 0 ? proto.params.depth_step_same : -1.0;
@@ -204,9 +204,12 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   j.field("C", proto.classifier.params.svm.C)
       .field("gamma", proto.classifier.params.svm.gamma)
       .field("training_composites", double(tframes.size() - files.size()))
-      .field("synthetic_training_frames", double(files.size() - n_mosd))
+      .field("synthetic_training_frames",
+             double(std::count_if(tframes.begin(), tframes.end(), [](const TrainingFrame& t) { return t.src < 0; })) - double(n_mosd))
+      .field("assembly_synthetic_frames", double(atframes.size() - tframes.size()))
       .field("assembly", proto.assembly.active());
-  std::size_t assembly_pairs = 0;  // over the folds
+  std::size_t assembly_pairs = 0;                                // over the folds
+  double held_frames = 0, assembly_ms = 0, candidate_pairs = 0;  // of the held-out mOSD frames
   if (proto.assembly.active())
     j.field("assembly_neutral_p", proto.assembly.params.neutral_p)
         .field("assembly_min_pixels", double(proto.assembly.params.candidates.min_pixels))
@@ -221,8 +224,8 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   ObjectScores total, total_pasted;
   HeldOutErrors errors;
   std::printf("leave-one-category-out segmentation (%s; %s):\n%-10s %6s %7s %7s %9s | %9s %7s %7s %9s\n",
-              proto.assembly.active() ? "structural + assembly" : "structural only", partition_description(proto.partitioner, step_shown).c_str(), "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %",
-              "overlapF");
+              proto.assembly.active() ? "structural + assembly" : "structural only", partition_description(proto.partitioner, step_shown).c_str(),
+              "held out", "frames", "P %", "R %", "overlapF", "composit.", "P %", "R %", "overlapF");
   for (const auto& [c, unused] : cats) {
     std::vector<Eigen::Index> rows;
     for (std::size_t i = 0; i < y.size(); ++i)
@@ -236,7 +239,7 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
     DefaultSegmenter seg = proto;
     seg.classifier.train(Xs, ys);
     if (seg.assembly.active()) {
-      const TrainingSet as = collect_assembly_pairs(seg, frames, tframes, [&](std::size_t t) { return !involves(tframes[t], c); });
+      const TrainingSet as = collect_assembly_pairs(seg, frames, atframes, [&](std::size_t t) { return !involves(atframes[t], c); });
       seg.assembly.classifier.train(as.X, as.y);
       assembly_pairs += as.y.size();
     }
@@ -253,6 +256,9 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
         const LabelImage truth = scored_labels(frames[i]);
         sc += score_objects(seg.segment(frames[i].frame, ws).labels, truth);
         ec += attribute_segmentation_errors(ws, truth);
+        held_frames += 1;
+        assembly_ms += ws.timings.assembly;
+        if (seg.assembly.active()) candidate_pairs += double(ws.assembly.candidates.pairs.size());
       }
     for (const auto& t : scored) {
       if (!only(t, c)) continue;
@@ -309,7 +315,10 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
       .field("overlap_f", all.mean(all.overlap_f))
       .end_object();
   report_errors(j, errors, X, y);
-  if (proto.assembly.active()) j.field("assembly_training_pairs_over_folds", double(assembly_pairs));
+  if (proto.assembly.active())
+    j.field("assembly_training_pairs_over_folds", double(assembly_pairs))
+        .field("assembly_ms_per_frame", held_frames > 0 ? assembly_ms / held_frames : 0.0)
+        .field("assembly_candidates_per_frame", held_frames > 0 ? candidate_pairs / held_frames : 0.0);
   j.end_object();
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
   std::printf("%-10s %6zu %7.2f %7.2f %9.3f | %9zu %7.2f %7.2f %9.3f\n", "pooled", total.frames, 100 * total.precision(), 100 * total.recall(),
@@ -390,7 +399,10 @@ inline void dump_pairs(const std::string& path, const FeatureMatrix& X, const st
 /// The assembly training pairs (Table 4.6 of the thesis): how many, the prior of positives, the
 /// F-score and best-stump balanced error of every relation, and the F-score and balanced error
 /// of the class-weighted SVM in 5-fold cross-validation by frame.
-inline void report_assembly_training(const DefaultSegmenter& seg, const TrainingSet& s, const std::vector<TrainingFrame>& tframes) {
+inline void report_assembly_training(const DefaultSegmenter& seg, const TrainingSet& s, const std::vector<TrainingFrame>& tframes,
+                                     const std::string& json_path) {
+  Json j;
+  j.begin_object().field("stage", "assembly_training");
   const std::size_t pos = std::size_t(std::count(s.y.begin(), s.y.end(), 1));
   std::printf("assembly pairs: %zu (%zu positive, %.2f %%)\n", s.y.size(), pos, s.y.empty() ? 0.0 : 100.0 * double(pos) / double(s.y.size()));
   if (pos == 0 || pos == s.y.size()) throw Error("train: the assembly pairs have only one class; train with --no-assembly");
@@ -405,12 +417,19 @@ inline void report_assembly_training(const DefaultSegmenter& seg, const Training
       col += s.X(i, col_k) < 3.14159265358979 / 2 + 1 - 1e-9;
       clo += s.X(i, clo_k) > 0;
     }
-    std::printf("pairs with a contour collinearity: %.1f %%, with a closure: %.1f %%\n", 100 * col / double(s.X.rows()), 100 * clo / double(s.X.rows()));
+    std::printf("pairs with a contour collinearity: %.1f %%, with a closure: %.1f %%\n", 100 * col / double(s.X.rows()),
+                100 * clo / double(s.X.rows()));
   }
   const auto fs = feature_fscores(s.X, s.y);
   const auto names = AssemblyRelations::names();
   std::printf("%-8s %10s %10s\n", "relation", "F-score", "BER");
-  for (std::size_t k = 0; k < names.size(); ++k) std::printf("%-8s %10.4f %10.4f\n", names[k].c_str(), fs[k], stump_ber(s.X, s.y, Eigen::Index(k)));
+  j.field("pairs", double(s.y.size())).field("positive", double(pos)).key("relations").begin_array();
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const double ber = stump_ber(s.X, s.y, Eigen::Index(k));
+    std::printf("%-8s %10.4f %10.4f\n", names[k].c_str(), fs[k], ber);
+    j.begin_object().field("name", names[k]).field("fscore", fs[k]).field("ber", ber).end_object();
+  }
+  j.end_array();
   std::vector<int> frame_of(s.y.size());
   for (std::size_t i = 0; i < s.y.size(); ++i) frame_of[i] = int(tframes[std::size_t(s.tframe_of[i])].dst);
   const auto p = cross_validate(seg.assembly.classifier, s.X, s.y, 5, 1, frame_of);
@@ -422,8 +441,10 @@ inline void report_assembly_training(const DefaultSegmenter& seg, const Training
     fp += pred[i] && !s.y[i];
     fn += !pred[i] && s.y[i];
   }
-  std::printf("5-fold cross-validated assembly SVM (folds by frame, P >= %g): BER %.4f, F-score %.4f\n", seg.assembly.params.neutral_p,
-              balanced_error_rate(s.y, pred), tp > 0 ? 2 * tp / (2 * tp + fp + fn) : 0.0);
+  const double ber = balanced_error_rate(s.y, pred), f = tp > 0 ? 2 * tp / (2 * tp + fp + fn) : 0.0;
+  std::printf("5-fold cross-validated assembly SVM (folds by frame, P >= %g): BER %.4f, F-score %.4f\n", seg.assembly.params.neutral_p, ber, f);
+  j.field("svm_threshold", seg.assembly.params.neutral_p).field("svm_cv_ber", ber).field("svm_cv_fscore", f).end_object();
+  if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
 }
 
 int cmd_train(int argc, char** argv) {
@@ -436,6 +457,7 @@ int cmd_train(int argc, char** argv) {
       .flag("grid", "choose C and gamma by 5-fold cross-validated balanced error (folds by frame)")
       .option("dump", "FILE", "also write the training pairs in libsvm text format (label 1 = same object)")
       .option("assembly-dump", "FILE", "also write the assembly training pairs so, and their frames' names to FILE.frames")
+      .option("assembly-json", "FILE", "write the assembly training pairs' relation table (F-score, BER per relation; the SVM's) as JSON")
       .flag("cv-segment", "also report leave-one-category-out segmentation P/R on --data (train on the other categories, segment the held-out one)")
       .option("cv-json", "FILE", "write the --cv-segment report as JSON")
       .option("augment", "N", "pre-segment every frame with N clusterer angle thresholds around the default (more, more varied pairs)", "3")
@@ -453,16 +475,22 @@ int cmd_train(int argc, char** argv) {
       .option("synth-cup-share", "X", "--synth-train: probability that a synthetic object is a cup (open-topped: concave inside)", "0")
       .option("synth-bowl-share", "X",
               "--synth-train: probability that a synthetic object is a bowl (smoothly concave inside); the default is the committed model's", "0.15")
-      .option("synth-occluder-share", "X",
-              "--synth-train: probability that a synthetic scene has a thin pole in front of an object, cutting it in two (the assembly level's case)",
-              "0");
+      .option(
+          "synth-occluder-share", "X",
+          "--synth-train: probability that a synthetic scene has a thin pole in front of an object, cutting it in two (the assembly level's case)",
+          "0");
   a.flag("no-assembly", "train the structural level only (the model folder then has no assembly model) and run --cv-segment without it")
       .option("assembly-C", "X", "assembly SVM C; the default is the committed model's", "8")
       .option("assembly-gamma", "X", "assembly RBF gamma (0 = 1/features); the default is the committed model's", "0.1")
       .option("assembly-neutral-p", "P", "P(same) of the assembly SVM at which a pair is neutral in the partition, in (0, 1)", "0.5")
       .option("assembly-min-pixels", "N", "surfaces below N pixels take no part in the assembly level", "300")
       .option("assembly-max-distance", "M", "assembly candidates: contours at most M metres apart", "0.1")
-      .option("assembly-grouping-steps", "N", "search-line steps of the one contour grouping per frame", "3000");
+      .option("assembly-grouping-steps", "N", "search-line steps of the one contour grouping per frame", "3000")
+      .option(
+          "assembly-synth", "N",
+          "the assembly level also trains on N synthetic scenes of its own (seeds after --synth-train's), which the structural level does not see",
+          "0")
+      .option("assembly-synth-occluder-share", "X", "--assembly-synth: probability that a scene has a pole in front of an object", "1");
   add_partition_options(a, " for --cv-segment");
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
@@ -491,6 +519,25 @@ int cmd_train(int argc, char** argv) {
   {
     const auto comp = make_composites(files, frames, n_mosd, n_paste, std::uint64_t(a.get_int("paste-seed")));
     tframes.insert(tframes.end(), comp.begin(), comp.end());
+  }
+  // The assembly level trains on these frames and on synthetic scenes of its own, with poles
+  // cutting objects in two; the structural level does not see them.
+  std::vector<TrainingFrame> atframes = tframes;
+  if (!a.has("no-assembly")) {
+    const long n_as = a.get_int("assembly-synth");
+    if (n_as < 0 || n_as > 800) throw UsageError("--assembly-synth must be in [0, 800]");
+    SynthParams sp;
+    sp.bowl_share = a.get_double("synth-bowl-share");
+    sp.occluder_share = a.get_double("assembly-synth-occluder-share");
+    if (!(sp.occluder_share >= 0 && sp.occluder_share <= 1)) throw UsageError("--assembly-synth-occluder-share must be in [0, 1]");
+    for (long k = 1; k <= n_as; ++k) {
+      const std::uint64_t seed = std::uint64_t(n_synth + k);  // after the structural level's scenes, within 1-1000
+      frames.push_back(synth_frame(seed, sp));
+      files.push_back("synth_" + std::to_string(seed) + ".pcd");
+      TrainingFrame t;
+      t.dst = files.size() - 1;
+      atframes.push_back(t);
+    }
   }
   std::vector<StructuralRelations::Vector> rows;
   std::vector<int> y;
@@ -556,18 +603,18 @@ int cmd_train(int argc, char** argv) {
     const long n_cv = a.get_int("cv-paste");
     if (n_cv < 0 || n_cv > 20) throw UsageError("--cv-paste must be in [0, 20]");
     const auto scored = make_composites(files, frames, n_mosd, n_cv, 0xC0FFEEull);
-    cv_segment(cv, files, n_mosd, frames, tframes, scored, X, y, tframe_of, steps, a.has("depth-step-p"),
+    cv_segment(cv, files, n_mosd, frames, tframes, scored, X, y, tframe_of, steps, a.has("depth-step-p"), atframes,
                a.has("cv-json") ? a.get("cv-json") : std::string());
   }
   seg.classifier.train(X, y);
   if (seg.assembly.active()) {
     // The assembly pairs lie between the structural groups of the model just trained.
-    const TrainingSet as = collect_assembly_pairs(seg, frames, tframes, [](std::size_t) { return true; });
-    report_assembly_training(seg, as, tframes);
+    const TrainingSet as = collect_assembly_pairs(seg, frames, atframes, [](std::size_t) { return true; });
+    report_assembly_training(seg, as, atframes, a.has("assembly-json") ? a.get("assembly-json") : std::string());
     if (a.has("assembly-dump")) {
       dump_pairs(a.get("assembly-dump"), as.X, as.y);
       std::string names;
-      for (int t : as.tframe_of) names += std::filesystem::path(files[tframes[std::size_t(t)].dst]).filename().string() + "\n";
+      for (int t : as.tframe_of) names += std::filesystem::path(files[atframes[std::size_t(t)].dst]).filename().string() + "\n";
       detail::write_text_file(a.get("assembly-dump") + ".frames", names);
     }
     seg.assembly.classifier.train(as.X, as.y);

@@ -141,7 +141,8 @@ inline void apply_assembly_options(const Args& a, DefaultSegmenter& seg) {
   if (!(steps >= 0 && steps <= 1e7)) throw UsageError("--assembly-grouping-steps must be in [0, 1e7]");
   A.params.grouping.steps = std::size_t(steps);
   A.params.candidates.max_distance = a.get_double("assembly-max-distance");
-  if (!(A.params.candidates.max_distance > 0 && A.params.candidates.max_distance <= 10)) throw UsageError("--assembly-max-distance must be in (0, 10]");
+  if (!(A.params.candidates.max_distance > 0 && A.params.candidates.max_distance <= 10))
+    throw UsageError("--assembly-max-distance must be in (0, 10]");
 }
 
 /// JSON fields describing the partition.

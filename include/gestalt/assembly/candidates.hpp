@@ -115,7 +115,8 @@ private:
     }
     if (tmp_.empty()) return std::numeric_limits<float>::infinity();
     const std::size_t keep = std::max<std::size_t>(1, std::size_t(std::ceil(share * double(tmp_.size()))));
-    std::nth_element(tmp_.begin(), tmp_.begin() + long(keep - 1), tmp_.end(), [](const NearPoint& x, const NearPoint& y) { return x.distance < y.distance; });
+    std::nth_element(tmp_.begin(), tmp_.begin() + long(keep - 1), tmp_.end(),
+                     [](const NearPoint& x, const NearPoint& y) { return x.distance < y.distance; });
     float best = std::numeric_limits<float>::infinity();
     for (std::size_t k = 0; k < keep; ++k) best = std::min(best, tmp_[k].distance);
     near.insert(near.end(), tmp_.begin(), tmp_.begin() + long(keep));

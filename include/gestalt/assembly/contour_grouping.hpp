@@ -33,8 +33,8 @@ struct ContourGrouping {
     grouping2d::GroupingParams grouping{};
   };
 
-  std::vector<grouping2d::Line> lines;  ///< contour lines of all surfaces (image pixels)
-  std::vector<int> owner;               ///< surface of each line
+  std::vector<grouping2d::Line> lines;               ///< contour lines of all surfaces (image pixels)
+  std::vector<int> owner;                            ///< surface of each line
   std::vector<grouping2d::Junction> collinearities;  ///< between lines of two different surfaces
   std::vector<grouping2d::Closure> closures;         ///< holding lines of at least two surfaces
   /// Per pair of surfaces (a < b): indices into collinearities and into closures.

@@ -29,8 +29,8 @@ struct SurfaceContours {
     Eigen::Vector3f normal = Eigen::Vector3f::Zero();  ///< surface normal there (zero if none)
     Eigen::Vector2f out = Eigen::Vector2f::Zero();     ///< unit image direction out of the surface
   };
-  std::vector<Point> points;          ///< grouped by surface
-  std::vector<std::uint32_t> first;   ///< points of surface k: [first[k], first[k + 1])
+  std::vector<Point> points;         ///< grouped by surface
+  std::vector<std::uint32_t> first;  ///< points of surface k: [first[k], first[k + 1])
 
   std::size_t size() const { return first.empty() ? 0 : first.size() - 1; }
   const Point* begin(std::size_t k) const { return points.data() + first[k]; }

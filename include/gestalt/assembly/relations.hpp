@@ -318,12 +318,12 @@ struct ClosureGaps {
 }  // namespace assembly_relations
 
 /// The fifteen assembly relations of Eq. 4.12, in its order.
-using AssemblyRelations = AssemblyRelationSet<
-    assembly_relations::Similarity<relations::ColorSimilarity>, assembly_relations::Similarity<relations::RelativeSize>,
-    assembly_relations::Similarity<relations::TextureRate>, assembly_relations::Similarity<relations::GaborMatch>,
-    assembly_relations::Similarity<relations::FourierMatch>, assembly_relations::MinDistance, assembly_relations::NormalMean,
-    assembly_relations::NormalVariance, assembly_relations::ContourNormalAngle, assembly_relations::ContourNormalDistance,
-    assembly_relations::CollinearityContinuity, assembly_relations::CollinearityOcclusion, assembly_relations::ClosureLineSupport,
-    assembly_relations::ClosureAreaSupport, assembly_relations::ClosureGaps>;
+using AssemblyRelations =
+    AssemblyRelationSet<assembly_relations::Similarity<relations::ColorSimilarity>, assembly_relations::Similarity<relations::RelativeSize>,
+                        assembly_relations::Similarity<relations::TextureRate>, assembly_relations::Similarity<relations::GaborMatch>,
+                        assembly_relations::Similarity<relations::FourierMatch>, assembly_relations::MinDistance, assembly_relations::NormalMean,
+                        assembly_relations::NormalVariance, assembly_relations::ContourNormalAngle, assembly_relations::ContourNormalDistance,
+                        assembly_relations::CollinearityContinuity, assembly_relations::CollinearityOcclusion, assembly_relations::ClosureLineSupport,
+                        assembly_relations::ClosureAreaSupport, assembly_relations::ClosureGaps>;
 
 }  // namespace gestalt

@@ -72,7 +72,8 @@ void save_model_folder(const Seg& seg, const std::string& dir) {
     if (A.classifier.dim() > 0) {
       A.classifier.save(dir + "/assembly");
       text += detail::assembly_relations_line<std::decay_t<decltype(A.relations)>>() + "\n";
-      std::snprintf(line, sizeof line, "assembly_neutral_p %.15g\nassembly_min_pixels %zu\nassembly_max_distance %.15g\nassembly_grouping_steps %zu\n",
+      std::snprintf(line, sizeof line,
+                    "assembly_neutral_p %.15g\nassembly_min_pixels %zu\nassembly_max_distance %.15g\nassembly_grouping_steps %zu\n",
                     A.params.neutral_p, A.params.candidates.min_pixels, A.params.candidates.max_distance, A.params.grouping.steps);
       text += line;
     }
@@ -105,7 +106,8 @@ void load_model_folder(Seg& seg, const std::string& dir) {
         has_assembly = true;
         if constexpr (Assembly::compiled) {
           const std::string want = detail::assembly_relations_line<std::decay_t<decltype(seg.assembly.relations)>>();
-          if (detail::split_ws(want) != t) throw IoError(manifest, "assembly model was trained for other relations than this build's (expected: " + want + ")");
+          if (detail::split_ws(want) != t)
+            throw IoError(manifest, "assembly model was trained for other relations than this build's (expected: " + want + ")");
         }
         continue;
       }

@@ -1,12 +1,12 @@
 #pragma once
-/// \file assembly_pairs.hpp
+/// \file training_pairs.hpp
 /// Training data of the assembly level from ground truth (thesis §4.7.4): the candidate pairs
 /// of a frame (assembly/candidates.hpp) between the structural groups that the segmenter's own
 /// structural level gives it — the pairs the level judges at run time — labelled by the surfaces'
 /// majority mOSD objects. mOSD gives the disjoint visible parts of one object one object id
 /// (label / 10), so a pair on one object is positive (1); a pair on two objects, or on an object
 /// and the table, negative (0); pairs of table surfaces or of unlabelled surfaces are skipped, as
-/// for the structural pairs (training_pairs.hpp).
+/// for the structural pairs (learn/training_pairs.hpp).
 #include <cstdint>
 #include <vector>
 
