@@ -29,7 +29,9 @@ def main():
          "`gestalt train --data learn/ --cv-segment` with the options of each row: both SVMs are trained on three learn categories (and the",
          "synthetic scenes), the fourth is segmented, with the composites of its objects. The assembly level's training pairs are taken",
          "between the structural groups of each fold's own structural model. Criterion: the overlap F of held-out frames and composites",
-         "together, and the recall of the occluded category, which the level is for.", "",
+         "together, and the recall of the occluded category, which the level is for. Assembly ms: the level's wall-clock mean per held-out",
+         "frame (candidates, contour grouping, relations, SVM, and its extra structural partition), two runs at a time on the two cores:",
+         "rough; the speed figures are in [results.md](results.md) and [benchmarks.md](benchmarks.md).", "",
          "| configuration | overlap F, frames + composites | frames P / R | occluded R | occluded overlap F | composites P / R | assembly ms / frame | candidates / frame |",
          "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for label, path in rows:

@@ -7,9 +7,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${GESTALT_DATA:-../shared/data}
 learn=$data/mOSD/learn
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build -j2 --target gestalt_cli
-G=build/tools/gestalt
+# GESTALT_CLI: a gestalt binary already built from these sources (skips the build).
+if [ -z "${GESTALT_CLI:-}" ]; then
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake --build build -j2 --target gestalt_cli
+fi
+G=${GESTALT_CLI:-build/tools/gestalt}
 O=results-out/assembly
 mkdir -p $O
 rows=()
@@ -39,7 +42,7 @@ for ((i = 0; i < ${#specs[@]}; i += 2)); do
 done
 for s in "${specs[@]}"; do
   IFS='|' read -r what opts tag <<<"$s"
-  rows+=("$what$([ -n "$opts" ] && echo " ($opts)")=$O/loco_$tag.json")
+  rows+=("$what${opts:+ ($opts)}=$O/loco_$tag.json")
 done
 # The stereo mug (no ground truth): objects with and without the level, and overlays.
 mug=$data/pcl-samples/table_scene_mug_stereo_textured.pcd

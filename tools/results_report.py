@@ -109,7 +109,9 @@ if obj:
         L.append(f"\nPartition: {obj.get('partition', '?')} (the Segmenter's defaults; the depth-step P is the committed model's), chosen on learn by leave-one-category-out "
                  "segmentation (train the SVM on three learn categories, segment the fourth and composites of its objects; "
                  "`gestalt train --cv-segment`), because test has categories (complex, mixed) that learn lacks. "
-                 "The criterion is the overlap F of the held-out frames and composites together:\n")
+                 "The criterion is the overlap F of the held-out frames and composites together. The first row is the committed "
+                 "configuration, assembly level included; the other rows are the structural level alone (`--no-assembly`): the "
+                 "partition was chosen before the assembly level, whose own choices are in [assembly.md](assembly.md):\n")
         L.append("| partition (`--cv-segment` options) | frames + composites | P % | P+sp % | R % | overlap F |")
         L.append("|---|---|---|---|---|---|")
         for opts, r in sweep:
