@@ -174,6 +174,32 @@ inline void report_errors(Json& j, const HeldOutErrors& errors, const FeatureMat
   }
 }
 
+/// The category a training frame is held out with: its mOSD category, or "synthetic" for the
+/// synthetic scenes --synth-train adds (in the training data of every fold, never held out).
+inline std::string training_category(const std::vector<std::string>& files, std::size_t i, std::size_t n_mosd) {
+  return i < n_mosd ? mosd_category(files[i]) : std::string("synthetic");
+}
+
+/// The configuration fields of the --cv-segment JSON: partition, depth steps, SVM, training data, assembly level.
+inline void cv_header(Json& j, const DefaultSegmenter& proto, std::size_t n_mosd, const std::vector<TrainingFrame>& tframes,
+                      const std::vector<TrainingFrame>& atframes, const std::vector<DepthStepCounts>& steps, double step_shown) {
+  partition_fields(j, proto.partitioner, step_shown);
+  DepthStepCounts all;
+  for (const auto& c : steps) all += c;
+  j.field("depth_step_pairs", double(all.total)).field("depth_step_pairs_same", double(all.same));
+  const std::size_t n_frames = std::size_t(std::count_if(tframes.begin(), tframes.end(), [](const TrainingFrame& t) { return t.src < 0; }));
+  j.field("C", proto.classifier.params.svm.C)
+      .field("gamma", proto.classifier.params.svm.gamma)
+      .field("training_composites", double(tframes.size() - n_frames))
+      .field("synthetic_training_frames", double(n_frames - n_mosd))
+      .field("assembly_synthetic_frames", double(atframes.size() - tframes.size()))
+      .field("assembly", proto.assembly.active());
+  if (proto.assembly.active())
+    j.field("assembly_neutral_p", proto.assembly.params.neutral_p)
+        .field("assembly_min_pixels", double(proto.assembly.params.candidates.min_pixels))
+        .field("assembly_max_distance", proto.assembly.params.candidates.max_distance);
+}
+
 /// Leave-one-category-out: for every mOSD category, train on the pairs of the other categories'
 /// frames (and of composites made only of them) and segment the held-out frames; prints P/R per
 /// held-out category and pooled. This is the honest estimate on learn of how the grouping carries
@@ -181,12 +207,6 @@ inline void report_errors(Json& j, const HeldOutErrors& errors, const FeatureMat
 /// lacks). The held-out category's own composites in `scored` (objects of that category pasted
 /// against each other; made with a fixed seed, apart from any training composites) are segmented
 /// too: they measure how well touching objects are kept apart.
-/// The category a training frame is held out with: its mOSD category, or "synthetic" for the
-/// synthetic scenes --synth-train adds (in the training data of every fold, never held out).
-inline std::string training_category(const std::vector<std::string>& files, std::size_t i, std::size_t n_mosd) {
-  return i < n_mosd ? mosd_category(files[i]) : std::string("synthetic");
-}
-
 inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::string>& files, std::size_t n_mosd,
                        const std::vector<LabeledFrame>& frames, const std::vector<TrainingFrame>& tframes, const std::vector<TrainingFrame>& scored,
                        const FeatureMatrix& X, const std::vector<int>& y, const std::vector<int>& tframe_of,
@@ -195,25 +215,9 @@ inline void cv_segment(const DefaultSegmenter& proto, const std::vector<std::str
   Json j;
   j.begin_object().field("stage", "objects_leave_one_category_out");
   const double step_shown = fixed_step || proto.params.depth_step_same == 0 ? proto.params.depth_step_same : -1.0;
-  partition_fields(j, proto.partitioner, step_shown);
-  {
-    DepthStepCounts all;
-    for (const auto& c : steps) all += c;
-    j.field("depth_step_pairs", double(all.total)).field("depth_step_pairs_same", double(all.same));
-  }
-  j.field("C", proto.classifier.params.svm.C)
-      .field("gamma", proto.classifier.params.svm.gamma)
-      .field("training_composites", double(tframes.size() - files.size()))
-      .field("synthetic_training_frames",
-             double(std::count_if(tframes.begin(), tframes.end(), [](const TrainingFrame& t) { return t.src < 0; })) - double(n_mosd))
-      .field("assembly_synthetic_frames", double(atframes.size() - tframes.size()))
-      .field("assembly", proto.assembly.active());
+  cv_header(j, proto, n_mosd, tframes, atframes, steps, step_shown);
   std::size_t assembly_pairs = 0;                                // over the folds
   double held_frames = 0, assembly_ms = 0, candidate_pairs = 0;  // of the held-out mOSD frames
-  if (proto.assembly.active())
-    j.field("assembly_neutral_p", proto.assembly.params.neutral_p)
-        .field("assembly_min_pixels", double(proto.assembly.params.candidates.min_pixels))
-        .field("assembly_max_distance", proto.assembly.params.candidates.max_distance);
   j.key("per_category").begin_object();
   std::vector<std::string> cat(files.size());
   std::map<std::string, int> cats;
@@ -447,8 +451,48 @@ inline void report_assembly_training(const DefaultSegmenter& seg, const Training
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
 }
 
-int cmd_train(int argc, char** argv) {
-  Args a("train", "Train the structural grouping SVM on labelled mOSD scenes and write a model folder.");
+/// The assembly level's training frames: the structural level's, and --assembly-synth synthetic
+/// scenes of its own with poles cutting objects in two (seeds after the structural level's,
+/// within the development range 1-1000), appended to frames and files; the structural level
+/// does not see them.
+inline std::vector<TrainingFrame> assembly_training_frames(const Args& a, long n_synth, const std::vector<TrainingFrame>& tframes,
+                                                           std::vector<LabeledFrame>& frames, std::vector<std::string>& files) {
+  std::vector<TrainingFrame> atframes = tframes;
+  if (a.has("no-assembly")) return atframes;
+  const long n_as = a.get_int("assembly-synth");
+  if (n_as < 0 || n_as > 800) throw UsageError("--assembly-synth must be in [0, 800]");
+  SynthParams sp;
+  sp.bowl_share = a.get_double("synth-bowl-share");
+  sp.occluder_share = a.get_double("assembly-synth-occluder-share");
+  if (!(sp.occluder_share >= 0 && sp.occluder_share <= 1)) throw UsageError("--assembly-synth-occluder-share must be in [0, 1]");
+  for (long k = 1; k <= n_as; ++k) {
+    const std::uint64_t seed = std::uint64_t(n_synth + k);
+    frames.push_back(synth_frame(seed, sp));
+    files.push_back("synth_" + std::to_string(seed) + ".pcd");
+    TrainingFrame t;
+    t.dst = files.size() - 1;
+    atframes.push_back(t);
+  }
+  return atframes;
+}
+
+/// Trains seg's assembly SVM on the candidate pairs between the structural groups of its (just
+/// trained) structural model, and reports them (--assembly-json, --assembly-dump).
+inline void train_assembly(const Args& a, DefaultSegmenter& seg, const std::vector<LabeledFrame>& frames, const std::vector<std::string>& files,
+                           const std::vector<TrainingFrame>& atframes) {
+  const TrainingSet as = collect_assembly_pairs(seg, frames, atframes, [](std::size_t) { return true; });
+  report_assembly_training(seg, as, atframes, a.has("assembly-json") ? a.get("assembly-json") : std::string());
+  if (a.has("assembly-dump")) {
+    dump_pairs(a.get("assembly-dump"), as.X, as.y);
+    std::string names;
+    for (int t : as.tframe_of) names += std::filesystem::path(files[atframes[std::size_t(t)].dst]).filename().string() + "\n";
+    detail::write_text_file(a.get("assembly-dump") + ".frames", names);
+  }
+  seg.assembly.classifier.train(as.X, as.y);
+}
+
+/// gestalt train's options.
+inline void add_train_options(Args& a) {
   a.option("data", "DIR", "folder of labelled .pcd scenes (the learn split)")
       .option("out", "DIR", "model folder to write", "models/structural")
       .option("C", "X", "SVM C (ignored with --grid); the default is the committed model's", "8")
@@ -492,6 +536,11 @@ int cmd_train(int argc, char** argv) {
           "0")
       .option("assembly-synth-occluder-share", "X", "--assembly-synth: probability that a scene has a pole in front of an object", "1");
   add_partition_options(a, " for --cv-segment");
+}
+
+int cmd_train(int argc, char** argv) {
+  Args a("train", "Train the structural and assembly SVMs on labelled mOSD scenes and write a model folder.");
+  add_train_options(a);
   if (!a.parse(argc, argv)) return 0;
   if (!a.has("data")) throw UsageError("--data DIR is required");
   auto files = list_pcd_files(a.get("data"));
@@ -520,25 +569,7 @@ int cmd_train(int argc, char** argv) {
     const auto comp = make_composites(files, frames, n_mosd, n_paste, std::uint64_t(a.get_int("paste-seed")));
     tframes.insert(tframes.end(), comp.begin(), comp.end());
   }
-  // The assembly level trains on these frames and on synthetic scenes of its own, with poles
-  // cutting objects in two; the structural level does not see them.
-  std::vector<TrainingFrame> atframes = tframes;
-  if (!a.has("no-assembly")) {
-    const long n_as = a.get_int("assembly-synth");
-    if (n_as < 0 || n_as > 800) throw UsageError("--assembly-synth must be in [0, 800]");
-    SynthParams sp;
-    sp.bowl_share = a.get_double("synth-bowl-share");
-    sp.occluder_share = a.get_double("assembly-synth-occluder-share");
-    if (!(sp.occluder_share >= 0 && sp.occluder_share <= 1)) throw UsageError("--assembly-synth-occluder-share must be in [0, 1]");
-    for (long k = 1; k <= n_as; ++k) {
-      const std::uint64_t seed = std::uint64_t(n_synth + k);  // after the structural level's scenes, within 1-1000
-      frames.push_back(synth_frame(seed, sp));
-      files.push_back("synth_" + std::to_string(seed) + ".pcd");
-      TrainingFrame t;
-      t.dst = files.size() - 1;
-      atframes.push_back(t);
-    }
-  }
+  const std::vector<TrainingFrame> atframes = assembly_training_frames(a, n_synth, tframes, frames, files);
   std::vector<StructuralRelations::Vector> rows;
   std::vector<int> y;
   std::vector<int> tframe_of;                          // training frame of every row
@@ -565,8 +596,9 @@ int cmd_train(int argc, char** argv) {
   for (std::size_t i = 0; i < rows.size(); ++i)
     for (std::size_t k = 0; k < StructuralRelations::size; ++k) X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
   const std::size_t pos = std::size_t(std::count(y.begin(), y.end(), 1));
-  std::printf("training pairs: %zu (%zu positive, %zu negative) from %zu frames and %zu composites\n", y.size(), pos, y.size() - pos, files.size(),
-              tframes.size() - files.size());
+  const std::size_t n_frames = std::size_t(std::count_if(tframes.begin(), tframes.end(), [](const TrainingFrame& t) { return t.src < 0; }));
+  std::printf("training pairs: %zu (%zu positive, %zu negative) from %zu frames and %zu composites\n", y.size(), pos, y.size() - pos, n_frames,
+              tframes.size() - n_frames);
   {
     DepthStepCounts all;
     for (const auto& c : steps) all += c;
@@ -607,18 +639,7 @@ int cmd_train(int argc, char** argv) {
                a.has("cv-json") ? a.get("cv-json") : std::string());
   }
   seg.classifier.train(X, y);
-  if (seg.assembly.active()) {
-    // The assembly pairs lie between the structural groups of the model just trained.
-    const TrainingSet as = collect_assembly_pairs(seg, frames, atframes, [](std::size_t) { return true; });
-    report_assembly_training(seg, as, atframes, a.has("assembly-json") ? a.get("assembly-json") : std::string());
-    if (a.has("assembly-dump")) {
-      dump_pairs(a.get("assembly-dump"), as.X, as.y);
-      std::string names;
-      for (int t : as.tframe_of) names += std::filesystem::path(files[atframes[std::size_t(t)].dst]).filename().string() + "\n";
-      detail::write_text_file(a.get("assembly-dump") + ".frames", names);
-    }
-    seg.assembly.classifier.train(as.X, as.y);
-  }
+  if (seg.assembly.active()) train_assembly(a, seg, frames, files, atframes);
   save_model(seg, a.get("out"));
   std::printf("model: %zu support vectors", seg.classifier.model.support_vectors());
   if (seg.assembly.active()) std::printf(", assembly %zu", seg.assembly.classifier.model.support_vectors());
