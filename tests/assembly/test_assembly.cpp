@@ -94,7 +94,7 @@ TEST_CASE("assembly contours: every surface pixel with an outside 4-neighbour, w
   CHECK(std::sqrt(d2) == Approx(21.0 / kF).margin(0.002));
 }
 
-TEST_CASE("assembly candidates: the halves of a wall cut by a bar in front are a pair; the bar, 0.3 m off, is not", "[assembly]") {
+TEST_CASE("assembly candidates: the halves of a wall cut by a bar in front are a pair, the bar 0.3 m off is not", "[assembly]") {
   const LabeledFrame lf = wall_and_bar();
   Run r(lf);
   REQUIRE(r.left >= 0);
@@ -247,7 +247,7 @@ TEST_CASE("assembly level: a trained assembly SVM joins the halves of an occlude
   CHECK(seg.segment(RgbdFrame::allocate(64, 48), ws).empty());
 }
 
-TEST_CASE("model folder: the assembly SVM and its parameters round-trip; a folder without one turns the level off", "[assembly][pipeline]") {
+TEST_CASE("model folder: the assembly SVM and its parameters round-trip, a folder without one turns the level off", "[assembly][pipeline]") {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "gestalt_test_assembly_folder";
   fs::remove_all(dir);
