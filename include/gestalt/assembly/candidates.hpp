@@ -33,7 +33,7 @@ struct AssemblyCandidates {
   struct Params {
     /// Surfaces smaller than this (pixels) take no part: their contours are too short to carry
     /// the contour relations, and they are left to the partition's fragment absorption. Chosen on
-    /// mOSD learn (docs/assembly.md: recall of same-object pairs against pairs per frame).
+    /// mOSD learn (docs/assembly.md: leave-one-category-out against candidate pairs per frame).
     std::size_t min_pixels = 300;
     /// Pairs whose contours are farther apart than this (metres) are not candidates; chosen with
     /// min_pixels.
