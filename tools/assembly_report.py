@@ -28,8 +28,11 @@ def main():
          "## Leave-one-category-out", "",
          "`gestalt train --data learn/ --cv-segment` with the options of each row: both SVMs are trained on three learn categories (and the",
          "synthetic scenes), the fourth is segmented, with the composites of its objects. The assembly level's training pairs are taken",
-         "between the structural groups of each fold's own structural model. Criterion: the overlap F of held-out frames and composites",
-         "together, and the recall of the occluded category, which the level is for. Assembly ms: the level's wall-clock mean per held-out",
+         "between the structural groups of each fold's own structural model, in the fold's frames and in occlusion composites made of",
+         "them only (`--assembly-occlusions`: an object of one frame placed in front of an object of another, cutting it in two;",
+         "`occlude_object` in learn/composite.hpp), so that a fold without the occluded category still sees occluded objects. Criterion:",
+         "the overlap F of held-out frames and composites together, no held-out category's overlap F lower than the structural level's,",
+         "and the recall of the occluded category, which the level is for. Assembly ms: the level's wall-clock mean per held-out",
          "frame (candidates, contour grouping, relations, SVM, and its extra structural partition), two runs at a time on the two cores:",
          "rough; the speed figures are in [results.md](results.md) and [benchmarks.md](benchmarks.md).", "",
          "| configuration | overlap F, frames + composites | frames P / R | occluded R | occluded overlap F | composites P / R | assembly ms / frame | candidates / frame |",
@@ -55,11 +58,12 @@ def main():
           f"The committed configuration's training pairs (all of learn and its synthetic scenes): {int(p['pairs'])} candidate pairs, "
           f"{int(p['positive'])} on one object ({pct(p['positive'] / p['pairs'])} %; the thesis: 5.45 %). Per relation its F-score",
           "(Chen & Lin: separation of the class means over the within-class variances) and the balanced error of the best single",
-          "threshold on it; last, the class-weighted RBF SVM on all fifteen, 5-fold cross-validated by frame, at the neutral P.", "",
+          "threshold on it; last, the class-weighted RBF SVM on all of them, 5-fold cross-validated by frame, at the neutral P. r_go",
+          "(gap occlusion) is ours, beyond Eq. 4.12: [architecture.md](architecture.md#assembly-level).", "",
           "| relation | F-score | BER |", "|---|---:|---:|"]
     for r in p["relations"]:
         L.append(f"| {r['name']} | {r['fscore']:.4f} | {r['ber']:.4f} |")
-    L.append(f"| SVM, all fifteen (P >= {p['svm_threshold']:g}) | F = {p['svm_cv_fscore']:.4f} | {p['svm_cv_ber']:.4f} |")
+    L.append(f"| SVM, all {len(p['relations'])} (P >= {p['svm_threshold']:g}) | F = {p['svm_cv_fscore']:.4f} | {p['svm_cv_ber']:.4f} |")
     if mug:
         a, b = json.load(open(mug[0])), json.load(open(mug[1]))
         L += ["", "## The stereo mug (pcl-samples, no ground truth)", "",

@@ -22,16 +22,16 @@ run() {  # label, options, tag
 }
 specs=("structural level only (SVM_st)|--no-assembly|st"
        "structural + assembly, the committed configuration||base"
-       "assembly with 100 synthetic pole scenes of its own|--assembly-synth 100|synth100"
+       "no occlusion composites|--assembly-occlusions 0|occ0"
+       "4 occlusion composites per frame|--assembly-occlusions 4|occ4"
+       "neutral P 0.3|--assembly-neutral-p 0.3|np03"
+       "neutral P 0.5|--assembly-neutral-p 0.5|np05"
+       "pairs between two groups summed|--assembly-join sum|jsum"
+       "the most confident pair between two groups|--assembly-join max|jmax"
        "assembly with 300 synthetic pole scenes of its own|--assembly-synth 300|synth300"
-       "neutral P 0.35|--assembly-neutral-p 0.35|np035"
-       "neutral P 0.7|--assembly-neutral-p 0.7|np07"
-       "contour grouping 15000 steps|--assembly-grouping-steps 15000|steps15k"
-       "surfaces of 100 px and more|--assembly-min-pixels 100|mp100"
        "surfaces of 1000 px and more|--assembly-min-pixels 1000|mp1000"
        "contours within 0.05 m|--assembly-max-distance 0.05|md005"
-       "contours within 0.2 m|--assembly-max-distance 0.2|md02"
-       "structural level trained with the pole scenes too|--synth-occluder-share 0.5|occ05")
+       "contours within 0.2 m|--assembly-max-distance 0.2|md02")
 # Two at a time (2 cores).
 for ((i = 0; i < ${#specs[@]}; i += 2)); do
   for s in "${specs[@]:i:2}"; do

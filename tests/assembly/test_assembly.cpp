@@ -15,10 +15,11 @@ constexpr int kW = 320, kH = 240;
 constexpr double kF = 262.5, kCx = 159.5, kCy = 119.5;
 
 /// A wall (z = 1 m, rows 40–199, columns 40–279) cut in two by a bar 0.3 m in front of it
-/// (columns bar_u0 … bar_u0 + 19, rows 20–219); nothing else has depth. Labels: wall 20 (one
+/// (columns bar_u0 … bar_u0 + 19, rows 20–219, at depth bar_z: behind the wall with bar_z > 1,
+/// seen through a slot in it); nothing else has depth. Labels: wall 20 (one
 /// object, two visible parts), bar 30. With a second wall colour the right half is another
 /// object (label 40).
-LabeledFrame wall_and_bar(int bar_u0 = 150, Rgb8 right_color = {200, 60, 60}, std::uint32_t right_label = 20) {
+LabeledFrame wall_and_bar(int bar_u0 = 150, Rgb8 right_color = {200, 60, 60}, std::uint32_t right_label = 20, double bar_z = 0.7) {
   LabeledFrame lf;
   lf.frame = RgbdFrame::allocate(kW, kH);
   lf.frame.intrinsics.fx = lf.frame.intrinsics.fy = kF;
@@ -33,7 +34,7 @@ LabeledFrame wall_and_bar(int bar_u0 = 150, Rgb8 right_color = {200, 60, 60}, st
   for (int v = 40; v < 200; ++v)
     for (int u = 40; u < 280; ++u) put(u, v, 1.0, u < bar_u0 ? Rgb8{200, 60, 60} : right_color, u < bar_u0 ? 20 : right_label);
   for (int v = 20; v < 220; ++v)
-    for (int u = bar_u0; u < bar_u0 + 20; ++u) put(u, v, 0.7, Rgb8{40, 70, 200}, 30);
+    for (int u = bar_u0; u < bar_u0 + 20; ++u) put(u, v, bar_z, Rgb8{40, 70, 200}, 30);
   lf.frame.update_validity();
   return lf;
 }
@@ -139,6 +140,8 @@ TEST_CASE("assembly relations: the halves of an occluded wall look alike, contin
   REQUIRE(!r.ws.assembly.grouping.collinearities_of(r.left, r.right).empty());
   CHECK(value<ar::CollinearityContinuity>(r, *e) < 0.1);
   CHECK(value<ar::CollinearityOcclusion>(r, *e) == Approx(0.3).margin(0.03));
+  // Every gap pixel between the halves' nearest contour points shows the bar in front.
+  CHECK(value<ar::GapOcclusion>(r, *e) > 0.9);
   // The wall's outline closes through both halves' lines.
   REQUIRE(!r.ws.assembly.grouping.closures_of(r.left, r.right).empty());
   CHECK(value<ar::ClosureLineSupport>(r, *e) > 0.6);
@@ -156,6 +159,16 @@ TEST_CASE("assembly relations: a gap of empty space shows no occlusion", "[assem
   const AssemblyPair* e = r.pair(r.left, r.right);
   REQUIRE(e != nullptr);
   CHECK(std::abs(value<assembly_relations::CollinearityOcclusion>(r, *e)) < 0.01);
+  CHECK(value<assembly_relations::GapOcclusion>(r, *e) == 0);  // no gap pixel with depth
+}
+
+TEST_CASE("assembly relations: a gap that shows what lies behind it cannot hide a continuation", "[assembly]") {
+  // The bar 0.5 m behind the wall instead of in front: seen through the gap.
+  const LabeledFrame lf = wall_and_bar(150, {200, 60, 60}, 20, 1.5);
+  Run r(lf);
+  const AssemblyPair* e = r.pair(r.left, r.right);
+  REQUIRE(e != nullptr);
+  CHECK(value<assembly_relations::GapOcclusion>(r, *e) < -0.9);
 }
 
 TEST_CASE("assembly training pairs: the two parts of one object are positive, parts of two objects negative", "[assembly]") {
@@ -226,6 +239,7 @@ TEST_CASE("assembly level: a trained assembly SVM joins the halves of an occlude
   seg.assembly.classifier.params.svm.probability_folds = 3;
   seg.assembly.classifier.train(X, y);
   seg.assembly.params.enabled = true;
+  seg.assembly.params.neutral_p = 0.5;  // this classifier's own calibration, not the committed model's
   // Held out: the bar at column 150.
   const LabeledFrame lf = wall_and_bar();
   const auto& r = seg.segment(lf.frame, ws);

@@ -24,9 +24,9 @@ double min_distance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eig
   return std::sqrt(best);
 }
 
-/// The properties every composite must have: the object is there, stands on the table, touches
-/// the object it was slid against, every point lies on its pixel's ray, and nothing else changed.
-void check_composite(const LabeledFrame& dst, const PasteResult& r) {
+/// What every composite must have: the object is there, every point lies on its pixel's ray, and
+/// nothing else changed.
+void check_rendered(const LabeledFrame& dst, const PasteResult& r) {
   const LabeledFrame& out = r.frame;
   REQUIRE(out.frame.width() == dst.frame.width());
   REQUIRE(out.labels.size() == dst.labels.size());
@@ -50,6 +50,14 @@ void check_composite(const LabeledFrame& dst, const PasteResult& r) {
       ++changed;
   }
   CHECK(changed == 0);
+}
+
+/// A paste_object() composite: rendered as above, stands on the table and touches the object it
+/// was slid against.
+void check_composite(const LabeledFrame& dst, const PasteResult& r) {
+  check_rendered(dst, r);
+  const LabeledFrame& out = r.frame;
+  const auto pasted = points_of(out, r.object_id);
   // Stands on the table: its lowest points lie on dst's table plane.
   const auto table = fit_table_plane(dst);
   REQUIRE(table);
@@ -132,4 +140,65 @@ TEST_CASE("composite: an mOSD object pasted into another mOSD scene", "[learn][c
     check_composite(dst, *r);
   }
   CHECK(made >= 2);
+}
+
+TEST_CASE("composite: an mOSD object placed in front of another cuts it in two", "[learn][composite][dataset]") {
+  const auto d = test::data_file("mOSD/learn/learn3.pcd");
+  const auto s = test::data_file("mOSD/learn/learn40.pcd");
+  if (!d || !s) return;
+  const LabeledFrame dst = read_pcd_frame(*d), src = read_pcd_frame(*s);
+  int made = 0;
+  for (std::uint32_t o : pasteable_objects(src))
+    for (std::uint64_t seed = 0; seed < 4; ++seed) {
+      INFO("object " << o << " seed " << seed);
+      const auto r = occlude_object(dst, src, o, seed);
+      if (!r) continue;
+      ++made;
+      check_rendered(dst, *r);
+      REQUIRE(r->occluded >= 2);
+      CHECK(r->touching == 0);
+      // The target was one piece and is two now, both of at least min_piece_pixels.
+      CHECK(detail::object_pieces(dst, r->occluded).size() == 1);
+      const auto pieces = detail::object_pieces(r->frame, r->occluded);
+      REQUIRE(pieces.size() >= 2);
+      CHECK(pieces[1] >= OccludeParams{}.min_piece_pixels);
+      // The occluder is in front of the target wherever it hides it.
+      std::size_t hidden = 0, nearer = 0;
+      for (std::size_t i = 0; i < dst.labels.size(); ++i)
+        if (gt_object_id(dst.labels[i]) == r->occluded && gt_object_id(r->frame.labels[i]) == r->object_id) {
+          ++hidden;
+          nearer += r->frame.frame.point(i).z() < dst.frame.point(i).z();
+        }
+      CHECK(hidden > 100);
+      CHECK(nearer == hidden);
+      // The occluder is solid: no target pixel shows through a hole in it (one with 6 or more
+      // of its 8 neighbours the occluder's), as it would if it were drawn a point per pixel.
+      const int W = r->frame.frame.width(), H = r->frame.frame.height();
+      std::size_t holes = 0;
+      for (int v = 1; v < H - 1; ++v)
+        for (int u = 1; u < W - 1; ++u) {
+          if (gt_object_id(r->frame.labels(u, v)) != r->occluded) continue;
+          int around = 0;
+          for (int dv = -1; dv <= 1; ++dv)
+            for (int du = -1; du <= 1; ++du) around += gt_object_id(r->frame.labels(u + du, v + dv)) == r->object_id;
+          holes += around >= 6;
+        }
+      CHECK(holes == 0);
+      const auto again = occlude_object(dst, src, o, seed);
+      REQUIRE(again);
+      CHECK(std::equal(r->frame.labels.data(), r->frame.labels.data() + r->frame.labels.size(), again->frame.labels.data()));
+    }
+  CHECK(made >= 1);
+}
+
+TEST_CASE("composite: occlude_object rejects bad input like paste_object", "[learn][composite]") {
+  const LabeledFrame a = synth_frame(1), b = synth_frame(2);
+  CHECK_THROWS_AS(occlude_object(a, b, 1, 0), InvalidArgument);
+  OccludeParams o;
+  o.lift_step = 0;
+  CHECK_THROWS_AS(occlude_object(a, b, 2, 0, {}, o), InvalidArgument);
+  o = {};
+  o.max_gap = o.min_gap / 2;
+  CHECK_THROWS_AS(occlude_object(a, b, 2, 0, {}, o), InvalidArgument);
+  CHECK_FALSE(occlude_object(a, b, 99, 0));
 }

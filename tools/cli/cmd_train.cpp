@@ -43,20 +43,25 @@ inline double stump_ber(const FeatureMatrix& X, const std::vector<int>& y, Eigen
 }
 
 /// A training frame: a learn file, or a copy-paste composite of two (object `object` of frame
-/// `src` pasted into frame `dst` with `seed`, see gestalt/learn/composite.hpp).
+/// `src` pasted into frame `dst` with `seed`, against one of its objects, or in front of one,
+/// cutting it in two; see gestalt/learn/composite.hpp).
 struct TrainingFrame {
   std::size_t dst = 0;
   long src = -1;  ///< −1: the file itself
   std::uint32_t object = 0;
   std::uint64_t seed = 0;
+  bool occlude = false;  ///< occlude_object() rather than paste_object()
 };
 
-inline LabeledFrame materialize(const TrainingFrame& t, const std::vector<LabeledFrame>& frames, std::uint32_t* pasted = nullptr) {
-  if (pasted) *pasted = 0;
+/// The frame t stands for. *focus: of a composite, the object whose pairs are new (the pasted
+/// object, or the one an occluder cuts in two); 0 for a file.
+inline LabeledFrame materialize(const TrainingFrame& t, const std::vector<LabeledFrame>& frames, std::uint32_t* focus = nullptr) {
+  if (focus) *focus = 0;
   if (t.src < 0) return frames[t.dst];
-  auto r = paste_object(frames[t.dst], frames[std::size_t(t.src)], t.object, t.seed);
+  auto r = t.occlude ? occlude_object(frames[t.dst], frames[std::size_t(t.src)], t.object, t.seed)
+                     : paste_object(frames[t.dst], frames[std::size_t(t.src)], t.object, t.seed);
   if (!r) throw Error("train: a composite could not be rebuilt (internal error)");
-  if (pasted) *pasted = r->object_id;
+  if (focus) *focus = t.occlude ? r->occluded : r->object_id;
   return std::move(r->frame);
 }
 
@@ -371,6 +376,37 @@ inline std::vector<TrainingFrame> make_composites(const std::vector<std::string>
   return out;
 }
 
+/// Occlusion composites for the assembly level: for every mOSD frame, `per_frame` copies with an
+/// object of a frame of any category standing in front of one of its objects, cutting it in two
+/// (occlude_object; sources, objects and seeds drawn from `seed`).
+inline std::vector<TrainingFrame> make_occlusions(const std::vector<LabeledFrame>& frames, std::size_t n_mosd, long per_frame, std::uint64_t seed) {
+  std::vector<TrainingFrame> out;
+  if (per_frame <= 0) return out;
+  std::vector<std::vector<std::uint32_t>> pasteable(n_mosd);
+  std::vector<std::size_t> sources;
+  for (std::size_t i = 0; i < n_mosd; ++i) {
+    pasteable[i] = pasteable_objects(frames[i]);
+    if (!pasteable[i].empty()) sources.push_back(i);
+  }
+  if (sources.empty()) return out;
+  detail::Rng rng(seed);
+  for (std::size_t d = 0; d < n_mosd; ++d)
+    for (long k = 0; k < per_frame; ++k)
+      for (int tries = 0; tries < 8; ++tries) {
+        TrainingFrame t;
+        t.dst = d;
+        t.src = long(sources[std::size_t(rng.integer(0, int(sources.size()) - 1))]);
+        t.object = pasteable[std::size_t(t.src)][std::size_t(rng.integer(0, int(pasteable[std::size_t(t.src)].size()) - 1))];
+        t.seed = rng.next();
+        t.occlude = true;
+        if (occlude_object(frames[d], frames[std::size_t(t.src)], t.object, t.seed)) {
+          out.push_back(t);
+          break;
+        }
+      }
+  return out;
+}
+
 /// --synth-train: synthetic scenes 1..n (with --synth-cup-share, --synth-bowl-share) after the
 /// mOSD frames, named synth_<seed>.pcd.
 inline void append_synthetic_frames(const Args& a, long n, std::vector<LabeledFrame>& frames, std::vector<std::string>& files) {
@@ -451,14 +487,18 @@ inline void report_assembly_training(const DefaultSegmenter& seg, const Training
   if (!json_path.empty()) detail::write_text_file(json_path, j.str() + "\n");
 }
 
-/// The assembly level's training frames: the structural level's, and --assembly-synth synthetic
-/// scenes of its own with poles cutting objects in two (seeds after the structural level's,
-/// within the development range 1-1000), appended to frames and files; the structural level
-/// does not see them.
-inline std::vector<TrainingFrame> assembly_training_frames(const Args& a, long n_synth, const std::vector<TrainingFrame>& tframes,
+/// The assembly level's training frames: the structural level's, --assembly-occlusions
+/// occlusion composites of the mOSD frames, and --assembly-synth synthetic scenes of its own with
+/// poles cutting objects in two (seeds after the structural level's, within the development range
+/// 1-1000), appended to frames and files; the structural level sees none of them.
+inline std::vector<TrainingFrame> assembly_training_frames(const Args& a, std::size_t n_mosd, long n_synth, const std::vector<TrainingFrame>& tframes,
                                                            std::vector<LabeledFrame>& frames, std::vector<std::string>& files) {
   std::vector<TrainingFrame> atframes = tframes;
   if (a.has("no-assembly")) return atframes;
+  const long n_occ = a.get_int("assembly-occlusions");
+  if (n_occ < 0 || n_occ > 20) throw UsageError("--assembly-occlusions must be in [0, 20]");
+  const auto occ = make_occlusions(frames, n_mosd, n_occ, std::uint64_t(a.get_int("assembly-occlusion-seed")));
+  atframes.insert(atframes.end(), occ.begin(), occ.end());
   const long n_as = a.get_int("assembly-synth");
   if (n_as < 0 || n_as > 800) throw UsageError("--assembly-synth must be in [0, 800]");
   SynthParams sp;
@@ -526,15 +566,21 @@ inline void add_train_options(Args& a) {
   a.flag("no-assembly", "train the structural level only (the model folder then has no assembly model) and run --cv-segment without it")
       .option("assembly-C", "X", "assembly SVM C; the default is the committed model's", "8")
       .option("assembly-gamma", "X", "assembly RBF gamma (0 = 1/features); the default is the committed model's", "0.1")
-      .option("assembly-neutral-p", "P", "P(same) of the assembly SVM at which a pair is neutral in the partition, in (0, 1)", "0.5")
+      .option("assembly-neutral-p", "P", "P(same) of the assembly SVM at which a pair is neutral in the partition, in (0, 1)", "0.4")
       .option("assembly-min-pixels", "N", "surfaces below N pixels take no part in the assembly level", "300")
       .option("assembly-max-distance", "M", "assembly candidates: contours at most M metres apart", "0.1")
+      .option("assembly-join", "HOW", "how the candidate pairs between two structural groups enter the partition: mean, sum or max", "mean")
       .option("assembly-grouping-steps", "N", "search-line steps of the one contour grouping per frame", "3000")
       .option(
           "assembly-synth", "N",
           "the assembly level also trains on N synthetic scenes of its own (seeds after --synth-train's), which the structural level does not see",
           "0")
-      .option("assembly-synth-occluder-share", "X", "--assembly-synth: probability that a scene has a pole in front of an object", "1");
+      .option("assembly-synth-occluder-share", "X", "--assembly-synth: probability that a scene has a pole in front of an object", "1")
+      .option("assembly-occlusions", "N",
+              "the assembly level also trains on N occlusion composites per mOSD frame: an object of a frame stood in front of one of its objects, "
+              "cutting it in two (in --cv-segment, only those made of the fold's training frames); the default is the committed model's",
+              "8")
+      .option("assembly-occlusion-seed", "N", "seed of the occlusion composites", "1");
   add_partition_options(a, " for --cv-segment");
 }
 
@@ -569,7 +615,7 @@ int cmd_train(int argc, char** argv) {
     const auto comp = make_composites(files, frames, n_mosd, n_paste, std::uint64_t(a.get_int("paste-seed")));
     tframes.insert(tframes.end(), comp.begin(), comp.end());
   }
-  const std::vector<TrainingFrame> atframes = assembly_training_frames(a, n_synth, tframes, frames, files);
+  const std::vector<TrainingFrame> atframes = assembly_training_frames(a, n_mosd, n_synth, tframes, frames, files);
   std::vector<StructuralRelations::Vector> rows;
   std::vector<int> y;
   std::vector<int> tframe_of;                          // training frame of every row

@@ -47,7 +47,14 @@ struct AssemblyLevel {
     /// (p0: the partition's prior), so the level's own calibration (it is trained with weighted
     /// classes) meets the structural one's. Chosen on mOSD learn, leave-one-category-out
     /// (docs/assembly.md).
-    double neutral_p = 0.5;
+    double neutral_p = 0.4;
+    /// How the candidate pairs between two structural groups speak together in the partition:
+    /// mean (one edge of their mean log-odds: the evidence does not grow with the number of
+    /// surfaces the groups happen to be cut into), sum (every pair an edge of its own; the
+    /// partition adds their log-odds) or max (one edge of the most confident pair's P). Chosen on
+    /// mOSD learn, leave-one-category-out (docs/assembly.md).
+    enum class Join { sum, mean, max };
+    Join join = Join::mean;
   };
 
   Params params;

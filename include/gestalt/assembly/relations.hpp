@@ -1,7 +1,8 @@
 #pragma once
 /// \file relations.hpp
 /// The fifteen assembly relations between surfaces that are not 3D neighbours (Richtsfeld's
-/// thesis §4.7.2, Eq. 4.12), as functors like the structural ones:
+/// thesis §4.7.2, Eq. 4.12), and a gap occlusion relation of ours, as functors like the
+/// structural ones:
 ///   static constexpr const char* name;  static constexpr unsigned needs;
 ///   double operator()(const AssemblyContext&, const AssemblyPair&) const;
 /// composed in an AssemblyRelationSet, so that a user swaps or adds one the same way. Every
@@ -237,6 +238,47 @@ struct CollinearityOcclusion {
   }
 };
 
+/// r_go: gap occlusion (ours, beyond Eq. 4.12, which sees occlusion only through a collinearity):
+/// between each of the nearest contour points and its nearest point on the other surface (every
+/// fourth of them), the image pixels of the straight 3D gap are compared with the gap's own depth.
+/// A pixel nearer by more than `margin` has something standing in front of the gap (the surfaces
+/// may continue behind it); one farther by more shows what lies behind the gap (the surfaces
+/// cannot meet there). The share of the former minus that of the latter, over the gap pixels
+/// with depth; pixels of the two surfaces themselves and without depth do not count. [−1, 1];
+/// 0 without such pixels (the gap is too short to see or without depth).
+struct GapOcclusion {
+  static constexpr const char* name = "r_go";
+  static constexpr unsigned needs = features::none;
+  static constexpr double margin = 0.01;  ///< metres: about three Kinect depth steps at 1 m
+  double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
+    const RgbdFrame& f = c.base.frame;
+    const auto& L = c.base.surfaces.map.labels;
+    const Intrinsics& K = f.intrinsics;
+    double front = 0, behind = 0, n = 0;
+    int k = 0;
+    for (auto q = c.candidates.begin(e); q != c.candidates.end(e); ++q, ++k) {
+      if (k % 4 != 0) continue;
+      const Eigen::Vector3d A = c.contours.points[q->p].p.cast<double>(), B = c.contours.points[q->q].p.cast<double>();
+      const Eigen::Vector2d pa = K.project(A), pb = K.project(B);
+      const int steps = int(std::ceil((pb - pa).norm()));
+      for (int t = 1; t < steps; ++t) {
+        const double w = double(t) / steps;
+        const Eigen::Vector3d X = A + w * (B - A);
+        const Eigen::Vector2d x = K.project(X);
+        const int u = int(std::lround(x.x())), v = int(std::lround(x.y()));
+        if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(u, v)) continue;
+        const std::int32_t owner = L(u, v);
+        if (owner == e.a || owner == e.b) continue;
+        const double dz = X.z() - double(f.point(u, v).z());
+        front += dz > margin;
+        behind += dz < -margin;
+        n += 1;
+      }
+    }
+    return n > 0 ? (front - behind) / n : 0.0;
+  }
+};
+
 namespace detail {
 /// Support of a closure joining lines of the two surfaces: the share of its perimeter their
 /// lines cover, the share of its area their pixels fill, and the share of its perimeter in gaps
@@ -317,13 +359,13 @@ struct ClosureGaps {
 
 }  // namespace assembly_relations
 
-/// The fifteen assembly relations of Eq. 4.12, in its order.
+/// The fifteen assembly relations of Eq. 4.12, in its order, and the gap occlusion r_go.
 using AssemblyRelations =
     AssemblyRelationSet<assembly_relations::Similarity<relations::ColorSimilarity>, assembly_relations::Similarity<relations::RelativeSize>,
                         assembly_relations::Similarity<relations::TextureRate>, assembly_relations::Similarity<relations::GaborMatch>,
                         assembly_relations::Similarity<relations::FourierMatch>, assembly_relations::MinDistance, assembly_relations::NormalMean,
                         assembly_relations::NormalVariance, assembly_relations::ContourNormalAngle, assembly_relations::ContourNormalDistance,
                         assembly_relations::CollinearityContinuity, assembly_relations::CollinearityOcclusion, assembly_relations::ClosureLineSupport,
-                        assembly_relations::ClosureAreaSupport, assembly_relations::ClosureGaps>;
+                        assembly_relations::ClosureAreaSupport, assembly_relations::ClosureGaps, assembly_relations::GapOcclusion>;
 
 }  // namespace gestalt

@@ -13,7 +13,7 @@
 ///   DIR/assembly.model     the assembly level's P(same) (assembly/level.hpp), when trained;
 ///   DIR/assembly.scale     the manifest then names its relations (`assembly_relations ...`) and
 ///                          holds assembly_neutral_p, assembly_min_pixels, assembly_max_distance
-///                          and assembly_grouping_steps. A folder without them turns the level off
+///                          assembly_grouping_steps and assembly_join. A folder without them turns the level off
 ///                          (assembly.params.enabled = false): it was trained without it.
 ///
 ///   gestalt::Segmenter<> seg;
@@ -76,6 +76,8 @@ void save_model_folder(const Seg& seg, const std::string& dir) {
                     "assembly_neutral_p %.15g\nassembly_min_pixels %zu\nassembly_max_distance %.15g\nassembly_grouping_steps %zu\n",
                     A.params.neutral_p, A.params.candidates.min_pixels, A.params.candidates.max_distance, A.params.grouping.steps);
       text += line;
+      using Join = typename std::decay_t<decltype(A)>::Params::Join;
+      text += std::string("assembly_join ") + (A.params.join == Join::mean ? "mean" : A.params.join == Join::max ? "max" : "sum") + "\n";
     }
   }
   detail::write_text_file(dir + "/manifest.txt", text);
@@ -108,6 +110,20 @@ void load_model_folder(Seg& seg, const std::string& dir) {
           const std::string want = detail::assembly_relations_line<std::decay_t<decltype(seg.assembly.relations)>>();
           if (detail::split_ws(want) != t)
             throw IoError(manifest, "assembly model was trained for other relations than this build's (expected: " + want + ")");
+        }
+        continue;
+      }
+      if (t[0] == "assembly_join") {
+        if constexpr (Assembly::compiled) {
+          using Join = typename Assembly::Params::Join;
+          if (t.size() == 2 && t[1] == "sum")
+            assembly.params.join = Join::sum;
+          else if (t.size() == 2 && t[1] == "mean")
+            assembly.params.join = Join::mean;
+          else if (t.size() == 2 && t[1] == "max")
+            assembly.params.join = Join::max;
+          else
+            throw IoError(manifest, "line '" + line + "': assembly_join must be sum, mean or max");
         }
         continue;
       }

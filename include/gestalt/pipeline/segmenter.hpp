@@ -18,6 +18,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -99,6 +100,9 @@ public:
     ObjectHypotheses result;
     StageTimings timings;
     detail::workspace_of_t<Assembly> assembly;  ///< candidates, their relations and P(same)
+    std::vector<WeightedEdge> group_edges;      ///< with the assembly level: the edges between structural groups...
+    std::vector<double> group_pixels;           ///< ...the groups' pixels...
+    std::vector<int> group_labels;              ///< ...and their partition (join_groups)
   };
 
   /// Runs the levels up to the relation features (used by training and by segment()).
@@ -136,10 +140,17 @@ public:
     const SurfaceSet& S = ws.result.surfaces;
     structural_edges(ws);
     ws.timings.assembly = 0;
+    bool joined = false;
     if constexpr (Assembly::compiled)
-      if (assembly.active()) add_assembly_edges(f, ws);
+      if (assembly.active()) {
+        add_assembly_edges(f, ws);
+        joined = true;
+      }
     auto t2 = clock::now();
-    partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
+    if (joined)
+      join_groups(ws);
+    else
+      partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
     build_objects(f, ws);
     auto t3 = clock::now();
     ws.timings.classification = ms(t1, t2) - ws.timings.assembly;
@@ -226,6 +237,45 @@ private:
       ws.edge_index.push_back(-1);
     }
     ws.timings.assembly = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+  /// The global decision over both levels: the structural groups (ws.components, from
+  /// add_assembly_edges) are the nodes; every edge between two of them, structural or assembly,
+  /// joins the partition of the group graph, whose parts are the objects. The assembly level
+  /// thus only joins what the structural level grouped, never splits a group or moves one of
+  /// its surfaces elsewhere.
+  void join_groups(Workspace& ws) const {
+    std::vector<int>& groups = ws.components;
+    const std::size_t ng = groups.empty() ? 0 : std::size_t(*std::max_element(groups.begin(), groups.end())) + 1;
+    auto& G = ws.group_edges;
+    G.clear();
+    using Join = typename Assembly::Params::Join;
+    const Join join = assembly.params.join;
+    std::map<std::pair<int, int>, std::pair<double, double>> between;  // assembly pairs per group pair: (sum or max, count)
+    for (std::size_t q = 0; q < ws.weighted.size(); ++q) {
+      const auto& e = ws.weighted[q];
+      int ga = groups[std::size_t(e.a)], gb = groups[std::size_t(e.b)];
+      if (ga == gb) continue;
+      if (ws.edge_index[q] >= 0 || join == Join::sum) {
+        G.push_back({ga, gb, e.w, e.length});
+        continue;
+      }
+      if (ga > gb) std::swap(ga, gb);
+      const double p = std::clamp(1.0 - e.w, 1e-6, 1 - 1e-6);
+      const auto it = between.try_emplace({ga, gb}, join == Join::max ? p : 0.0, 0.0).first;
+      if (join == Join::max)
+        it->second.first = std::max(it->second.first, p);
+      else
+        it->second.first += std::log(p / (1 - p));
+      it->second.second += 1;
+    }
+    for (const auto& [k, v] : between) {
+      const double p = join == Join::max ? v.first : 1.0 / (1.0 + std::exp(-v.first / v.second));
+      G.push_back({k.first, k.second, 1.0 - p, 0.0});
+    }
+    ws.group_pixels.assign(ng, 0.0);
+    for (std::size_t k = 0; k < groups.size(); ++k) ws.group_pixels[std::size_t(groups[k])] += ws.node_pixels[k];
+    partitioner.partition(ng, G, ws.group_pixels, ws.group_labels);
+    for (auto& g : groups) g = ws.group_labels[std::size_t(g)];
   }
   static bool is_candidate(const AssemblyCandidates& C, int a, int b) {
     if (a > b) std::swap(a, b);
