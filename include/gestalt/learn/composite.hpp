@@ -210,7 +210,6 @@ public:
     return true;
   }
 
-  const std::vector<std::uint32_t>& targets() const { return targets_; }
   double radius() const { return rads_; }  ///< the object's footprint radius about its centre (metres)
 
   /// Footprint of points on the table: distance r and angle phi of its centre from the foot
@@ -225,6 +224,12 @@ public:
     phi = std::atan2(c.y(), c.x());
   }
   void target_footprint(std::uint32_t g, double& r, double& phi, double& radius) const { footprint(object_points(*dst_, g).points, r, phi, radius); }
+  /// One of the targets drawn with rng, and its footprint.
+  std::uint32_t pick_target(Rng& rng, double& r, double& phi, double& radius) const {
+    const std::uint32_t g = targets_[std::size_t(rng.integer(0, int(targets_.size()) - 1))];
+    target_footprint(g, r, phi, radius);
+    return g;
+  }
 
   /// A source point with the object's centre at polar position (r, phi), turned about the table
   /// normal through the foot point (a pan of the camera), shifted radially, and raised `lift`
@@ -444,12 +449,10 @@ inline std::optional<PasteResult> paste_object(const LabeledFrame& dst, const La
   detail::check_paste_input(dst, src, object, p, "paste_object");
   detail::PasteScene scene;
   if (!scene.init(dst, src, object, p)) return std::nullopt;
-  const auto& targets = scene.targets();
   detail::Rng rng(seed);
   for (int attempt = 0; attempt < p.attempts; ++attempt) {
-    const std::uint32_t target = targets[std::size_t(rng.integer(0, int(targets.size()) - 1))];
     double rt, phit, radt;
-    scene.target_footprint(target, rt, phit, radt);
+    const std::uint32_t target = scene.pick_target(rng, rt, phit, radt);
     if (!(rt > 0.05)) continue;
     const double r = rt + rng.uniform(-1.0, 1.0) * p.max_radial_shift * (radt + scene.radius());
     if (!(r > 0.05)) continue;
@@ -511,12 +514,10 @@ inline std::optional<PasteResult> occlude_object(const LabeledFrame& dst, const 
   detail::PasteScene scene;
   if (!scene.init(dst, src, object, p)) return std::nullopt;
   scene.set_splat(true);
-  const auto& targets = scene.targets();
   detail::Rng rng(seed);
   for (int attempt = 0; attempt < p.attempts; ++attempt) {
-    const std::uint32_t target = targets[std::size_t(rng.integer(0, int(targets.size()) - 1))];
     double rt, phit, radt;
-    scene.target_footprint(target, rt, phit, radt);
+    const std::uint32_t target = scene.pick_target(rng, rt, phit, radt);
     // Nearer to the camera's foot point than the target, on (about) its line of sight.
     const std::size_t before = detail::object_pieces(dst, target).size();
     const Eigen::Vector4d tb = detail::label_box(dst, target);
