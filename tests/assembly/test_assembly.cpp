@@ -2,8 +2,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "gestalt/assembly/training_pairs.hpp"
+#include "gestalt/io/pcd.hpp"
 #include "gestalt/pipeline/model_folder.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
 #include "test_util.hpp"
@@ -339,4 +341,38 @@ TEST_CASE("assembly relations: a user's relation joins the set like a structural
   seg.assembly.compute_relations(ctx, {}, ws.assembly);
   REQUIRE(!ws.assembly.pair_features.empty());
   for (const auto& f : ws.assembly.pair_features) CHECK(f.back() < 0.01);  // both halves at 1 m
+}
+
+TEST_CASE("assembly level: on an mOSD occluded scene it only joins structural groups, and joins the occluded box's two parts",
+          "[assembly][dataset]") {
+  const auto path = test::data_file("mOSD/learn/learn30.pcd");
+  if (!path) return;
+  const LabeledFrame lf = read_pcd_frame(*path);
+  Seg seg;
+  load_model_folder(seg, std::string(GESTALT_SOURCE_DIR) + "/models/structural");
+  seg.params.support_min_share = 2;  // no support plane: the final components are the partition's
+  Seg::Workspace ws;
+  seg.structural_groups(lf.frame, ws);
+  const std::vector<int> groups = ws.components;
+  seg.segment(lf.frame, ws);
+  const std::vector<int>& comp = ws.components;
+  REQUIRE(comp.size() == groups.size());
+  std::size_t joined = 0;
+  for (std::size_t k = 0; k < groups.size(); ++k)
+    for (std::size_t l = k + 1; l < groups.size(); ++l) {
+      if (groups[k] == groups[l]) CHECK(comp[k] == comp[l]);  // never split
+      joined += groups[k] != groups[l] && comp[k] == comp[l];
+    }
+  CHECK(joined > 0);
+  // The box behind (object 3, labels 30 and 31 for its two visible parts) ends in one object.
+  const LabelImage& L = seg.segment(lf.frame, ws).labels;
+  std::map<std::uint32_t, std::size_t> votes;
+  for (std::size_t i = 0; i < L.size(); ++i)
+    if (gt_object_id(lf.labels[i]) == 3 && L[i] != 0) ++votes[L[i]];
+  std::size_t best = 0, total = 0;
+  for (const auto& [label, n] : votes) {
+    best = std::max(best, n);
+    total += n;
+  }
+  CHECK(double(best) > 0.95 * double(total));
 }

@@ -147,10 +147,9 @@ public:
         joined = true;
       }
     auto t2 = clock::now();
-    if (joined)
-      join_groups(ws);
-    else
-      partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
+    if constexpr (Assembly::compiled)
+      if (joined) join_groups(ws);
+    if (!joined) partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
     build_objects(f, ws);
     auto t3 = clock::now();
     ws.timings.classification = ms(t1, t2) - ws.timings.assembly;
