@@ -12,7 +12,7 @@
 ///                          keep the segmenter's defaults.
 ///   DIR/assembly.model     the assembly level's P(same) (assembly/level.hpp), when trained;
 ///   DIR/assembly.scale     the manifest then names its relations (`assembly_relations ...`) and
-///                          holds assembly_neutral_p, assembly_min_pixels, assembly_max_distance
+///                          holds assembly_neutral_p, assembly_min_pixels, assembly_max_distance,
 ///                          assembly_grouping_steps and assembly_join. A folder without them turns the level off
 ///                          (assembly.params.enabled = false): it was trained without it.
 ///
