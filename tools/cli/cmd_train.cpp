@@ -197,7 +197,10 @@ inline void cv_header(Json& j, const DefaultSegmenter& proto, std::size_t n_mosd
       .field("gamma", proto.classifier.params.svm.gamma)
       .field("training_composites", double(tframes.size() - n_frames))
       .field("synthetic_training_frames", double(n_frames - n_mosd))
-      .field("assembly_synthetic_frames", double(atframes.size() - tframes.size()))
+      .field("assembly_occlusion_composites",
+             double(std::count_if(atframes.begin(), atframes.end(), [](const TrainingFrame& t) { return t.occlude; })))
+      .field("assembly_synthetic_frames", double(std::count_if(atframes.begin() + std::ptrdiff_t(tframes.size()), atframes.end(),
+                                                               [](const TrainingFrame& t) { return t.src < 0; })))
       .field("assembly", proto.assembly.active());
   if (proto.assembly.active())
     j.field("assembly_neutral_p", proto.assembly.params.neutral_p)
