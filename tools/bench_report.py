@@ -76,16 +76,20 @@ for n in sorted(runs):
     if n.startswith("BM_gestalt_bspline") or n.startswith("BM_gestalt_mdl"):
         extra = ", ".join(f"{k} {runs[n][k]:.3g}" for k in ("rms_mm", "patches", "surfaces") if k in runs[n])
         lines.append(f"| {n} ({extra}) | {fmt(ms(n))} |")
-lines.append("\n## Frame to objects (structural level) vs PCL supervoxels + LCCP\n")
-lines.append("| frame | gestalt total ms | normals | clustering | relations | SVM | partition | PCL LCCP ms | speed-up |")
-lines.append("|---|---|---|---|---|---|---|---|---|")
+lines.append("\n## Frame to objects (structural + assembly level, the committed model) vs PCL supervoxels + LCCP\n")
+lines.append("Stage columns: the segmenter's own per-stage wall clock, mean over the benchmark's iterations; assembly: the whole level "
+             "(its candidates, contour grouping, relations and SVM, then broken down, and its extra partitions).\n")
+lines.append("| frame | gestalt total ms | normals | clustering | relations | SVM | partition | assembly | candidates | contour grouping | "
+             "assembly relations | assembly SVM | PCL LCCP ms | speed-up |")
+lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for fr in frames:
     b = runs.get(f"BM_gestalt_segment/{fr}")
     if not b:
         continue
     g, p = ms(f"BM_gestalt_segment/{fr}"), ms(f"BM_pcl_lccp/{fr}")
-    lines.append(f"| {fr} | {fmt(g)} | {b.get('normals_ms', 0):.2f} | {b.get('cluster_ms', 0):.2f} | {b.get('relations_ms', 0):.2f} | "
-                 f"{b.get('svm_ms', 0):.2f} | {b.get('partition_ms', 0):.2f} | {fmt(p)} | {fmt(p / g) if p else '–'}× |")
+    stages = " | ".join(f"{b.get(k, 0):.2f}" for k in ("normals_ms", "cluster_ms", "relations_ms", "svm_ms", "partition_ms", "assembly_ms",
+                                                       "as_candidates_ms", "as_grouping_ms", "as_relations_ms", "as_svm_ms"))
+    lines.append(f"| {fr} | {fmt(g)} | {stages} | {fmt(p)} | {fmt(p / g) if p else '–'}× |")
 with open(out, "w") as f:
     f.write("\n".join(lines) + "\n")
 print(f"wrote {out}")
