@@ -518,9 +518,9 @@ inline std::optional<PasteResult> occlude_object(const LabeledFrame& dst, const 
   for (int attempt = 0; attempt < p.attempts; ++attempt) {
     double rt, phit, radt;
     const std::uint32_t target = scene.pick_target(rng, rt, phit, radt);
-    // Nearer to the camera's foot point than the target, on (about) its line of sight.
     const std::size_t before = detail::object_pieces(dst, target).size();
     const Eigen::Vector4d tb = detail::label_box(dst, target);
+    // Nearer to the camera's foot point than the target, on (about) its line of sight.
     const double phi = phit + rng.uniform(-1.0, 1.0) * o.max_offset * radt / std::max(rt, 0.05);
     // Nearest to the target first, lowest first: the least change that cuts it in two. Placements
     // whose image box does not span the target's rows, or leaves no room beside it, are not rendered.
