@@ -141,15 +141,7 @@ inline void apply_assembly_options(const Args& a, DefaultSegmenter& seg) {
   if (!(steps >= 0 && steps <= 1e7)) throw UsageError("--assembly-grouping-steps must be in [0, 1e7]");
   A.params.grouping.steps = std::size_t(steps);
   const std::string join = a.get("assembly-join");
-  using Join = decltype(A.params.join);
-  if (join == "sum")
-    A.params.join = Join::sum;
-  else if (join == "mean")
-    A.params.join = Join::mean;
-  else if (join == "max")
-    A.params.join = Join::max;
-  else
-    throw UsageError("--assembly-join must be sum, mean or max, got '" + join + "'");
+  if (!parse_assembly_join(join, A.params.join)) throw UsageError("--assembly-join must be sum, mean or max, got '" + join + "'");
   A.params.candidates.max_distance = a.get_double("assembly-max-distance");
   if (!(A.params.candidates.max_distance > 0 && A.params.candidates.max_distance <= 10))
     throw UsageError("--assembly-max-distance must be in (0, 10]");

@@ -27,6 +27,20 @@
 
 namespace gestalt {
 
+/// How the candidate pairs between two structural groups speak together in the partition
+/// (AssemblyLevel::Params::join).
+enum class AssemblyJoin { sum, mean, max };
+inline const char* to_string(AssemblyJoin j) { return j == AssemblyJoin::mean ? "mean" : j == AssemblyJoin::max ? "max" : "sum"; }
+/// Parses "sum", "mean" or "max" (a manifest value, a command-line option); false for anything else.
+inline bool parse_assembly_join(const std::string& s, AssemblyJoin& out) {
+  for (AssemblyJoin j : {AssemblyJoin::sum, AssemblyJoin::mean, AssemblyJoin::max})
+    if (s == to_string(j)) {
+      out = j;
+      return true;
+    }
+  return false;
+}
+
 /// Wall-clock milliseconds of the assembly level's parts in the last frame.
 struct AssemblyTimings {
   double candidates = 0, grouping = 0, relations = 0, classification = 0;
@@ -53,7 +67,7 @@ struct AssemblyLevel {
     /// surfaces the groups happen to be cut into), sum (every pair an edge of its own; the
     /// partition adds their log-odds) or max (one edge of the most confident pair's P). Chosen on
     /// mOSD learn, leave-one-category-out (docs/assembly.md).
-    enum class Join { sum, mean, max };
+    using Join = AssemblyJoin;
     Join join = Join::mean;
   };
 

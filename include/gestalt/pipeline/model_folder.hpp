@@ -76,8 +76,7 @@ void save_model_folder(const Seg& seg, const std::string& dir) {
                     "assembly_neutral_p %.15g\nassembly_min_pixels %zu\nassembly_max_distance %.15g\nassembly_grouping_steps %zu\n",
                     A.params.neutral_p, A.params.candidates.min_pixels, A.params.candidates.max_distance, A.params.grouping.steps);
       text += line;
-      using Join = typename std::decay_t<decltype(A)>::Params::Join;
-      text += std::string("assembly_join ") + (A.params.join == Join::mean ? "mean" : A.params.join == Join::max ? "max" : "sum") + "\n";
+      text += std::string("assembly_join ") + to_string(A.params.join) + "\n";
     }
   }
   detail::write_text_file(dir + "/manifest.txt", text);
@@ -114,17 +113,9 @@ void load_model_folder(Seg& seg, const std::string& dir) {
         continue;
       }
       if (t[0] == "assembly_join") {
-        if constexpr (Assembly::compiled) {
-          using Join = typename Assembly::Params::Join;
-          if (t.size() == 2 && t[1] == "sum")
-            assembly.params.join = Join::sum;
-          else if (t.size() == 2 && t[1] == "mean")
-            assembly.params.join = Join::mean;
-          else if (t.size() == 2 && t[1] == "max")
-            assembly.params.join = Join::max;
-          else
+        if constexpr (Assembly::compiled)
+          if (t.size() != 2 || !parse_assembly_join(t[1], assembly.params.join))
             throw IoError(manifest, "line '" + line + "': assembly_join must be sum, mean or max");
-        }
         continue;
       }
       double value = 0;
