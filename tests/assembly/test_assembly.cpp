@@ -2,7 +2,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
+#include <set>
 
 #include "gestalt/assembly/training_pairs.hpp"
 #include "gestalt/io/pcd.hpp"
@@ -375,4 +377,94 @@ TEST_CASE("assembly level: on an mOSD occluded scene it only joins structural gr
     total += n;
   }
   CHECK(double(best) > 0.95 * double(total));
+}
+
+namespace {
+/// Brute force: for each of a's contour points the distance to the nearest of b's.
+std::vector<float> brute_nearest(const SurfaceContours& C, std::size_t a, std::size_t b) {
+  std::vector<float> d;
+  for (auto p = C.begin(a); p != C.end(a); ++p) {
+    float best = std::numeric_limits<float>::infinity();
+    for (auto q = C.begin(b); q != C.end(b); ++q) best = std::min(best, (p->p - q->p).norm());
+    d.push_back(best);
+  }
+  return d;
+}
+}  // namespace
+
+TEST_CASE("assembly candidates: the pruned nearest-point search keeps exactly the brute force's nearest share, in contour order",
+          "[assembly][dataset]") {
+  const auto path = test::data_file("mOSD/learn/learn30.pcd");
+  if (!path) return;
+  const LabeledFrame lf = read_pcd_frame(*path);
+  Seg seg;
+  Seg::Workspace ws;
+  seg.compute_relations(lf.frame, ws);
+  const SurfaceSet& S = ws.result.surfaces;
+  SurfaceContours C;
+  C.compute(lf.frame, ws.normal_map, S);
+  AssemblyCandidates cand;
+  const AssemblyCandidates::Params p;
+  cand.find(S, C, {}, p);
+  REQUIRE(cand.pairs.size() >= 5);
+  std::set<std::pair<int, int>> found;
+  for (const auto& e : cand.pairs) found.insert({e.a, e.b});
+  std::size_t checked = 0;
+  for (std::size_t a = 0; a < S.size() && checked < 40; ++a)
+    for (std::size_t b = a + 1; b < S.size() && checked < 40; ++b) {
+      if (!cand.used()[a] || !cand.used()[b]) continue;
+      const PatchAdjacency* adj = S.map.find_adjacency(int(a), int(b));
+      if (adj && adj->neighbors_3d()) continue;
+      ++checked;
+      const std::vector<float> ab = brute_nearest(C, a, b), ba = brute_nearest(C, b, a);
+      const float min_d = *std::min_element(ab.begin(), ab.end());
+      const bool candidate = found.count({int(a), int(b)}) > 0;
+      CHECK(candidate == (min_d <= float(p.max_distance)));
+      if (!candidate) continue;
+      const AssemblyPair& e =
+          *std::find_if(cand.pairs.begin(), cand.pairs.end(), [&](const AssemblyPair& x) { return x.a == int(a) && x.b == int(b); });
+      CHECK(e.min_distance == Approx(min_d).epsilon(1e-6));
+      // Split the pair's near points into a's (then b's), each in contour order; their distances
+      // are the brute force's nearest share.
+      std::vector<const AssemblyCandidates::NearPoint*> own[2];
+      for (auto q = cand.begin(e); q != cand.end(e); ++q) own[q->p >= C.first[b] && q->p < C.first[b + 1]].push_back(q);
+      for (int side = 0; side < 2; ++side) {
+        std::vector<float> all = side == 0 ? ab : ba;
+        const std::size_t keep = std::max<std::size_t>(1, std::size_t(std::ceil(p.near_share * double(all.size()))));
+        REQUIRE(own[side].size() == keep);
+        std::sort(all.begin(), all.end());
+        std::vector<float> kept;
+        for (std::size_t k = 0; k < own[side].size(); ++k) {
+          if (k > 0) CHECK(own[side][k - 1]->p < own[side][k]->p);
+          kept.push_back(own[side][k]->distance);
+        }
+        std::sort(kept.begin(), kept.end());
+        for (std::size_t k = 0; k < keep; ++k) CHECK(kept[k] == Approx(all[k]).epsilon(1e-6));
+      }
+    }
+  CHECK(checked >= 5);
+}
+
+TEST_CASE("assembly relations: the shared collinearity and closure evidence belongs to the pair being evaluated", "[assembly][dataset]") {
+  const auto path = test::data_file("mOSD/learn/learn30.pcd");
+  if (!path) return;
+  const LabeledFrame lf = read_pcd_frame(*path);
+  Seg seg;
+  Seg::Workspace ws;
+  seg.compute_relations(lf.frame, ws);
+  const RelationContext ctx{lf.frame, ws.normal_map, ws.result.surfaces, ws.graph, ws.features};
+  seg.assembly.compute_relations(ctx, {}, ws.assembly);
+  const auto& A = ws.assembly;
+  REQUIRE(A.candidates.pairs.size() >= 2);
+  // Each pair evaluated on its own, with a fresh memo, gives what the frame's run gave.
+  std::size_t with_closure = 0;
+  for (std::size_t k = 0; k < A.candidates.pairs.size(); ++k) {
+    assembly_relations::detail::EvidenceMemo memo;
+    const AssemblyContext c{ctx, A.contours, A.candidates, A.grouping, A.features, memo};
+    AssemblyRelations::Vector v;
+    AssemblyRelations{}.evaluate(c, A.candidates.pairs[k], v);
+    for (std::size_t i = 0; i < v.size(); ++i) CHECK(v[i] == A.pair_features[k][i]);
+    with_closure += !A.grouping.closures_of(A.candidates.pairs[k].a, A.candidates.pairs[k].b).empty();
+  }
+  CHECK(with_closure > 0);
 }

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -21,7 +23,8 @@ namespace gestalt {
 
 /// One candidate pair a < b and its contour geometry. Its nearest contour point pairs are
 /// AssemblyCandidates::near[first, first + count): for each of the nearest share of a's contour
-/// points (to b) and of b's (to a), the point and its nearest on the other surface.
+/// points (to b), then of b's (to a), each in its contour's order, the point and its nearest on
+/// the other surface.
 struct AssemblyPair {
   std::int32_t a = 0, b = 0;
   float min_distance = 0;   ///< smallest 3D distance between the two contours (metres)
@@ -88,13 +91,14 @@ struct AssemblyCandidates {
         e.b = std::int32_t(b);
         e.touches_2d = adj != nullptr;
         e.first = std::uint32_t(near.size());
-        const float d_ab = nearest_share(C, a, b, p.near_share);
-        const float d_ba = nearest_share(C, b, a, p.near_share);
-        e.min_distance = std::min(d_ab, d_ba);
+        // The smallest distance between the contours is the same seen from either one: a pair
+        // too far apart is known after the first direction.
+        e.min_distance = nearest_share(C, a, b, p.near_share, dmax);
         if (!(e.min_distance <= dmax)) {
           near.resize(e.first);
           continue;
         }
+        nearest_share(C, b, a, p.near_share, std::numeric_limits<float>::infinity());
         e.count = std::uint32_t(near.size()) - e.first;
         pairs.push_back(e);
       }
@@ -105,27 +109,73 @@ struct AssemblyCandidates {
   const std::vector<char>& used() const { return use_; }
 
 private:
-  /// Appends the nearest share of a's contour points to b's contour; returns the smallest distance.
-  float nearest_share(const SurfaceContours& C, std::size_t a, std::size_t b, double share) {
-    tmp_.clear();
-    for (std::uint32_t i = C.first[a]; i < C.first[a + 1]; ++i) {
-      const auto [j, d2] = C.nearest(b, C.points[i].p);
-      if (j < 0) continue;
-      tmp_.push_back({i, std::uint32_t(j), std::sqrt(d2)});
+  /// Appends the nearest share of a's contour points to b's contour, in a's contour order, and
+  /// returns the smallest distance; appends nothing and returns infinity when no point of a is
+  /// within `reject` of b's contour (which a few bounded queries tell). Exact, without a query
+  /// for most points: they are visited by their distance to b's box (a lower bound of their
+  /// distance to b's contour), each query is bounded by the farthest point kept so far, and the
+  /// visit stops when the bound of the next point is no nearer than that.
+  float nearest_share(const SurfaceContours& C, std::size_t a, std::size_t b, double share, float reject) {
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    const std::uint32_t f = C.first[a], n = C.first[a + 1] - f;
+    if (n == 0 || C.count(b) == 0) return inf;
+    const std::size_t keep = std::max<std::size_t>(1, std::size_t(std::ceil(share * double(n))));
+    // by_box_: a min-heap of (squared box distance, point); visited_: what was popped, in order.
+    by_box_.resize(n);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const Eigen::Vector3f& x = C.points[f + i].p;
+      by_box_[i] = {(lo_[b] - x).cwiseMax(x - hi_[b]).cwiseMax(0.f).squaredNorm(), f + i};
     }
-    if (tmp_.empty()) return std::numeric_limits<float>::infinity();
-    const std::size_t keep = std::max<std::size_t>(1, std::size_t(std::ceil(share * double(tmp_.size()))));
-    std::nth_element(tmp_.begin(), tmp_.begin() + long(keep - 1), tmp_.end(),
-                     [](const NearPoint& x, const NearPoint& y) { return x.distance < y.distance; });
-    float best = std::numeric_limits<float>::infinity();
-    for (std::size_t k = 0; k < keep; ++k) best = std::min(best, tmp_[k].distance);
-    near.insert(near.end(), tmp_.begin(), tmp_.begin() + long(keep));
+    const auto nearer_box = [](const std::pair<float, std::uint32_t>& x, const std::pair<float, std::uint32_t>& y) { return y < x; };
+    std::make_heap(by_box_.begin(), by_box_.end(), nearer_box);
+    visited_.clear();
+    const auto visit = [&](std::size_t k) {
+      while (visited_.size() <= k && !by_box_.empty()) {
+        std::pop_heap(by_box_.begin(), by_box_.end(), nearer_box);
+        visited_.push_back(by_box_.back());
+        by_box_.pop_back();
+      }
+      return k < visited_.size();
+    };
+    if (reject < inf) {
+      // A little beyond `reject`: whether the pair is kept is decided on the exact distance.
+      const float r2 = reject * reject * 1.001f;
+      bool near_enough = false;
+      for (std::size_t k = 0; !near_enough && visit(k) && visited_[k].first < r2; ++k)
+        near_enough = C.nearest_within(b, C.points[visited_[k].second].p, r2).first >= 0;
+      if (!near_enough) return inf;
+    }
+    // A max-heap (by squared distance) of the nearest points found so far.
+    const auto farther = [](const NearPoint& x, const NearPoint& y) { return x.distance < y.distance; };
+    tmp_.clear();
+    for (std::size_t k = 0; visit(k); ++k) {
+      const auto [lb, i] = visited_[k];
+      const bool full = tmp_.size() == keep;
+      if (full && !(lb < tmp_.front().distance)) break;
+      const auto [j, d2] = C.nearest_within(b, C.points[i].p, full ? tmp_.front().distance : inf);
+      if (j < 0) continue;
+      if (full) {
+        std::pop_heap(tmp_.begin(), tmp_.end(), farther);
+        tmp_.back() = {i, std::uint32_t(j), d2};
+      } else {
+        tmp_.push_back({i, std::uint32_t(j), d2});
+      }
+      std::push_heap(tmp_.begin(), tmp_.end(), farther);
+    }
+    std::sort(tmp_.begin(), tmp_.end(), [](const NearPoint& x, const NearPoint& y) { return x.p < y.p; });
+    float best = inf;
+    for (auto& q : tmp_) {
+      q.distance = std::sqrt(q.distance);
+      best = std::min(best, q.distance);
+    }
+    near.insert(near.end(), tmp_.begin(), tmp_.end());
     return best;
   }
 
   std::vector<Eigen::Vector3f> lo_, hi_;
   std::vector<char> use_;
-  std::vector<NearPoint> tmp_;
+  std::vector<NearPoint> tmp_;  ///< distances squared until the share is chosen
+  std::vector<std::pair<float, std::uint32_t>> by_box_, visited_;
 };
 
 }  // namespace gestalt

@@ -102,15 +102,37 @@ struct SurfaceContours {
   /// The contour point of surface k nearest to x (index into points) and its squared distance;
   /// {-1, inf} when k has no contour.
   std::pair<long, float> nearest(std::size_t k, const Eigen::Vector3f& x) const {
+    return nearest_within(k, x, std::numeric_limits<float>::infinity());
+  }
+
+  /// The same, but only among points nearer than sqrt(bound2): {-1, inf} when there is none. The
+  /// bound lets the kd-tree skip every branch farther away, so a query that cannot matter to the
+  /// caller (a point already known to be farther than those it keeps) costs little.
+  std::pair<long, float> nearest_within(std::size_t k, const Eigen::Vector3f& x, float bound2) const {
     const Tree* t = tree(k);
     if (!t) return {-1, std::numeric_limits<float>::infinity()};
-    std::uint32_t idx = 0;
-    float d2 = 0;
-    t->knnSearch(x.data(), 1, &idx, &d2);
-    return {long(first[k] + idx), d2};
+    Nearest r(bound2);
+    t->findNeighbors(r, x.data(), nanoflann::SearchParams());
+    if (r.index < 0) return {-1, std::numeric_limits<float>::infinity()};
+    return {long(first[k]) + r.index, r.d2};
   }
 
 private:
+  /// nanoflann result set of one nearest neighbour strictly nearer than a bound.
+  struct Nearest {
+    float d2;
+    long index = -1;
+    explicit Nearest(float bound2) : d2(bound2) {}
+    float worstDist() const { return d2; }
+    bool full() const { return index >= 0; }
+    bool addPoint(float dist, std::uint32_t i) {
+      if (dist < d2) {
+        d2 = dist;
+        index = long(i);
+      }
+      return true;
+    }
+  };
   struct TreeData {
     Cloud cloud;
     std::unique_ptr<Tree> tree;

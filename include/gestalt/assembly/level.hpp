@@ -102,7 +102,8 @@ struct AssemblyLevel {
     ws.grouping.compute(base.surfaces, ws.contours, use, params.grouping);
     const auto t2 = clock::now();
     ws.features.compute(base.normals, base.surfaces);
-    const AssemblyContext ctx{base, ws.contours, ws.candidates, ws.grouping, ws.features};
+    assembly_relations::detail::EvidenceMemo evidence;
+    const AssemblyContext ctx{base, ws.contours, ws.candidates, ws.grouping, ws.features, evidence};
     ws.pair_features.resize(ws.candidates.pairs.size());
     for (std::size_t k = 0; k < ws.candidates.pairs.size(); ++k) relations.evaluate(ctx, ws.candidates.pairs[k], ws.pair_features[k]);
     const auto t3 = clock::now();

@@ -9,6 +9,8 @@
 /// relation is symmetric in the two surfaces; value ranges are documented per functor.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -40,6 +42,49 @@ struct AssemblyFeatures {
   }
 };
 
+namespace assembly_relations::detail {
+/// A collinearity between lines of the two surfaces, measured in 3D: the angle between the two
+/// lines and the distance of the second line's joining end from the first line.
+struct Collinearity3d {
+  double angle = 0, distance = 0;
+  int junction = -1;
+  double cost() const { return angle + distance / 0.1; }  // radians + tenths of a metre
+};
+/// Support of a closure joining lines of the two surfaces: the share of its perimeter their
+/// lines cover, the share of its area their pixels fill, and the share of its perimeter in gaps
+/// between consecutive lines.
+struct ClosureSupport {
+  double line = 0, area = 0, gaps = 1;
+};
+/// The contour grouping's evidence, kept for the relations that share it: the best collinearity
+/// (r_cs, r_oc) and the best closure (r_ls, r_as, r_gl) of the pair being evaluated, found once
+/// per pair rather than once per relation, and the surfaces under each closure's area, counted
+/// once per closure rather than once per pair it joins. One per frame.
+struct EvidenceMemo {
+  struct Key {
+    std::int32_t a = -1, b = -1;
+    std::uint32_t first = 0;
+    bool operator==(const Key& o) const { return a == o.a && b == o.b && first == o.first; }
+  };
+  Key collinearity_of, closure_of;  ///< the pair each value below belongs to
+  Collinearity3d collinearity;
+  ClosureSupport closure;
+  static Key key(const AssemblyPair& e) { return {e.a, e.b, e.first}; }
+  /// Per closure id: its area samples (every second pixel of its box inside it), and how many of
+  /// them fall on each surface, (surface, count) by surface; counted on first use.
+  struct ClosureArea {
+    bool counted = false;
+    double inside = 0;
+    std::vector<std::pair<std::int32_t, std::uint32_t>> surfaces;
+    double on(std::int32_t k) const {
+      const auto it = std::lower_bound(surfaces.begin(), surfaces.end(), std::make_pair(k, std::uint32_t(0)));
+      return it != surfaces.end() && it->first == k ? double(it->second) : 0.0;
+    }
+  };
+  std::vector<ClosureArea> closure_area;
+};
+}  // namespace assembly_relations::detail
+
 /// Everything an assembly relation may read for one frame: what the structural relations see,
 /// the contours with their kd-trees, the candidate pairs' nearest contour points and the one
 /// contour grouping of the frame.
@@ -49,6 +94,7 @@ struct AssemblyContext {
   const AssemblyCandidates& candidates;
   const ContourGrouping& grouping;
   const AssemblyFeatures& features;
+  assembly_relations::detail::EvidenceMemo& evidence;  ///< per-pair memo (one context per thread)
 };
 
 template <class R>
@@ -166,14 +212,7 @@ inline bool point_at(const RgbdFrame& f, const grouping2d::Vec2& x, Eigen::Vecto
   return false;
 }
 
-/// A collinearity between lines of the two surfaces, measured in 3D: the angle between the two
-/// lines and the distance of the second line's joining end from the first line.
-struct Collinearity3d {
-  double angle = 0, distance = 0;
-  int junction = -1;
-  double cost() const { return angle + distance / 0.1; }  // radians + tenths of a metre
-};
-inline Collinearity3d best_collinearity(const AssemblyContext& c, const AssemblyPair& e) {
+inline Collinearity3d find_best_collinearity(const AssemblyContext& c, const AssemblyPair& e) {
   Collinearity3d best;
   best.angle = 3.14159265358979 / 2;
   best.distance = 0.1;
@@ -196,6 +235,15 @@ inline Collinearity3d best_collinearity(const AssemblyContext& c, const Assembly
   }
   return best;
 }
+/// The best collinearity of the pair (find_best_collinearity), found once per pair.
+inline const Collinearity3d& best_collinearity(const AssemblyContext& c, const AssemblyPair& e) {
+  auto& m = c.evidence;
+  if (!(m.collinearity_of == EvidenceMemo::key(e))) {
+    m.collinearity = find_best_collinearity(c, e);
+    m.collinearity_of = EvidenceMemo::key(e);
+  }
+  return m.collinearity;
+}
 }  // namespace detail
 
 /// r_cs: collinearity continuity: of the collinearities the contour grouping found between lines
@@ -216,7 +264,7 @@ struct CollinearityOcclusion {
   static constexpr const char* name = "r_oc";
   static constexpr unsigned needs = features::none;
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
-    const auto best = detail::best_collinearity(c, e);
+    const auto& best = detail::best_collinearity(c, e);
     if (best.junction < 0) return 0;
     const auto& j = c.grouping.collinearities[std::size_t(best.junction)];
     const grouping2d::Vec2 pa = c.grouping.lines[std::size_t(j.a)].p[j.ea], pb = c.grouping.lines[std::size_t(j.b)].p[j.eb];
@@ -240,7 +288,7 @@ struct CollinearityOcclusion {
 
 /// r_go: gap occlusion (ours, beyond Eq. 4.12, which sees occlusion only through a collinearity):
 /// between each of the nearest contour points and its nearest point on the other surface (every
-/// fourth of them), the image pixels of the straight 3D gap are compared with the gap's own depth.
+/// fourth of them along each contour), the image pixels of the straight 3D gap are compared with the gap's own depth.
 /// A pixel nearer by more than `margin` has something standing in front of the gap (the surfaces
 /// may continue behind it); one farther by more shows what lies behind the gap (the surfaces
 /// cannot meet there). The share of the former minus that of the latter, over the gap pixels
@@ -280,14 +328,39 @@ struct GapOcclusion {
 };
 
 namespace detail {
-/// Support of a closure joining lines of the two surfaces: the share of its perimeter their
-/// lines cover, the share of its area their pixels fill, and the share of its perimeter in gaps
-/// between consecutive lines.
-struct ClosureSupport {
-  double line = 0, area = 0, gaps = 1;
-};
-inline ClosureSupport closure_support(const AssemblyContext& c, const AssemblyPair& e, const grouping2d::Closure& cl) {
+/// The area samples of closure `id` and the surfaces they fall on (EvidenceMemo::ClosureArea).
+inline const EvidenceMemo::ClosureArea& closure_area(const AssemblyContext& c, int id) {
+  auto& all = c.evidence.closure_area;
+  if (all.size() != c.grouping.closures.size()) all.assign(c.grouping.closures.size(), {});
+  auto& A = all[std::size_t(id)];
+  if (A.counted) return A;
+  A.counted = true;
+  const auto& poly = c.grouping.closures[std::size_t(id)].polygon;
+  double lo_u = 1e30, lo_v = 1e30, hi_u = -1e30, hi_v = -1e30;
+  for (const auto& p : poly) {
+    lo_u = std::min(lo_u, p.x()), hi_u = std::max(hi_u, p.x());
+    lo_v = std::min(lo_v, p.y()), hi_v = std::max(hi_v, p.y());
+  }
+  const auto& L = c.base.surfaces.map.labels;
+  std::vector<std::int32_t> owners;
+  for (int v = std::max(0, int(lo_v)); v <= std::min(L.height() - 1, int(hi_v)); v += 2)
+    for (int u = std::max(0, int(lo_u)); u <= std::min(L.width() - 1, int(hi_u)); u += 2) {
+      if (!grouping2d::detail::point_in_polygon(poly, grouping2d::Vec2(u, v))) continue;
+      A.inside += 1;
+      owners.push_back(L(u, v));
+    }
+  std::sort(owners.begin(), owners.end());
+  for (std::size_t i = 0; i < owners.size();) {
+    std::size_t j = i;
+    while (j < owners.size() && owners[j] == owners[i]) ++j;
+    A.surfaces.emplace_back(owners[i], std::uint32_t(j - i));
+    i = j;
+  }
+  return A;
+}
+inline ClosureSupport closure_support(const AssemblyContext& c, const AssemblyPair& e, int id) {
   ClosureSupport s;
+  const grouping2d::Closure& cl = c.grouping.closures[std::size_t(id)];
   const auto& poly = cl.polygon;
   if (poly.size() < 3) return s;
   double perimeter = 0;
@@ -302,36 +375,31 @@ inline ClosureSupport closure_support(const AssemblyContext& c, const AssemblyPa
   }
   s.line = std::min(1.0, own / perimeter);
   s.gaps = std::clamp(1.0 - covered / perimeter, 0.0, 1.0);
-  // Area: every second pixel of the polygon's box, inside the polygon.
-  double lo_u = 1e30, lo_v = 1e30, hi_u = -1e30, hi_v = -1e30;
-  for (const auto& p : poly) {
-    lo_u = std::min(lo_u, p.x()), hi_u = std::max(hi_u, p.x());
-    lo_v = std::min(lo_v, p.y()), hi_v = std::max(hi_v, p.y());
-  }
-  const auto& L = c.base.surfaces.map.labels;
-  double inside = 0, theirs = 0;
-  for (int v = std::max(0, int(lo_v)); v <= std::min(L.height() - 1, int(hi_v)); v += 2)
-    for (int u = std::max(0, int(lo_u)); u <= std::min(L.width() - 1, int(hi_u)); u += 2) {
-      if (!grouping2d::detail::point_in_polygon(poly, grouping2d::Vec2(u, v))) continue;
-      inside += 1;
-      const std::int32_t k = L(u, v);
-      theirs += (k == e.a || k == e.b) ? 1 : 0;
-    }
-  s.area = inside > 0 ? theirs / inside : 0.0;
+  const auto& A = closure_area(c, id);
+  s.area = A.inside > 0 ? (A.on(e.a) + A.on(e.b)) / A.inside : 0.0;
   return s;
 }
 /// The closure joining the two surfaces with the most line and area support.
-inline ClosureSupport best_closure(const AssemblyContext& c, const AssemblyPair& e) {
+inline ClosureSupport find_best_closure(const AssemblyContext& c, const AssemblyPair& e) {
   ClosureSupport best;
   double score = -1;
   for (int id : c.grouping.closures_of(e.a, e.b)) {
-    const ClosureSupport s = closure_support(c, e, c.grouping.closures[std::size_t(id)]);
+    const ClosureSupport s = closure_support(c, e, id);
     if (s.line + s.area > score) {
       score = s.line + s.area;
       best = s;
     }
   }
   return best;
+}
+/// The best closure of the pair (find_best_closure), found once per pair.
+inline const ClosureSupport& best_closure(const AssemblyContext& c, const AssemblyPair& e) {
+  auto& m = c.evidence;
+  if (!(m.closure_of == EvidenceMemo::key(e))) {
+    m.closure = find_best_closure(c, e);
+    m.closure_of = EvidenceMemo::key(e);
+  }
+  return m.closure;
 }
 }  // namespace detail
 
