@@ -120,36 +120,36 @@ private:
     const std::uint32_t f = C.first[a], n = C.first[a + 1] - f;
     if (n == 0 || C.count(b) == 0) return inf;
     const std::size_t keep = std::max<std::size_t>(1, std::size_t(std::ceil(share * double(n))));
-    // by_box_: a min-heap of (squared box distance, point); visited_: what was popped, in order.
+    // by_box_: (squared box distance, point), sorted as far as visited: the visit mostly stops
+    // within the first few times `keep` points, so only those are sorted up front.
     by_box_.resize(n);
     for (std::uint32_t i = 0; i < n; ++i) {
       const Eigen::Vector3f& x = C.points[f + i].p;
       by_box_[i] = {(lo_[b] - x).cwiseMax(x - hi_[b]).cwiseMax(0.f).squaredNorm(), f + i};
     }
-    const auto nearer_box = [](const std::pair<float, std::uint32_t>& x, const std::pair<float, std::uint32_t>& y) { return y < x; };
-    std::make_heap(by_box_.begin(), by_box_.end(), nearer_box);
-    visited_.clear();
+    std::size_t sorted = std::min<std::size_t>(n, 2 * keep + 16);
+    std::nth_element(by_box_.begin(), by_box_.begin() + long(sorted - 1), by_box_.end());
+    std::sort(by_box_.begin(), by_box_.begin() + long(sorted));
     const auto visit = [&](std::size_t k) {
-      while (visited_.size() <= k && !by_box_.empty()) {
-        std::pop_heap(by_box_.begin(), by_box_.end(), nearer_box);
-        visited_.push_back(by_box_.back());
-        by_box_.pop_back();
+      if (k >= sorted && sorted < n) {
+        std::sort(by_box_.begin() + long(sorted), by_box_.end());
+        sorted = n;
       }
-      return k < visited_.size();
+      return k < n;
     };
     if (reject < inf) {
       // A little beyond `reject`: whether the pair is kept is decided on the exact distance.
       const float r2 = reject * reject * 1.001f;
       bool near_enough = false;
-      for (std::size_t k = 0; !near_enough && visit(k) && visited_[k].first < r2; ++k)
-        near_enough = C.nearest_within(b, C.points[visited_[k].second].p, r2).first >= 0;
+      for (std::size_t k = 0; !near_enough && visit(k) && by_box_[k].first < r2; ++k)
+        near_enough = C.nearest_within(b, C.points[by_box_[k].second].p, r2).first >= 0;
       if (!near_enough) return inf;
     }
     // A max-heap (by squared distance) of the nearest points found so far.
     const auto farther = [](const NearPoint& x, const NearPoint& y) { return x.distance < y.distance; };
     tmp_.clear();
     for (std::size_t k = 0; visit(k); ++k) {
-      const auto [lb, i] = visited_[k];
+      const auto [lb, i] = by_box_[k];
       const bool full = tmp_.size() == keep;
       if (full && !(lb < tmp_.front().distance)) break;
       const auto [j, d2] = C.nearest_within(b, C.points[i].p, full ? tmp_.front().distance : inf);
@@ -175,7 +175,7 @@ private:
   std::vector<Eigen::Vector3f> lo_, hi_;
   std::vector<char> use_;
   std::vector<NearPoint> tmp_;  ///< distances squared until the share is chosen
-  std::vector<std::pair<float, std::uint32_t>> by_box_, visited_;
+  std::vector<std::pair<float, std::uint32_t>> by_box_;
 };
 
 }  // namespace gestalt

@@ -50,16 +50,14 @@ struct SurfaceContours {
       for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {
         const std::uint32_t i = *it;
         const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
-        bool contour = false;
-        Eigen::Vector2f out = Eigen::Vector2f::Zero();
-        for (int d = 0; d < 8; ++d) {
+        const auto inside = [&](int d) {
           const int x = u + du[d], y = v + dv[d];
-          const bool inside = x >= 0 && y >= 0 && x < W && y < H && L(x, y) == std::int32_t(k);
-          if (inside) continue;
-          if (d < 4) contour = true;
-          out += Eigen::Vector2f(float(du[d]), float(dv[d]));
-        }
-        if (!contour) continue;
+          return x >= 0 && y >= 0 && x < W && y < H && L(x, y) == std::int32_t(k);
+        };
+        if (inside(0) && inside(1) && inside(2) && inside(3)) continue;  // not on the contour
+        Eigen::Vector2f out = Eigen::Vector2f::Zero();
+        for (int d = 0; d < 8; ++d)
+          if (!inside(d)) out += Eigen::Vector2f(float(du[d]), float(dv[d]));
         Point q;
         q.pixel = i;
         q.p = f.point(i);
