@@ -29,8 +29,10 @@ count() { (cd "$1" && ctest -N | sed -n 's/^Total Tests: //p'); }
 total=$(count "$B/main")
 
 step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF)"
+# Tests and the CLI only: the examples and benchmarks need nothing beyond the core and are built
+# by the main configuration.
 cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/eigen.configure.log"
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/eigen.configure.log"
 cmake --build "$B/eigen" -j"$jobs"
 if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
 (cd "$B/eigen" && ctest -j"$jobs" --output-on-failure)
