@@ -25,6 +25,10 @@ struct Rgb8 {
   friend bool operator!=(Rgb8 a, Rgb8 b) { return !(a == b); }
 };
 
+/// Byte order of a viewed colour: r, g, b (most images) or b, g, r (OpenCV, and PCL's and ROS's
+/// packed rgb field on little-endian machines).
+enum class ColorOrder { rgb, bgr };
+
 /// An organized RGB-D frame. It either owns its points and colours or views caller memory
 /// (raw pointer + element and row strides in bytes) without copying. The validity mask is always
 /// owned and is computed when the frame is made: a point is valid when x, y, z are finite and
@@ -50,11 +54,11 @@ public:
 
   /// A frame viewing caller memory. xyz points to the x of pixel (0,0); x, y, z are consecutive
   /// floats; point_stride and row_stride are in bytes (e.g. 16 and 16·width for PCL's
-  /// PointXYZRGB). rgb may be null (depth-only frame); its bytes are r, g, b consecutive. The
-  /// memory must outlive the frame.
-  static RgbdFrame view(int width, int height, const float* xyz, std::ptrdiff_t point_stride,
-                        std::ptrdiff_t row_stride, const std::uint8_t* rgb = nullptr,
-                        std::ptrdiff_t color_stride = 3, std::ptrdiff_t color_row_stride = 0) {
+  /// PointXYZRGB). rgb may be null (depth-only frame); its three bytes are r, g, b consecutive,
+  /// or b, g, r with ColorOrder::bgr. The memory must outlive the frame.
+  static RgbdFrame view(int width, int height, const float* xyz, std::ptrdiff_t point_stride, std::ptrdiff_t row_stride,
+                        const std::uint8_t* rgb = nullptr, std::ptrdiff_t color_stride = 3, std::ptrdiff_t color_row_stride = 0,
+                        ColorOrder order = ColorOrder::rgb) {
     check_size(width, height);
     detail::require(xyz != nullptr, "RgbdFrame::view: xyz must not be null");
     detail::require(point_stride >= std::ptrdiff_t(3 * sizeof(float)),
@@ -74,6 +78,7 @@ public:
       f.rgb_ = rgb;
       f.rgb_elem_ = color_stride;
       f.rgb_row_ = color_row_stride;
+      f.bgr_ = order == ColorOrder::bgr;
     }
     f.update_validity();
     return f;
@@ -91,6 +96,7 @@ public:
     } else {
       xyz_ = o.xyz_; xyz_elem_ = o.xyz_elem_; xyz_row_ = o.xyz_row_;
       rgb_ = o.rgb_; rgb_elem_ = o.rgb_elem_; rgb_row_ = o.rgb_row_;
+      bgr_ = o.bgr_;
     }
     return *this;
   }
@@ -101,7 +107,10 @@ public:
     xyz_store_ = std::move(o.xyz_store_); rgb_store_ = std::move(o.rgb_store_);
     valid_ = std::move(o.valid_); intrinsics = o.intrinsics;
     xyz_ = o.xyz_; xyz_elem_ = o.xyz_elem_; xyz_row_ = o.xyz_row_;
-    rgb_ = o.rgb_; rgb_elem_ = o.rgb_elem_; rgb_row_ = o.rgb_row_;
+    rgb_ = o.rgb_;
+    rgb_elem_ = o.rgb_elem_;
+    rgb_row_ = o.rgb_row_;
+    bgr_ = o.bgr_;
     o.xyz_ = nullptr; o.rgb_ = nullptr; o.width_ = o.height_ = 0;
     return *this;
   }
@@ -131,7 +140,7 @@ public:
   Rgb8 color(int u, int v) const noexcept {
     if (!rgb_) return Rgb8{};
     const std::uint8_t* c = rgb_ + v * rgb_row_ + u * rgb_elem_;
-    return Rgb8{c[0], c[1], c[2]};
+    return bgr_ ? Rgb8{c[2], c[1], c[0]} : Rgb8{c[0], c[1], c[2]};
   }
   Rgb8 color(std::size_t i) const noexcept { return color(int(i % std::size_t(width_)), int(i / std::size_t(width_))); }
 
@@ -190,6 +199,7 @@ private:
     rgb_ = rgb_store_.empty() ? nullptr : reinterpret_cast<const std::uint8_t*>(rgb_store_.data());
     rgb_elem_ = sizeof(Rgb8);
     rgb_row_ = rgb_elem_ * width_;
+    bgr_ = false;
   }
 
   int width_ = 0, height_ = 0;
@@ -199,6 +209,7 @@ private:
   std::ptrdiff_t xyz_elem_ = 12, xyz_row_ = 0;
   const std::uint8_t* rgb_ = nullptr;
   std::ptrdiff_t rgb_elem_ = 3, rgb_row_ = 0;
+  bool bgr_ = false;  ///< viewed colour bytes are b, g, r
   Image<std::uint8_t> valid_;
 };
 static_assert(sizeof(Rgb8) == 3, "Rgb8 must be 3 packed bytes");
