@@ -94,7 +94,7 @@ struct AssemblyContext {
   const AssemblyCandidates& candidates;
   const ContourGrouping& grouping;
   const AssemblyFeatures& features;
-  assembly_relations::detail::EvidenceMemo& evidence;  ///< per-pair memo (one context per thread)
+  assembly_relations::detail::EvidenceMemo& evidence;  ///< shared evidence of this frame: a fresh memo per frame and thread
 };
 
 template <class R>

@@ -28,7 +28,8 @@ inline std::array<int, 3> yuv_bins(Rgb8 c) {
   const double y = 0.299 * r + 0.587 * g + 0.114 * b;
   const double u = -0.14713 * r - 0.28886 * g + 0.436 * b + 128.0;
   const double v = 0.615 * r - 0.51499 * g - 0.10001 * b + 128.0;
-  auto bin = [](double x) { return std::clamp(int(x / 64.0), 0, 3); };
+  // clamp(int(x / 64), 0, 3), as thresholds (x / 64 is exact): no division, no conversion.
+  auto bin = [](double x) { return int(x >= 64.0) + int(x >= 128.0) + int(x >= 192.0); };
   return {bin(y), bin(u), bin(v)};
 }
 inline int yuv_bin(Rgb8 c) {
@@ -69,9 +70,14 @@ struct FrameFeatures {
     if (needs & features::yuv_hist) {
       yuv.assign(n, {});
       for (std::size_t k = 0; k < n; ++k) {
+        // Integer counts in two interleaved histograms: consecutive pixels mostly share a bin,
+        // and one counter would make each increment wait for the previous one.
+        std::array<std::uint32_t, 128> count{};
+        std::size_t j = 0;
+        for (auto it = s.map.begin(k); it != s.map.end(k); ++it, j ^= 64) ++count[j + std::size_t(detail::yuv_bin(f.color(std::size_t(*it))))];
         auto& h = yuv[k];
-        for (auto it = s.map.begin(k); it != s.map.end(k); ++it) h[std::size_t(detail::yuv_bin(f.color(std::size_t(*it))))] += 1;
         const float c = float(s.map.patches[k].count);
+        for (std::size_t b = 0; b < 64; ++b) h[b] = float(count[b] + count[b + 64]);
         if (c > 0)
           for (auto& x : h) x /= c;
       }
