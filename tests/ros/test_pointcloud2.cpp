@@ -125,6 +125,35 @@ TEST_CASE("pointcloud2: every malformed layout is refused with an error naming w
   }
 }
 
+namespace {
+/// A message whose bytes start one past an aligned address (a view into a larger buffer).
+struct Misaligned {
+  std::vector<std::uint8_t> bytes;
+  const std::uint8_t* data() const { return bytes.data() + 1; }
+  std::size_t size() const { return bytes.size() - 1; }
+};
+struct MisalignedCloud2 {
+  std::uint32_t height = 0, width = 0;
+  std::vector<Field> fields;
+  bool is_bigendian = false;
+  std::uint32_t point_step = 0, row_step = 0;
+  Misaligned data;
+  bool is_dense = false;
+};
+}  // namespace
+
+TEST_CASE("pointcloud2: an organized cloud in a misaligned buffer is refused, not read as floats", "[ros]") {
+  const Cloud2 good = driver_cloud(4, 3);
+  MisalignedCloud2 m;
+  m.height = good.height;
+  m.width = good.width;
+  m.fields = good.fields;
+  m.point_step = good.point_step;
+  m.row_step = good.row_step;
+  m.data.bytes.assign(good.data.size() + 1, 0);
+  CHECK_THROWS_WITH(frame_from_pointcloud2(m), Catch::Contains("data is not 4-byte aligned"));
+}
+
 TEST_CASE("pointcloud2: an unorganized cloud is projected with the given intrinsics", "[ros]") {
   Cloud2 m = driver_cloud(6, 1);
   PointCloud2Options o;

@@ -128,6 +128,8 @@ RgbdFrame frame_from_pointcloud2(const Msg& m, const PointCloud2Options& o = {})
   const PointCloud2Layout L = pointcloud2_layout(m);
   const std::uint8_t* base = reinterpret_cast<const std::uint8_t*>(m.data.data());
   if (L.organized()) {
+    detail::require(reinterpret_cast<std::uintptr_t>(base) % alignof(float) == 0,
+                    "PointCloud2: data is not 4-byte aligned (a float32 view needs it; copy the bytes into an aligned buffer)");
     RgbdFrame f = RgbdFrame::view(L.width, L.height, reinterpret_cast<const float*>(base + L.xyz_offset), std::ptrdiff_t(L.point_step),
                                   std::ptrdiff_t(L.row_step), L.has_color ? base + L.color_offset : nullptr, std::ptrdiff_t(L.point_step),
                                   std::ptrdiff_t(L.row_step), ColorOrder::bgr);
