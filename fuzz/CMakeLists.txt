@@ -12,6 +12,11 @@ target_link_libraries(fuzz_svm_model PRIVATE gestalt)
 target_compile_options(fuzz_svm_model PRIVATE -fsanitize=fuzzer,address,undefined -g)
 target_link_options(fuzz_svm_model PRIVATE -fsanitize=fuzzer,address,undefined)
 
+add_executable(fuzz_camera fuzz_camera.cpp)
+target_link_libraries(fuzz_camera PRIVATE gestalt)
+target_compile_options(fuzz_camera PRIVATE -fsanitize=fuzzer,address,undefined -g)
+target_link_options(fuzz_camera PRIVATE -fsanitize=fuzzer,address,undefined)
+
 # The seed corpus is generated (no data files are committed): every encoding, small clouds.
 add_executable(fuzz_pcd_seeds make_pcd_seeds.cpp)
 target_link_libraries(fuzz_pcd_seeds PRIVATE gestalt)

@@ -30,9 +30,12 @@ total=$(count "$B/main")
 
 step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF)"
 # Tests and the CLI only: the examples and benchmarks need nothing beyond the core and are built
-# by the main configuration.
+# by the main configuration. A unity build (eight sources per translation unit) parses the
+# headers and instantiates the pipeline once per batch instead of once per source; the main
+# configuration builds each source alone, so a source that misses an include still fails there.
+unity=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8)
 cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/eigen.configure.log"
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/eigen.configure.log"
 cmake --build "$B/eigen" -j"$jobs"
 if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
 (cd "$B/eigen" && ctest -j"$jobs" --output-on-failure)
@@ -40,9 +43,9 @@ total=$((total + $(count "$B/eigen")))
 
 step "3/5 sanitizer build (-fsanitize=address,undefined)"
 # -g1: line tables and function names are all a sanitizer report needs; full debug info (variable
-# locations) was a large share of this build's time.
+# locations) was a large share of this build's time. A unity build, as for the Eigen-only one.
 cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/asan.configure.log"
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/asan.configure.log"
 cmake --build "$B/asan" -j"$jobs"
 (cd "$B/asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$jobs" --output-on-failure)
 total=$((total + $(count "$B/asan")))
@@ -62,17 +65,19 @@ cmake --build "$B/consumer" -j"$jobs"
 "$B/consumer/consumer"
 if [ -x "$B/consumer/consumer_native" ]; then "$B/consumer/consumer_native"; fi
 
-step "5/5 PCD parser fuzz smoke run"
+step "5/5 parser fuzz smoke runs (PCD, SVM model, camera JSON)"
 if command -v clang++ >/dev/null; then
   cmake -S . -B "$B/fuzz" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DGESTALT_BUILD_FUZZERS=ON \
     -DGESTALT_BUILD_TESTS=OFF -DGESTALT_BUILD_TOOLS=OFF -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
     -DGESTALT_WITH_OPENCV=OFF >"$B/fuzz.configure.log"
-  cmake --build "$B/fuzz" -j"$jobs" --target fuzz_pcd fuzz_svm_model fuzz_pcd_seeds
-  rm -rf "$B/fuzz/seeds" "$B/fuzz/corpus_pcd" "$B/fuzz/corpus_model" && mkdir -p "$B/fuzz/seeds" "$B/fuzz/corpus_pcd" "$B/fuzz/corpus_model"
+  cmake --build "$B/fuzz" -j"$jobs" --target fuzz_pcd fuzz_svm_model fuzz_camera fuzz_pcd_seeds
+  rm -rf "$B/fuzz/seeds" "$B"/fuzz/corpus_* && mkdir -p "$B/fuzz/seeds" "$B/fuzz/corpus_pcd" "$B/fuzz/corpus_svm_model" "$B/fuzz/corpus_camera"
   "$B/fuzz/fuzz/fuzz_pcd_seeds" "$B/fuzz/seeds"
-  cp "$B"/fuzz/seeds/seed_* "$B/fuzz/corpus_pcd/" && cp "$B"/fuzz/seeds/model_* "$B/fuzz/corpus_model/"
-  for t in pcd svm_model; do
-    corpus=$B/fuzz/corpus_pcd; [ $t = svm_model ] && corpus=$B/fuzz/corpus_model
+  cp "$B"/fuzz/seeds/seed_* "$B/fuzz/corpus_pcd/" && cp "$B"/fuzz/seeds/model_* "$B/fuzz/corpus_svm_model/"
+  echo '{"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5, "width": 640, "height": 480, "depth_scale": 5000}' >"$B/fuzz/corpus_camera/flat"
+  echo '{"width": 640, "height": 480, "intrinsic_matrix": [525, 0, 0, 0, 525, 0, 319.5, 239.5, 1], "x": [true, null]}' >"$B/fuzz/corpus_camera/open3d"
+  for t in pcd svm_model camera; do
+    corpus=$B/fuzz/corpus_$t
     "$B/fuzz/fuzz/fuzz_$t" -max_total_time="${GESTALT_FUZZ_SECONDS:-15}" -max_len=65536 -rss_limit_mb=2048 \
       "$corpus" 2>"$B/fuzz/fuzz_$t.log" || { tail -40 "$B/fuzz/fuzz_$t.log"; exit 1; }
     echo "fuzz_$t: $(tail -1 "$B/fuzz/fuzz_$t.log")"

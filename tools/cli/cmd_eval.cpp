@@ -4,6 +4,7 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "frame_input.hpp"
 #include "gestalt/core/mosd.hpp"
 #include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/presegmentation.hpp"
@@ -55,7 +56,7 @@ inline int eval_presegment(const Args& a) {
       .end_object();
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
-    const LabeledFrame lf = read_pcd_frame(file);
+    const LabeledFrame lf = read_frame_input(a, file);
     if (lf.labels.empty()) throw IoError(file, "has no label field: presegmentation needs ground truth");
     times.time("normals", [&] { normals.compute(lf.frame, nm, normals_ws); });
     times.time("clustering", [&] { clusterer.cluster(lf.frame, nm, pm, clusterer_ws); });
@@ -123,7 +124,7 @@ inline int eval_surfaces(const Args& a) {
       .end_object();
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
-    const LabeledFrame lf = read_pcd_frame(file);
+    const LabeledFrame lf = read_frame_input(a, file);
     if (lf.labels.empty()) throw IoError(file, "has no label field");
     times.time("normals", [&] { normals.compute(lf.frame, nm, normals_ws); });
     times.time("clustering", [&] { clusterer.cluster(lf.frame, nm, pm, clusterer_ws); });
@@ -190,7 +191,7 @@ inline int eval_objects(const Args& a) {
   j.field("assembly", seg.assembly.active());
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
-    const LabeledFrame lf = read_pcd_frame(file);
+    const LabeledFrame lf = read_frame_input(a, file);
     if (lf.labels.empty()) throw IoError(file, "has no label field: evaluation needs ground truth");
     const ObjectHypotheses& r = seg.segment(lf.frame, ws);
     const auto& t = ws.timings;
@@ -284,7 +285,7 @@ int cmd_eval(int argc, char** argv) {
          "median 3D centroid and size error of lifted cuboids and cylinders).");
   a.option("stage", "NAME", "stage to evaluate: presegment, surfaces, objects or shapes", "objects")
       .option("model", "DIR", "model folder (stage objects)", default_model_dir())
-      .option("data", "DIR", "folder of .pcd scenes with labels (or one file)")
+      .option("data", "DIR", "folder of .pcd scenes with labels, one such file, or a colour PNG with --depth and --labels")
       .option("json", "FILE", "write the report as JSON")
       .option("angle-offset", "RAD", "override the clusterer's epsilon_c")
       .option("dist-offset", "M", "override the clusterer's omega_c")
@@ -298,10 +299,17 @@ int cmd_eval(int argc, char** argv) {
   add_shape_options(a, "stage shapes: ");
   add_partition_options(a, " (stage objects)");
   add_no_assembly_flag(a);
+  add_frame_input_options(a, true);
   if (!a.parse(argc, argv)) return 0;
   const std::string stage = a.get("stage");
-  if (stage == "shapes") return eval_shapes(a);
+  if (stage == "shapes") {
+    if (a.has("data") && is_image_input(a.get("data")))
+      throw UsageError("--stage shapes reads labelled mOSD .pcd scenes (their categories name the shape classes), not an image pair");
+    return eval_shapes(a);
+  }
   if (!a.has("data")) throw UsageError("--data DIR is required");
+  if (is_image_input(a.get("data")) && !a.has("labels"))
+    throw UsageError("evaluating the image pair " + a.get("data") + " needs its ground truth: --labels LABELS.png");
   if (stage == "presegment") return eval_presegment(a);
   if (stage == "objects") return eval_objects(a);
   if (stage == "surfaces") return eval_surfaces(a);

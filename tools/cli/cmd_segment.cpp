@@ -2,6 +2,7 @@
 #include <filesystem>
 
 #include "args.hpp"
+#include "frame_input.hpp"
 #include "commands.hpp"
 #include "gestalt/io/pcd.hpp"
 #include "gestalt/io/png.hpp"
@@ -67,10 +68,11 @@ int cmd_segment(int argc, char** argv) {
   Args a("segment",
          "Segment an RGB-D frame into object hypotheses (the embedded synthetic scene when FILE is omitted).\n"
          "Writes DIR/<name>_labels.png (16-bit object labels), DIR/<name>_overlay.png and DIR/<name>_objects.json.");
-  a.positional("FILE", "a .pcd file (organized, or unorganized with Kinect intrinsics)", false)
+  a.positional("FILE", "a .pcd file (organized, or unorganized with Kinect intrinsics), or a colour PNG with --depth", false)
       .option("model", "DIR", "model folder written by gestalt train", default_model_dir())
       .option("out", "DIR", "output folder (created)", ".")
       .option("seed", "N", "synthetic scene seed when FILE is omitted", "1");
+  add_frame_input_options(a);
   add_no_assembly_flag(a);
   if (!a.parse(argc, argv)) return 0;
   DefaultSegmenter seg;
@@ -79,7 +81,7 @@ int cmd_segment(int argc, char** argv) {
   LabeledFrame lf;
   std::string name;
   if (a.has("FILE")) {
-    lf = read_pcd_frame(a.get("FILE"));
+    lf = read_frame_input(a, a.get("FILE"));
     name = std::filesystem::path(a.get("FILE")).stem().string();
   } else {
     const long seed = a.get_int("seed");

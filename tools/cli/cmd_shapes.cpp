@@ -6,6 +6,7 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "frame_input.hpp"
 #include "gestalt/grouping2d/draw.hpp"
 #include "gestalt/grouping2d/rgbd_shape_detector.hpp"
 #include "gestalt/io/pcd.hpp"
@@ -66,7 +67,7 @@ int cmd_shapes(int argc, char** argv) {
          "(grouping2d::RgbdShapeDetector, the pipeline gestalt eval --stage shapes measures).\n"
          "INPUT is a .pcd (colour + depth: the support plane is estimated for 3D lifting)"
 #ifdef GESTALT_HAVE_OPENCV
-         " or an image file (PNG, JPEG; lifted only with --plane)"
+         " or an image file (PNG, JPEG; with --depth an RGB-D pair like a .pcd, else lifted only with --plane)"
 #endif
          "; without INPUT the embedded synthetic scene is used.\n"
          "Writes DIR/<name>_shapes.png (search lines grey, closures yellow, rectangles blue, cuboids red,\n"
@@ -77,6 +78,7 @@ int cmd_shapes(int argc, char** argv) {
       .option("roi", "X,Y,W,H", "attention region (pixels)")
       .option("plane", "NX,NY,NZ,D", "support plane n.X + d = 0 in camera coordinates (instead of estimating it from depth)");
   add_shape_options(a, "");
+  add_frame_input_options(a);
   a.option("out", "DIR", "output folder (created)", ".");
   if (!a.parse(argc, argv)) return 0;
   grouping2d::RgbdShapeDetector det = shape_detector_from(a);
@@ -102,10 +104,8 @@ int cmd_shapes(int argc, char** argv) {
   if (a.has("INPUT")) {
     const std::string in = a.get("INPUT");
     name = std::filesystem::path(in).stem().string();
-    std::string ext = std::filesystem::path(in).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    if (ext == ".pcd")
-      frame = read_pcd_frame(in).frame;
+    if (!is_image_input(in) || a.has("depth"))
+      frame = read_frame_input(a, in).frame;
     else
       color = read_image(in);
   } else {
