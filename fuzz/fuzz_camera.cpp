@@ -14,7 +14,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     c.intrinsics.validate();  // what the parser returned must be valid; otherwise this throws and aborts below
   } catch (const gestalt::InvalidArgument&) {
     std::abort();
-  } catch (const gestalt::Error&) {
-  }
+  } catch (const gestalt::Error&) {}
   return 0;
 }

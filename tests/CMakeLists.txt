@@ -72,3 +72,16 @@ if(TARGET example_detect_shapes)
   add_test(NAME example.detect_shapes COMMAND example_detect_shapes "" 1000)
   set_tests_properties(example.detect_shapes PROPERTIES PASS_REGULAR_EXPRESSION "centroid [-0-9.]+ [-0-9.]+ [-0-9.]+ m")
 endif()
+
+# The Python module's tests (pytest over BUILD/python), when the module is built and pytest and
+# numpy import in its interpreter.
+if(GESTALT_HAVE_PYTHON)
+  execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import pytest, numpy" RESULT_VARIABLE _py_ok OUTPUT_QUIET ERROR_QUIET)
+  if(_py_ok EQUAL 0)
+    add_test(NAME python.module COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.module PROPERTIES ENVIRONMENT
+      "PYTHONPATH=${CMAKE_BINARY_DIR}/python;GESTALT_TEST_DATA_DIR=${GESTALT_TEST_DATA_DIR};GESTALT_CLI=$<TARGET_FILE:gestalt_cli>;OMP_NUM_THREADS=1")
+  else()
+    message(STATUS "gestalt: Python module tests OFF (pytest or numpy missing for ${PYTHON_EXECUTABLE})")
+  endif()
+endif()

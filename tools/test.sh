@@ -22,7 +22,10 @@ bash tools/format_check.sh "${GESTALT_FORMAT_BASE:-HEAD~1}"
 python3 tools/check_architecture.py
 
 step "1/5 main build (Release, OpenCV AUTO, -Werror)"
-cmake -S . -B "$B/main" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WARNINGS_AS_ERRORS=ON -DCMAKE_INSTALL_PREFIX="$B/prefix" >"$B/main.configure.log"
+# The Python module is built for Debian's python3 (which has numpy and pytest), not for another
+# python3 that may come first on PATH.
+py=(); [ -x /usr/bin/python3 ] && py=(-DPYTHON_EXECUTABLE=/usr/bin/python3)
+cmake -S . -B "$B/main" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WARNINGS_AS_ERRORS=ON -DCMAKE_INSTALL_PREFIX="$B/prefix" "${py[@]}" >"$B/main.configure.log"
 cmake --build "$B/main" -j"$jobs"
 (cd "$B/main" && ctest -j"$jobs" --output-on-failure)
 count() { (cd "$1" && ctest -N | sed -n 's/^Total Tests: //p'); }
@@ -35,7 +38,7 @@ step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF)"
 # configuration builds each source alone, so a source that misses an include still fails there.
 unity=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8)
 cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/eigen.configure.log"
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/eigen.configure.log"
 cmake --build "$B/eigen" -j"$jobs"
 if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
 (cd "$B/eigen" && ctest -j"$jobs" --output-on-failure)
@@ -45,7 +48,7 @@ step "3/5 sanitizer build (-fsanitize=address,undefined)"
 # -g1: line tables and function names are all a sanitizer report needs; full debug info (variable
 # locations) was a large share of this build's time. A unity build, as for the Eigen-only one.
 cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/asan.configure.log"
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/asan.configure.log"
 cmake --build "$B/asan" -j"$jobs"
 (cd "$B/asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$jobs" --output-on-failure)
 total=$((total + $(count "$B/asan")))
@@ -69,7 +72,7 @@ step "5/5 parser fuzz smoke runs (PCD, SVM model, camera JSON)"
 if command -v clang++ >/dev/null; then
   cmake -S . -B "$B/fuzz" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DGESTALT_BUILD_FUZZERS=ON \
     -DGESTALT_BUILD_TESTS=OFF -DGESTALT_BUILD_TOOLS=OFF -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
-    -DGESTALT_WITH_OPENCV=OFF >"$B/fuzz.configure.log"
+    -DGESTALT_WITH_OPENCV=OFF -DGESTALT_WITH_PYTHON=OFF >"$B/fuzz.configure.log"
   cmake --build "$B/fuzz" -j"$jobs" --target fuzz_pcd fuzz_svm_model fuzz_camera fuzz_pcd_seeds
   rm -rf "$B/fuzz/seeds" "$B"/fuzz/corpus_* && mkdir -p "$B/fuzz/seeds" "$B/fuzz/corpus_pcd" "$B/fuzz/corpus_svm_model" "$B/fuzz/corpus_camera"
   "$B/fuzz/fuzz/fuzz_pcd_seeds" "$B/fuzz/seeds"
