@@ -62,6 +62,11 @@ mv "$root/models" "$root/models.hidden" && trap 'mv "$root/models.hidden" "$root
 help=$(cd "$B" && "$B/relocated/bin/gestalt" segment --help)
 grep -qF "default $B/relocated/share/gestalt/models/structural" <<<"$help" || { echo "installed gestalt does not default to its installed model"; exit 1; }
 (cd "$B" && "$B/relocated/bin/gestalt" segment --out "$B/relocated-out")
+# The installed Python module, moved with its prefix, imports and segments with its own model.
+if [ -d "$B"/relocated/lib/python3.*/dist-packages/gestalt ]; then
+  (cd "$B" && PYTHONPATH=$(echo "$B"/relocated/lib/python3.*/dist-packages) /usr/bin/python3 -c \
+    "import gestalt; d = gestalt.default_model_dir(); assert d.startswith('$B/relocated/'), d; print(len(gestalt.Segmenter.from_model().segment(gestalt.synth(1))['objects']), 'objects from the installed module')")
+fi
 mv "$root/models.hidden" "$root/models" && trap - EXIT
 cmake -S tests/consumer -B "$B/consumer" -DCMAKE_PREFIX_PATH="$B/prefix" >"$B/consumer.configure.log"
 cmake --build "$B/consumer" -j"$jobs"

@@ -25,6 +25,7 @@
 #include "gestalt/grouping2d/rgbd_shape_detector.hpp"
 #include "gestalt/io/camera.hpp"
 #include "gestalt/io/pcd.hpp"
+#include "gestalt/io/png.hpp"
 #include "gestalt/pipeline/model_folder.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
 #include "gestalt/primitive/bspline_surface.hpp"
@@ -136,10 +137,19 @@ private:
   std::vector<std::unique_ptr<Seg::Workspace>> pool_;
 };
 
+/// GESTALT_MODEL_DIR; else the model installed beside the module (PREFIX/share/gestalt/models/
+/// structural for a module in PREFIX/lib/pythonX.Y/*-packages/gestalt, so a moved install still
+/// finds its own); else the install prefix CMake was given; else the source tree's.
 std::string default_model_dir() {
+  namespace fs = std::filesystem;
   if (const char* e = std::getenv("GESTALT_MODEL_DIR"); e && *e) return e;
   std::error_code ec;
-  if (std::filesystem::is_directory(GESTALT_INSTALLED_MODEL_DIR, ec)) return GESTALT_INSTALLED_MODEL_DIR;
+  try {
+    const fs::path here = py::module_::import("gestalt._gestalt").attr("__file__").cast<std::string>();
+    const fs::path beside = here.parent_path().parent_path().parent_path().parent_path().parent_path() / "share/gestalt/models/structural";
+    if (fs::is_directory(beside, ec)) return beside.string();
+  } catch (const py::error_already_set&) {}
+  if (fs::is_directory(GESTALT_INSTALLED_MODEL_DIR, ec)) return GESTALT_INSTALLED_MODEL_DIR;
   return GESTALT_SOURCE_MODEL_DIR;
 }
 
@@ -174,6 +184,10 @@ py::dict scores_dict(const ObjectScores& s) {
   d["predicted"] = s.predicted;
   d["spurious"] = s.spurious;
   d["frames"] = s.frames;
+  // The sums behind precision and recall, so that frames add up as gestalt eval adds them.
+  d["tp"] = s.tp;
+  d["fp"] = s.fp;
+  d["fn"] = s.fn;
   return d;
 }
 
@@ -258,7 +272,28 @@ PYBIND11_MODULE(_gestalt, m) {
         return py::make_tuple(c.intrinsics, c.width, c.height, c.depth_scale);
       },
       py::arg("path"), "A camera JSON file: (intrinsics, width, height, depth_scale)");
-  m.def("default_model_dir", &default_model_dir, "GESTALT_MODEL_DIR, else the installed model, else the source tree's");
+  m.def(
+      "write_labels_png",
+      [](const std::string& path, const py::array& labels) {
+        const LabelImage l = from_numpy_labels(labels, "write_labels_png: labels");
+        Image<std::uint16_t> l16(l.width(), l.height());
+        for (std::size_t i = 0; i < l.size(); ++i) {
+          if (l[i] > 65535) throw InvalidArgument("write_labels_png: a label is above 65535 (a 16-bit PNG cannot hold it)");
+          l16[i] = std::uint16_t(l[i]);
+        }
+        write_png_gray16(path, l16);
+      },
+      py::arg("path"), py::arg("labels"), "Writes labels (H x W, each <= 65535) as a 16-bit grey PNG");
+  m.def(
+      "write_overlay_png",
+      [](const std::string& path, const PyFrame& f, const py::array& labels) {
+        const LabelImage l = from_numpy_labels(labels, "write_overlay_png: labels");
+        if (l.width() != f.frame.width() || l.height() != f.frame.height())
+          throw InvalidArgument("write_overlay_png: labels and frame differ in size");
+        write_png_rgb(path, label_overlay(f.frame, l, 0.6));
+      },
+      py::arg("path"), py::arg("frame"), py::arg("labels"), "Writes the frame's colours with each object tinted (as gestalt segment does)");
+  m.def("default_model_dir", &default_model_dir, "GESTALT_MODEL_DIR, else the model installed beside the module, else the source tree's");
 
   py::class_<OrientedBox>(m, "OrientedBox")
       .def_readonly("center", &OrientedBox::center)
