@@ -17,11 +17,17 @@ set(GESTALT_TEST_SOURCES
   synth/test_scene.cpp
 )
 set(GESTALT_EXTRA_TEST_SOURCES "" CACHE INTERNAL "")
+# The ROS 1 message types (Debian's libsensor-msgs-dev) for tests/ros1; the library never needs them.
+find_path(GESTALT_SENSOR_MSGS_INCLUDE_DIR sensor_msgs/PointCloud2.h)
+message(STATUS "gestalt: tests against sensor_msgs (ROS 1) ${GESTALT_SENSOR_MSGS_INCLUDE_DIR}")
 file(GLOB_RECURSE _more CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(f ${_more})
   file(RELATIVE_PATH r ${CMAKE_CURRENT_SOURCE_DIR} ${f})
   if(NOT r IN_LIST GESTALT_TEST_SOURCES)
     if(r MATCHES "^opencv/" AND NOT GESTALT_HAVE_OPENCV)
+      continue()
+    endif()
+    if(r MATCHES "^ros1/" AND NOT GESTALT_SENSOR_MSGS_INCLUDE_DIR)
       continue()
     endif()
     list(APPEND GESTALT_TEST_SOURCES ${r})
@@ -31,6 +37,9 @@ endforeach()
 add_executable(gestalt_tests ${GESTALT_TEST_SOURCES} $<TARGET_OBJECTS:gestalt_catch_main>)
 target_link_libraries(gestalt_tests PRIVATE gestalt gestalt_warnings Catch2::Catch2)
 target_include_directories(gestalt_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(GESTALT_SENSOR_MSGS_INCLUDE_DIR AND NOT GESTALT_SENSOR_MSGS_INCLUDE_DIR STREQUAL "/usr/include")
+  target_include_directories(gestalt_tests SYSTEM PRIVATE ${GESTALT_SENSOR_MSGS_INCLUDE_DIR})
+endif()
 target_compile_definitions(gestalt_tests PRIVATE GESTALT_TEST_DATA_DIR="${GESTALT_TEST_DATA_DIR}"
   GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GESTALT_CLI="$<TARGET_FILE:gestalt_cli>")
 if(GESTALT_HAVE_OPENCV)
@@ -81,6 +90,14 @@ if(GESTALT_HAVE_PYTHON)
     add_test(NAME python.module COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties(python.module PROPERTIES ENVIRONMENT
       "PYTHONPATH=${CMAKE_BINARY_DIR}/python;GESTALT_TEST_DATA_DIR=${GESTALT_TEST_DATA_DIR};GESTALT_CLI=$<TARGET_FILE:gestalt_cli>;OMP_NUM_THREADS=1")
+    # The Open3D example on the TUM sample, when Open3D imports (python3-open3d).
+    execute_process(COMMAND ${PYTHON_EXECUTABLE} -c "import open3d" RESULT_VARIABLE _o3d_ok OUTPUT_QUIET ERROR_QUIET)
+    if(_o3d_ok EQUAL 0 AND EXISTS ${GESTALT_TEST_DATA_DIR}/tum-sample/TUM_depth.png)
+      add_test(NAME example.open3d_segment COMMAND ${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/open3d_segment.py
+        ${GESTALT_TEST_DATA_DIR}/tum-sample/TUM_color.png ${GESTALT_TEST_DATA_DIR}/tum-sample/TUM_depth.png ${CMAKE_CURRENT_BINARY_DIR}/open3d_segment.ply)
+      set_tests_properties(example.open3d_segment PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
+        PASS_REGULAR_EXPRESSION "open3d_segment.ply: [0-9]+ points, [1-9][0-9]* objects coloured")
+    endif()
   else()
     message(STATUS "gestalt: Python module tests OFF (pytest or numpy missing for ${PYTHON_EXECUTABLE})")
   endif()

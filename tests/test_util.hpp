@@ -1,9 +1,14 @@
 #pragma once
-// Shared helpers for gestalt's tests: where the datasets are, and skipping cleanly without them.
+// Shared helpers for gestalt's tests: where the datasets are, skipping cleanly without them, and
+// running the CLI.
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <optional>
+#include <sstream>
 #include <string>
+
+#include <sys/wait.h>
 
 #include <catch2/catch.hpp>
 
@@ -26,5 +31,33 @@ inline std::optional<std::string> data_file(const std::string& rel) {
   }
   return *d + "/" + rel;
 }
+
+/// The whole file as text ("" when it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Exit code, stdout and stderr of one CLI run.
+struct CliRun {
+  int rc = -1;
+  std::string out, err;
+};
+
+#ifdef GESTALT_CLI
+/// Runs `gestalt ARGS` (args quoted by the caller), its output captured in files under dir.
+inline CliRun run_cli(const std::string& args, const std::filesystem::path& dir) {
+  const std::string cmd =
+      std::string("\"") + GESTALT_CLI + "\" " + args + " >\"" + (dir / "stdout.txt").string() + "\" 2>\"" + (dir / "stderr.txt").string() + "\"";
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(dir / "stdout.txt");
+  r.err = slurp(dir / "stderr.txt");
+  return r;
+}
+#endif
 
 }  // namespace gestalt::test

@@ -158,8 +158,8 @@ TEST_CASE("composite: an mOSD object placed in front of another cuts it in two",
       REQUIRE(r->occluded >= 2);
       CHECK(r->touching == 0);
       // The target was one piece and is two now, both of at least min_piece_pixels.
-      CHECK(detail::object_pieces(dst, r->occluded).size() == 1);
-      const auto pieces = detail::object_pieces(r->frame, r->occluded);
+      CHECK(gestalt::detail::object_pieces(dst, r->occluded).size() == 1);
+      const auto pieces = gestalt::detail::object_pieces(r->frame, r->occluded);
       REQUIRE(pieces.size() >= 2);
       CHECK(pieces[1] >= OccludeParams{}.min_piece_pixels);
       // The occluder is in front of the target wherever it hides it.

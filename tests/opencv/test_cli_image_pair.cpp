@@ -19,29 +19,9 @@
 namespace {
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int rc = -1;
-  std::string out, err;
-};
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-CliRun cli(const std::string& args, const fs::path& dir) {
-  const std::string cmd =
-      std::string("\"") + GESTALT_CLI + "\" " + args + " >\"" + (dir / "stdout.txt").string() + "\" 2>\"" + (dir / "stderr.txt").string() + "\"";
-  const int status = std::system(cmd.c_str());
-  CliRun r;
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_all(dir / "stdout.txt");
-  r.err = read_all(dir / "stderr.txt");
-  return r;
-}
-
+using gestalt::test::CliRun;
+using gestalt::test::run_cli;
+using gestalt::test::slurp;
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / name;
   fs::remove_all(d);
@@ -74,7 +54,7 @@ TEST_CASE("cli: a TUM colour + depth pair segments and is described", "[cli][ope
         << "\n";
   }
   const std::string pair = q(*color) + " --depth " + q(*depth) + " --camera " + q(dir / "tum.json");
-  const CliRun info = cli("info " + pair, dir);
+  const CliRun info = run_cli("info " + pair, dir);
   INFO(info.err);
   REQUIRE(info.rc == 0);
   CHECK(info.out.find("size        640 x 480") != std::string::npos);
@@ -82,39 +62,39 @@ TEST_CASE("cli: a TUM colour + depth pair segments and is described", "[cli][ope
   CHECK(info.out.find("depth range 1.464 .. 9.331 m") != std::string::npos);
   CHECK(info.out.find("valid       248250 points (80.8 %)") != std::string::npos);
 
-  const CliRun seg = cli("segment " + pair + " --out " + q(dir / "out"), dir);
+  const CliRun seg = run_cli("segment " + pair + " --out " + q(dir / "out"), dir);
   INFO(seg.err);
   REQUIRE(seg.rc == 0);
   CHECK(fs::file_size(dir / "out" / "TUM_color_labels.png") > 0);
-  const std::string objects = read_all(dir / "out" / "TUM_color_objects.json");
+  const std::string objects = slurp(dir / "out" / "TUM_color_objects.json");
   CHECK(objects.find("\"objects\"") != std::string::npos);
 
   // The flags say the same as the file, and override it.
-  const CliRun flags = cli("info " + q(*color) + " --depth " + q(*depth) + " --fx 525 --fy 525 --cx 319.5 --cy 239.5 --depth-scale 5000", dir);
+  const CliRun flags = run_cli("info " + q(*color) + " --depth " + q(*depth) + " --fx 525 --fy 525 --cx 319.5 --cy 239.5 --depth-scale 5000", dir);
   REQUIRE(flags.rc == 0);
   CHECK(flags.out == info.out);
-  const CliRun half = cli("info " + pair + " --depth-scale 10000", dir);
+  const CliRun half = run_cli("info " + pair + " --depth-scale 10000", dir);
   REQUIRE(half.rc == 0);
   CHECK(half.out.find("depth range 0.732 .. 4.666 m") != std::string::npos);
 
   SECTION("what is missing is named") {
-    CliRun r = cli("segment " + q(*color) + " --out " + q(dir / "x"), dir);
+    CliRun r = run_cli("segment " + q(*color) + " --out " + q(dir / "x"), dir);
     CHECK(r.rc == 2);
     CHECK(r.err.find("--depth DEPTH.png") != std::string::npos);
-    r = cli("segment " + q(*color) + " --depth " + q(*depth) + " --out " + q(dir / "x"), dir);
+    r = run_cli("segment " + q(*color) + " --depth " + q(*depth) + " --out " + q(dir / "x"), dir);
     CHECK(r.rc == 2);
     CHECK(r.err.find("--camera FILE, or all of --fx --fy --cx --cy") != std::string::npos);
-    r = cli("segment " + q(*color) + " --depth " + q(*depth) + " --fx 525 --fy 525 --cx 319.5 --cy 239.5 --out " + q(dir / "x"), dir);
+    r = run_cli("segment " + q(*color) + " --depth " + q(*depth) + " --fx 525 --fy 525 --cx 319.5 --cy 239.5 --out " + q(dir / "x"), dir);
     CHECK(r.rc == 2);
     CHECK(r.err.find("--depth-scale N") != std::string::npos);
     {
       std::ofstream cam(dir / "wrong_size.json");
       cam << R"({"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5, "width": 1280, "height": 720, "depth_scale": 5000})";
     }
-    r = cli("segment " + q(*color) + " --depth " + q(*depth) + " --camera " + q(dir / "wrong_size.json"), dir);
+    r = run_cli("segment " + q(*color) + " --depth " + q(*depth) + " --camera " + q(dir / "wrong_size.json"), dir);
     CHECK(r.rc != 0);
     CHECK(r.err.find("the camera file states 1280x720") != std::string::npos);
-    r = cli("eval --data " + q(*color) + " --depth " + q(*depth) + " --camera " + q(dir / "tum.json"), dir);
+    r = run_cli("eval --data " + q(*color) + " --depth " + q(*depth) + " --camera " + q(dir / "tum.json"), dir);
     CHECK(r.rc == 2);
     CHECK(r.err.find("--labels LABELS.png") != std::string::npos);
   }
@@ -141,15 +121,15 @@ TEST_CASE("cli: a scene written as an image pair evaluates as its .pcd does", "[
   char cam[256];
   std::snprintf(cam, sizeof cam, " --fx %.17g --fy %.17g --cx %.17g --cy %.17g --depth-scale %g", K.fx, K.fy, K.cx, K.cy, scale);
 
-  const CliRun a = cli("eval --data " + q(dir / "s.pcd") + " --json " + q(dir / "pcd.json"), dir);
+  const CliRun a = run_cli("eval --data " + q(dir / "s.pcd") + " --json " + q(dir / "pcd.json"), dir);
   INFO(a.err);
   REQUIRE(a.rc == 0);
-  const CliRun b = cli(
+  const CliRun b = run_cli(
       "eval --data " + q(dir / "c.png") + " --depth " + q(dir / "d.png") + " --labels " + q(dir / "l.png") + cam + " --json " + q(dir / "pair.json"),
       dir);
   INFO(b.err);
   REQUIRE(b.rc == 0);
-  const std::string ja = read_all(dir / "pcd.json"), jb = read_all(dir / "pair.json");
+  const std::string ja = slurp(dir / "pcd.json"), jb = slurp(dir / "pair.json");
   for (const char* key : {"precision", "recall"}) {
     INFO(key);
     const double pa = json_number(ja, key), pb = json_number(jb, key);

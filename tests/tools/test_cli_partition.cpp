@@ -12,30 +12,8 @@
 
 #include "test_util.hpp"
 
-namespace {
-struct Run {
-  int rc = -1;
-  std::string err;
-};
-Run run_cli(const std::string& args, const std::filesystem::path& dir) {
-  const auto err = dir / "stderr.txt";
-  const std::string cmd = std::string("\"") + GESTALT_CLI + "\" " + args + " >/dev/null 2>\"" + err.string() + "\"";
-  const int status = std::system(cmd.c_str());
-  Run r;
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.err = ss.str();
-  return r;
-}
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-}  // namespace
+using gestalt::test::run_cli;
+using gestalt::test::slurp;
 
 TEST_CASE("cli: partition options are checked and reported", "[cli][partition]") {
   const auto dir = std::filesystem::temp_directory_path() / ("gestalt_cli_partition_" + std::to_string(::getpid()));
@@ -47,7 +25,7 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
 
   // A bad value is a usage error (exit code 2) whose message names the option.
   auto usage_error = [&](const std::string& opts, const std::string& option) {
-    const Run r = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" " + opts, dir);
+    const gestalt::test::CliRun r = run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" " + opts, dir);
     CHECK(r.rc == 2);
     CHECK(r.err.find(option) != std::string::npos);
   };
@@ -87,7 +65,7 @@ TEST_CASE("cli: partition options are checked and reported", "[cli][partition]")
     std::ofstream m(bad_model / "manifest.txt");
     m << slurp(model + "/manifest.txt") << "depth_step_same 7\n";
   }
-  const Run bad = run_cli("eval --data \"" + scene + "\" --model \"" + bad_model.string() + "\"", dir);
+  const gestalt::test::CliRun bad = run_cli("eval --data \"" + scene + "\" --model \"" + bad_model.string() + "\"", dir);
   CHECK(bad.rc != 0);
   CHECK(bad.err.find("depth_step_same 7") != std::string::npos);
   REQUIRE(run_cli("eval --data \"" + scene + "\" --model \"" + model + "\" --border-exponent 0.5 --json \"" + json.string() + "\"", dir).rc == 0);

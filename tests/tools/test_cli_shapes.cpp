@@ -15,18 +15,13 @@ int run(const std::string& args) {
   const std::string cmd = std::string("\"") + GESTALT_CLI + "\" " + args + " >/dev/null 2>&1";
   return std::system(cmd.c_str());
 }
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 std::size_t count(const std::string& s, const std::string& what) {
   std::size_t n = 0;
   for (auto k = s.find(what); k != std::string::npos; k = s.find(what, k + 1)) ++n;
   return n;
 }
 }  // namespace
+using gestalt::test::slurp;
 
 TEST_CASE("cli: shapes uses the support plane for the upright-rim test and the support region", "[cli][grouping2d]") {
   const auto dir = std::filesystem::temp_directory_path() / ("gestalt_cli_shapes_" + std::to_string(::getpid()));

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Measures the Python module against C++ in one process (benchmarks/python_bench.py: per-call
+# overhead, two threads against one) and gestalt.batch on a LocalCluster of two workers against
+# one (benchmarks/dask_bench.py), and writes the figures into docs/python.md between its
+# python-bench markers. Needs the module built in $GESTALT_BUILD (default build/) for
+# /usr/bin/python3 (or $PYTHON) with numpy and python3-distributed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${GESTALT_BUILD:-build}
+py=${PYTHON:-/usr/bin/python3}
+data=${GESTALT_DATA:-../shared/data}
+out=$(mktemp -d)
+export PYTHONPATH=$build/python
+"$py" benchmarks/python_bench.py --data "$data" --reps "${REPS:-15}" --json "$out/python.json"
+"$py" benchmarks/dask_bench.py --data "$data/mOSD/learn" --reps "${DASK_REPS:-3}" --json "$out/dask.json"
+"$py" - "$out" docs/python.md "$(git rev-parse --short HEAD)" <<'PY'
+import json, re, sys
+out, doc, rev = sys.argv[1:]
+p = json.load(open(f"{out}/python.json"))
+d = json.load(open(f"{out}/dask.json"))
+L = [f"At {rev}, medians of {p['reps']} interleaved repetitions.", "",
+     "| frame | segment() from Python | the same call in a C++ loop | overhead |", "|---|---:|---:|---:|"]
+for r in p["overhead"]:
+    L.append(f"| {r['frame']} | {r['python_ms']:.2f} ms | {r['cpp_ms']:.2f} ms | {100 * (r['ratio'] - 1):+.2f} % |")
+L += ["", "Target: at most +3 %.", "", "| frames | one thread, both in a row | two threads at once | speed-up |", "|---|---:|---:|---:|"]
+for r in p["threads"]:
+    L.append(f"| {' + '.join(r['frames'])} | {r['one_thread_ms']:.2f} ms | {r['two_threads_ms']:.2f} ms | {r['speedup']:.2f}× |")
+L += ["", "Target: at least 1.7×.", "",
+      f"gestalt.batch over mOSD learn ({d['frames']} frames, medians of {d['reps']} interleaved runs): one worker "
+      f"{d['one_worker_s']:.2f} s, two workers {d['two_workers_s']:.2f} s, **{d['speedup']:.2f}×** (target ≥ 1.7×); "
+      f"outputs identical: {'yes' if d['identical_outputs'] else 'NO'}."]
+text = open(doc).read()
+text = re.sub(r"<!-- python-bench -->.*<!-- /python-bench -->", "<!-- python-bench -->\n" + "\n".join(L) + "\n<!-- /python-bench -->", text, flags=re.S)
+open(doc, "w").write(text)
+print("\n".join(L))
+PY
+rm -rf "$out"
