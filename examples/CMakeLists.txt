@@ -3,3 +3,21 @@ foreach(ex segment_frame custom_relation detect_shapes)
   target_link_libraries(example_${ex} PRIVATE gestalt gestalt_warnings)
   target_compile_definitions(example_${ex} PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+
+# A ROS 1 node (examples/ros_segment_node.cpp), when roscpp and visualization_msgs are found
+# (Debian: libroscpp-dev, libvisualization-msgs-dev). gestalt never needs them.
+find_path(GESTALT_ROSCPP_INCLUDE_DIR ros/ros.h)
+find_path(GESTALT_VISUALIZATION_MSGS_INCLUDE_DIR visualization_msgs/MarkerArray.h)
+foreach(lib roscpp rosconsole roscpp_serialization rostime cpp_common)
+  find_library(GESTALT_ROS_${lib}_LIBRARY ${lib})
+  list(APPEND _ros_libs ${GESTALT_ROS_${lib}_LIBRARY})
+endforeach()
+if(GESTALT_ROSCPP_INCLUDE_DIR AND GESTALT_VISUALIZATION_MSGS_INCLUDE_DIR AND GESTALT_ROS_roscpp_LIBRARY AND GESTALT_ROS_rosconsole_LIBRARY
+   AND GESTALT_ROS_roscpp_serialization_LIBRARY AND GESTALT_ROS_rostime_LIBRARY AND GESTALT_ROS_cpp_common_LIBRARY)
+  add_executable(example_ros_segment_node ros_segment_node.cpp)
+  target_link_libraries(example_ros_segment_node PRIVATE gestalt gestalt_warnings ${_ros_libs})
+  target_compile_definitions(example_ros_segment_node PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  message(STATUS "gestalt: ROS 1 example node ON")
+else()
+  message(STATUS "gestalt: ROS 1 example node OFF (needs libroscpp-dev and libvisualization-msgs-dev)")
+endif()

@@ -82,6 +82,12 @@ if(TARGET example_detect_shapes)
   set_tests_properties(example.detect_shapes PROPERTIES PASS_REGULAR_EXPRESSION "centroid [-0-9.]+ [-0-9.]+ [-0-9.]+ m")
 endif()
 
+# The ROS 1 node's callback on a learn frame, without a ROS master.
+if(TARGET example_ros_segment_node AND EXISTS ${GESTALT_TEST_DATA_DIR}/mOSD/learn/learn30.pcd)
+  add_test(NAME example.ros_segment_node COMMAND example_ros_segment_node --selftest ${GESTALT_TEST_DATA_DIR}/mOSD/learn/learn30.pcd)
+  set_tests_properties(example.ros_segment_node PROPERTIES PASS_REGULAR_EXPRESSION "labelled cloud 640x480, 5 fields; [1-9][0-9]* object markers")
+endif()
+
 # The Python module's tests (pytest over BUILD/python), when the module is built and pytest and
 # numpy import in its interpreter.
 if(GESTALT_HAVE_PYTHON)
