@@ -5,7 +5,9 @@ overhead: Segmenter.segment(frame) called from Python (the result converted to n
           objects included) against the same segment() call in a C++ loop over the same frame
           and Segmenter (Segmenter._segment_repeat), per frame.
 threads:  two frames segmented by two Python threads at once against one thread doing both in
-          a row, on one shared Segmenter.
+          a row, on one shared Segmenter: each frame with a second copy of itself (both threads
+          have the same work, so 2x is the bound), and two different frames of about the same
+          cost (the bound is then (a + b) / max(a, b)).
 
     PYTHONPATH=build/python python3 benchmarks/python_bench.py --data ../shared/data --json out.json
 """
@@ -87,7 +89,14 @@ def main():
         p, c = overhead(seg, f, args.reps)
         report["overhead"].append({"frame": name, "python_ms": 1e3 * p, "cpp_ms": 1e3 * c, "ratio": p / c})
         print(f"{name:10s} {1e3 * p:10.2f} {1e3 * c:8.2f} {100 * (p / c - 1):+8.2f} %")
-    pairs = [(fs[i], fs[(i + 1) % len(fs)]) for i in range(len(fs))]
+    # Each frame with a copy of itself (read again: two frames, the same work), then the two
+    # frames whose C++ times are closest.
+    copies = {name: (name + "'", gestalt.Frame(f.points(), f.color_image(), f.intrinsics)) for name, f in fs}
+    pairs = [((name, f), copies[name]) for name, f in fs]
+    if len(fs) >= 2:
+        ms = {r["frame"]: r["cpp_ms"] for r in report["overhead"]}
+        close = min(((a, b) for i, a in enumerate(fs) for b in fs[i + 1:]), key=lambda p: abs(ms[p[0][0]] - ms[p[1][0]]))
+        pairs.append(close)
     print(f"{'frames':18s} {'1 thread ms':>12s} {'2 threads ms':>13s} {'speed-up':>9s}")
     for (na, a), (nb, b) in pairs:
         one, two = threads(seg, a, b, args.reps)

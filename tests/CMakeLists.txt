@@ -35,6 +35,9 @@ foreach(f ${_more})
 endforeach()
 
 add_executable(gestalt_tests ${GESTALT_TEST_SOURCES} $<TARGET_OBJECTS:gestalt_catch_main>)
+# Its replacement global operator new and delete must stay alone in their translation unit in a
+# unity build (merged with other sources, GCC 12 at -O2 warns of mismatched new/delete).
+set_source_files_properties(signal/test_allocations.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_link_libraries(gestalt_tests PRIVATE gestalt gestalt_warnings Catch2::Catch2)
 target_include_directories(gestalt_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 if(GESTALT_SENSOR_MSGS_INCLUDE_DIR AND NOT GESTALT_SENSOR_MSGS_INCLUDE_DIR STREQUAL "/usr/include")

@@ -66,6 +66,7 @@ TEST_CASE("cli: a TUM colour + depth pair segments and is described", "[cli][ope
   INFO(seg.err);
   REQUIRE(seg.rc == 0);
   CHECK(fs::file_size(dir / "out" / "TUM_color_labels.png") > 0);
+  CHECK(slurp(dir / "out" / "TUM_color_labels.ply").rfind("ply\nformat binary_little_endian 1.0\n", 0) == 0);
   const std::string objects = slurp(dir / "out" / "TUM_color_objects.json");
   CHECK(objects.find("\"objects\"") != std::string::npos);
 
