@@ -7,12 +7,10 @@
 //   example_ros_segment_node --selftest FILE.pcd   # the callback on a file, without a ROS master
 #include <cstdio>
 #include <cstring>
-#include <limits>
 #include <string>
 
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
-#include <sensor_msgs/point_cloud2_iterator.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include "gestalt/io/pcd.hpp"
@@ -74,30 +72,6 @@ struct Node {
   }
 };
 
-/// An organized x y z rgb message of a .pcd frame, filled as a driver fills one.
-sensor_msgs::PointCloud2 message_of(const gestalt::RgbdFrame& f) {
-  sensor_msgs::PointCloud2 msg;
-  msg.header.frame_id = "camera_rgb_optical_frame";
-  sensor_msgs::PointCloud2Modifier mod(msg);
-  mod.setPointCloud2FieldsByString(2, "xyz", "rgb");
-  mod.resize(std::size_t(f.width()) * std::size_t(f.height()));
-  msg.height = std::uint32_t(f.height());
-  msg.width = std::uint32_t(f.width());
-  msg.row_step = msg.width * msg.point_step;
-  msg.is_dense = false;
-  sensor_msgs::PointCloud2Iterator<float> x(msg, "x"), y(msg, "y"), z(msg, "z");
-  sensor_msgs::PointCloud2Iterator<std::uint8_t> r(msg, "r"), g(msg, "g"), b(msg, "b");
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int v = 0; v < f.height(); ++v)
-    for (int u = 0; u < f.width(); ++u, ++x, ++y, ++z, ++r, ++g, ++b) {
-      const bool ok = f.valid(u, v);
-      *x = ok ? f.point(u, v).x() : nan, *y = ok ? f.point(u, v).y() : nan, *z = ok ? f.point(u, v).z() : nan;
-      const gestalt::Rgb8 c = f.color(u, v);
-      *r = c.r, *g = c.g, *b = c.b;
-    }
-  return msg;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -106,9 +80,12 @@ int main(int argc, char** argv) {
     try {
       gestalt::load_model_folder(node.seg, GESTALT_SOURCE_DIR "/models/structural");
       const gestalt::LabeledFrame lf = gestalt::read_pcd_frame(argv[2]);
-      sensor_msgs::PointCloud2 labelled;
+      // The file as a driver's organized x y z rgb cloud (gestalt's writer; its label field, all
+      // 0 here, is one more field the reader passes over).
+      sensor_msgs::PointCloud2 in, labelled;
+      gestalt::write_labeled_pointcloud2(lf.frame, gestalt::LabelImage(lf.frame.width(), lf.frame.height()), in);
       visualization_msgs::MarkerArray markers;
-      node.process(message_of(lf.frame), labelled, markers);
+      node.process(in, labelled, markers);
       std::printf("labelled cloud %ux%u, %zu fields; %zu object markers\n", labelled.width, labelled.height, labelled.fields.size(),
                   markers.markers.size() - 1);
       return 0;

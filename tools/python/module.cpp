@@ -191,13 +191,8 @@ py::dict scores_dict(const ObjectScores& s) {
   return d;
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_gestalt, m) {
-  m.doc() = "gestalt: unknown objects in RGB-D frames by perceptual grouping (Richtsfeld 2013)";
-  py::register_exception<Error>(m, "Error", PyExc_ValueError);
-  py::register_exception<IoError>(m, "IoError", m.attr("Error").ptr());
-
+/// Intrinsics and Frame.
+void bind_frames(py::module_& m) {
   py::class_<Intrinsics>(m, "Intrinsics", "Pinhole intrinsics in pixels")
       .def(py::init([](double fx, double fy, double cx, double cy) {
              Intrinsics k{fx, fy, cx, cy};
@@ -258,7 +253,10 @@ PYBIND11_MODULE(_gestalt, m) {
         std::memcpy(a.mutable_data(), c.data(), c.size() * 3);
         return a;
       });
+}
 
+/// Files in and out, the synthetic scene, the model folder.
+void bind_io(py::module_& m) {
   m.def(
       "read_pcd", [](const std::string& path) { return owning(read_pcd_frame(path)); }, py::arg("path"),
       "Reads a .pcd file (organized, or projected with Kinect intrinsics); labels from its label field");
@@ -294,7 +292,10 @@ PYBIND11_MODULE(_gestalt, m) {
       },
       py::arg("path"), py::arg("frame"), py::arg("labels"), "Writes the frame's colours with each object tinted (as gestalt segment does)");
   m.def("default_model_dir", &default_model_dir, "GESTALT_MODEL_DIR, else the model installed beside the module, else the source tree's");
+}
 
+/// OrientedBox and the Segmenter.
+void bind_segmenter(py::module_& m) {
   py::class_<OrientedBox>(m, "OrientedBox")
       .def_readonly("center", &OrientedBox::center)
       .def_readonly("axes", &OrientedBox::axes, "3 x 3, unit axes as columns")
@@ -379,7 +380,10 @@ PYBIND11_MODULE(_gestalt, m) {
         s.give(std::move(ws));
         return secs;
       });
+}
 
+/// evaluate() and detect_shapes().
+void bind_evaluation(py::module_& m) {
   m.def(
       "evaluate",
       [](const py::array& predicted, const PyFrame& truth) {
@@ -425,4 +429,17 @@ PYBIND11_MODULE(_gestalt, m) {
       py::arg("frame"), py::arg("budget_ms") = 300.0, py::arg("steps") = py::none(),
       "2D anytime shapes (cuboid, cylinder, cone, sphere) in a frame within a time budget (or a step count, reproducible); "
       "lifted to 3D (centroid, axes, size) where the support plane allows");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_gestalt, m) {
+  m.doc() = "gestalt: unknown objects in RGB-D frames by perceptual grouping (Richtsfeld 2013)";
+  py::register_exception<Error>(m, "Error", PyExc_ValueError);
+  py::register_exception<IoError>(m, "IoError", m.attr("Error").ptr());
+
+  bind_frames(m);
+  bind_io(m);
+  bind_segmenter(m);
+  bind_evaluation(m);
 }
