@@ -35,9 +35,30 @@ foreach(f ${_more})
 endforeach()
 
 add_executable(gestalt_tests ${GESTALT_TEST_SOURCES} $<TARGET_OBJECTS:gestalt_catch_main>)
-# Its replacement global operator new and delete must stay alone in their translation unit in a
-# unity build (merged with other sources, GCC 12 at -O2 warns of mismatched new/delete).
-set_source_files_properties(signal/test_allocations.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+# Unity builds (CMAKE_UNITY_BUILD=ON: tools/test.sh's Eigen-only and sanitizer builds) batch the
+# sources eight at a time, those that open gestalt::grouping2d with a using-directive only with
+# each other: merged into one translation unit, that directive would make another source's
+# unqualified names (detail::, Vec2) ambiguous. signal/test_allocations.cpp, with its replacement
+# global operator new and delete, stays alone (merged, GCC 12 at -O2 warns of mismatched
+# new/delete).
+if(CMAKE_UNITY_BUILD)
+  set_target_properties(gestalt_tests PROPERTIES UNITY_BUILD_MODE GROUP)
+  set(_count_g2d 0)
+  set(_count_core 0)
+  foreach(src ${GESTALT_TEST_SOURCES})
+    if(src STREQUAL "signal/test_allocations.cpp")
+      continue()
+    endif()
+    file(STRINGS ${src} _g2d REGEX "^using namespace (gestalt::)?grouping2d")
+    set(kind core)
+    if(_g2d)
+      set(kind g2d)
+    endif()
+    math(EXPR _batch "${_count_${kind}} / 8")
+    math(EXPR _count_${kind} "${_count_${kind}} + 1")
+    set_source_files_properties(${src} PROPERTIES UNITY_GROUP ${kind}_${_batch})
+  endforeach()
+endif()
 target_link_libraries(gestalt_tests PRIVATE gestalt gestalt_warnings Catch2::Catch2)
 target_include_directories(gestalt_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 if(GESTALT_SENSOR_MSGS_INCLUDE_DIR AND NOT GESTALT_SENSOR_MSGS_INCLUDE_DIR STREQUAL "/usr/include")

@@ -6,10 +6,10 @@ using namespace gestalt;
 
 TEST_CASE("hungarian: maximum-weight assignment", "[eval]") {
   const std::vector<std::vector<double>> w = {{0.9, 0.8, 0.0}, {0.85, 0.1, 0.0}};
-  const auto m = detail::hungarian_max(w, 3);
+  const auto m = gestalt::detail::hungarian_max(w, 3);
   CHECK(m == std::vector<int>{1, 0});  // 0.8 + 0.85 beats 0.9 + 0.1
-  CHECK(detail::hungarian_max({}, 0).empty());
-  const auto tall = detail::hungarian_max({{0.2}, {0.7}, {0.1}}, 1);
+  CHECK(gestalt::detail::hungarian_max({}, 0).empty());
+  const auto tall = gestalt::detail::hungarian_max({{0.2}, {0.7}, {0.1}}, 1);
   CHECK(tall == std::vector<int>{-1, 0, -1});
 }
 

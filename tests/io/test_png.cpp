@@ -21,7 +21,7 @@ TEST_CASE("png: writer emits a valid PNG stream with correct CRCs", "[io][png]")
   while (pos + 12 <= b.size()) {
     const std::uint32_t len = std::uint32_t(b[pos]) << 24 | std::uint32_t(b[pos + 1]) << 16 | std::uint32_t(b[pos + 2]) << 8 | b[pos + 3];
     REQUIRE(pos + 12 + len <= b.size());
-    const std::uint32_t crc = detail::crc32(b.data() + pos + 4, len + 4);
+    const std::uint32_t crc = gestalt::detail::crc32(b.data() + pos + 4, len + 4);
     const std::size_t c = pos + 8 + len;
     CHECK(crc == (std::uint32_t(b[c]) << 24 | std::uint32_t(b[c + 1]) << 16 | std::uint32_t(b[c + 2]) << 8 | b[c + 3]));
     pos = c + 4;
@@ -29,7 +29,7 @@ TEST_CASE("png: writer emits a valid PNG stream with correct CRCs", "[io][png]")
   }
   CHECK(chunks == 3);
   CHECK(pos == b.size());
-  CHECK(detail::crc32(reinterpret_cast<const std::uint8_t*>("123456789"), 9) == 0xCBF43926u);
+  CHECK(gestalt::detail::crc32(reinterpret_cast<const std::uint8_t*>("123456789"), 9) == 0xCBF43926u);
   std::filesystem::remove(path);
   CHECK_THROWS_AS(write_png_rgb(path, Image<Rgb8>()), InvalidArgument);
 }

@@ -63,9 +63,9 @@ TEST_CASE("model folder: a bad manifest throws IoError naming the line, and leav
   const auto dir = temp_dir("gestalt_model_folder_bad");
   for (const char* f : {"structural.model", "structural.scale", "assembly.model", "assembly.scale"})
     std::filesystem::copy_file(kModel + "/" + f, dir / f);
-  const std::string good = detail::read_text_file(kModel + "/manifest.txt");
+  const std::string good = gestalt::detail::read_text_file(kModel + "/manifest.txt");
   auto with = [&](const std::string& text) {
-    detail::write_text_file((dir / "manifest.txt").string(), text);
+    gestalt::detail::write_text_file((dir / "manifest.txt").string(), text);
     Segmenter<> seg;
     seg.params.depth_step_same = 0.3;
     try {

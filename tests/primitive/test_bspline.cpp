@@ -13,7 +13,7 @@ namespace {
 /// Kinect's error is axial).
 template <class F>
 std::vector<Eigen::Vector3d> kinect_sample(F&& surface, int n, double sigma, std::uint64_t seed) {
-  detail::Rng r(seed);
+  gestalt::detail::Rng r(seed);
   std::vector<Eigen::Vector3d> pts;
   for (int k = 0; k < n; ++k) {
     const Eigen::Vector3d p = surface(r.uniform(), r.uniform());
@@ -48,18 +48,18 @@ double true_distance_rms(const BSplineFit& fit, const std::vector<Eigen::Vector3
 }  // namespace
 
 TEST_CASE("bspline: basis functions form a partition of unity with correct derivatives", "[primitive][bspline]") {
-  const auto knots = detail::clamped_knots(5, 2);
+  const auto knots = gestalt::detail::clamped_knots(5, 2);
   for (double x : {0.0, 0.1, 0.33, 0.5, 0.77, 0.999, 1.0}) {
     double d[3][8], dp[3][8], dm[3][8];
-    detail::basis_derivatives(knots, 5, 2, x, d);
+    gestalt::detail::basis_derivatives(knots, 5, 2, x, d);
     double sum = 0, dsum = 0;
     for (int j = 0; j <= 2; ++j) { sum += d[0][j]; dsum += d[1][j]; }
     CHECK(sum == Approx(1.0));
     CHECK(dsum == Approx(0.0).margin(1e-9));
     // First derivative against central differences inside a span.
     if (x > 0.01 && x < 0.99 && std::abs(x * 3 - std::round(x * 3)) > 0.02) {
-      const int s0 = detail::basis_derivatives(knots, 5, 2, x + 1e-6, dp);
-      const int s1 = detail::basis_derivatives(knots, 5, 2, x - 1e-6, dm);
+      const int s0 = gestalt::detail::basis_derivatives(knots, 5, 2, x + 1e-6, dp);
+      const int s1 = gestalt::detail::basis_derivatives(knots, 5, 2, x - 1e-6, dm);
       REQUIRE(s0 == s1);
       for (int j = 0; j <= 2; ++j) CHECK(d[1][j] == Approx((dp[0][j] - dm[0][j]) / 2e-6).margin(1e-4));
     }
@@ -71,17 +71,17 @@ TEST_CASE("bspline: the power-form basis tables agree with the Cox-de Boor recur
   // insertion leaves it; values, first and second derivatives at span borders and inside.
   std::vector<std::pair<std::vector<double>, int>> cases;  // (knots, degree)
   for (int d = 1; d <= 4; ++d)
-    for (int n : {d + 1, d + 2, d + 4}) cases.push_back({detail::clamped_knots(n, d), d});
+    for (int n : {d + 1, d + 2, d + 4}) cases.push_back({gestalt::detail::clamped_knots(n, d), d});
   cases.push_back({{0, 0, 0, 0.1, 0.25, 0.8, 1, 1, 1}, 2});
   for (const auto& [knots, d] : cases) {
     const int n = int(knots.size()) - d - 1;
-    detail::SpanPolynomials P;
+    gestalt::detail::SpanPolynomials P;
     P.build(knots, n, d);
     REQUIRE(P.matches(n, d));
     for (int k = 0; k <= 200; ++k) {
       const double x = k / 200.0;
       double a[3][8], b[3][8];
-      const int sa = detail::basis_derivatives(knots, n, d, x, a, 2);
+      const int sa = gestalt::detail::basis_derivatives(knots, n, d, x, a, 2);
       const int sb = P.eval<0, 2>(x, b);
       REQUIRE(sa == sb);
       for (int j = 0; j <= d; ++j) {
@@ -357,7 +357,7 @@ TEST_CASE("bspline: knot insertion keeps the surface and refines a fit that need
   // 10 cm height) is beyond one quadratic span: the fit with refinement inserts knots across the
   // waves and reaches the noise; the 3 × 3 fit does not.
   std::vector<Eigen::Vector3d> wave;
-  detail::Rng r(9);
+  gestalt::detail::Rng r(9);
   for (int k = 0; k < 4000; ++k) {
     const double x = r.uniform(-0.1, 0.1), y = r.uniform(-0.05, 0.05);
     wave.push_back({x, y, 0.8 + 0.01 * std::sin(2 * M_PI * x / 0.2) + kSigma * r.normal()});

@@ -2,7 +2,7 @@
 # beside it, laid out in the build tree as BUILD/python/gestalt so that PYTHONPATH=BUILD/python
 # imports it, and installed into Python's site directory under the install prefix (or into
 # GESTALT_PYTHON_INSTALL_DIR).
-pybind11_add_module(gestalt_python MODULE module.cpp)
+pybind11_add_module(gestalt_python MODULE NO_EXTRAS module.cpp)  # NO_EXTRAS: no LTO (one TU; it only slowed the link)
 set_target_properties(gestalt_python PROPERTIES OUTPUT_NAME _gestalt LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/gestalt)
 target_link_libraries(gestalt_python PRIVATE gestalt gestalt_warnings)
 target_compile_definitions(gestalt_python PRIVATE GESTALT_SOURCE_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/structural"

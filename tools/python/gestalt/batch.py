@@ -4,15 +4,16 @@
     python3 -m gestalt.batch --data frames.txt --out runs/x --scheduler tcp://host:8786   # an existing cluster
     python3 -m gestalt.batch --data DIR --out DIR --workers 0                             # in this process, no Dask
 
-Per frame, as it finishes: OUT/<name>_labels.png (16-bit object labels), OUT/<name>_objects.json
+Per frame, as it finishes (written by the worker): OUT/<name>_labels.png (16-bit object labels), OUT/<name>_objects.json
 (objects, timings, and the metrics of `gestalt eval` when the frame has labels). A frame whose
 objects JSON exists is done and is skipped, so a run that crashed resumes where it stopped; a
 frame that fails is reported in OUT/<name>_error.txt and in the summary without stopping the run.
 OUT/summary.json holds the totals (pixel-weighted precision and recall over the frames, as
 `gestalt eval --stage objects` reports them) and the wall-clock seconds of the run.
 
-The workers read the frames by path and the client writes every output, so the input paths must
-be readable on the workers and OUT only on the machine running this command.
+The workers read the frames by path and write each frame's outputs themselves (the client only
+tracks them and writes the summary), so the input paths and OUT must be reachable from the
+workers: on one machine they are; on a cluster, a shared file system.
 """
 import argparse
 import json
@@ -61,9 +62,15 @@ def frame_name(path):
     return os.path.splitext(os.path.basename(path))[0]
 
 
-def process_frame(path, model=None):
-    """Segments one frame (and scores it when it has labels). Runs on a worker; returns the
-    labels and a JSON-able record, or the error, never raises."""
+def process_frame(path, out, model=None):
+    """Segments one frame (and scores it when it has labels) and writes its outputs into out.
+    Runs on a worker; returns {"frame", "error"?}, never raises."""
+    res = _segment_frame(path, model)
+    _store(out, res)
+    return {"frame": path, "error": res["error"]} if "error" in res else {"frame": path}
+
+
+def _segment_frame(path, model):
     try:
         frame = gestalt.read_pcd(path)
         result = _segmenter(model).segment(frame)
@@ -158,9 +165,7 @@ def run(frames, out, model=None, workers=2, scheduler=None, progress=sys.stderr)
     t0 = time.perf_counter()
     if workers == 0 and scheduler is None:
         for i, f in enumerate(todo):
-            res = process_frame(f, model)
-            failed += "error" in res
-            _store(out, res)
+            failed += "error" in process_frame(f, out, model)
             _progress(i + 1, len(todo), failed, progress)
         seconds = time.perf_counter() - t0
     else:
@@ -175,11 +180,9 @@ def run(frames, out, model=None, workers=2, scheduler=None, progress=sys.stderr)
             # Each worker loads the model once, before the clock starts.
             client.run(_load_model, model)
             t0 = time.perf_counter()
-            futures = [client.submit(process_frame, f, model, pure=False) for f in todo]
+            futures = [client.submit(process_frame, f, os.path.abspath(out), model, pure=False) for f in todo]
             for i, fut in enumerate(as_completed(futures)):
-                res = fut.result()
-                failed += "error" in res
-                _store(out, res)
+                failed += "error" in fut.result()
                 fut.release()
                 _progress(i + 1, len(todo), failed, progress)
             seconds = time.perf_counter() - t0
