@@ -5,7 +5,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 
@@ -31,12 +30,12 @@ fs::path fresh_dir(const std::string& name) {
 
 std::string q(const fs::path& p) { return "\"" + p.string() + "\""; }
 
-/// The first number after `key` in a JSON text.
+/// The first number after `"key":` in a JSON text (-1 when there is none).
 double json_number(const std::string& json, const std::string& key) {
-  std::smatch m;
-  const std::regex re("\"" + key + "\": ?([-0-9.eE+]+)");
-  if (!std::regex_search(json, m, re)) return -1;
-  return std::stod(m[1].str());
+  const std::string k = "\"" + key + "\":";
+  const auto at = json.find(k);
+  if (at == std::string::npos) return -1;
+  return std::strtod(json.c_str() + at + k.size(), nullptr);  // strtod skips the blank after ':'
 }
 }  // namespace
 
