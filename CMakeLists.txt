@@ -19,7 +19,7 @@ set(GESTALT_WITH_PYTHON AUTO CACHE STRING "Build the Python module (pybind11 + n
 option(GESTALT_SANITIZE "Build tests and tools with -fsanitize=address,undefined" OFF)
 set(GESTALT_WITH_OPENCV AUTO CACHE STRING "Build the OpenCV adapters: AUTO, ON or OFF")
 set_property(CACHE GESTALT_WITH_OPENCV PROPERTY STRINGS AUTO ON OFF)
-set(GESTALT_WITH_PCL AUTO CACHE STRING "Build PCL peers in benchmarks: AUTO, ON or OFF")
+set(GESTALT_WITH_PCL AUTO CACHE STRING "PCL adapter tests and example (gestalt/pcl/), PCL peers in benchmarks: AUTO, ON or OFF")
 set(GESTALT_WITH_LIBSVM AUTO CACHE STRING "Build libsvm cross-checks/peers: AUTO, ON or OFF")
 
 if(GESTALT_MASTER_PROJECT AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -61,6 +61,22 @@ if(NOT GESTALT_WITH_OPENCV STREQUAL "OFF")
   endif()
 endif()
 message(STATUS "gestalt: OpenCV adapters ${GESTALT_HAVE_OPENCV}")
+
+# ---- PCL (optional): gestalt/pcl/cloud.hpp needs only PCL's headers; the adapter's tests and
+# example load PCD files with pcl::io, and the benchmarks' peers use PCL's features and
+# segmentation modules. The library itself never needs PCL. ----
+set(GESTALT_HAVE_PCL OFF)
+if(NOT GESTALT_WITH_PCL STREQUAL "OFF" AND (GESTALT_BUILD_TESTS OR GESTALT_BUILD_EXAMPLES OR GESTALT_BUILD_BENCHMARKS))
+  if(GESTALT_WITH_PCL STREQUAL "ON")
+    find_package(PCL REQUIRED COMPONENTS common io features segmentation)
+  else()
+    find_package(PCL QUIET COMPONENTS common io features segmentation)
+  endif()
+  if(PCL_FOUND)
+    set(GESTALT_HAVE_PCL ON)
+  endif()
+endif()
+message(STATUS "gestalt: PCL adapter tests, example and benchmark peers ${GESTALT_HAVE_PCL}")
 
 # ---- warnings for our own targets (never propagated to users) ----
 add_library(gestalt_warnings INTERFACE)

@@ -6,20 +6,8 @@ endif()
 
 set(GESTALT_BENCH_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder with mOSD/ and pcl-samples/ for benchmarks")
 
-# Peers measured in the same binary, so results read as ratios on a shared, noisy machine.
-set(GESTALT_HAVE_PCL OFF)
-if(NOT GESTALT_WITH_PCL STREQUAL "OFF")
-  if(GESTALT_WITH_PCL STREQUAL "ON")
-    find_package(PCL REQUIRED COMPONENTS common features segmentation)
-  else()
-    find_package(PCL QUIET COMPONENTS common features segmentation)
-  endif()
-  if(PCL_FOUND)
-    set(GESTALT_HAVE_PCL ON)
-  endif()
-endif()
-message(STATUS "gestalt: PCL peer in benchmarks ${GESTALT_HAVE_PCL}")
-
+# Peers measured in the same binary, so results read as ratios on a shared, noisy machine (PCL:
+# found by the top-level CMakeLists.txt, GESTALT_WITH_PCL).
 add_executable(bench_signal bench_signal.cpp)
 target_link_libraries(bench_signal PRIVATE gestalt benchmark::benchmark)
 target_compile_definitions(bench_signal PRIVATE GESTALT_BENCH_DATA_DIR="${GESTALT_BENCH_DATA_DIR}")

@@ -4,6 +4,14 @@ foreach(ex segment_frame custom_relation detect_shapes)
   target_compile_definitions(example_${ex} PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 
+# PCL in and out (examples/pcl_segment.cpp), when PCL is found (GESTALT_WITH_PCL).
+if(GESTALT_HAVE_PCL)
+  add_executable(example_pcl_segment pcl_segment.cpp)
+  target_link_libraries(example_pcl_segment PRIVATE gestalt gestalt_warnings ${PCL_LIBRARIES})
+  target_include_directories(example_pcl_segment SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(example_pcl_segment PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 # A ROS 1 node (examples/ros_segment_node.cpp), when roscpp and visualization_msgs are found
 # (Debian: libroscpp-dev, libvisualization-msgs-dev). gestalt never needs them.
 find_path(GESTALT_ROSCPP_INCLUDE_DIR ros/ros.h)

@@ -30,6 +30,9 @@ foreach(f ${_more})
     if(r MATCHES "^ros1/" AND NOT GESTALT_SENSOR_MSGS_INCLUDE_DIR)
       continue()
     endif()
+    if(r MATCHES "^pcl/")
+      continue()  # gestalt_pcl_tests, below
+    endif()
     list(APPEND GESTALT_TEST_SOURCES ${r})
   endif()
 endforeach()
@@ -86,6 +89,19 @@ endif()
 # instead of passing with no test run.
 catch_discover_tests(gestalt_tests EXTRA_ARGS --warn NoTests PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
+# gestalt/pcl/ against real PCL types: a test program of its own, so that PCL's headers and
+# libraries stay out of gestalt_tests (and out of the configurations that do not need them).
+if(GESTALT_HAVE_PCL)
+  file(GLOB _pcl_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pcl/test_*.cpp)
+  add_executable(gestalt_pcl_tests ${_pcl_tests} $<TARGET_OBJECTS:gestalt_catch_main>)
+  target_link_libraries(gestalt_pcl_tests PRIVATE gestalt gestalt_warnings Catch2::Catch2 ${PCL_LIBRARIES})
+  target_include_directories(gestalt_pcl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(gestalt_pcl_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(gestalt_pcl_tests PRIVATE GESTALT_TEST_DATA_DIR="${GESTALT_TEST_DATA_DIR}"
+    GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  catch_discover_tests(gestalt_pcl_tests EXTRA_ARGS --warn NoTests TEST_PREFIX "pcl: " PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()
+
 # Misuse of a policy must fail to compile (the static_assert names the missing member).
 file(GLOB _compile_fail CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp)
 foreach(src ${_compile_fail})
@@ -104,6 +120,13 @@ endforeach()
 if(TARGET example_detect_shapes)
   add_test(NAME example.detect_shapes COMMAND example_detect_shapes "" 1000)
   set_tests_properties(example.detect_shapes PROPERTIES PASS_REGULAR_EXPRESSION "centroid [-0-9.]+ [-0-9.]+ [-0-9.]+ m")
+endif()
+
+# The PCL example on the PCL sample cloud: the labelled cloud it saves is read back by gestalt.
+if(TARGET example_pcl_segment AND EXISTS ${GESTALT_TEST_DATA_DIR}/pcl-samples/milk_cartoon_all_small_clorox.pcd)
+  add_test(NAME example.pcl_segment COMMAND example_pcl_segment ${GESTALT_TEST_DATA_DIR}/pcl-samples/milk_cartoon_all_small_clorox.pcd
+    ${CMAKE_CURRENT_BINARY_DIR}/pcl_segment_milk.pcd)
+  set_tests_properties(example.pcl_segment PROPERTIES PASS_REGULAR_EXPRESSION "640x480 cloud, fx 525.0, ([1-9][0-9]*) objects in [0-9.]+ ms; [1-9][0-9]* labels")
 endif()
 
 # The ROS 1 node's callback on a learn frame, without a ROS master.

@@ -17,7 +17,7 @@ for what, items in (("not in docs/architecture.md", missing), ("listed but absen
         print(f"architecture table: {h}: {what}")
 # What each folder may include besides itself.
 below = {
-    "core": set(), "io": {"core"}, "synth": {"core"}, "opencv": {"core", "signal", "io"}, "ros": {"core"},
+    "core": set(), "io": {"core"}, "synth": {"core"}, "opencv": {"core", "signal", "io"}, "ros": {"core"}, "pcl": {"core"},
     "signal": {"core"}, "primitive": {"core", "signal"}, "structural": {"core", "signal", "primitive"},
     "learn": {"core"}, "partition": {"core"}, "grouping2d": {"core", "signal"},
     "assembly": {"core", "signal", "structural", "learn", "grouping2d"},

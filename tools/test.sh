@@ -2,7 +2,8 @@
 # Installs dependencies, builds and runs every test configuration gestalt promises:
 #   0. the lines the last commit changed are formatted as .clang-format says; docs/architecture.md
 #      lists every header
-#   1. main build (OpenCV adapters on, warnings as errors) + the whole test suite
+#   1. main build (OpenCV adapters on, warnings as errors) + the whole test suite, with the PCL,
+#      ROS and Python adapters' tests and the libsvm cross-checks
 #   2. Eigen-only build (OpenCV OFF) + its tests: the core needs nothing else
 #   3. AddressSanitizer + UndefinedBehaviorSanitizer build + the whole test suite
 #   4. install, then a consumer project built with find_package(gestalt CONFIG)
@@ -38,7 +39,7 @@ step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF)"
 # configuration builds each source alone, so a source that misses an include still fails there.
 unity=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8)
 cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/eigen.configure.log"
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/eigen.configure.log"
 cmake --build "$B/eigen" -j"$jobs"
 if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
 (cd "$B/eigen" && ctest -j"$jobs" --output-on-failure)
@@ -48,7 +49,7 @@ step "3/5 sanitizer build (-fsanitize=address,undefined)"
 # -g1: line tables and function names are all a sanitizer report needs; full debug info (variable
 # locations) was a large share of this build's time. A unity build, as for the Eigen-only one.
 cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/asan.configure.log"
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/asan.configure.log"
 cmake --build "$B/asan" -j"$jobs"
 (cd "$B/asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$jobs" --output-on-failure)
 total=$((total + $(count "$B/asan")))
