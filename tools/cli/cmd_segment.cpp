@@ -5,6 +5,7 @@
 #include "frame_input.hpp"
 #include "commands.hpp"
 #include "gestalt/io/pcd.hpp"
+#include "gestalt/io/overlay.hpp"
 #include "gestalt/io/ply.hpp"
 #include "gestalt/io/png.hpp"
 #include "gestalt/synth/scene.hpp"
@@ -68,7 +69,8 @@ inline void write_objects_json(const std::string& path, const std::string& sourc
 int cmd_segment(int argc, char** argv) {
   Args a("segment",
          "Segment an RGB-D frame into object hypotheses (the embedded synthetic scene when FILE is omitted).\n"
-         "Writes DIR/<name>_labels.png (16-bit object labels), DIR/<name>_overlay.png, DIR/<name>_objects.json and\n"
+         "Writes DIR/<name>_labels.png (16-bit object labels), DIR/<name>_overlay.png (each object's outline and label\n"
+         "number over the colour image), DIR/<name>_objects.json and\n"
          "DIR/<name>_labels.ply (the points with a return, coloured by object, with their label).");
   a.positional("FILE", "a .pcd file (organized, or unorganized with Kinect intrinsics), or a colour PNG with --depth", false)
       .option("model", "DIR", "model folder written by gestalt train", default_model_dir())
@@ -100,7 +102,7 @@ int cmd_segment(int argc, char** argv) {
   Image<std::uint16_t> lab16(r.labels.width(), r.labels.height());
   for (std::size_t i = 0; i < lab16.size(); ++i) lab16[i] = std::uint16_t(std::min<std::uint32_t>(r.labels[i], 65535));
   write_png_gray16(dir + "/" + name + "_labels.png", lab16);
-  write_png_rgb(dir + "/" + name + "_overlay.png", label_overlay(lf.frame, r.labels, 0.6));
+  write_png_rgb(dir + "/" + name + "_overlay.png", object_overlay(lf.frame, r.labels, 0.6));
   write_labeled_ply(dir + "/" + name + "_labels.ply", lf.frame, r.labels);
   write_objects_json(dir + "/" + name + "_objects.json", a.has("FILE") ? a.get("FILE") : name, r, ws.timings);
   std::printf("%s: %zu objects, support plane %s, %zu surfaces, %.1f ms\n", name.c_str(), r.objects.size(), r.has_support ? "found" : "not found",
