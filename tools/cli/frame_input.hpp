@@ -35,8 +35,14 @@ inline std::string lower_extension(const std::string& path) {
   return ext;
 }
 
-/// True when `path` is read as the colour image of an image pair (not as a .pcd).
-inline bool is_image_input(const std::string& path) { return lower_extension(path) != ".pcd"; }
+/// True when `path` is read as the colour image of an image pair: a file named as an image.
+/// Anything else (a .pcd, a folder of them) is not.
+inline bool is_image_input(const std::string& path) {
+  const std::string ext = lower_extension(path);
+  for (const char* e : {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"})
+    if (ext == e) return true;
+  return false;
+}
 
 /// The camera of an image-pair input: --camera's file, then each flag over it. Every one of fx,
 /// fy, cx, cy and the depth scale must be given one way or the other: a guessed focal length or

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -321,15 +322,21 @@ inline PcdCloud parse_pcd(const std::uint8_t* bytes, std::size_t n, const std::s
       throw fail("truncated binary_compressed data: compressed size " + std::to_string(csize) + " but only " + std::to_string(n - pos) + " bytes remain");
     if (body > 0 && (csize == 0 || std::uint64_t(usize) > std::uint64_t(csize) * 100 + 1024))
       throw fail("binary_compressed sizes are implausible (LZF cannot expand " + std::to_string(csize) + " bytes to " + std::to_string(usize) + ")");
-    std::vector<std::uint8_t> soa(body);
-    if (body > 0 && !detail::lzf_decompress(bytes + pos, csize, soa.data(), body))
+    // Not value-initialised: the decompressor writes every byte or the read fails.
+    const std::unique_ptr<std::uint8_t[]> soa(new std::uint8_t[body > 0 ? body : 1]);
+    if (body > 0 && !detail::lzf_decompress(bytes + pos, csize, soa.get(), body))
       throw fail("corrupt LZF stream in binary_compressed data (overrun or wrong length)");
-    // Fields are stored one after another (struct of arrays); interleave into points.
+    // Fields are stored one after another (struct of arrays); interleave into points. Four-byte
+    // fields (nearly all) get a copy of constant size, which compiles to a single move.
     c.data.resize(body);
-    std::size_t src = 0;
+    const std::uint8_t* src = soa.get();
     for (const auto& f : c.fields) {
       const std::size_t fb = f.bytes();
-      for (std::size_t i = 0; i < np; ++i, src += fb) std::memcpy(c.data.data() + i * c.point_size + f.offset, soa.data() + src, fb);
+      std::uint8_t* dst = c.data.data() + f.offset;
+      if (fb == 4)
+        for (std::size_t i = 0; i < np; ++i, src += 4, dst += c.point_size) std::memcpy(dst, src, 4);
+      else
+        for (std::size_t i = 0; i < np; ++i, src += fb, dst += c.point_size) std::memcpy(dst, src, fb);
     }
   } else {
     std::size_t values_per_point = 0;
@@ -462,10 +469,21 @@ inline LabeledFrame to_labeled_frame(const PcdCloud& c, const PcdFrameOptions& o
     const std::uint32_t v = c.bits32(i, *fc);
     return Rgb8{std::uint8_t((v >> 16) & 0xff), std::uint8_t((v >> 8) & 0xff), std::uint8_t(v & 0xff)};
   };
+  // x, y, z as 4-byte floats (what every sensor writes) are read as such; other types convert.
+  const bool xyz_f4 = fx->type == 'F' && fx->size == 4 && fy->type == 'F' && fy->size == 4 && fz->type == 'F' && fz->size == 4;
   auto point_of = [&](std::size_t i) {
+    if (xyz_f4) {
+      Eigen::Vector3f p;
+      std::memcpy(&p.x(), c.element(i, *fx), 4);
+      std::memcpy(&p.y(), c.element(i, *fy), 4);
+      std::memcpy(&p.z(), c.element(i, *fz), 4);
+      return p;
+    }
     return Eigen::Vector3f(float(c.value(i, *fx)), float(c.value(i, *fy)), float(c.value(i, *fz)));
   };
+  const bool label_u4 = fl && fl->type == 'U' && fl->size == 4;
   auto label_of = [&](std::size_t i) {
+    if (label_u4) return c.bits32(i, *fl);
     const double l = c.value(i, *fl);
     return (l >= 0 && l < 4294967296.0) ? std::uint32_t(l) : 0u;
   };
