@@ -72,3 +72,23 @@ def test_a_run_resumes_where_it_stopped(frames, tmp_path):
     again = batch.run(picked, out, workers=0, progress=None)
     assert again["processed"] == 1 and again["done"] == len(picked)
     assert outputs(out) == before
+
+
+def test_tasks_take_every_frame_once_in_shrinking_chunks():
+    frames = [f"f{i}.pcd" for i in range(45)]
+    for workers in (1, 2, 3, 8):
+        cs = batch.chunks(frames, workers)
+        assert [f for c in cs for f in c] == frames
+        sizes = [len(c) for c in cs]
+        assert all(s >= 1 for s in sizes)
+        assert sizes == sorted(sizes, reverse=True)
+        assert sizes[-1] == 1
+        assert len(cs) < len(frames) or workers >= 8
+    assert batch.chunks([], 2) == []
+    assert [len(c) for c in batch.chunks(frames[:3], 2)] == [1, 1, 1]
+
+
+def test_freed_memory_is_kept_on_glibc():
+    import platform
+    kept = gestalt.keep_freed_memory()
+    assert kept == (platform.libc_ver()[0] == "glibc")

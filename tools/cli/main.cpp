@@ -5,6 +5,7 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "../keep_freed_memory.hpp"
 #include "gestalt/core/error.hpp"
 
 namespace {
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
     usage(stderr);
     return 2;
   }
+  gestalt::tools::keep_freed_memory();  // frame after frame, buffers come back from the heap
   const std::string cmd = argv[1];
   if (cmd == "--help" || cmd == "-h" || cmd == "help") {
     usage(stdout);

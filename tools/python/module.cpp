@@ -20,6 +20,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "../keep_freed_memory.hpp"
 #include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/grouping2d/rgbd_shape_detector.hpp"
@@ -291,6 +292,10 @@ void bind_io(py::module_& m) {
         write_png_rgb(path, label_overlay(f.frame, l, 0.6));
       },
       py::arg("path"), py::arg("frame"), py::arg("labels"), "Writes the frame's colours with each object tinted (as gestalt segment does)");
+  m.def("keep_freed_memory", &gestalt::tools::keep_freed_memory,
+        "Keeps memory freed by large blocks in the process (glibc: trim threshold 1 GiB, mmap threshold 32 MiB) so that a loop "
+        "reading and scoring frames gets its buffers back from the heap instead of page faults; process-wide, memory stays at the "
+        "peak. gestalt.batch calls it in its workers. Returns False where the C library is not glibc.");
   m.def("default_model_dir", &default_model_dir, "GESTALT_MODEL_DIR, else the model installed beside the module, else the source tree's");
 }
 

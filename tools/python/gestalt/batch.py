@@ -35,7 +35,10 @@ def _segmenter(model):
 
 
 def _load_model(model):
-    _segmenter(model)  # returns nothing: a Segmenter does not travel between processes
+    """Prepares a worker: its Segmenter, and freed frame buffers kept in the process
+    (gestalt.keep_freed_memory). Returns nothing: a Segmenter does not travel between processes."""
+    gestalt.keep_freed_memory()
+    _segmenter(model)
 
 
 def list_frames(data):
@@ -68,6 +71,26 @@ def process_frame(path, out, model=None):
     res = _segment_frame(path, model)
     _store(out, res)
     return {"frame": path, "error": res["error"]} if "error" in res else {"frame": path}
+
+
+def process_frames(paths, out, model=None):
+    """process_frame over several frames in one task; each frame's outputs are written as it
+    finishes."""
+    return [process_frame(p, out, model) for p in paths]
+
+
+def chunks(paths, workers):
+    """The frames cut into tasks of decreasing size (guided scheduling): each task takes the
+    remaining frames divided by twice the workers, at least one. Fewer tasks than frames keep
+    the cluster's per-task work (scheduling, messages, result transfer: on the workers' cores
+    when the cluster is local) small beside the frames' own; the small last tasks keep the
+    workers finishing together."""
+    out, i = [], 0
+    while i < len(paths):
+        n = max(1, (len(paths) - i) // (2 * max(workers, 1)))
+        out.append(paths[i:i + n])
+        i += n
+    return out
 
 
 def _segment_frame(path, model):
@@ -164,6 +187,8 @@ def run(frames, out, model=None, workers=2, scheduler=None, progress=sys.stderr)
     failed = 0
     t0 = time.perf_counter()
     if workers == 0 and scheduler is None:
+        _load_model(model)
+        t0 = time.perf_counter()
         for i, f in enumerate(todo):
             failed += "error" in process_frame(f, out, model)
             _progress(i + 1, len(todo), failed, progress)
@@ -180,11 +205,15 @@ def run(frames, out, model=None, workers=2, scheduler=None, progress=sys.stderr)
             # Each worker loads the model once, before the clock starts.
             client.run(_load_model, model)
             t0 = time.perf_counter()
-            futures = [client.submit(process_frame, f, os.path.abspath(out), model, pure=False) for f in todo]
-            for i, fut in enumerate(as_completed(futures)):
-                failed += "error" in fut.result()
+            n_workers = workers if scheduler is None else max(1, len(client.scheduler_info()["workers"]))
+            futures = [client.submit(process_frames, c, os.path.abspath(out), model, pure=False) for c in chunks(todo, n_workers)]
+            done = 0
+            for fut in as_completed(futures):
+                results = fut.result()
                 fut.release()
-                _progress(i + 1, len(todo), failed, progress)
+                failed += sum("error" in r for r in results)
+                done += len(results)
+                _progress(done, len(todo), failed, progress)
             seconds = time.perf_counter() - t0
         finally:
             client.close()
