@@ -43,6 +43,11 @@ if(GESTALT_HAVE_PCL)
   target_link_libraries(lccp_eval PRIVATE ${PCL_LIBRARIES})
 endif()
 
+# The support rule's figures on a folder of frames (docs/tuning.md).
+add_executable(support_survey support_survey.cpp)
+target_link_libraries(support_survey PRIVATE gestalt)
+target_compile_definitions(support_survey PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(bench_primitive bench_primitive.cpp)
 target_link_libraries(bench_primitive PRIVATE gestalt benchmark::benchmark)
 target_compile_definitions(bench_primitive PRIVATE GESTALT_BENCH_DATA_DIR="${GESTALT_BENCH_DATA_DIR}")

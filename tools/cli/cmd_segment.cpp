@@ -20,6 +20,13 @@ inline void write_objects_json(const std::string& path, const std::string& sourc
   j.key("support").begin_object().field("found", r.has_support).field("pixels", double(r.support_pixels));
   j.key("plane").begin_array();
   for (int k = 0; k < 4; ++k) j.value(double(r.support_plane[k]));
+  j.end_array();
+  j.key("planes").begin_array();  // the support plane, then further supports at other heights
+  for (const auto& pl : r.support_planes) {
+    j.begin_array();
+    for (int k = 0; k < 4; ++k) j.value(double(pl[k]));
+    j.end_array();
+  }
   j.end_array().end_object();
   j.key("objects").begin_array();
   for (std::size_t o = 0; o < r.objects.size(); ++o) {

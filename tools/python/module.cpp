@@ -356,6 +356,7 @@ void bind_segmenter(py::module_& m) {
             res["objects"] = objects;
             res["has_support"] = r.has_support;
             res["support_plane"] = r.support_plane;
+            res["support_planes"] = r.support_planes;
             py::dict times;
             times["normals"] = t.normals;
             times["clustering"] = t.clustering;
@@ -370,7 +371,8 @@ void bind_segmenter(py::module_& m) {
           },
           py::arg("frame"),
           "Segments a frame (the GIL is released meanwhile). Returns a dict: labels (H x W uint32, 0 = no object, k = objects[k-1]), "
-          "objects (pixels, centroid, box, surfaces with their plane or B-spline), has_support, support_plane, timings_ms")
+          "objects (pixels, centroid, box, surfaces with their plane or B-spline), has_support, support_plane, support_planes (the support plane, "
+          "then further supports at other heights), timings_ms")
       .def("_segment_repeat", [](PySegmenter& s, const PyFrame& f, int n) {
         // The same call n times from C++ with one workspace: the peer of segment() in the
         // overhead benchmark (benchmarks/python_overhead.py). Returns each call's seconds.

@@ -9,4 +9,9 @@ namespace gestalt {
 /// with z). Clustering, MDL surface merging, the patch graph and the relations all use it.
 inline constexpr double kNeighbor3dFactor = 0.007;
 
+/// Axial depth noise σ(z) of a Kinect-type structured-light sensor, in metres at depth z metres
+/// (Nguyen, Izadi & Lovell 2012): the synthetic scenes' noise and the support plane's flatness
+/// test at the plane's depth.
+inline double kinect_depth_sigma(double z) { return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4); }
+
 }  // namespace gestalt

@@ -34,6 +34,9 @@ struct ObjectHypotheses {
   SurfaceSet surfaces;                 ///< all surfaces with their parametric models
   bool has_support = false;            ///< a supporting plane (table) was found and excluded
   Eigen::Vector4f support_plane = Eigen::Vector4f::Zero();
+  /// Every support: support_plane first, then flat surfaces parallel to it at other heights (a
+  /// desk above the floor) that were left out of the objects too (pipeline/support.hpp).
+  std::vector<Eigen::Vector4f> support_planes;
   std::size_t support_pixels = 0;
   bool empty() const { return objects.empty(); }
 };

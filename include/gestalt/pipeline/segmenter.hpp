@@ -32,6 +32,7 @@
 #include "gestalt/core/objects.hpp"
 #include "gestalt/learn/classifier.hpp"
 #include "gestalt/partition/partition.hpp"
+#include "gestalt/pipeline/support.hpp"
 #include "gestalt/primitive/plane_model.hpp"
 #include "gestalt/signal/normals.hpp"
 #include "gestalt/signal/normals_clustering.hpp"
@@ -61,10 +62,15 @@ public:
 
   struct Params {
     std::size_t min_object_pixels = 100;  ///< smaller segments are not reported as objects
-    double support_min_share = 0.10;      ///< a planar segment covering this share of valid pixels...
-    double support_max_rms = 0.01;        ///< ...with plane RMS below this (metres) is the support plane
-    double support_max_angle = 0.26;      ///< surfaces of the support segment within this angle (radians)...
-    double support_max_distance = 0.02;   ///< ...and distance (metres) of the support plane belong to it
+    // The support plane and further supports (pipeline/support.hpp, SupportRule).
+    double support_min_share = 0.10;               ///< the support plane: the largest surface covering this share of valid pixels...
+    double support_max_rms = 0.01;                 ///< ...whose plane RMS is within this (metres)...
+    double support_rms_sigmas = 3.0;               ///< ...or within this many kinect_depth_sigma at its mean depth (0: off)
+    Eigen::Vector3f up = Eigen::Vector3f::Zero();  ///< camera-frame up when known (an IMU, the robot's pose); zero: unknown
+    double support_max_tilt = 0.5;                 ///< with `up`: the support plane's normal within this angle of it (radians)
+    double support_max_angle = 0.26;               ///< surfaces within this angle (radians)...
+    double support_max_distance = 0.02;            ///< ...and distance (metres) of a support plane belong to it
+    double support_min_area = 0.25;                ///< flat surfaces parallel to the support plane and this large (m²) are supports too (0: off)
     /// 2D neighbours that are not 3D neighbours (a depth step all along their border) enter the
     /// partition as edges of this P(same), evidence against joining them (0: left out). The
     /// default is the share of such pairs on one object in mOSD learn alone, (31 + 1) / (148 + 2)
@@ -181,6 +187,18 @@ private:
                             std::to_string(Relations::size) + " (model trained for another set of relations?)");
     if (!(params.depth_step_same >= 0 && params.depth_step_same < 1))
       throw InvalidArgument("Segmenter::Params::depth_step_same must be in [0, 1), got " + std::to_string(params.depth_step_same));
+    auto at_least_zero = [](double v, const char* name) {
+      if (!(v >= 0 && std::isfinite(v)))
+        throw InvalidArgument(std::string("Segmenter::Params::") + name + " must be finite and >= 0, got " + std::to_string(v));
+    };
+    at_least_zero(params.support_min_share, "support_min_share");
+    at_least_zero(params.support_max_rms, "support_max_rms");
+    at_least_zero(params.support_rms_sigmas, "support_rms_sigmas");
+    at_least_zero(params.support_max_angle, "support_max_angle");
+    at_least_zero(params.support_max_distance, "support_max_distance");
+    at_least_zero(params.support_min_area, "support_min_area");
+    at_least_zero(params.support_max_tilt, "support_max_tilt");
+    if (!params.up.allFinite()) throw InvalidArgument("Segmenter::Params::up must be finite (zero: unknown)");
   }
 
   /// The weighted edges of the structural level: P(same) of every 3D-neighbour pair, and the
@@ -292,6 +310,25 @@ private:
     return std::abs(S.surfaces[k].plane.head<3>().dot(n0)) >= float(std::cos(params.support_max_angle)) &&
            dist <= float(params.support_max_distance);
   }
+  bool on_a_support_plane(const SurfaceSet& S, std::size_t k, const std::vector<Eigen::Vector4f>& planes) const {
+    for (const auto& p : planes)
+      if (on_support_plane(S, k, p)) return true;
+    return false;
+  }
+
+  /// The support rule of params (pipeline/support.hpp).
+  SupportRule support_rule() const {
+    SupportRule r;
+    r.min_share = params.support_min_share;
+    r.max_rms = params.support_max_rms;
+    r.rms_sigmas = params.support_rms_sigmas;
+    r.up = params.up;
+    r.max_tilt = params.support_max_tilt;
+    r.parallel_angle = params.support_max_angle;
+    r.min_distance = params.support_max_distance;
+    r.min_area = params.support_min_area;
+    return r;
+  }
 
   void build_objects(const RgbdFrame& f, Workspace& ws) const {
     ObjectHypotheses& R = ws.result;
@@ -299,40 +336,32 @@ private:
     const std::size_t nseg = ws.components.empty() ? 0 : std::size_t(*std::max_element(ws.components.begin(), ws.components.end())) + 1;
     std::vector<double> seg_pixels(nseg, 0.0);
     for (std::size_t k = 0; k < S.size(); ++k) seg_pixels[std::size_t(ws.components[k])] += S.map.patches[k].count;
-    // Support plane: the segment of the largest surface, if that surface is wide and flat: its
-    // least-squares plane fits within support_max_rms, whatever model the surface model chose (a
-    // table seen by a Kinect is often a slightly bent B-spline under MDL).
-    R.has_support = false;
+    // Supports (pipeline/support.hpp): the segments of the support plane and of any further
+    // support. Flatness is judged on each surface's least-squares plane, whatever model the
+    // surface model chose (a table seen by a Kinect is often a slightly bent B-spline under MDL).
+    const SupportChoice support = choose_support(f, S, support_rule());
+    R.has_support = support.found();
+    R.support_plane = R.has_support ? support.planes.front() : Eigen::Vector4f::Zero();
+    R.support_planes = support.planes;
     R.support_pixels = 0;
-    int support_seg = -1;
-    std::size_t valid = 0;
-    for (const auto& P : S.map.patches) valid += P.count;
-    if (S.size() > 0) {
-      std::size_t big = 0;
-      for (std::size_t k = 1; k < S.size(); ++k)
-        if (S.map.patches[k].count > S.map.patches[big].count) big = k;
-      if (double(S.map.patches[big].count) >= params.support_min_share * double(valid) &&
-          S.map.patches[big].plane_rms <= params.support_max_rms) {
-        support_seg = ws.components[big];
-        R.has_support = true;
-        R.support_plane = S.surfaces[big].plane;
-      }
-    }
-    // Surfaces of the support segment that do not lie on the support plane are not table: the
-    // partition merged them with it, but a robot wants them as objects. They regroup into
-    // connected components over the edges the classifier deems same-object (P > 0.5).
+    std::vector<char> support_seg(nseg, 0);
+    for (int k : support.surfaces) support_seg[std::size_t(ws.components[std::size_t(k)])] = 1;
+    // Surfaces of a support's segment that lie on no support plane are not table: the partition
+    // merged them with it, but a robot wants them as objects. They regroup into connected
+    // components over the edges within that segment that the classifier deems same-object
+    // (P > 0.5).
     std::size_t nseg_all = nseg;
-    if (support_seg >= 0) {
-      std::vector<int> off;  // surfaces of the support segment off the plane
+    if (R.has_support) {
+      std::vector<int> off;  // surfaces of the support segments off the support planes
       for (std::size_t k = 0; k < S.size(); ++k)
-        if (ws.components[k] == support_seg && !on_support_plane(S, k, R.support_plane)) off.push_back(int(k));
+        if (support_seg[std::size_t(ws.components[k])] && !on_a_support_plane(S, k, R.support_planes)) off.push_back(int(k));
       if (!off.empty()) {
         std::vector<int> local(S.size(), -1);
         for (std::size_t q = 0; q < off.size(); ++q) local[std::size_t(off[q])] = int(q);
         detail::DisjointSets ds(off.size(), std::vector<double>(off.size(), 1.0));
         for (const auto& e : ws.weighted) {
           const int a = local[std::size_t(e.a)], b = local[std::size_t(e.b)];
-          if (a < 0 || b < 0 || e.w >= 0.5) continue;
+          if (a < 0 || b < 0 || e.w >= 0.5 || ws.components[std::size_t(e.a)] != ws.components[std::size_t(e.b)]) continue;
           const int ra = ds.find(a), rb = ds.find(b);
           if (ra != rb) ds.unite(ra, rb, e.w);
         }
@@ -342,26 +371,26 @@ private:
         seg_pixels.resize(nseg + std::size_t(ncomp), 0.0);
         for (std::size_t q = 0; q < off.size(); ++q) {
           const std::size_t k = std::size_t(off[q]);
-          seg_pixels[std::size_t(support_seg)] -= S.map.patches[k].count;
+          seg_pixels[std::size_t(ws.components[k])] -= S.map.patches[k].count;
           ws.components[k] = int(nseg) + comp[q];
           seg_pixels[nseg + std::size_t(comp[q])] += S.map.patches[k].count;
         }
         nseg_all = nseg + std::size_t(ncomp);
       }
     }
-    // Segments whose every surface lies on the support plane are pieces of the table (small patches
+    // Segments whose every surface lies on a support plane are pieces of the table (small patches
     // the partition left apart: the classifier never sees table–table pairs in training).
     std::vector<char> on_support(nseg_all, 0);
-    if (support_seg >= 0) {
+    if (R.has_support) {
       std::vector<char> off(nseg_all, 0);
       for (std::size_t k = 0; k < S.size(); ++k)
-        if (!on_support_plane(S, k, R.support_plane)) off[std::size_t(ws.components[k])] = 1;
-      for (std::size_t s = 0; s < nseg_all; ++s) on_support[s] = !off[s];
+        if (!on_a_support_plane(S, k, R.support_planes)) off[std::size_t(ws.components[k])] = 1;
+      for (std::size_t s = 0; s < nseg_all; ++s) on_support[s] = !off[s] || (s < nseg && support_seg[s]);
     }
     std::vector<int> seg_to_obj(nseg_all, -1);
     R.objects.clear();
     for (std::size_t s = 0; s < nseg_all; ++s) {
-      if (int(s) == support_seg || on_support[s]) {
+      if (on_support[s]) {
         R.support_pixels += std::size_t(seg_pixels[s]);
         continue;
       }

@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include "gestalt/core/error.hpp"
+#include "gestalt/core/constants.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/random.hpp"
 
@@ -429,8 +430,8 @@ inline SynthScene make_synth_scene(std::uint64_t seed, const SynthParams& p = {}
   return s;
 }
 
-/// Axial Kinect noise σ(z) in metres (Nguyen, Izadi & Lovell 2012).
-inline double kinect_sigma(double z) { return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4); }
+/// Axial Kinect noise σ(z) in metres (core/constants.hpp, kinect_depth_sigma).
+inline double kinect_sigma(double z) { return kinect_depth_sigma(z); }
 
 /// Disparity quantization of a depth (metres) for focal length fx (pixels): 1/8 px steps of
 /// disparity with a 7.5 cm baseline.
