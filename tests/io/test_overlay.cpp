@@ -67,7 +67,7 @@ TEST_CASE("ids: a ring's number is drawn on the ring, not in its hole", "[io][ov
   CHECK(labels(at[1].first, at[1].second) == 1u);
 }
 
-TEST_CASE("object_overlay draws outlines and ids over a frame; sizes must agree", "[io][overlay][errors]") {
+TEST_CASE("object_overlay draws outlines and ids over a frame, and sizes must agree", "[io][overlay][errors]") {
   const LabeledFrame lf = synth_frame(1);
   const Image<Rgb8> plain = label_overlay(lf.frame, lf.labels, 0.6);
   const Image<Rgb8> img = object_overlay(lf.frame, lf.labels);
