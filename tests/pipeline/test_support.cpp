@@ -74,7 +74,7 @@ TEST_CASE("support: nothing assumes 640 x 480 or fx = 525", "[pipeline][support]
   }
 }
 
-TEST_CASE("support: mOSD learn frames have one support each; object tops stay objects", "[pipeline][support][dataset]") {
+TEST_CASE("support: mOSD learn frames have one support each, object tops stay objects", "[pipeline][support][dataset]") {
   Segmenter<> seg = make_segmenter();
   Segmenter<>::Workspace ws;
   // learn26 has the largest object top parallel to the table in learn (support_survey).
