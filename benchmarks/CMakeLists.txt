@@ -48,6 +48,11 @@ add_executable(support_survey support_survey.cpp)
 target_link_libraries(support_survey PRIVATE gestalt)
 target_compile_definitions(support_survey PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# A long run: RSS over N frames in one process and the heap a Workspace holds (docs/benchmarks.md).
+add_executable(soak soak.cpp)
+target_link_libraries(soak PRIVATE gestalt)
+target_compile_definitions(soak PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(bench_primitive bench_primitive.cpp)
 target_link_libraries(bench_primitive PRIVATE gestalt benchmark::benchmark)
 target_compile_definitions(bench_primitive PRIVATE GESTALT_BENCH_DATA_DIR="${GESTALT_BENCH_DATA_DIR}")
