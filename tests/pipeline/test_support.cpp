@@ -37,7 +37,7 @@ TEST_CASE("support: a table 3 m away is found, its flatness judged against the n
     found_fixed += seg.segment(lf.frame, ws).has_support;
   }
   CHECK(found == 10);
-  CHECK(found_fixed < 10);  // Kinect noise at 3 m is about 1.2 cm: a fixed 1 cm misses tables
+  CHECK(found_fixed < 10);  // kinect_depth_sigma(3 m) is 1.4 cm: a fixed 1 cm misses tables
 }
 
 TEST_CASE("support: with a gravity hint only a surface facing up can be the support plane", "[pipeline][support]") {
