@@ -1,9 +1,10 @@
 #pragma once
 /// \file png.hpp
-/// A dependency-free PNG writer (8-bit RGB, 8-bit grey, 16-bit grey) using stored deflate
-/// blocks: larger files than zlib would make, but no library needed for previews and label images.
+/// A dependency-free PNG writer (8-bit RGB, 16-bit grey): per-row adaptive filters and the
+/// project's own deflate (deflate.hpp), so that previews and label images need no library.
 /// Reading PNGs (RGB + 16-bit depth pairs) goes through the OpenCV adapter.
 #include <algorithm>
+#include <cstdlib>
 #include <array>
 #include <cstdint>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/image.hpp"
+#include "gestalt/io/deflate.hpp"
 
 namespace gestalt {
 namespace detail {
@@ -36,30 +38,50 @@ inline void put_be32(std::vector<std::uint8_t>& o, std::uint32_t v) {
   o.push_back(std::uint8_t(v >> 8)); o.push_back(std::uint8_t(v));
 }
 
-/// Encodes raw scanlines (each prefixed by filter byte 0) as a PNG byte stream.
+/// Filters each scanline with the PNG filter (none, sub, up, average, Paeth) whose residuals
+/// have the smallest sum of magnitudes, the usual heuristic, and returns the filtered stream.
+inline std::vector<std::uint8_t> filter_scanlines(int w, int h, int bytes_per_pixel, const std::vector<std::uint8_t>& pixels) {
+  const std::size_t row = std::size_t(w) * std::size_t(bytes_per_pixel), bpp = std::size_t(bytes_per_pixel);
+  std::vector<std::uint8_t> raw((row + 1) * std::size_t(h)), cand[5];
+  for (auto& c : cand) c.resize(row);
+  const std::vector<std::uint8_t> zero(row, 0);
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* cur = pixels.data() + row * std::size_t(y);
+    const std::uint8_t* up = y > 0 ? cur - row : zero.data();
+    std::size_t best = 0, best_cost = ~std::size_t(0);
+    for (std::size_t f = 0; f < 5; ++f) {
+      std::size_t cost = 0;
+      for (std::size_t x = 0; x < row; ++x) {
+        const int a = x >= bpp ? cur[x - bpp] : 0, b = up[x], c = x >= bpp ? up[x - bpp] : 0;
+        int pred = 0;
+        if (f == 1)
+          pred = a;
+        else if (f == 2)
+          pred = b;
+        else if (f == 3)
+          pred = (a + b) / 2;
+        else if (f == 4) {
+          const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+          pred = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+        }
+        const std::uint8_t r = std::uint8_t(cur[x] - pred);
+        cand[f][x] = r;
+        cost += r < 128 ? r : 256 - r;
+      }
+      if (cost < best_cost) best_cost = cost, best = f;
+    }
+    std::uint8_t* dst = raw.data() + (row + 1) * std::size_t(y);
+    dst[0] = std::uint8_t(best);
+    std::copy(cand[best].begin(), cand[best].end(), dst + 1);
+  }
+  return raw;
+}
+
+/// Encodes an image (rows of w pixels of bytes_per_pixel bytes, no padding) as a PNG byte stream.
 inline std::vector<std::uint8_t> encode_png(int w, int h, int bit_depth, int color_type, int bytes_per_pixel,
                                             const std::vector<std::uint8_t>& pixels) {
-  const std::size_t row = std::size_t(w) * std::size_t(bytes_per_pixel);
-  std::vector<std::uint8_t> raw;
-  raw.reserve((row + 1) * std::size_t(h));
-  for (int y = 0; y < h; ++y) {
-    raw.push_back(0);
-    raw.insert(raw.end(), pixels.begin() + std::ptrdiff_t(row * std::size_t(y)), pixels.begin() + std::ptrdiff_t(row * std::size_t(y + 1)));
-  }
-  std::vector<std::uint8_t> z = {0x78, 0x01};
-  std::size_t pos = 0;
-  do {
-    const std::size_t len = std::min<std::size_t>(65535, raw.size() - pos);
-    const bool last = pos + len == raw.size();
-    z.push_back(last ? 1 : 0);
-    z.push_back(std::uint8_t(len & 0xff)); z.push_back(std::uint8_t(len >> 8));
-    z.push_back(std::uint8_t(~len & 0xff)); z.push_back(std::uint8_t((~len >> 8) & 0xff));
-    z.insert(z.end(), raw.begin() + std::ptrdiff_t(pos), raw.begin() + std::ptrdiff_t(pos + len));
-    pos += len;
-  } while (pos < raw.size());
-  std::uint32_t a = 1, b = 0;
-  for (std::uint8_t c : raw) { a = (a + c) % 65521; b = (b + a) % 65521; }
-  put_be32(z, (b << 16) | a);
+  const std::vector<std::uint8_t> raw = filter_scanlines(w, h, bytes_per_pixel, pixels);
+  const std::vector<std::uint8_t> z = zlib_compress(raw.data(), raw.size());
   std::vector<std::uint8_t> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   auto chunk = [&](const char* type, const std::vector<std::uint8_t>& data) {
     put_be32(out, std::uint32_t(data.size()));
