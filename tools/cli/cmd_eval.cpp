@@ -1,6 +1,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 
 #include "args.hpp"
 #include "commands.hpp"
@@ -14,6 +15,7 @@
 #include "gestalt/eval/objects.hpp"
 #include "gestalt/primitive/mdl_surface_model.hpp"
 #include "shape_options.hpp"
+#include "eval_report.hpp"
 #include "json.hpp"
 #include "model.hpp"
 #include "progress.hpp"
@@ -189,6 +191,10 @@ inline int eval_objects(const Args& a) {
   j.begin_object().field("stage", "objects").field("model", a.get("model"));
   partition_fields(j, seg.partitioner, seg.params.depth_step_same);
   j.field("assembly", seg.assembly.active());
+  std::optional<ObjectsReport> report;
+  if (a.get_int("report-frames") < 0) throw UsageError("--report-frames must be 0 (all) or more, got " + a.get("report-frames"));
+  if (a.has("report")) report.emplace(a.get("report"), std::size_t(a.get_int("report-frames")));
+  std::vector<ObjectMatch> matches;
   j.key("per_frame").begin_array();
   for (const auto& file : files) {
     const LabeledFrame lf = read_frame_input(a, file);
@@ -210,7 +216,9 @@ inline int eval_objects(const Args& a) {
       times.add_ms("assembly_svm", at.classification);
     }
     times.add_ms("total", t.total);
-    const ObjectScores s = score_objects(r.labels, scored_labels(lf));
+    const LabelImage truth = scored_labels(lf);
+    const ObjectScores s = score_objects(r.labels, truth, 2, kMinScoredObjectPixels, &matches);
+    if (report) report->add(file, s, matches, lf.frame, r.labels, truth, t.total);
     unscored += double(unscored_object_pixels(lf));
     total += s;
     per_cat[mosd_category(file)] += s;
@@ -271,6 +279,11 @@ inline int eval_objects(const Args& a) {
   for (const auto& st : times.stages()) std::printf(" %s %.2f", st.c_str(), times.median(st));
   std::printf("\n");
   if (a.has("json")) write_text(a.get("json"), j.str());
+  if (report) {
+    const std::string title =
+        "gestalt eval: " + std::to_string(total.frames) + " frames of " + a.get("data") + (seg.assembly.active() ? "" : " (--no-assembly)");
+    std::printf("report: %s\n", report->write(title, total, per_cat, times).c_str());
+  }
   return 0;
 }
 
@@ -287,6 +300,8 @@ int cmd_eval(int argc, char** argv) {
       .option("model", "DIR", "model folder (stage objects)", default_model_dir())
       .option("data", "DIR", "folder of .pcd scenes with labels, one such file, or a colour PNG with --depth and --labels")
       .option("json", "FILE", "write the report as JSON")
+      .option("report", "DIR", "stage objects: also write an HTML report to DIR/index.html (tables, per-object scatter, overlays, timings)")
+      .option("report-frames", "N", "stage objects: frames the report's overlay strip shows, worst first (0 = all)", "16")
       .option("angle-offset", "RAD", "override the clusterer's epsilon_c")
       .option("dist-offset", "M", "override the clusterer's omega_c")
       .option("budget-ms", "LIST", "stage shapes: ascending budgets in ms, polled from one anytime run", "50,100,150,200,300,500,1000")

@@ -122,12 +122,23 @@ struct ObjectScores {
 /// user receives is scored.
 inline constexpr std::size_t kMinScoredObjectPixels = 100;
 
+/// One ground-truth object's best-overlapping prediction in the seed's metric: the points of
+/// Fig. 4.13 of the thesis (precision against recall, one per object).
+struct ObjectMatch {
+  std::uint32_t object = 0;  ///< ground-truth object id (gt_object_id)
+  std::uint32_t label = 0;   ///< the predicted label overlapping it most (0: none)
+  double pixels = 0;         ///< the object's scored pixels
+  double precision = 0;      ///< overlap / predicted segment's pixels
+  double recall = 0;         ///< overlap / object's pixels
+};
+
 /// Scores predicted object labels (0 none, 1..n objects) against mOSD labels of the same size
 /// (pass scored_labels(frame) so that points without depth are left out).
 /// boundary_tolerance: pixels within which a boundary pixel counts as matched;
-/// min_object_pixels: the smallest predicted object that can be spurious.
+/// min_object_pixels: the smallest predicted object that can be spurious; per_object, when given,
+/// receives each ground-truth object's match, in order of first appearance.
 inline ObjectScores score_objects(const LabelImage& pred, const LabelImage& gt, int boundary_tolerance = 2,
-                                  std::size_t min_object_pixels = kMinScoredObjectPixels) {
+                                  std::size_t min_object_pixels = kMinScoredObjectPixels, std::vector<ObjectMatch>* per_object = nullptr) {
   detail::require(pred.width() == gt.width() && pred.height() == gt.height(), "score_objects: prediction and ground truth differ in size");
   const int W = gt.width(), H = gt.height();
   // Dense ids: ground-truth objects 0..G-1, predictions 0..P-1.
@@ -158,11 +169,16 @@ inline ObjectScores score_objects(const LabelImage& pred, const LabelImage& gt, 
   s.objects = double(G);
   s.predicted = double(P);
   std::vector<char> best_match(P, 0);
+  if (per_object) per_object->clear();
   for (std::size_t g = 0; g < G; ++g) {
     std::size_t best = 0;
     double bo = -1;
     for (std::size_t p = 0; p < P; ++p)
       if (inter[g][p] > bo) { bo = inter[g][p]; best = p; }
+    if (per_object) {
+      const bool hit = P > 0 && bo > 0;
+      per_object->push_back({gmap[g], hit ? pmap[best] : 0u, gsize[g], hit ? bo / psize[best] : 0.0, hit ? bo / gsize[g] : 0.0});
+    }
     if (P == 0 || bo <= 0) {
       s.fn += gsize[g];
       continue;
