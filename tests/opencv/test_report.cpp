@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -49,11 +50,62 @@ std::pair<int, int> ink_in(const cv::Mat& shot, const Box& b) {
     }
   return {dark, colored};
 }
-}  // namespace
+// Loads the page in headless Chromium: no console output, every image decoded (the page's own
+// check, tools/cli/report_html.hpp), `images` images, and the boxes of `ids` inside a 1400 × 1600
+// screenshot with text or lines in each and colour in `colored_id`. Returns false when there is
+// no browser.
+bool check_in_browser(const fs::path& page, const fs::path& work, std::size_t images, const std::vector<std::string>& ids,
+                      const std::string& colored_id) {
+  if (std::system("command -v chromium >/dev/null 2>&1") != 0) {
+    WARN("skipped the browser part: chromium is not installed (apt-get install chromium)");
+    return false;
+  }
+  const std::string browser = "chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir=\"" + (work / "profile").string() +
+                              "\" --enable-logging=stderr --v=0 --window-size=1400,1600 ";
+  const std::string url = "file://" + fs::absolute(page).string();
+  REQUIRE(std::system(
+              (browser + "--dump-dom \"" + url + "\" >\"" + (work / "dom.html").string() + "\" 2>\"" + (work / "log.txt").string() + "\"").c_str()) ==
+          0);
+  const std::string dom = slurp(work / "dom.html"), log = slurp(work / "log.txt");
+  // Console output of the page (script errors, failed loads, console.*) is logged as CONSOLE lines.
+  std::string console;
+  std::istringstream lines(log);
+  for (std::string l; std::getline(lines, l);)
+    if (l.find("CONSOLE") != std::string::npos) console += l + "\n";
+  INFO(console);
+  CHECK(console.empty());
+  CHECK(dom.find("data-ready=\"1\"") != std::string::npos);
+  CHECK(dom.find("data-errors=\"0\"") != std::string::npos);
+  CHECK(dom.find("data-images=\"" + std::to_string(images) + "\"") != std::string::npos);
+  const auto layout = parse_layout(dom);
+  const fs::path shot = work / "shot.png";
+  REQUIRE(std::system((browser + "--screenshot=\"" + shot.string() + "\" \"" + url + "\" >/dev/null 2>&1").c_str()) == 0);
+  const cv::Mat img = cv::imread(shot.string(), cv::IMREAD_COLOR);
+  REQUIRE(!img.empty());
+  CHECK(img.cols == 1400);
+  CHECK(img.rows == 1600);
+  // Each box lies inside the screenshot, and the screenshot shows it: text, axes, lines.
+  for (const auto& id : ids) {
+    REQUIRE(layout.count(id));
+    const Box b = layout.at(id);
+    INFO(id << " at " << b.x << "," << b.y << " size " << b.w << "x" << b.h);
+    CHECK(b.w > 100);
+    CHECK(b.h > 40);
+    CHECK(b.x + b.w <= img.cols);
+    CHECK(b.y + b.h <= img.rows);
+    CHECK(ink_in(img, b).first > 500);
+  }
+  CHECK(ink_in(img, layout.at(colored_id)).second > 50);  // the plot's coloured points or lines
+  // The whole screenshot is not blank: images are colourful, the page is mostly not white.
+  const auto [all_dark, all_colored] = ink_in(img, Box{0, 0, img.cols, img.rows});
+  CHECK(all_colored > 10000);
+  CHECK(all_dark > 5000);
+  return true;
+}
 
-TEST_CASE("report: eval --report opens in headless Chromium with the table and the scatter", "[cli][report][opencv]") {
-  const fs::path dir = fs::temp_directory_path() / ("gestalt_report_" + std::to_string(::getpid()));
-  const fs::path scenes = dir / "scenes", rep = dir / "report";
+// Four learn scenes (one per category) linked into dir/scenes, or two synthetic ones without the data.
+std::size_t make_scenes(const fs::path& dir) {
+  const fs::path scenes = dir / "scenes";
   fs::create_directories(scenes);
   std::size_t frames = 0;
   if (const auto learn = gestalt::test::data_file("mOSD/learn/learn1.pcd")) {
@@ -67,8 +119,17 @@ TEST_CASE("report: eval --report opens in headless Chromium with the table and t
       ++frames;
     }
   }
-  const auto run =
-      run_cli("eval --data \"" + scenes.string() + "\" --model \"" GESTALT_SOURCE_DIR "/models/structural\" --report \"" + rep.string() + "\"", dir);
+  return frames;
+}
+}  // namespace
+
+TEST_CASE("report: eval --report opens in headless Chromium with the table and the scatter", "[cli][report][opencv]") {
+  const fs::path dir = fs::temp_directory_path() / ("gestalt_report_" + std::to_string(::getpid()));
+  const std::size_t frames = make_scenes(dir);
+  const fs::path rep = dir / "report";
+  const auto run = run_cli(
+      "eval --data \"" + (dir / "scenes").string() + "\" --model \"" GESTALT_SOURCE_DIR "/models/structural\" --report \"" + rep.string() + "\"",
+      dir);
   INFO(run.err);
   REQUIRE(run.rc == 0);
   const fs::path page = rep / "index.html";
@@ -77,57 +138,27 @@ TEST_CASE("report: eval --report opens in headless Chromium with the table and t
   const std::string html = slurp(page);
   for (const char* part : {"id=\"summary\"", "id=\"per-category\"", "id=\"scatter\"", "id=\"timings\"", "Table 4.7"})
     CHECK(html.find(part) != std::string::npos);
+  check_in_browser(page, dir, 2 * frames, {"summary", "scatter"}, "scatter");
+  fs::remove_all(dir);
+}
 
-  if (std::system("command -v chromium >/dev/null 2>&1") != 0) {
-    WARN("skipped the browser part: chromium is not installed (apt-get install chromium)");
-    fs::remove_all(dir);
-    return;
-  }
-  const std::string browser = "chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir=\"" + (dir / "profile").string() +
-                              "\" --enable-logging=stderr --v=0 --window-size=1400,1600 ";
-  const std::string url = "file://" + fs::absolute(page).string();
-  REQUIRE(std::system(
-              (browser + "--dump-dom \"" + url + "\" >\"" + (dir / "dom.html").string() + "\" 2>\"" + (dir / "log.txt").string() + "\"").c_str()) ==
-          0);
-  const std::string dom = slurp(dir / "dom.html"), log = slurp(dir / "log.txt");
-  // Console output of the page (script errors, failed loads, console.*) is logged as CONSOLE lines.
-  std::string console;
-  std::istringstream lines(log);
-  for (std::string l; std::getline(lines, l);)
-    if (l.find("CONSOLE") != std::string::npos) console += l + "\n";
-  INFO(console);
-  CHECK(console.empty());
-  CHECK(dom.find("data-ready=\"1\"") != std::string::npos);
-  CHECK(dom.find("data-errors=\"0\"") != std::string::npos);
-  CHECK(dom.find("data-images=\"" + std::to_string(2 * frames) + "\"") != std::string::npos);
-  const auto layout = parse_layout(dom);
-  REQUIRE(layout.count("summary"));
-  REQUIRE(layout.count("scatter"));
-
-  const fs::path shot = dir / "shot.png";
-  REQUIRE(std::system((browser + "--screenshot=\"" + shot.string() + "\" \"" + url + "\" >/dev/null 2>&1").c_str()) == 0);
-  const cv::Mat img = cv::imread(shot.string(), cv::IMREAD_COLOR);
-  REQUIRE(!img.empty());
-  CHECK(img.cols == 1400);
-  CHECK(img.rows == 1600);
-  // Both boxes lie inside the screenshot, and it shows them: the table's text and the scatter's
-  // axes and coloured points.
-  for (const char* id : {"summary", "scatter"}) {
-    const Box b = layout.at(id);
-    INFO(id << " at " << b.x << "," << b.y << " size " << b.w << "x" << b.h);
-    CHECK(b.w > 100);
-    CHECK(b.h > 40);
-    CHECK(b.x + b.w <= img.cols);
-    CHECK(b.y + b.h <= img.rows);
-  }
-  const auto [table_dark, table_colored] = ink_in(img, layout.at("summary"));
-  const auto [plot_dark, plot_colored] = ink_in(img, layout.at("scatter"));
-  CHECK(table_dark > 500);
-  CHECK(plot_dark > 500);
-  CHECK(plot_colored > 50);
-  // The whole screenshot is not blank: overlays are colourful, the page is mostly not white.
-  const auto [all_dark, all_colored] = ink_in(img, Box{0, 0, img.cols, img.rows});
-  CHECK(all_colored > 10000);
-  CHECK(all_dark > 5000);
+TEST_CASE("report: eval --stage shapes --report opens in headless Chromium with the budget curve", "[cli][report][opencv]") {
+  const fs::path dir = fs::temp_directory_path() / ("gestalt_shapes_report_" + std::to_string(::getpid()));
+  const std::size_t frames = make_scenes(dir);
+  const fs::path rep = dir / "report";
+  const auto run =
+      run_cli("eval --stage shapes --budget-ms 30,60 --data \"" + (dir / "scenes").string() + "\" --report \"" + rep.string() + "\"", dir);
+  INFO(run.err);
+  REQUIRE(run.rc == 0);
+  const fs::path page = rep / "index.html";
+  REQUIRE(fs::exists(page));
+  check_in_browser(page, dir, frames, {"budgets", "budget-curve", "per-category"}, "budget-curve");
+  // Bad uses are refused by name.
+  const auto both = run_cli("eval --stage shapes --roi-from-gt --data \"" + (dir / "scenes").string() + "\" --report \"" + rep.string() + "\"", dir);
+  CHECK(both.rc != 0);
+  CHECK(both.err.find("--roi-from-gt") != std::string::npos);
+  const auto negative = run_cli("eval --data \"" + (dir / "scenes").string() + "\" --report \"" + rep.string() + "\" --report-frames -1", dir);
+  CHECK(negative.rc != 0);
+  CHECK(negative.err.find("--report-frames") != std::string::npos);
   fs::remove_all(dir);
 }

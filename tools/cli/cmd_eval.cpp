@@ -300,8 +300,10 @@ int cmd_eval(int argc, char** argv) {
       .option("model", "DIR", "model folder (stage objects)", default_model_dir())
       .option("data", "DIR", "folder of .pcd scenes with labels, one such file, or a colour PNG with --depth and --labels")
       .option("json", "FILE", "write the report as JSON")
-      .option("report", "DIR", "stage objects: also write an HTML report to DIR/index.html (tables, per-object scatter, overlays, timings)")
-      .option("report-frames", "N", "stage objects: frames the report's overlay strip shows, worst first (0 = all)", "16")
+      .option("report", "DIR",
+              "stages objects and shapes: also write an HTML report to DIR/index.html (objects: tables, per-object scatter, overlays, timings; "
+              "shapes: the budget curve, tables, shapes drawn over the frames)")
+      .option("report-frames", "N", "frames the report's strip shows, worst first (0 = all)", "16")
       .option("angle-offset", "RAD", "override the clusterer's epsilon_c")
       .option("dist-offset", "M", "override the clusterer's omega_c")
       .option("budget-ms", "LIST", "stage shapes: ascending budgets in ms, polled from one anytime run", "50,100,150,200,300,500,1000")

@@ -20,32 +20,18 @@
 
 namespace gestalt::cli {
 
-/// A frame's picture at half size for the report: colour averaged over 2 × 2 pixels, labels
-/// taken at the even pixels, blended and outlined as `gestalt segment`'s overlay.
+/// A frame's picture at half size for the report: the thumbnail of its colour, with labels taken
+/// at the even pixels blended and outlined as `gestalt segment`'s overlay.
 inline Image<Rgb8> half_size_overlay(const RgbdFrame& f, const LabelImage& labels) {
-  const int w = std::max(1, f.width() / 2), h = std::max(1, f.height() / 2);
-  Image<Rgb8> img(w, h);
-  LabelImage lab(w, h);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      int r = 0, g = 0, b = 0, n = 0;
-      for (int dv = 0; dv < 2; ++dv)
-        for (int du = 0; du < 2; ++du) {
-          const int x = std::min(f.width() - 1, 2 * u + du), y = std::min(f.height() - 1, 2 * v + dv);
-          const Rgb8 c = f.color(x, y);
-          r += c.r, g += c.g, b += c.b, ++n;
-        }
-      // Colour kept to 5 bits a channel: the sensor noise in the low bits is most of a PNG's
-      // size, and a thumbnail does not show it.
-      auto q = [&](int sum) { return std::uint8_t(std::min(255, (sum / n + 4) & ~7)); };
-      Rgb8 c{q(r), q(g), q(b)};
+  Image<Rgb8> img = thumbnail(color_image(f));
+  LabelImage lab(img.width(), img.height());
+  for (int v = 0; v < img.height(); ++v)
+    for (int u = 0; u < img.width(); ++u) {
       const std::uint32_t l = labels(std::min(f.width() - 1, 2 * u), std::min(f.height() - 1, 2 * v));
       lab(u, v) = l;
-      if (l != 0) {
-        const Rgb8 k = label_color(l);
-        c = Rgb8{std::uint8_t(0.6 * k.r + 0.4 * c.r), std::uint8_t(0.6 * k.g + 0.4 * c.g), std::uint8_t(0.6 * k.b + 0.4 * c.b)};
-      }
-      img(u, v) = c;
+      if (l == 0) continue;
+      const Rgb8 k = label_color(l), c = img(u, v);
+      img(u, v) = Rgb8{std::uint8_t(0.6 * k.r + 0.4 * c.r), std::uint8_t(0.6 * k.g + 0.4 * c.g), std::uint8_t(0.6 * k.b + 0.4 * c.b)};
     }
   draw_label_outlines(img, lab);
   return img;

@@ -19,6 +19,7 @@
 #include "json.hpp"
 #include "progress.hpp"
 #include "shape_options.hpp"
+#include "shapes_report.hpp"
 
 namespace gestalt::cli {
 namespace {
@@ -163,6 +164,12 @@ int eval_shapes(const Args& a) {
       if (!c.empty()) cats.insert(c);
     }
   const long seed = a.get_int("seed");
+  std::optional<ShapesReport> report;
+  if (a.has("report")) {
+    if (roi) throw UsageError("--report draws one run per frame: it cannot be combined with --roi-from-gt (one run per object)");
+    if (a.get_int("report-frames") < 0) throw UsageError("--report-frames must be 0 (all) or more, got " + a.get("report-frames"));
+    report.emplace(a.get("report"), std::size_t(a.get_int("report-frames")));
+  }
   struct Acc {
     ShapeScore total;
     std::map<std::string, ShapeScore> per_cat;
@@ -271,6 +278,7 @@ int eval_shapes(const Args& a) {
         acc[b].per_cat[F.category] += s;
         if (b + 1 == budgets.size()) {
           detected_last += s.detected;
+          if (report && grouper) report->add(F.name, F.category, color_image(F.lf.frame), *grouper, snap, objs, s);
           if (grouper && !roi) {
             const LostObjects l = why_lost(*grouper, cands, reached, s, objs, F, snap, plane ? &*plane : nullptr, D.depth_check, dp);
             lost += l;
@@ -437,6 +445,13 @@ int eval_shapes(const Args& a) {
     std::ofstream f(a.get("json"));
     if (!f) throw IoError(a.get("json"), "cannot open for writing");
     f << out << '\n';
+  }
+  if (report) {
+    std::vector<ShapeScore> totals;
+    for (const auto& A : acc) totals.push_back(A.total);
+    const std::string title =
+        "gestalt eval --stage shapes: " + std::to_string(frames) + " frames of " + (synth ? std::string("synthetic scenes") : a.get("data"));
+    std::printf("report: %s\n", report->write(title, a.has("steps") ? std::vector<double>{0} : budgets, totals, acc.back().per_cat).c_str());
   }
   return 0;
 }

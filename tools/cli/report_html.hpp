@@ -2,6 +2,7 @@
 // Building blocks of the CLI's static HTML reports (gestalt eval --report, gestalt shapes
 // --report): escaping, images embedded as base64 PNG data URIs, and plots as inline SVG, so that
 // a report is one file that opens anywhere without a server or a script library.
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -49,6 +50,25 @@ inline std::string png_img_tag(const Image<Rgb8>& img, const std::string& alt) {
   const auto png = detail::encode_png(img.width(), img.height(), 8, 2, 3, px);
   return "<img alt=\"" + html_escape(alt) + "\" width=\"" + std::to_string(img.width()) + "\" height=\"" + std::to_string(img.height()) +
          "\" src=\"data:image/png;base64," + base64(png) + "\">";
+}
+
+/// The image at half size (2 × 2 means) with colour kept to 5 bits a channel: the sensor noise in
+/// the low bits is most of a PNG's size, and a thumbnail does not show it.
+inline Image<Rgb8> thumbnail(const Image<Rgb8>& in) {
+  const int w = std::max(1, in.width() / 2), h = std::max(1, in.height() / 2);
+  Image<Rgb8> out(w, h);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      int r = 0, g = 0, b = 0, n = 0;
+      for (int dv = 0; dv < 2; ++dv)
+        for (int du = 0; du < 2; ++du) {
+          const Rgb8 c = in(std::min(in.width() - 1, 2 * u + du), std::min(in.height() - 1, 2 * v + dv));
+          r += c.r, g += c.g, b += c.b, ++n;
+        }
+      auto q = [&](int sum) { return std::uint8_t(std::min(255, (sum / n + 4) & ~7)); };
+      out(u, v) = Rgb8{q(r), q(g), q(b)};
+    }
+  return out;
 }
 
 inline std::string fmt(const char* f, double v) {
@@ -103,6 +123,46 @@ inline std::string svg_scatter(const std::vector<ScatterPoint>& pts, const std::
   return o + "</svg>";
 }
 
+/// A line plot of series over shared x values (y in [0, 1]), with markers, grid and legend.
+inline std::string svg_lines(const std::vector<double>& xs, const std::vector<std::pair<std::string, std::vector<double>>>& series,
+                             const std::string& xlabel, const std::string& ylabel, const std::string& id) {
+  const int PW = 420, PH = 260, L = 48, T = 12, W = L + PW + 170, H = T + PH + 40;
+  double x0 = xs.empty() ? 0 : xs.front(), x1 = xs.empty() ? 1 : xs.back();
+  if (x1 <= x0) x1 = x0 + 1;
+  auto px = [&](double v) { return L + (v - x0) / (x1 - x0) * PW; };
+  auto py = [&](double v) { return T + PH - std::clamp(v, 0.0, 1.0) * PH; };
+  std::string o = "<svg id=\"" + id + "\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(W) + "\" height=\"" + std::to_string(H) +
+                  "\" font-family=\"sans-serif\" font-size=\"11\">";
+  o += "<rect x=\"" + std::to_string(L) + "\" y=\"" + std::to_string(T) + "\" width=\"" + std::to_string(PW) + "\" height=\"" + std::to_string(PH) +
+       "\" fill=\"#fafafa\" stroke=\"#888\"/>";
+  for (int k = 0; k <= 5; ++k) {
+    const double v = k / 5.0;
+    o += "<line x1=\"" + std::to_string(L) + "\" y1=\"" + fmt("%.1f", py(v)) + "\" x2=\"" + std::to_string(L + PW) + "\" y2=\"" + fmt("%.1f", py(v)) +
+         "\" stroke=\"#ddd\"/><text x=\"" + std::to_string(L - 4) + "\" y=\"" + fmt("%.1f", py(v) + 4) + "\" text-anchor=\"end\">" + fmt("%.1f", v) +
+         "</text>";
+  }
+  for (double x : xs)
+    o += "<text x=\"" + fmt("%.1f", px(x)) + "\" y=\"" + std::to_string(T + PH + 14) + "\" text-anchor=\"middle\">" + fmt("%g", x) + "</text>";
+  o += "<text x=\"" + std::to_string(L + PW / 2) + "\" y=\"" + std::to_string(T + PH + 32) + "\" text-anchor=\"middle\">" + html_escape(xlabel) +
+       "</text>";
+  o += "<text transform=\"translate(12," + std::to_string(T + PH / 2) + ") rotate(-90)\" text-anchor=\"middle\">" + html_escape(ylabel) + "</text>";
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    const std::string c = css_color(label_color(std::uint32_t(k + 2)));
+    std::string pts;
+    for (std::size_t i = 0; i < xs.size() && i < series[k].second.size(); ++i) {
+      pts += fmt("%.1f", px(xs[i])) + "," + fmt("%.1f", py(series[k].second[i])) + " ";
+      o += "<circle cx=\"" + fmt("%.1f", px(xs[i])) + "\" cy=\"" + fmt("%.1f", py(series[k].second[i])) + "\" r=\"3\" fill=\"" + c + "\"><title>" +
+           html_escape(series[k].first) + " at " + fmt("%g", xs[i]) + ": " + fmt("%.3f", series[k].second[i]) + "</title></circle>";
+    }
+    o += "<polyline points=\"" + pts + "\" fill=\"none\" stroke=\"" + c + "\" stroke-width=\"2\"/>";
+    const int y = T + 10 + int(k) * 16;
+    o += "<line x1=\"" + std::to_string(L + PW + 10) + "\" y1=\"" + std::to_string(y) + "\" x2=\"" + std::to_string(L + PW + 26) + "\" y2=\"" +
+         std::to_string(y) + "\" stroke=\"" + c + "\" stroke-width=\"2\"/><text x=\"" + std::to_string(L + PW + 30) + "\" y=\"" +
+         std::to_string(y + 4) + "\">" + html_escape(series[k].first) + "</text>";
+  }
+  return o + "</svg>";
+}
+
 /// Horizontal bars, one per (name, value), scaled to the largest value, with the value written.
 inline std::string svg_bars(const std::vector<std::pair<std::string, double>>& bars, const std::string& unit, const std::string& id) {
   double top = 0;
@@ -139,7 +199,8 @@ inline std::string html_page(const std::string& title, const std::string& body) 
          "window.addEventListener('load',function(){var im=document.images;for(var i=0;i<im.length;i++)if(!im[i].complete||im[i].naturalWidth===0)"
          "errors.push('image '+im[i].alt+' did not decode');var b=document.body;b.setAttribute('data-images',String(im.length));"
          "b.setAttribute('data-errors',String(errors.length));if(errors.length)b.setAttribute('data-error-list',errors.join('; '));"
-         "var ids=['summary','per-category','scatter','timings'],lay=[];ids.forEach(function(id){var e=document.getElementById(id);if(e){var "
+         "var ids=['summary','per-category','scatter','timings','budgets','budget-curve'],lay=[];ids.forEach(function(id){var "
+         "e=document.getElementById(id);if(e){var "
          "r=e.getBoundingClientRect();"
          "lay.push(id+':'+[r.left,r.top,r.width,r.height].map(Math.round).join(','));}});b.setAttribute('data-layout',lay.join(';'));"
          "b.setAttribute('data-ready','1');});})();</script>\n</head><body>\n" +
