@@ -1,4 +1,7 @@
-foreach(ex segment_frame custom_relation detect_shapes)
+# The numbered examples, in the order docs/extending.md and the README introduce them; each one
+# builds against the core alone and has a smoke test (tests/CMakeLists.txt, example.NN_*).
+foreach(ex 01_segment_frame 02_custom_relation 03_custom_clusterer 04_train_and_evaluate 05_anytime_shapes 06_long_running_loop
+           07_custom_classifier 08_custom_partitioner)
   add_executable(example_${ex} ${ex}.cpp)
   target_link_libraries(example_${ex} PRIVATE gestalt gestalt_warnings)
   target_compile_definitions(example_${ex} PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

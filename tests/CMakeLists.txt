@@ -115,11 +115,35 @@ foreach(src ${_compile_fail})
   set_tests_properties(compile_fail.${name} PROPERTIES WILL_FAIL OFF PASS_REGULAR_EXPRESSION "${_expect}")
 endforeach()
 
-# The shapes example on the embedded synthetic scene: it must find and lift at least one shape
-# (a 1000 ms budget: on 640 x 480 frames the result is complete by about 200 ms).
-if(TARGET example_detect_shapes)
-  add_test(NAME example.detect_shapes COMMAND example_detect_shapes "" 1000)
-  set_tests_properties(example.detect_shapes PROPERTIES PASS_REGULAR_EXPRESSION "centroid [-0-9.]+ [-0-9.]+ [-0-9.]+ m")
+# Smoke tests of the numbered examples (examples/CMakeLists.txt): each runs as a user would start
+# it, on a learn scene or the synthetic ones, and must print its result. The dataset variants run
+# when ../shared/data is there; the synthetic ones always.
+set(_learn ${GESTALT_TEST_DATA_DIR}/mOSD/learn)
+if(TARGET example_01_segment_frame)
+  add_test(NAME example.01_segment_frame COMMAND example_01_segment_frame)
+  set_tests_properties(example.01_segment_frame PROPERTIES PASS_REGULAR_EXPRESSION "[1-9][0-9]* objects \\(support plane found\\)")
+  add_test(NAME example.02_custom_relation COMMAND example_02_custom_relation)
+  set_tests_properties(example.02_custom_relation PROPERTIES PASS_REGULAR_EXPRESSION "structural \\+ normal angle +[0-9.]+ +[0-9.]+ +[0-9.]+")
+  add_test(NAME example.03_custom_clusterer COMMAND example_03_custom_clusterer)
+  set_tests_properties(example.03_custom_clusterer PROPERTIES PASS_REGULAR_EXPRESSION "BlockPlaneClusterer +[1-9][0-9]* surfaces, +[1-9][0-9]* objects")
+  # The shapes example: at least one shape found and lifted (a 1000 ms budget: on 640 x 480
+  # frames the result is complete by about 200 ms), then attention.
+  add_test(NAME example.05_anytime_shapes COMMAND example_05_anytime_shapes "" 1000)
+  set_tests_properties(example.05_anytime_shapes PROPERTIES PASS_REGULAR_EXPRESSION "centroid [-0-9.]+ [-0-9.]+ [-0-9.]+ m.*with attention on")
+  add_test(NAME example.06_long_running_loop COMMAND example_06_long_running_loop 200)
+  set_tests_properties(example.06_long_running_loop PROPERTIES PASS_REGULAR_EXPRESSION "200 frames, [1-9][0-9]* objects")
+  add_test(NAME example.07_custom_classifier COMMAND example_07_custom_classifier)
+  set_tests_properties(example.07_custom_classifier PROPERTIES PASS_REGULAR_EXPRESSION "k-NN +[0-9.]+ +[0-9.]+ +[0-9.]+")
+  add_test(NAME example.08_custom_partitioner COMMAND example_08_custom_partitioner)
+  set_tests_properties(example.08_custom_partitioner PROPERTIES PASS_REGULAR_EXPRESSION "hysteresis +[0-9.]+ +[0-9.]+ +[0-9.]+")
+  if(EXISTS ${_learn}/learn30.pcd)
+    # One leave-one-category-out fold on learn with eight training scenes, saved and reloaded.
+    add_test(NAME example.04_train_and_evaluate COMMAND example_04_train_and_evaluate ${_learn} occluded 8 ${CMAKE_CURRENT_BINARY_DIR}/example_04_model)
+    set_tests_properties(example.04_train_and_evaluate PROPERTIES PASS_REGULAR_EXPRESSION "held out occluded \\(8 scenes\\): P [0-9.]+")
+  else()
+    add_test(NAME example.04_train_and_evaluate COMMAND example_04_train_and_evaluate)
+    set_tests_properties(example.04_train_and_evaluate PROPERTIES PASS_REGULAR_EXPRESSION "held out synthetic \\(5 scenes\\): P [0-9.]+")
+  endif()
 endif()
 
 # The PCL example on the PCL sample cloud: the labelled cloud it saves is read back by gestalt.

@@ -70,11 +70,7 @@ class ObjectsReport {
 public:
   /// dir: created if missing; max_frames: how many frames the overlay strip shows (worst first;
   /// 0 = all).
-  ObjectsReport(std::string dir, std::size_t max_frames) : dir_(std::move(dir)), max_frames_(max_frames) {
-    std::error_code ec;
-    std::filesystem::create_directories(dir_, ec);
-    if (ec || !std::filesystem::is_directory(dir_)) throw IoError(dir_, "cannot create the report folder");
-  }
+  ObjectsReport(std::string dir, std::size_t max_frames) : dir_(std::move(dir)), max_frames_(max_frames) { make_report_folder(dir_); }
 
   void add(const std::string& file, const ObjectScores& s, const std::vector<ObjectMatch>& objects, const RgbdFrame& f, const LabelImage& result,
            const LabelImage& scored_truth, double ms) {
@@ -103,12 +99,7 @@ public:
     std::vector<std::pair<std::string, double>> bars;
     for (const auto& st : times.stages()) bars.emplace_back(st, times.median(st));
     b += svg_bars(bars, "ms", "timings") + "\n";
-    const std::string path = (std::filesystem::path(dir_) / "index.html").string();
-    std::ofstream out(path, std::ios::binary);
-    if (!out) throw IoError(path, "cannot open for writing");
-    out << html_page(title, b);
-    if (!out) throw IoError(path, "write failed");
-    return path;
+    return write_report_page(dir_, title, b);
   }
 
 private:

@@ -4,9 +4,12 @@
 // a report is one file that opens anywhere without a server or a script library.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include "gestalt/core/error.hpp"
 #include "gestalt/core/image.hpp"
 #include "gestalt/io/png.hpp"
 
@@ -205,6 +208,23 @@ inline std::string html_page(const std::string& title, const std::string& body) 
          "lay.push(id+':'+[r.left,r.top,r.width,r.height].map(Math.round).join(','));}});b.setAttribute('data-layout',lay.join(';'));"
          "b.setAttribute('data-ready','1');});})();</script>\n</head><body>\n" +
          body + "\n</body></html>\n";
+}
+
+/// Creates a report's folder (and its parents) or throws naming it.
+inline void make_report_folder(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir)) throw IoError(dir, "cannot create the report folder");
+}
+
+/// Writes DIR/index.html (html_page around body) and returns its path.
+inline std::string write_report_page(const std::string& dir, const std::string& title, const std::string& body) {
+  const std::string path = (std::filesystem::path(dir) / "index.html").string();
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw IoError(path, "cannot open for writing");
+  out << html_page(title, body);
+  if (!out) throw IoError(path, "write failed");
+  return path;
 }
 
 }  // namespace gestalt::cli

@@ -20,11 +20,7 @@ namespace gestalt::cli {
 class ShapesReport {
 public:
   /// dir: created if missing; max_frames: frames the strip shows (0 = all).
-  ShapesReport(std::string dir, std::size_t max_frames) : dir_(std::move(dir)), max_frames_(max_frames) {
-    std::error_code ec;
-    std::filesystem::create_directories(dir_, ec);
-    if (ec || !std::filesystem::is_directory(dir_)) throw IoError(dir_, "cannot create the report folder");
-  }
+  ShapesReport(std::string dir, std::size_t max_frames) : dir_(std::move(dir)), max_frames_(max_frames) { make_report_folder(dir_); }
 
   /// One frame at the largest budget: its shapes drawn over the colour image, and a white box
   /// around each object no shape detected (score.object_shape[o] < 0).
@@ -72,12 +68,7 @@ public:
       b += "<tr><td>" + html_escape(cat) + "</td><td>" + std::to_string(s.objects) + "</td><td>" + std::to_string(s.shapes) + "</td><td>" +
            fmt("%.1f", 100 * s.detection_rate()) + "</td><td>" + fmt("%.1f", 100 * s.precision()) + "</td></tr>";
     b += "</table>\n" + strip();
-    const std::string path = (std::filesystem::path(dir_) / "index.html").string();
-    std::ofstream out(path, std::ios::binary);
-    if (!out) throw IoError(path, "cannot open for writing");
-    out << html_page(title, b);
-    if (!out) throw IoError(path, "write failed");
-    return path;
+    return write_report_page(dir_, title, b);
   }
 
 private:

@@ -1,5 +1,5 @@
 // Segment one RGB-D frame with the committed model and print the object hypotheses.
-//   example_segment_frame [FILE.pcd] [MODEL_DIR]
+//   example_01_segment_frame [FILE.pcd] [MODEL_DIR]
 // Without FILE the embedded synthetic scene is used.
 #include <cstdio>
 #include <string>
@@ -21,8 +21,8 @@ int main(int argc, char** argv) try {
   std::printf("%zu objects (support plane %s) in %.1f ms\n", r.objects.size(), r.has_support ? "found" : "none", ws.timings.total);
   for (std::size_t k = 0; k < r.objects.size(); ++k) {
     const auto& o = r.objects[k];
-    std::printf("object %zu: %zu px, centroid %.3f %.3f %.3f m, box half extents %.3f %.3f %.3f m\n", k + 1, o.pixels, o.centroid.x(),
-                o.centroid.y(), o.centroid.z(), o.box.half_extents.x(), o.box.half_extents.y(), o.box.half_extents.z());
+    std::printf("object %zu: %zu px, centroid %.3f %.3f %.3f m, box half extents %.3f %.3f %.3f m\n", k + 1, o.pixels, o.centroid.x(), o.centroid.y(),
+                o.centroid.z(), o.box.half_extents.x(), o.box.half_extents.y(), o.box.half_extents.z());
   }
   return 0;
 } catch (const gestalt::Error& e) {

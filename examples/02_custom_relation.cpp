@@ -4,8 +4,8 @@
 // eleven structural relations; both segmenters are trained on the same scenes and evaluated on
 // the same held-out scenes with the seed's precision/recall.
 //
-//   example_custom_relation [TRAIN_DIR TEST_DIR]
-//   example_custom_relation --loco LEARN_DIR
+//   example_02_custom_relation [TRAIN_DIR EVAL_DIR]
+//   example_02_custom_relation --loco LEARN_DIR
 // Without folders it uses synthetic scenes (train seeds 100..139, test seeds 1..15). With --loco
 // it compares the two on the learn split alone, leaving one mOSD category out at a time (train
 // on the others, segment the held-out one): the way to decide whether a relation joins the set,
@@ -37,9 +37,9 @@ struct NormalAngle {
 
 namespace r = gestalt::relations;
 /// The eleven structural relations plus the new one.
-using ExtendedRelations = gestalt::RelationSet<r::ColorSimilarity, r::RelativeSize, r::TextureRate, r::GaborMatch, r::FourierMatch,
-                                               r::BorderColor, r::BorderCurvatureMean, r::BorderCurvatureVariance, r::BorderDepthMean,
-                                               r::BorderDepthVariance, r::Border3dRatio, NormalAngle>;
+using ExtendedRelations =
+    gestalt::RelationSet<r::ColorSimilarity, r::RelativeSize, r::TextureRate, r::GaborMatch, r::FourierMatch, r::BorderColor, r::BorderCurvatureMean,
+                         r::BorderCurvatureVariance, r::BorderDepthMean, r::BorderDepthVariance, r::Border3dRatio, NormalAngle>;
 
 using Standard = gestalt::Segmenter<>;
 using Extended = gestalt::Segmenter<gestalt::NormalsClusterer, gestalt::PlaneSurfaceModel, ExtendedRelations>;
@@ -66,7 +66,7 @@ gestalt::ObjectScores train_and_test(const std::vector<gestalt::LabeledFrame>& t
     for (std::size_t k = 0; k < rows[i].size(); ++k) X(Eigen::Index(i), Eigen::Index(k)) = rows[i][k];
   seg.classifier.params.svm.C = 2;
   seg.classifier.params.svm.gamma = 1;
-  seg.classifier.train(X, y);  // the same trainer, now on 12 features
+  seg.classifier.train(X, y);           // the same trainer, now on 12 features
   seg.assembly.params.enabled = false;  // structural relation sets are compared: the assembly level stays out
   gestalt::ObjectScores s;
   for (const auto& lf : test) s += gestalt::score_objects(seg.segment(lf.frame, ws).labels, gestalt::scored_labels(lf));
