@@ -4,8 +4,10 @@
 #      lists every header
 #   1. main build (OpenCV adapters on, warnings as errors) + the whole test suite, with the PCL,
 #      ROS and Python adapters' tests and the libsvm cross-checks
-#   2. Eigen-only build (OpenCV OFF) + its tests: the core needs nothing else
-#   3. AddressSanitizer + UndefinedBehaviorSanitizer build + the whole test suite
+#   2. Eigen-only build (OpenCV OFF) + its tests: the core needs nothing else; and its labels of
+#      a learn frame and a synthetic one are bit-identical to the main build's
+#   3. AddressSanitizer + UndefinedBehaviorSanitizer build + the whole test suite; then a
+#      ThreadSanitizer build of the threading tests alone
 #   4. install, then a consumer project built with find_package(gestalt CONFIG)
 #   5. a short libFuzzer run of the PCD parser (when clang++ is present)
 set -euo pipefail
@@ -44,8 +46,22 @@ cmake --build "$B/eigen" -j"$jobs"
 if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
 (cd "$B/eigen" && ctest -j"$jobs" --output-on-failure)
 total=$((total + $(count "$B/eigen")))
+# The same frames give the same labels with and without OpenCV: gestalt segment's label PNG and
+# labelled PLY from both builds must be byte-identical.
+learn30=${GESTALT_DATA:-$root/../shared/data}/mOSD/learn/learn30.pcd
+inputs=("")
+if [ -f "$learn30" ]; then inputs+=("$learn30"); else echo "determinism across builds: $learn30 not found, synthetic frame only"; fi
+for input in "${inputs[@]}"; do
+  for build in main eigen; do
+    rm -rf "$B/same_$build" && (cd "$B" && "$B/$build/tools/gestalt" segment ${input:+"$input"} --out "$B/same_$build" >/dev/null)
+  done
+  for f in "$B"/same_main/*_labels.png "$B"/same_main/*_labels.ply; do
+    cmp "$f" "$B/same_eigen/$(basename "$f")" || { echo "Eigen-only and OpenCV builds differ on ${input:-the synthetic frame}: $(basename "$f")"; exit 1; }
+  done
+  echo "Eigen-only and OpenCV builds: identical labels for ${input:-the synthetic frame}"
+done
 
-step "3/5 sanitizer build (-fsanitize=address,undefined)"
+step "3/5 sanitizer builds (-fsanitize=address,undefined: everything; -fsanitize=thread: the threading tests)"
 # -g1: line tables and function names are all a sanitizer report needs; full debug info (variable
 # locations) was a large share of this build's time. A unity build, as for the Eigen-only one.
 cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
@@ -53,6 +69,13 @@ cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELW
 cmake --build "$B/asan" -j"$jobs"
 (cd "$B/asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$jobs" --output-on-failure)
 total=$((total + $(count "$B/asan")))
+# ThreadSanitizer needs only the threading tests (one Segmenter and one shape detector shared by
+# several threads, tests/threads/): a build of that one program, -O1 to keep the run short.
+cmake -S . -B "$B/tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DGESTALT_SANITIZE=thread \
+  -DGESTALT_BUILD_BENCHMARKS=OFF -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_OPENCV=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF \
+  -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/tsan.configure.log"
+cmake --build "$B/tsan" -j"$jobs" --target gestalt_thread_tests
+TSAN_OPTIONS="halt_on_error=1" "$B/tsan/tests/gestalt_thread_tests"
 
 step "4/5 install + find_package(gestalt CONFIG) consumer + the installed CLI away from the sources"
 cmake --install "$B/main" >/dev/null
@@ -95,5 +118,5 @@ else
   echo "clang++ not found: fuzz smoke run skipped"
 fi
 
-step "all configurations passed (main, Eigen-only, sanitizers; consumer; fuzz)"
+step "all configurations passed (main, Eigen-only, address/undefined and thread sanitizers; consumer; fuzz)"
 echo "tests: $total passed, 0 failed"

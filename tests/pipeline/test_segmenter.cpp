@@ -1,4 +1,3 @@
-#include <thread>
 
 #include "gestalt/eval/ground_truth.hpp"
 #include "gestalt/eval/objects.hpp"
@@ -60,20 +59,12 @@ TEST_CASE("segmenter: finds the objects of held-out synthetic scenes", "[pipelin
   CHECK(total.recall() > 0.8);
 }
 
-TEST_CASE("segmenter: const segment() on several threads equals sequential runs", "[pipeline][slow]") {
+// Several threads on one Segmenter: tests/threads/test_threads.cpp.
+TEST_CASE("segmenter: a reused Workspace gives the same result in the same buffers", "[pipeline][slow]") {
   const Seg& seg = synthetic_segmenter();
-  const LabeledFrame a = synth_frame(7), b = synth_frame(8);
-  Seg::Workspace wa, wb;
-  const LabelImage la = seg.segment(a.frame, wa).labels, lb = seg.segment(b.frame, wb).labels;
-  Seg::Workspace ta, tb;
-  LabelImage ra, rb;
-  std::thread t1([&] { ra = seg.segment(a.frame, ta).labels; });
-  std::thread t2([&] { rb = seg.segment(b.frame, tb).labels; });
-  t1.join();
-  t2.join();
-  CHECK(ra.storage() == la.storage());
-  CHECK(rb.storage() == lb.storage());
-  // Reusing a workspace on the same frame: same result, same buffers.
+  const LabeledFrame a = synth_frame(7);
+  Seg::Workspace wa;
+  const LabelImage la = seg.segment(a.frame, wa).labels;
   const std::uint32_t* before = wa.result.labels.data();
   const auto* normals_before = wa.normal_map.normals.data();
   CHECK(seg.segment(a.frame, wa).labels.storage() == la.storage());

@@ -17,8 +17,10 @@
 
 namespace gestalt::detail {
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(__AVX2__) && \
-    !defined(GESTALT_NO_TARGET_CLONES)
+// Not under the sanitizers: a clone's resolver runs while the program is relocated, before the
+// sanitizer's runtime is up, and instrumented it crashes there.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && \
+    !defined(__AVX2__) && !defined(GESTALT_NO_TARGET_CLONES)
 #define GESTALT_NORMALS_DISPATCH 1
 // Runtime dispatch; users' compile flags are untouched. The fast paths contract a·b + c, so their
 // output differs from the SSE2 path's in the last bits; on one machine the output is the same for
