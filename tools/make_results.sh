@@ -12,7 +12,10 @@ $G eval --stage presegment --data "$data/learn" --json results-out/presegment_le
 $G eval --stage presegment --data "$data/test" --json results-out/presegment_test.json
 $G eval --stage surfaces --data "$data/learn" --json results-out/surfaces_learn.json
 $G eval --stage surfaces --data "$data/test" --json results-out/surfaces_test.json
-$G eval --stage objects --data "$data/test" --model models/structural --json results-out/objects_test.json
+# The reported configuration, with its HTML report checked in headless Chromium (writes
+# results-out/report_test/, and objects_test.json there and here).
+bash tools/make_test_report.sh
+cp results-out/report_test/objects_test.json results-out/objects_test.json
 # The two reported configurations of the segmenter: structural + assembly (above, the default)
 # and the structural level alone (SVM_st), the same committed model with --no-assembly.
 $G eval --stage objects --data "$data/test" --model models/structural --no-assembly --json results-out/objects_test_st.json

@@ -2,6 +2,7 @@
 /// \file error.hpp
 /// The exceptions gestalt throws. Every message names what was wrong (file, field or parameter)
 /// and what was expected; the library never prints to stderr.
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -38,6 +39,14 @@ inline void require(bool cond, const char* what) {
 }
 inline void require(bool cond, const std::string& what) {
   if (!cond) throw InvalidArgument(what);
+}
+/// Requires lo <= v <= hi (NaN fails), else InvalidArgument "FIELD must be in [lo, hi], got v":
+/// the check of a Params field that names it.
+inline void require_in(double v, double lo, double hi, const char* field) {
+  if (v >= lo && v <= hi) return;
+  char range[96];
+  std::snprintf(range, sizeof range, " must be in [%g, %g], got %g", lo, hi, v);
+  throw InvalidArgument(field + std::string(range));
 }
 }  // namespace detail
 }  // namespace gestalt

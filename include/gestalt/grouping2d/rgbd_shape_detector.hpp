@@ -103,6 +103,7 @@ public:
 
   /// An RGB-D frame; the support plane is estimated from its depth (estimate_support_plane).
   ShapeDetection detect(const RgbdFrame& frame, const Budget& budget) const {
+    validate(budget);  // before the plane search, which reads plane_inlier_m and plane_min_share
     std::optional<SupportPlane> plane = estimate_support_plane(frame, params.plane_inlier_m, params.plane_min_share);
     return run(color_image(frame), &frame, plane, frame.intrinsics, budget);
   }
@@ -125,11 +126,16 @@ private:
   }
 
   void validate(const Budget& b) const {
+    gestalt::detail::require(params.plane_inlier_m > 0 && std::isfinite(params.plane_inlier_m),
+                             "RgbdShapeDetector::Params::plane_inlier_m must be finite and > 0 metres");
+    gestalt::detail::require_in(params.plane_min_share, 0, 1, "RgbdShapeDetector::Params::plane_min_share");
     if (b.steps) return;
-    gestalt::detail::require(!b.ms.empty(), "RgbdShapeDetector: a budget needs milliseconds or a step count");
+    gestalt::detail::require(!b.ms.empty(), "RgbdShapeDetector: Budget::ms is empty: a budget needs milliseconds or a step count");
     for (std::size_t k = 0; k < b.ms.size(); ++k)
       gestalt::detail::require(std::isfinite(b.ms[k]) && b.ms[k] >= 0 && (k == 0 || b.ms[k] >= b.ms[k - 1]),
-                               "RgbdShapeDetector: budgets must be finite, >= 0 milliseconds and ascending");
+                               "RgbdShapeDetector: Budget::ms must be finite, >= 0 milliseconds and ascending");
+    // An early poll may be at 0 ms (what there is before any work); the whole budget may not.
+    gestalt::detail::require(b.ms.back() > 0, "RgbdShapeDetector: Budget::ms: the largest budget must be > 0 milliseconds");
   }
 
   /// Builds the grouper: with depth lines, from the colour edges and the depth outline's lines

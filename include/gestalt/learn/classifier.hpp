@@ -104,6 +104,9 @@ struct LogisticClassifier {
 
   void train(const FeatureMatrix& X, const std::vector<int>& y) {
     detail::check_training_set(X, y, "LogisticClassifier::train");
+    detail::require(params.l2 >= 0 && std::isfinite(params.l2), "LogisticClassifier::Params::l2 must be finite and >= 0");
+    detail::require(params.max_iter >= 1, "LogisticClassifier::Params::max_iter must be >= 1");
+    detail::require(params.tol > 0 && std::isfinite(params.tol), "LogisticClassifier::Params::tol must be finite and > 0");
     scaler.fit(X);
     const FeatureMatrix S = scaler.apply(X);
     const Eigen::Index n = S.rows(), d = S.cols();

@@ -57,7 +57,7 @@ struct FelzenszwalbPartitioner {
 
   void partition(std::size_t nodes, const std::vector<WeightedEdge>& edges, const std::vector<double>& node_pixels,
                  std::vector<int>& labels) const {
-    detail::require(params.k >= 0, "FelzenszwalbPartitioner::Params::k must be >= 0");
+    detail::require(params.k >= 0 && std::isfinite(params.k), "FelzenszwalbPartitioner::Params::k must be finite and >= 0");
     detail::check_edges(nodes, edges, node_pixels, "FelzenszwalbPartitioner::partition");
     if (params.size == SizeMeasure::pixels && node_pixels.size() != nodes)
       throw InvalidArgument("FelzenszwalbPartitioner: SizeMeasure::pixels needs node_pixels");
@@ -87,6 +87,7 @@ struct ThresholdPartitioner {
 
   void partition(std::size_t nodes, const std::vector<WeightedEdge>& edges, const std::vector<double>& node_pixels,
                  std::vector<int>& labels) const {
+    detail::require_in(params.threshold, 0, 1, "ThresholdPartitioner::Params::threshold");
     detail::check_edges(nodes, edges, node_pixels, "ThresholdPartitioner::partition");
     detail::DisjointSets ds(nodes, std::vector<double>(nodes, 1.0));
     for (const auto& e : edges) {
@@ -124,6 +125,8 @@ struct GreedyContractionPartitioner {
                  std::vector<int>& labels) const {
     detail::require(params.prior > 0 && params.prior < 1, "GreedyContractionPartitioner::Params::prior must be in (0, 1)");
     detail::require(params.clamp > 0 && params.clamp < 0.5, "GreedyContractionPartitioner::Params::clamp must be in (0, 0.5)");
+    detail::require_in(params.border_exponent, 0, 2, "GreedyContractionPartitioner::Params::border_exponent");
+    detail::require_in(params.min_pixels, 0, std::numeric_limits<double>::infinity(), "GreedyContractionPartitioner::Params::min_pixels");
     detail::check_edges(nodes, edges, node_pixels, "GreedyContractionPartitioner::partition");
     const double bias = std::log(params.prior / (1 - params.prior));
     std::vector<std::map<int, double>> adj(nodes);

@@ -191,7 +191,7 @@ private:
       if (!(v >= 0 && std::isfinite(v)))
         throw InvalidArgument(std::string("Segmenter::Params::") + name + " must be finite and >= 0, got " + std::to_string(v));
     };
-    at_least_zero(params.support_min_share, "support_min_share");
+    at_least_zero(params.support_min_share, "support_min_share");  // above 1: no support plane
     at_least_zero(params.support_max_rms, "support_max_rms");
     at_least_zero(params.support_rms_sigmas, "support_rms_sigmas");
     at_least_zero(params.support_max_angle, "support_max_angle");

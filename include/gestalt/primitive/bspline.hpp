@@ -62,7 +62,13 @@ struct BSplineFitter {
     detail::require(P.degree >= 1 && P.degree <= 5, "BSplineFitter::Params::degree must be in [1, 5]");
     detail::require(P.nu > P.degree && P.nv > P.degree && P.nu <= 32 && P.nv <= 32,
                     "BSplineFitter::Params: need degree < nu, nv <= 32 control points per direction");
-    detail::require(P.smoothness >= 0, "BSplineFitter::Params::smoothness must be >= 0");
+    detail::require(P.smoothness >= 0 && std::isfinite(P.smoothness), "BSplineFitter::Params::smoothness must be finite and >= 0");
+    detail::require(P.max_iterations >= 1, "BSplineFitter::Params::max_iterations must be >= 1");
+    detail::require(P.tolerance >= 0 && std::isfinite(P.tolerance), "BSplineFitter::Params::tolerance must be finite and >= 0");
+    detail::require(P.newton_steps >= 0, "BSplineFitter::Params::newton_steps must be >= 0");
+    detail::require(P.refine_rms >= 0 && std::isfinite(P.refine_rms), "BSplineFitter::Params::refine_rms must be finite and >= 0 (0: never)");
+    detail::require(P.max_refinements >= 0, "BSplineFitter::Params::max_refinements must be >= 0");
+    detail::require(P.max_ctrl >= 2 && P.max_ctrl <= 32, "BSplineFitter::Params::max_ctrl must be in [2, 32]");
     const std::size_t N = pts.size(), M = std::size_t(P.nu * P.nv);
     if (N < M) throw InvalidArgument("BSplineFitter::fit: " + std::to_string(N) + " points for " + std::to_string(M) + " control points");
     // PCA frame.

@@ -14,6 +14,7 @@
 /// A group much smaller than its partner (Params::absorb_ratio) is tried as absorbed by the
 /// partner's model instead of a refit over both (docs/architecture.md).
 #include <algorithm>
+#include <limits>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -290,7 +291,16 @@ private:
 namespace gestalt {
 
 inline void MdlSurfaceModel::fit(const RgbdFrame& f, const NormalMap& nm, const PatchMap& patches, SurfaceSet& out, Workspace& ws) const {
-  detail::require(params.normalizer > 0 && params.kappa1 >= 0 && params.kappa2 >= 0, "MdlSurfaceModel::Params: normalizer > 0, kappa >= 0");
+  constexpr double inf = std::numeric_limits<double>::infinity(), pi = 3.14159265358979323846;
+  detail::require_in(params.normalizer, 1e-12, inf, "MdlSurfaceModel::Params::normalizer");
+  detail::require_in(params.kappa1, 0, inf, "MdlSurfaceModel::Params::kappa1");
+  detail::require_in(params.kappa2, 0, inf, "MdlSurfaceModel::Params::kappa2");
+  detail::require_in(params.sigma_scale, 1e-12, inf, "MdlSurfaceModel::Params::sigma_scale");
+  detail::require(params.max_fit_points >= 1, "MdlSurfaceModel::Params::max_fit_points must be >= 1");
+  detail::require_in(params.merge_max_angle, 0, pi, "MdlSurfaceModel::Params::merge_max_angle");
+  detail::require_in(params.merge_max_fold, 0, pi, "MdlSurfaceModel::Params::merge_max_fold");
+  detail::require(params.fold_reach >= 0, "MdlSurfaceModel::Params::fold_reach must be >= 0");
+  detail::require_in(params.refine_factor, 0, inf, "MdlSurfaceModel::Params::refine_factor");
   detail::require(params.absorb_ratio >= 0 && params.absorb_ratio <= 1, "MdlSurfaceModel::Params::absorb_ratio must be in [0, 1]");
   PlaneSurfaceModel().fit(f, nm, patches, out);
   const std::size_t n = out.size();

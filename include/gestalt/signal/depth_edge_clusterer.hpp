@@ -37,7 +37,11 @@ struct DepthEdgeClusterer {
   }
 
   void cluster(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm, Workspace& ws) const {
-    detail::require(params.close_factor > 0 && params.max_angle > 0, "DepthEdgeClusterer::Params: close_factor and max_angle must be > 0");
+    detail::require(params.close_factor > 0 && std::isfinite(params.close_factor), "DepthEdgeClusterer::Params::close_factor must be finite and > 0");
+    detail::require(params.max_angle > 0 && std::isfinite(params.max_angle), "DepthEdgeClusterer::Params::max_angle must be finite and > 0");
+    detail::require(params.min_patch_size >= 0, "DepthEdgeClusterer::Params::min_patch_size must be >= 0");
+    detail::require(params.neighbor_3d_factor > 0 && std::isfinite(params.neighbor_3d_factor),
+                    "DepthEdgeClusterer::Params::neighbor_3d_factor must be finite and > 0");
     detail::require(nm.width == f.width() && nm.height == f.height(), "DepthEdgeClusterer::cluster: normal map and frame differ in size");
     const int W = f.width(), H = f.height();
     const std::size_t n = f.size();

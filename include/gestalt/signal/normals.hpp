@@ -72,6 +72,10 @@ struct DepthAdaptiveNormals {
     detail::require(params.base_radius >= 1 && params.base_radius <= 16, "DepthAdaptiveNormals::Params::base_radius must be in [1, 16]");
     detail::require(params.min_inliers >= 3, "DepthAdaptiveNormals::Params::min_inliers must be >= 3");
     detail::require(params.threads >= 0, "DepthAdaptiveNormals::Params::threads must be >= 0");
+    for (std::size_t k = 0; k < params.radius_steps.size(); ++k)
+      detail::require(
+          params.radius_steps[k] > 0 && std::isfinite(params.radius_steps[k]) && (k == 0 || params.radius_steps[k] >= params.radius_steps[k - 1]),
+          "DepthAdaptiveNormals::Params::radius_steps must be finite depths > 0 metres, ascending");
     const int W = f.width(), H = f.height();
     out.resize(W, H);
     const int P = max_radius();

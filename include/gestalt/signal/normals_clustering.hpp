@@ -83,7 +83,10 @@ struct NormalsClusterer {
     detail::require(std::isfinite(params.dist_offset) && std::isfinite(params.dist_gain) && params.dist_gain >= 0,
                     "NormalsClusterer::Params::dist_offset/dist_gain must be finite, dist_gain >= 0");
     detail::require(params.dist_floor > 0, "NormalsClusterer::Params::dist_floor must be > 0 metres");
-    detail::require(params.min_patch_size >= 1 && params.min_unknown_size >= 1, "NormalsClusterer::Params: minimum sizes must be >= 1");
+    detail::require(params.min_patch_size >= 1, "NormalsClusterer::Params::min_patch_size must be >= 1");
+    detail::require(params.min_unknown_size >= 1, "NormalsClusterer::Params::min_unknown_size must be >= 1");
+    detail::require(params.neighbor_3d_factor > 0 && std::isfinite(params.neighbor_3d_factor),
+                    "NormalsClusterer::Params::neighbor_3d_factor must be finite and > 0");
     detail::require(params.cleanup_passes >= 0, "NormalsClusterer::Params::cleanup_passes must be >= 0");
   }
 

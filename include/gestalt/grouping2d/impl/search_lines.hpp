@@ -2,6 +2,8 @@
 /// \file search_lines.hpp
 /// AnytimeGrouper, part of its definition (included by grouping2d/grouper.hpp, not on its own).
 /// Set-up and growth: validation, downsampling, edges to lines and arcs, the search lines and the vote image, the exponential rank draw of the next primitive (step), and visits of vote cells.
+#include <limits>
+
 #include "gestalt/grouping2d/grouper.hpp"
 
 namespace gestalt::grouping2d {
@@ -41,6 +43,37 @@ inline auto AnytimeGrouper::validate() const -> void {
   gestalt::detail::require(p.shared_border_overlap >= 0 && p.shared_border_overlap <= 1, "GroupingParams::shared_border_overlap must be in [0, 1]");
   gestalt::detail::require(p.max_shape_containment >= 0 && p.max_shape_containment <= 1, "GroupingParams::max_shape_containment must be in [0, 1]");
   gestalt::detail::require(p.attention_sigma_share > 0, "GroupingParams::attention_sigma_share must be > 0");
+  // The rest by range: pixels and pixel counts >= 0 (or >= 1 where zero would stop the
+  // grouping), angles within [0, π], shares and support fractions within [0, 1].
+  using gestalt::detail::require_in;
+  constexpr double inf = std::numeric_limits<double>::infinity(), pi = 3.14159265358979323846;
+  require_in(p.min_chain_pixels, 2, inf, "GroupingParams::min_chain_pixels");
+  require_in(p.touch_distance, 0, inf, "GroupingParams::touch_distance");
+  require_in(p.search_band, 0, 64, "GroupingParams::search_band");
+  require_in(p.pixels_per_ms, 1e-9, inf, "GroupingParams::pixels_per_ms");
+  require_in(p.collinear_angle, 0, pi, "GroupingParams::collinear_angle");
+  require_in(p.collinear_offset, 0, inf, "GroupingParams::collinear_offset");
+  require_in(p.l_min_angle, 0, pi, "GroupingParams::l_min_angle");
+  require_in(p.max_gap_share, 0, inf, "GroupingParams::max_gap_share");
+  require_in(p.max_shape_overlap, 0, 1, "GroupingParams::max_shape_overlap");
+  require_in(p.min_sphere_share, 0, 1, "GroupingParams::min_sphere_share");
+  require_in(p.parallel_angle, 0, pi, "GroupingParams::parallel_angle");
+  require_in(p.min_closure_area, 0, inf, "GroupingParams::min_closure_area");
+  require_in(p.min_closure_coverage, 0, 1, "GroupingParams::min_closure_coverage");
+  require_in(p.corner_tolerance, 0, inf, "GroupingParams::corner_tolerance");
+  require_in(p.two_face_weight, 0, inf, "GroupingParams::two_face_weight");
+  require_in(p.third_face_tolerance, 0, inf, "GroupingParams::third_face_tolerance");
+  require_in(p.arc_junction_angle, 0, pi, "GroupingParams::arc_junction_angle");
+  require_in(p.min_ellipse_support, 0, 1, "GroupingParams::min_ellipse_support");
+  require_in(p.min_ellipse_axis, 0, inf, "GroupingParams::min_ellipse_axis");
+  require_in(p.min_rim_support, 0, 1, "GroupingParams::min_rim_support");
+  require_in(p.min_rim_edge_support, 0, 1, "GroupingParams::min_rim_edge_support");
+  require_in(p.min_rim_contrast, 0, inf, "GroupingParams::min_rim_contrast");
+  require_in(p.cut_corner_share, 0, 1, "GroupingParams::cut_corner_share");
+  require_in(p.min_run_turn, 0, 2 * pi, "GroupingParams::min_run_turn");
+  require_in(p.vertex_line_angle, 0, pi, "GroupingParams::vertex_line_angle");
+  require_in(p.sphere_min_axis_ratio, 0, 1, "GroupingParams::sphere_min_axis_ratio");
+  require_in(p.sphere_min_support, 0, 1, "GroupingParams::sphere_min_support");
   if (p.attention)
     gestalt::detail::require(std::isfinite(p.attention->x) && std::isfinite(p.attention->y) && p.attention->width >= 0 && p.attention->height >= 0,
                              "GroupingParams::attention: ROI must be finite with width, height >= 0");
