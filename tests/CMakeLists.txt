@@ -73,8 +73,8 @@ if(GESTALT_HAVE_OPENCV)
   target_link_libraries(gestalt_tests PRIVATE gestalt_opencv)
 endif()
 # The threading tests alone, for the ThreadSanitizer build of tools/test.sh (GESTALT_SANITIZE=thread),
-# which needs nothing else; they are in gestalt_tests too.
-add_executable(gestalt_thread_tests threads/test_threads.cpp $<TARGET_OBJECTS:gestalt_catch_main>)
+# which needs nothing else; they are in gestalt_tests too, so no other build makes it by default.
+add_executable(gestalt_thread_tests EXCLUDE_FROM_ALL threads/test_threads.cpp $<TARGET_OBJECTS:gestalt_catch_main>)
 target_link_libraries(gestalt_thread_tests PRIVATE gestalt gestalt_warnings Catch2::Catch2)
 target_include_directories(gestalt_thread_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(gestalt_thread_tests PRIVATE GESTALT_TEST_DATA_DIR="${GESTALT_TEST_DATA_DIR}" GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
