@@ -3,7 +3,6 @@
 // Workspace, and every thread gets what a sequential run gets, bit for bit. tools/test.sh also
 // builds this file alone under ThreadSanitizer (gestalt_thread_tests), where a data race fails
 // the run.
-#include <cstring>
 #include <thread>
 #include <vector>
 
@@ -11,24 +10,12 @@
 #include "gestalt/pipeline/model_folder.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
 #include "gestalt/synth/scene.hpp"
+#include "pipeline/outcome.hpp"
 #include "test_util.hpp"
 
 using namespace gestalt;
 
 namespace {
-// Labels, then every object's centroid and box and every surface's plane, as raw floats.
-std::vector<float> fingerprint(const ObjectHypotheses& r) {
-  std::vector<float> v(r.labels.storage().begin(), r.labels.storage().end());
-  for (const auto& o : r.objects)
-    for (int k = 0; k < 3; ++k) v.insert(v.end(), {o.centroid[k], o.box.center[k], o.box.half_extents[k]});
-  for (const auto& s : r.surfaces.surfaces) v.insert(v.end(), s.plane.data(), s.plane.data() + 4);
-  return v;
-}
-
-bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
-}
-
 // Runs body(t) on `threads` threads at once and waits for them.
 template <class F>
 void on_threads(int threads, F&& body) {
@@ -43,27 +30,27 @@ TEST_CASE("threads: one Segmenter on several threads gives each frame its sequen
   load_model_folder(seg, GESTALT_SOURCE_DIR "/models/structural");
   std::vector<RgbdFrame> frames;
   for (std::uint64_t s = 7; s < 11; ++s) frames.push_back(synth_frame(s).frame);
-  std::vector<std::vector<float>> expected;
+  std::vector<test::Outcome> expected;
   Segmenter<>::Workspace ws;
-  for (const auto& f : frames) expected.push_back(fingerprint(seg.segment(f, ws)));
+  for (const auto& f : frames) expected.push_back(test::outcome_of(seg.segment(f, ws)));
   for (int normals_threads : {1, 2}) {
     INFO("normals threads " << normals_threads);
     Segmenter<> shared = seg;
     shared.normals.params.threads = normals_threads;  // threads inside each segment() as well
     const Segmenter<>& s = shared;
     // Each of two threads segments every frame, in a different order, reusing its Workspace.
-    std::vector<std::vector<std::vector<float>>> got(2, std::vector<std::vector<float>>(frames.size()));
+    std::vector<std::vector<test::Outcome>> got(2, std::vector<test::Outcome>(frames.size()));
     on_threads(2, [&](int t) {
       Segmenter<>::Workspace mine;
       for (std::size_t k = 0; k < frames.size(); ++k) {
         const std::size_t i = t == 0 ? k : frames.size() - 1 - k;
-        got[std::size_t(t)][i] = fingerprint(s.segment(frames[i], mine));
+        got[std::size_t(t)][i] = test::outcome_of(s.segment(frames[i], mine));
       }
     });
     for (int t = 0; t < 2; ++t)
       for (std::size_t i = 0; i < frames.size(); ++i) {
         INFO("thread " << t << ", frame " << i);
-        CHECK(same_bits(got[std::size_t(t)][i], expected[i]));
+        CHECK(test::bit_identical(got[std::size_t(t)][i], expected[i]));
       }
   }
 }
