@@ -1,9 +1,9 @@
 #pragma once
 /// \file deflate.hpp
 /// A small zlib-format (RFC 1950/1951) compressor for the PNG writer: greedy LZ77 over a 32 KiB
-/// window with hash chains, and one dynamic-Huffman block per 64 Ki symbols. No library needed;
-/// it trades the last few percent of zlib's ratio for about two hundred lines. Decompression is not
-/// needed by the core (PNGs are read through the OpenCV adapter).
+/// window with hash chains, and one dynamic-Huffman block per 64 Ki symbols; no library needed,
+/// and simpler than zlib (no lazy matching, one compression level). Decompression is not needed by
+/// the core (PNGs are read through the OpenCV adapter).
 #include <algorithm>
 #include <array>
 #include <cstdint>
