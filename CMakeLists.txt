@@ -15,6 +15,7 @@ option(GESTALT_BUILD_TOOLS "Build the gestalt command-line tool" ${GESTALT_MASTE
 option(GESTALT_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ${GESTALT_MASTER_PROJECT})
 option(GESTALT_BUILD_FUZZERS "Build libFuzzer targets (needs clang++)" OFF)
 option(GESTALT_WARNINGS_AS_ERRORS "Treat warnings as errors in gestalt's own targets" OFF)
+option(GESTALT_UNITY_TESTS "Build the test suite as unity batches (CMAKE_UNITY_BUILD_BATCH_SIZE sources each, default 8) whatever CMAKE_UNITY_BUILD says" OFF)
 set(GESTALT_WITH_PYTHON AUTO CACHE STRING "Build the Python module (pybind11 + numpy): ON, OFF or AUTO (when pybind11 is found)")
 set(GESTALT_SANITIZE OFF CACHE STRING "Sanitizers for tests and tools: OFF, ON (-fsanitize=address,undefined) or thread (-fsanitize=thread)")
 set(GESTALT_WITH_OPENCV AUTO CACHE STRING "Build the OpenCV adapters: AUTO, ON or OFF")

@@ -56,3 +56,8 @@ target_compile_definitions(soak PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR
 add_executable(bench_primitive bench_primitive.cpp)
 target_link_libraries(bench_primitive PRIVATE gestalt benchmark::benchmark)
 target_compile_definitions(bench_primitive PRIVATE GESTALT_BENCH_DATA_DIR="${GESTALT_BENCH_DATA_DIR}")
+
+# gestalt calibrate's suggestion against the defaults on noisier synthetic sensors (docs/parameters.md).
+add_executable(calibration_effect calibration_effect.cpp)
+target_link_libraries(calibration_effect PRIVATE gestalt)
+target_compile_definitions(calibration_effect PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

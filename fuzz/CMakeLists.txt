@@ -1,22 +1,24 @@
 # libFuzzer targets; configure with CMAKE_CXX_COMPILER=clang++ and GESTALT_BUILD_FUZZERS=ON.
+# Each parser a user can hand a file or a message to has one (docs/robustness.md, Hostile input).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "GESTALT_BUILD_FUZZERS needs clang++ (libFuzzer)")
 endif()
-add_executable(fuzz_pcd fuzz_pcd.cpp)
-target_link_libraries(fuzz_pcd PRIVATE gestalt)
-target_compile_options(fuzz_pcd PRIVATE -fsanitize=fuzzer,address,undefined -g)
-target_link_options(fuzz_pcd PRIVATE -fsanitize=fuzzer,address,undefined)
+function(gestalt_fuzzer name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined -g)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endfunction()
+gestalt_fuzzer(fuzz_pcd gestalt)
+gestalt_fuzzer(fuzz_svm_model gestalt)
+gestalt_fuzzer(fuzz_camera gestalt)
+gestalt_fuzzer(fuzz_model_folder gestalt)
+gestalt_fuzzer(fuzz_pointcloud2 gestalt)
+if(GESTALT_HAVE_OPENCV)
+  gestalt_fuzzer(fuzz_rgbd_png gestalt::opencv)
+endif()
 
-add_executable(fuzz_svm_model fuzz_svm_model.cpp)
-target_link_libraries(fuzz_svm_model PRIVATE gestalt)
-target_compile_options(fuzz_svm_model PRIVATE -fsanitize=fuzzer,address,undefined -g)
-target_link_options(fuzz_svm_model PRIVATE -fsanitize=fuzzer,address,undefined)
-
-add_executable(fuzz_camera fuzz_camera.cpp)
-target_link_libraries(fuzz_camera PRIVATE gestalt)
-target_compile_options(fuzz_camera PRIVATE -fsanitize=fuzzer,address,undefined -g)
-target_link_options(fuzz_camera PRIVATE -fsanitize=fuzzer,address,undefined)
-
-# The seed corpus is generated (no data files are committed): every encoding, small clouds.
-add_executable(fuzz_pcd_seeds make_pcd_seeds.cpp)
-target_link_libraries(fuzz_pcd_seeds PRIVATE gestalt)
+# The seed corpora are generated (no data files are committed): every PCD encoding, small
+# clouds, SVM models, a model folder, PointCloud2 messages and, with OpenCV, RGB-D pairs.
+add_executable(fuzz_seeds make_seeds.cpp)
+target_link_libraries(fuzz_seeds PRIVATE gestalt $<$<BOOL:${GESTALT_HAVE_OPENCV}>:gestalt::opencv>)

@@ -38,14 +38,18 @@ foreach(f ${_more})
 endforeach()
 
 add_executable(gestalt_tests ${GESTALT_TEST_SOURCES} $<TARGET_OBJECTS:gestalt_catch_main>)
-# Unity builds (CMAKE_UNITY_BUILD=ON: tools/test.sh's Eigen-only and sanitizer builds) batch the
-# sources eight at a time, those that open gestalt::grouping2d with a using-directive only with
-# each other: merged into one translation unit, that directive would make another source's
-# unqualified names (detail::, Vec2) ambiguous. signal/test_allocations.cpp, with its replacement
-# global operator new and delete, stays alone (merged, GCC 12 at -O2 warns of mismatched
-# new/delete).
-if(CMAKE_UNITY_BUILD)
-  set_target_properties(gestalt_tests PROPERTIES UNITY_BUILD_MODE GROUP)
+# Unity builds (CMAKE_UNITY_BUILD=ON, or GESTALT_UNITY_TESTS for the tests alone: tools/test.sh
+# builds every configuration so) batch the sources CMAKE_UNITY_BUILD_BATCH_SIZE (default 8) at a
+# time, those that open gestalt::grouping2d with a using-directive only with each other: merged
+# into one translation unit, that directive would make another source's unqualified names
+# (detail::, Vec2) ambiguous. signal/test_allocations.cpp, with its replacement global operator
+# new and delete, stays alone (merged, GCC 12 at -O2 warns of mismatched new/delete).
+if(CMAKE_UNITY_BUILD OR GESTALT_UNITY_TESTS)
+  set(_batch_size 8)
+  if(CMAKE_UNITY_BUILD_BATCH_SIZE)
+    set(_batch_size ${CMAKE_UNITY_BUILD_BATCH_SIZE})
+  endif()
+  set_target_properties(gestalt_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
   set(_count_g2d 0)
   set(_count_core 0)
   foreach(src ${GESTALT_TEST_SOURCES})
@@ -57,7 +61,7 @@ if(CMAKE_UNITY_BUILD)
     if(_g2d)
       set(kind g2d)
     endif()
-    math(EXPR _batch "${_count_${kind}} / 8")
+    math(EXPR _batch "${_count_${kind}} / ${_batch_size}")
     math(EXPR _count_${kind} "${_count_${kind}} + 1")
     set_source_files_properties(${src} PROPERTIES UNITY_GROUP ${kind}_${_batch})
   endforeach()

@@ -2,7 +2,7 @@
 # and a change to one rebuilds only it.
 add_executable(gestalt_cli
   cli/main.cpp cli/cmd_eval.cpp cli/eval_shapes.cpp cli/cmd_info.cpp cli/cmd_segment.cpp
-  cli/cmd_shapes.cpp cli/cmd_synth.cpp cli/cmd_train.cpp)
+  cli/cmd_shapes.cpp cli/cmd_synth.cpp cli/cmd_train.cpp cli/cmd_calibrate.cpp)
 set_target_properties(gestalt_cli PROPERTIES OUTPUT_NAME gestalt)
 target_link_libraries(gestalt_cli PRIVATE gestalt gestalt_warnings)
 if(GESTALT_HAVE_OPENCV)

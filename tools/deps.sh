@@ -5,7 +5,7 @@ SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
 pkgs=(cmake g++ make git libeigen3-dev libnanoflann-dev catch2 libopencv-dev libbenchmark-dev clang libclang-rt-14-dev clang-format
   pybind11-dev python3-dev python3-numpy python3-pytest python3-distributed python3-open3d
-  libsensor-msgs-dev libroscpp-dev libvisualization-msgs-dev libpcl-dev libsvm-dev chromium fonts-dejavu-core)
+  libsensor-msgs-dev libroscpp-dev libvisualization-msgs-dev libpcl-dev libsvm-dev chromium fonts-dejavu-core doxygen)
 missing=()
 for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs dependencies, builds and runs every test configuration gestalt promises:
 #   0. the lines the last commit changed are formatted as .clang-format says; docs/architecture.md
-#      lists every header
+#      lists every header; the API reference (Doxygen, docs/Doxyfile) builds without a warning
 #   1. main build (OpenCV adapters on, warnings as errors) + the whole test suite, with the PCL,
 #      ROS and Python adapters' tests and the libsvm cross-checks
 #   2. Eigen-only build (OpenCV OFF) + its tests: the core needs nothing else; and its labels of
@@ -9,7 +9,8 @@
 #   3. AddressSanitizer + UndefinedBehaviorSanitizer build + the whole test suite; then a
 #      ThreadSanitizer build of the threading tests alone
 #   4. install, then a consumer project built with find_package(gestalt CONFIG)
-#   5. a short libFuzzer run of the PCD parser (when clang++ is present)
+#   5. a short libFuzzer run of every parser (when clang++ is present): PCD, SVM model, camera
+#      JSON, model folder, PointCloud2 and, with OpenCV, RGB-D image pairs
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -23,12 +24,25 @@ step() { echo; echo "=== $* ($(date +%T)) ==="; }
 step "0/5 format of the changed lines (.clang-format)"
 bash tools/format_check.sh "${GESTALT_FORMAT_BASE:-HEAD~1}"
 python3 tools/check_architecture.py
+# Every public type and function is documented: Doxygen warns of any that is not (and of a
+# broken reference), and a warning fails the step.
+if command -v doxygen >/dev/null; then
+  (cd "$root" && sed "s|^OUTPUT_DIRECTORY .*|OUTPUT_DIRECTORY = $B/docs|" docs/Doxyfile | doxygen - >"$B/doxygen.log" 2>"$B/doxygen.warnings")
+  if [ -s "$B/doxygen.warnings" ]; then head -40 "$B/doxygen.warnings"; echo "doxygen: $(wc -l <"$B/doxygen.warnings") warnings"; exit 1; fi
+  echo "doxygen: API reference without warnings ($B/docs/html/index.html)"
+else
+  echo "doxygen not found: API reference check skipped"
+fi
 
 step "1/5 main build (Release, OpenCV AUTO, -Werror)"
 # The Python module is built for Debian's python3 (which has numpy and pytest), not for another
 # python3 that may come first on PATH.
 py=(); [ -x /usr/bin/python3 ] && py=(-DPYTHON_EXECUTABLE=/usr/bin/python3)
-cmake -S . -B "$B/main" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WARNINGS_AS_ERRORS=ON -DCMAKE_INSTALL_PREFIX="$B/prefix" "${py[@]}" >"$B/main.configure.log"
+# The test suite in unity batches of six sources (the other configurations: eight), so that a
+# test source missing an include, hidden by the source before it in one batching, shows in the
+# other; everything else is built a source at a time.
+cmake -S . -B "$B/main" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WARNINGS_AS_ERRORS=ON -DCMAKE_INSTALL_PREFIX="$B/prefix" \
+  -DGESTALT_UNITY_TESTS=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=6 "${py[@]}" >"$B/main.configure.log"
 cmake --build "$B/main" -j"$jobs"
 (cd "$B/main" && ctest -j"$jobs" --output-on-failure)
 count() { (cd "$1" && ctest -N | sed -n 's/^Total Tests: //p'); }
@@ -38,7 +52,7 @@ step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF)"
 # Tests and the CLI only: the examples and benchmarks need nothing beyond the core and are built
 # by the main configuration. A unity build (eight sources per translation unit) parses the
 # headers and instantiates the pipeline once per batch instead of once per source; the main
-# configuration builds each source alone, so a source that misses an include still fails there.
+# configuration batches the tests by six.
 unity=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8)
 cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
   -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/eigen.configure.log"
@@ -97,20 +111,21 @@ cmake --build "$B/consumer" -j"$jobs"
 "$B/consumer/consumer"
 if [ -x "$B/consumer/consumer_native" ]; then "$B/consumer/consumer_native"; fi
 
-step "5/5 parser fuzz smoke runs (PCD, SVM model, camera JSON)"
+step "5/5 parser fuzz smoke runs (PCD, SVM model, camera JSON, model folder, PointCloud2, RGB-D pairs)"
 if command -v clang++ >/dev/null; then
+  # OpenCV AUTO: the RGB-D pair target needs it; the others build against the core alone.
   cmake -S . -B "$B/fuzz" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DGESTALT_BUILD_FUZZERS=ON \
     -DGESTALT_BUILD_TESTS=OFF -DGESTALT_BUILD_TOOLS=OFF -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
-    -DGESTALT_WITH_OPENCV=OFF -DGESTALT_WITH_PYTHON=OFF >"$B/fuzz.configure.log"
-  cmake --build "$B/fuzz" -j"$jobs" --target fuzz_pcd fuzz_svm_model fuzz_camera fuzz_pcd_seeds
-  rm -rf "$B/fuzz/seeds" "$B"/fuzz/corpus_* && mkdir -p "$B/fuzz/seeds" "$B/fuzz/corpus_pcd" "$B/fuzz/corpus_svm_model" "$B/fuzz/corpus_camera"
-  "$B/fuzz/fuzz/fuzz_pcd_seeds" "$B/fuzz/seeds"
-  cp "$B"/fuzz/seeds/seed_* "$B/fuzz/corpus_pcd/" && cp "$B"/fuzz/seeds/model_* "$B/fuzz/corpus_svm_model/"
-  echo '{"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5, "width": 640, "height": 480, "depth_scale": 5000}' >"$B/fuzz/corpus_camera/flat"
-  echo '{"width": 640, "height": 480, "intrinsic_matrix": [525, 0, 0, 0, 525, 0, 319.5, 239.5, 1], "x": [true, null]}' >"$B/fuzz/corpus_camera/open3d"
-  for t in pcd svm_model camera; do
+    -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF >"$B/fuzz.configure.log"
+  cmake --build "$B/fuzz" -j"$jobs"
+  rm -rf "$B/fuzz/seeds" "$B"/fuzz/corpus_*
+  "$B/fuzz/fuzz/fuzz_seeds" "$B/fuzz/seeds"
+  for exe in "$B"/fuzz/fuzz/fuzz_*; do
+    t=${exe##*/fuzz_}
+    [ "$t" = seeds ] && continue
     corpus=$B/fuzz/corpus_$t
-    "$B/fuzz/fuzz/fuzz_$t" -max_total_time="${GESTALT_FUZZ_SECONDS:-15}" -max_len=65536 -rss_limit_mb=2048 \
+    mkdir -p "$corpus" && cp "$B/fuzz/seeds/$t"/* "$corpus/"
+    "$exe" -max_total_time="${GESTALT_FUZZ_SECONDS:-15}" -max_len=65536 -rss_limit_mb=1024 -malloc_limit_mb=1024 -timeout=10 -artifact_prefix="$B/fuzz/$t-" \
       "$corpus" 2>"$B/fuzz/fuzz_$t.log" || { tail -40 "$B/fuzz/fuzz_$t.log"; exit 1; }
     echo "fuzz_$t: $(tail -1 "$B/fuzz/fuzz_$t.log")"
   done

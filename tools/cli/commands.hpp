@@ -2,6 +2,7 @@
 // The subcommands of the gestalt CLI, one translation unit each (cmd_*.cpp, eval_shapes.cpp).
 namespace gestalt::cli {
 class Args;
+int cmd_calibrate(int argc, char** argv);
 int cmd_eval(int argc, char** argv);
 int cmd_info(int argc, char** argv);
 int cmd_segment(int argc, char** argv);

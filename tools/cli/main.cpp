@@ -15,6 +15,7 @@ struct Command {
   const char* summary;
 };
 const Command kCommands[] = {
+    {"calibrate", gestalt::cli::cmd_calibrate, "measure a depth sensor's noise on a flat surface and suggest thresholds for it"},
     {"eval", gestalt::cli::cmd_eval, "evaluate a stage on labelled mOSD scenes (table + JSON)"},
     {"info", gestalt::cli::cmd_info, "describe a PCD file (fields, encoding, labels, intrinsics)"},
     {"segment", gestalt::cli::cmd_segment, "segment a frame into object hypotheses (PNG + JSON)"},

@@ -26,13 +26,19 @@ namespace gestalt {
 /// points (to b), then of b's (to a), each in its contour's order, the point and its nearest on
 /// the other surface.
 struct AssemblyPair {
-  std::int32_t a = 0, b = 0;
+  std::int32_t a = 0;       ///< the lower surface index
+  std::int32_t b = 0;       ///< the higher surface index
   float min_distance = 0;   ///< smallest 3D distance between the two contours (metres)
   bool touches_2d = false;  ///< 2D neighbours (meeting across a depth step)
-  std::uint32_t first = 0, count = 0;
+  std::uint32_t first = 0;  ///< first of its nearest point pairs in AssemblyCandidates::near
+  std::uint32_t count = 0;  ///< its nearest point pairs
 };
 
+/// The assembly level's candidate pairs of a frame: surfaces, not 3D neighbours and (in use) in
+/// different structural groups, whose contours come within max_distance, each with its
+/// nearest contour point pairs.
 struct AssemblyCandidates {
+  /// Which pairs are candidates.
   struct Params {
     /// Surfaces smaller than this (pixels) take no part: their contours are too short to carry
     /// the contour relations, and they are left to the partition's fragment absorption. Chosen on
@@ -44,16 +50,18 @@ struct AssemblyCandidates {
     /// Share of each contour, nearest to the other surface, kept for the contour relations.
     double near_share = 0.2;
   };
+  /// A contour point of one surface of a pair and its nearest on the other.
   struct NearPoint {
-    std::uint32_t p = 0, q = 0;  ///< indices into SurfaceContours::points: the point, its nearest on the other surface
-    float distance = 0;
+    std::uint32_t p = 0;  ///< index into SurfaceContours::points: the point
+    std::uint32_t q = 0;  ///< index into SurfaceContours::points: its nearest on the other surface
+    float distance = 0;   ///< their 3D distance (metres)
   };
 
-  std::vector<AssemblyPair> pairs;
-  std::vector<NearPoint> near;
+  std::vector<AssemblyPair> pairs;  ///< the candidate pairs, by (a, b)
+  std::vector<NearPoint> near;      ///< every pair's nearest point pairs
 
-  const NearPoint* begin(const AssemblyPair& e) const { return near.data() + e.first; }
-  const NearPoint* end(const AssemblyPair& e) const { return near.data() + e.first + e.count; }
+  const NearPoint* begin(const AssemblyPair& e) const { return near.data() + e.first; }          ///< e's first nearest pair
+  const NearPoint* end(const AssemblyPair& e) const { return near.data() + e.first + e.count; }  ///< past e's last nearest pair
 
   /// Finds the candidate pairs of S. groups: a structural group per surface, or empty (every
   /// pair of surfaces, as in training).

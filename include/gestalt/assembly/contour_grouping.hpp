@@ -22,7 +22,11 @@
 
 namespace gestalt {
 
+/// The 2D perceptual grouping of a frame's surface contours (thesis §4.7): lines fitted to each
+/// surface's contour, grown by the anytime grouper into collinearities and closures that join
+/// lines of different surfaces, the assembly relations' evidence that the surfaces belong together.
 struct ContourGrouping {
+  /// How long the grouping runs and its tolerances.
   struct Params {
     /// Search-line steps of the grouping per frame. The grouping is anytime: fewer steps find
     /// fewer (but the most significant) junctions and closures; chosen on mOSD learn
@@ -37,9 +41,11 @@ struct ContourGrouping {
   std::vector<int> owner;                            ///< surface of each line
   std::vector<grouping2d::Junction> collinearities;  ///< between lines of two different surfaces
   std::vector<grouping2d::Closure> closures;         ///< holding lines of at least two surfaces
+  ///@{
   /// Per pair of surfaces (a < b): indices into collinearities and into closures.
   std::map<std::pair<int, int>, std::vector<int>> pair_collinearities, pair_closures;
-  std::size_t steps_done = 0;
+  ///@}
+  std::size_t steps_done = 0;  ///< search-line steps the last compute() ran
 
   /// Groups the contours of the surfaces k with use[k] != 0.
   void compute(const SurfaceSet& S, const SurfaceContours& C, const std::vector<char>& use, const Params& p) {
@@ -105,6 +111,7 @@ struct ContourGrouping {
 
   /// The collinearities (or closures) joining lines of surfaces a and b; empty if none.
   const std::vector<int>& collinearities_of(int a, int b) const { return find(pair_collinearities, a, b); }
+  /// The closures holding lines of surfaces a and b; empty if none.
   const std::vector<int>& closures_of(int a, int b) const { return find(pair_closures, a, b); }
 
 private:

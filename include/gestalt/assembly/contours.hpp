@@ -21,10 +21,13 @@
 
 namespace gestalt {
 
+/// The contour pixels of every surface of a frame (pixels with a 4-neighbour outside the
+/// surface), with 3D point, normal and outward direction, and a kd-tree over each surface's
+/// contour in 3D: what the assembly level measures proximity and continuity on.
 struct SurfaceContours {
   /// One contour pixel of a surface.
   struct Point {
-    std::uint32_t pixel = 0;
+    std::uint32_t pixel = 0;                           ///< pixel index v·width + u
     Eigen::Vector3f p = Eigen::Vector3f::Zero();       ///< 3D point (metres)
     Eigen::Vector3f normal = Eigen::Vector3f::Zero();  ///< surface normal there (zero if none)
     Eigen::Vector2f out = Eigen::Vector2f::Zero();     ///< unit image direction out of the surface
@@ -32,10 +35,10 @@ struct SurfaceContours {
   std::vector<Point> points;         ///< grouped by surface
   std::vector<std::uint32_t> first;  ///< points of surface k: [first[k], first[k + 1])
 
-  std::size_t size() const { return first.empty() ? 0 : first.size() - 1; }
-  const Point* begin(std::size_t k) const { return points.data() + first[k]; }
-  const Point* end(std::size_t k) const { return points.data() + first[k + 1]; }
-  std::size_t count(std::size_t k) const { return first[k + 1] - first[k]; }
+  std::size_t size() const { return first.empty() ? 0 : first.size() - 1; }       ///< surfaces
+  const Point* begin(std::size_t k) const { return points.data() + first[k]; }    ///< surface k's first contour point
+  const Point* end(std::size_t k) const { return points.data() + first[k + 1]; }  ///< past surface k's last contour point
+  std::size_t count(std::size_t k) const { return first[k + 1] - first[k]; }      ///< surface k's contour points
 
   /// The contours of every surface of S (labels: S.map.labels).
   void compute(const RgbdFrame& f, const NormalMap& nm, const SurfaceSet& S) {
@@ -74,15 +77,17 @@ struct SurfaceContours {
 
   /// The nanoflann dataset of one surface's contour points.
   struct Cloud {
-    const Point* p = nullptr;
-    std::size_t n = 0;
-    std::size_t kdtree_get_point_count() const { return n; }
-    float kdtree_get_pt(std::size_t i, std::size_t d) const { return p[i].p[Eigen::Index(d)]; }
+    const Point* p = nullptr;                                                                    ///< the surface's first contour point
+    std::size_t n = 0;                                                                           ///< its contour points
+    std::size_t kdtree_get_point_count() const { return n; }                                     ///< nanoflann: points
+    float kdtree_get_pt(std::size_t i, std::size_t d) const { return p[i].p[Eigen::Index(d)]; }  ///< nanoflann: coordinate d of point i
+    /// nanoflann: no precomputed bounding box (it computes one).
     template <class BBox>
     bool kdtree_get_bbox(BBox&) const {
       return false;
     }
   };
+  /// A 3D kd-tree over one surface's contour points.
   using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Cloud>, Cloud, 3, std::uint32_t>;
 
   /// The kd-tree over surface k's contour points, built on first use (not thread-safe: one

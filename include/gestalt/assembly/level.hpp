@@ -29,7 +29,12 @@ namespace gestalt {
 
 /// How the candidate pairs between two structural groups speak together in the partition
 /// (AssemblyLevel::Params::join).
-enum class AssemblyJoin { sum, mean, max };
+enum class AssemblyJoin {
+  sum,   ///< every pair an edge of its own: the partition adds their log-odds
+  mean,  ///< one edge of the pairs' mean log-odds
+  max    ///< one edge of the most confident pair's P
+};
+/// The join's name as a manifest and the CLI write it: "sum", "mean" or "max".
 inline const char* to_string(AssemblyJoin j) { return j == AssemblyJoin::mean ? "mean" : j == AssemblyJoin::max ? "max" : "sum"; }
 /// Parses "sum", "mean" or "max" (a manifest value, a command-line option); false for anything else.
 inline bool parse_assembly_join(const std::string& s, AssemblyJoin& out) {
@@ -43,19 +48,27 @@ inline bool parse_assembly_join(const std::string& s, AssemblyJoin& out) {
 
 /// Wall-clock milliseconds of the assembly level's parts in the last frame.
 struct AssemblyTimings {
-  double candidates = 0, grouping = 0, relations = 0, classification = 0;
+  double candidates = 0;      ///< contours, their kd-trees and the candidate pairs
+  double grouping = 0;        ///< the 2D grouping of the patch contours
+  double relations = 0;       ///< the assembly relations of every candidate pair
+  double classification = 0;  ///< the assembly classifier's P(same) per pair
 };
 
+/// Level 4 (thesis §4.7): relations between surfaces that are not 3D neighbours — the parts of
+/// an occluded object, an object's sides seen apart — and a second classifier of P(same). The
+/// Segmenter adds its pairs as edges between the structural groups of the partition.
 template <class Relations = AssemblyRelations, class Classifier = SvmClassifier>
 struct AssemblyLevel {
   static_assert(check_classifier<Classifier>());
-  static constexpr bool compiled = true;
+  static constexpr bool compiled = true;  ///< the level is compiled in (NoAssembly: false)
+  /// The assembly relations' values for one candidate pair.
   using RelationVector = typename Relations::Vector;
 
+  /// The level's parameters: candidates, 2D grouping, and how its P(same) enters the partition.
   struct Params {
     bool enabled = true;  ///< false: the segmenter runs as without the level (SVM_st)
-    AssemblyCandidates::Params candidates{};
-    ContourGrouping::Params grouping{};
+    AssemblyCandidates::Params candidates{};  ///< which surface pairs are candidates
+    ContourGrouping::Params grouping{};       ///< the 2D grouping of the patch contours
     /// P(same) of the assembly classifier at which a pair is neutral in the partition: its
     /// probability p enters as the P' with logit P' = logit p − logit neutral_p + logit p0
     /// (p0: the partition's prior), so the level's own calibration (it is trained with weighted
@@ -68,23 +81,26 @@ struct AssemblyLevel {
     /// partition adds their log-odds) or max (one edge of the most confident pair's P). Chosen on
     /// mOSD learn, leave-one-category-out (docs/assembly.md).
     using Join = AssemblyJoin;
-    Join join = Join::mean;
+    Join join = Join::mean;  ///< see Join
   };
 
+  /// Its parameters, checked at each call that uses them.
   Params params;
-  Relations relations;
-  Classifier classifier;
+  Relations relations;    ///< the relations of a candidate pair
+  Classifier classifier;  ///< P(same object) from the relation vector
 
+  /// Per-thread buffers of the level, reused across frames.
   struct Workspace {
-    SurfaceContours contours;
-    AssemblyCandidates candidates;
-    ContourGrouping grouping;
-    AssemblyFeatures features;
+    SurfaceContours contours;                   ///< the last frame's surface contours
+    AssemblyCandidates candidates;              ///< the last frame's candidate pairs
+    ContourGrouping grouping;                   ///< the last frame's contour grouping
+    AssemblyFeatures features;                  ///< per-surface normal statistics
     std::vector<RelationVector> pair_features;  ///< relation vector of every candidate pair
     std::vector<double> probability;            ///< P(same) of every candidate pair (after classify)
-    AssemblyTimings timings;
+    AssemblyTimings timings;                    ///< the last frame's part times
   };
 
+  /// Whether segment() runs the level (Params::enabled).
   bool active() const { return params.enabled; }
 
   /// Candidates and their relations. groups: a structural group per surface, or empty (all
@@ -134,10 +150,12 @@ struct AssemblyLevel {
 
 /// No assembly level: the Segmenter is the structural-only SVM_st, with nothing of the level compiled in.
 struct NoAssembly {
-  static constexpr bool compiled = false;
+  static constexpr bool compiled = false;  ///< nothing of the level is compiled in
+  /// No parameters.
   struct Params {};
+  /// Its parameters, checked at each call that uses them.
   Params params;
-  bool active() const { return false; }
+  bool active() const { return false; }  ///< never runs
 };
 
 }  // namespace gestalt

@@ -26,7 +26,9 @@ namespace gestalt {
 /// Per-surface normal statistics: the mean resultant length R of the pixel normals (1: all
 /// alike; 1 − R is their circular variance).
 struct AssemblyFeatures {
+  /// R per surface, indexed like the SurfaceSet.
   std::vector<float> normal_resultant;
+  /// Fills normal_resultant from the normal map's pixels of each surface.
   void compute(const NormalMap& nm, const SurfaceSet& S) {
     normal_resultant.assign(S.size(), 0.f);
     for (std::size_t k = 0; k < S.size(); ++k) {
@@ -89,17 +91,24 @@ struct EvidenceMemo {
 /// the contours with their kd-trees, the candidate pairs' nearest contour points and the one
 /// contour grouping of the frame.
 struct AssemblyContext {
+  /// The structural relations' view of the frame (surfaces, normals, colour features).
   const RelationContext& base;
+  /// Each surface's contour points and their kd-trees.
   const SurfaceContours& contours;
+  /// The candidate pairs with their nearest contour points.
   const AssemblyCandidates& candidates;
+  /// The frame's one 2D grouping of patch contours (closures, collinear lines).
   const ContourGrouping& grouping;
+  /// Per-surface normal statistics.
   const AssemblyFeatures& features;
   assembly_relations::detail::EvidenceMemo& evidence;  ///< shared evidence of this frame: a fresh memo per frame and thread
 };
 
+/// True when R is an assembly relation: name, needs and operator()(AssemblyContext, AssemblyPair).
 template <class R>
 using is_assembly_relation = is_relation_of<AssemblyContext, AssemblyPair, R>;
 
+/// Static-asserts, with a message naming the members, that R is an assembly relation.
 template <class R>
 constexpr bool check_assembly_relation() {
   static_assert(is_assembly_relation<R>::value,
@@ -112,6 +121,7 @@ constexpr bool check_assembly_relation() {
 template <class... R>
 struct AssemblyRelationSet : BasicRelationSet<AssemblyContext, AssemblyPair, R...> {
   static_assert((check_assembly_relation<R>() && ...), "every member of an AssemblyRelationSet must be an assembly relation");
+  /// The same set with More... appended: a user's own relations next to the built-in ones.
   template <class... More>
   using with = AssemblyRelationSet<R..., More...>;
 };
@@ -122,9 +132,13 @@ namespace assembly_relations {
 /// value for a candidate pair. r_co, r_rs, r_tr, r_ga, r_fo.
 template <class R>
 struct Similarity {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = R::name;
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = R::needs;
+  /// The structural relation itself, evaluated on the two surfaces.
   R relation;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
     PatchGraph::Edge edge;
     edge.a = e.a;
@@ -135,15 +149,21 @@ struct Similarity {
 
 /// r_md: smallest 3D distance between the two contours (kd-trees over contour points). [0, max_distance], metres
 struct MinDistance {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_md";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext&, const AssemblyPair& e) const { return e.min_distance; }
 };
 
 /// r_nm: angle between the surfaces' mean normals. [0, π]
 struct NormalMean {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_nm";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
     const auto& P = c.base.surfaces.map.patches;
     const double d = P[std::size_t(e.a)].mean_normal.dot(P[std::size_t(e.b)].mean_normal);
@@ -153,8 +173,11 @@ struct NormalMean {
 
 /// r_nv: difference of the circular variances (1 − mean resultant length) of the surfaces' normals. [0, 1]
 struct NormalVariance {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_nv";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
     return std::abs(double(c.features.normal_resultant[std::size_t(e.a)]) - double(c.features.normal_resultant[std::size_t(e.b)]));
   }
@@ -164,8 +187,11 @@ struct NormalVariance {
 /// contour), the mean angle between the surface normal at a point and at its nearest point on
 /// the other surface. [0, π]
 struct ContourNormalAngle {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_ac";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
     double s = 0, n = 0;
     for (auto q = c.candidates.begin(e); q != c.candidates.end(e); ++q) {
@@ -183,8 +209,11 @@ struct ContourNormalAngle {
 /// other surface along the surface normal, |n_p · (q − p)|: small when the gap lies in the
 /// surfaces' continuation, large when one stands in front of the other. [0, max_distance], metres
 struct ContourNormalDistance {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_dn";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
     double s = 0, n = 0;
     for (auto q = c.candidates.begin(e); q != c.candidates.end(e); ++q) {
@@ -250,8 +279,11 @@ inline const Collinearity3d& best_collinearity(const AssemblyContext& c, const A
 /// of the two surfaces, the best one's 3D angle (radians) plus its normal distance in tenths of
 /// a metre (the distance of one line's joining end from the other line). π/2 + 1 without one. [0, ∞)
 struct CollinearityContinuity {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_cs";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const { return detail::best_collinearity(c, e).cost(); }
 };
 
@@ -261,8 +293,11 @@ struct CollinearityContinuity {
 /// continue behind it), about 0 when the gap is empty space at their depth. 0 without a
 /// collinearity. Metres
 struct CollinearityOcclusion {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_oc";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
     const auto& best = detail::best_collinearity(c, e);
     if (best.junction < 0) return 0;
@@ -295,9 +330,12 @@ struct CollinearityOcclusion {
 /// with depth; pixels of the two surfaces themselves and without depth do not count. [−1, 1];
 /// 0 without such pixels (the gap is too short to see or without depth).
 struct GapOcclusion {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_go";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
   static constexpr double margin = 0.01;  ///< metres: about three Kinect depth steps at 1 m
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const {
     const RgbdFrame& f = c.base.frame;
     const auto& L = c.base.surfaces.map.labels;
@@ -406,22 +444,31 @@ inline const ClosureSupport& best_closure(const AssemblyContext& c, const Assemb
 /// r_ls: closure line support: of the best closure through lines of both surfaces, the share of
 /// its perimeter their lines cover. 0 without a closure. [0, 1]
 struct ClosureLineSupport {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_ls";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const { return detail::best_closure(c, e).line; }
 };
 
 /// r_as: closure area support: the share of that closure's area the two surfaces' pixels fill. 0 without a closure. [0, 1]
 struct ClosureAreaSupport {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_as";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const { return detail::best_closure(c, e).area; }
 };
 
 /// r_gl: closure line gaps: the share of that closure's perimeter not covered by lines. 1 without a closure. [0, 1]
 struct ClosureGaps {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_gl";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const AssemblyContext& c, const AssemblyPair& e) const { return detail::best_closure(c, e).gaps; }
 };
 

@@ -11,12 +11,13 @@ namespace gestalt {
 /// Base of every exception thrown by gestalt for misuse or bad input.
 class Error : public std::runtime_error {
 public:
-  explicit Error(const std::string& what) : std::runtime_error(what) {}
+  explicit Error(const std::string& what) : std::runtime_error(what) {}  ///< what: the message, naming what was wrong
 };
 
 /// Malformed, truncated or unsupported file contents, or a file that cannot be opened.
 class IoError : public Error {
 public:
+  /// The message is "file: problem".
   IoError(const std::string& file, const std::string& problem)
       : Error(file + ": " + problem), file_(file) {}
   /// The file the problem was found in.
@@ -29,7 +30,7 @@ private:
 /// A parameter or argument outside its documented domain.
 class InvalidArgument : public Error {
 public:
-  explicit InvalidArgument(const std::string& what) : Error(what) {}
+  explicit InvalidArgument(const std::string& what) : Error(what) {}  ///< what: names the parameter and its domain
 };
 
 namespace detail {

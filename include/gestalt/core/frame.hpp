@@ -20,8 +20,12 @@ namespace gestalt {
 
 /// 8-bit RGB colour.
 struct Rgb8 {
-  std::uint8_t r = 0, g = 0, b = 0;
+  std::uint8_t r = 0;  ///< red
+  std::uint8_t g = 0;  ///< green
+  std::uint8_t b = 0;  ///< blue
+  /// Equal in all three channels.
   friend bool operator==(Rgb8 a, Rgb8 b) { return a.r == b.r && a.g == b.g && a.b == b.b; }
+  /// Different in some channel.
   friend bool operator!=(Rgb8 a, Rgb8 b) { return !(a == b); }
 };
 
@@ -84,7 +88,9 @@ public:
     return f;
   }
 
+  /// A copy: of the storage for an owning frame, of the view (the same external buffers) otherwise.
   RgbdFrame(const RgbdFrame& o) { *this = o; }
+  /// Copies as the copy constructor does.
   RgbdFrame& operator=(const RgbdFrame& o) {
     if (this == &o) return *this;
     width_ = o.width_; height_ = o.height_;
@@ -100,7 +106,9 @@ public:
     }
     return *this;
   }
+  /// Takes o's storage or view; o is left empty.
   RgbdFrame(RgbdFrame&& o) noexcept { *this = std::move(o); }
+  /// Moves as the move constructor does.
   RgbdFrame& operator=(RgbdFrame&& o) noexcept {
     // Moving a std::vector keeps its buffer, so pointers into owned storage stay valid.
     width_ = o.width_; height_ = o.height_;
@@ -115,11 +123,11 @@ public:
     return *this;
   }
 
-  int width() const noexcept { return width_; }
-  int height() const noexcept { return height_; }
-  std::size_t size() const noexcept { return std::size_t(width_) * std::size_t(height_); }
-  bool empty() const noexcept { return size() == 0; }
-  bool has_color() const noexcept { return rgb_ != nullptr; }
+  int width() const noexcept { return width_; }                                             ///< pixels per row
+  int height() const noexcept { return height_; }                                           ///< rows
+  std::size_t size() const noexcept { return std::size_t(width_) * std::size_t(height_); }  ///< pixels
+  bool empty() const noexcept { return size() == 0; }                                       ///< no pixels
+  bool has_color() const noexcept { return rgb_ != nullptr; }                               ///< false for a depth-only frame
   /// True when the frame owns its point and colour storage (and so may be written).
   bool owns() const noexcept { return !xyz_store_.empty() || (width_ == 0); }
 
@@ -133,6 +141,7 @@ public:
       return Eigen::Map<const Eigen::Vector3f>(reinterpret_cast<const float*>(xyz_ + std::ptrdiff_t(i) * xyz_elem_));
     return point(int(i % std::size_t(width_)), int(i / std::size_t(width_)));
   }
+  /// The x, y, z floats of pixel (u, v), where they lie in the owned or viewed buffer.
   const float* point_ptr(int u, int v) const noexcept {
     return reinterpret_cast<const float*>(xyz_ + v * xyz_row_ + u * xyz_elem_);
   }
@@ -142,12 +151,14 @@ public:
     const std::uint8_t* c = rgb_ + v * rgb_row_ + u * rgb_elem_;
     return bgr_ ? Rgb8{c[2], c[1], c[0]} : Rgb8{c[0], c[1], c[2]};
   }
+  /// Colour of pixel index i = v·width + u.
   Rgb8 color(std::size_t i) const noexcept { return color(int(i % std::size_t(width_)), int(i / std::size_t(width_))); }
 
-  bool valid(int u, int v) const noexcept { return valid_(u, v) != 0; }
-  bool valid(std::size_t i) const noexcept { return valid_[i] != 0; }
+  bool valid(int u, int v) const noexcept { return valid_(u, v) != 0; }  ///< pixel (u, v) has a measured point
+  bool valid(std::size_t i) const noexcept { return valid_[i] != 0; }    ///< pixel index i has a measured point
   /// 1 where the point is a measurement, 0 elsewhere.
   const Image<std::uint8_t>& valid_mask() const noexcept { return valid_; }
+  /// Pixels with a measured point.
   std::size_t valid_count() const noexcept {
     std::size_t n = 0;
     for (auto m : valid_.storage()) n += m;
@@ -161,6 +172,7 @@ public:
     float* d = &xyz_store_[3 * (std::size_t(v) * std::size_t(width_) + std::size_t(u))];
     d[0] = p.x(); d[1] = p.y(); d[2] = p.z();
   }
+  /// Sets a colour (a frame allocated with colour).
   void set_color(int u, int v, Rgb8 c) {
     require_owned("set_color");
     detail::require(!rgb_store_.empty(), "RgbdFrame::set_color: frame was allocated without colour");
@@ -168,6 +180,7 @@ public:
   }
   /// Mutable x, y, z floats (3 per pixel, row-major) of an owning frame.
   float* points_data() { require_owned("points_data"); return xyz_store_.data(); }
+  /// Mutable colours (one per pixel, row-major) of an owning frame; nullptr without colour.
   Rgb8* colors_data() { require_owned("colors_data"); return rgb_store_.empty() ? nullptr : rgb_store_.data(); }
 
   /// Recomputes the validity mask from the points (the single place invalid depth is handled).
@@ -217,8 +230,8 @@ static_assert(sizeof(Rgb8) == 3, "Rgb8 must be 3 packed bytes");
 /// A frame together with its per-pixel ground-truth labels (mOSD scheme: 0 none, 1–9 table,
 /// 10k+10 … object k parts). labels is empty when the source has none.
 struct LabeledFrame {
-  RgbdFrame frame;
-  LabelImage labels;
+  RgbdFrame frame;    ///< the points and colours
+  LabelImage labels;  ///< one label per pixel, or empty
 };
 
 /// Builds an organized frame from an unorganized cloud by projecting each point with the given

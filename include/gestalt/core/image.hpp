@@ -14,8 +14,9 @@ namespace gestalt {
 template <class T>
 class Image {
 public:
-  using value_type = T;
+  using value_type = T;  ///< the pixel type
   Image() = default;
+  /// width × height pixels of fill.
   Image(int width, int height, T fill = T{}) { resize(width, height, fill); }
 
   /// Resizes and fills; reuses the allocation when the pixel count does not grow.
@@ -33,26 +34,29 @@ public:
     height_ = height;
     data_.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
   }
+  /// Sets every pixel to value.
   void fill(T value) { std::fill(data_.begin(), data_.end(), value); }
 
-  int width() const noexcept { return width_; }
-  int height() const noexcept { return height_; }
-  std::size_t size() const noexcept { return data_.size(); }
-  bool empty() const noexcept { return data_.empty(); }
+  int width() const noexcept { return width_; }               ///< columns
+  int height() const noexcept { return height_; }             ///< rows
+  std::size_t size() const noexcept { return data_.size(); }  ///< pixels
+  bool empty() const noexcept { return data_.empty(); }       ///< no pixels
 
-  T& operator()(int u, int v) noexcept { return data_[index(u, v)]; }
-  const T& operator()(int u, int v) const noexcept { return data_[index(u, v)]; }
-  T& operator[](std::size_t i) noexcept { return data_[i]; }
-  const T& operator[](std::size_t i) const noexcept { return data_[i]; }
+  T& operator()(int u, int v) noexcept { return data_[index(u, v)]; }              ///< pixel (u, v), unchecked
+  const T& operator()(int u, int v) const noexcept { return data_[index(u, v)]; }  ///< pixel (u, v), unchecked
+  T& operator[](std::size_t i) noexcept { return data_[i]; }                       ///< pixel index i = v·width + u, unchecked
+  const T& operator[](std::size_t i) const noexcept { return data_[i]; }           ///< pixel index i, unchecked
+  /// The pixel index v·width + u.
   std::size_t index(int u, int v) const noexcept {
     return static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u);
   }
+  /// (u, v) lies inside the image.
   bool contains(int u, int v) const noexcept { return u >= 0 && v >= 0 && u < width_ && v < height_; }
 
-  T* data() noexcept { return data_.data(); }
-  const T* data() const noexcept { return data_.data(); }
-  std::vector<T>& storage() noexcept { return data_; }
-  const std::vector<T>& storage() const noexcept { return data_; }
+  T* data() noexcept { return data_.data(); }                       ///< the pixels, row-major
+  const T* data() const noexcept { return data_.data(); }           ///< the pixels, row-major
+  std::vector<T>& storage() noexcept { return data_; }              ///< the pixel vector itself
+  const std::vector<T>& storage() const noexcept { return data_; }  ///< the pixel vector itself
 
 private:
   int width_ = 0;

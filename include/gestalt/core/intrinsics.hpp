@@ -13,10 +13,10 @@ namespace gestalt {
 
 /// Pinhole intrinsics: focal lengths fx, fy and principal point cx, cy, all in pixels.
 struct Intrinsics {
-  double fx = 525.0;
-  double fy = 525.0;
-  double cx = 319.5;
-  double cy = 239.5;
+  double fx = 525.0;  ///< focal length along u, pixels
+  double fy = 525.0;  ///< focal length along v, pixels
+  double cx = 319.5;  ///< principal point u, pixels
+  double cy = 239.5;  ///< principal point v, pixels
 
   /// Kinect / mOSD default (fx = fy = 525, cx = 319.5, cy = 239.5).
   static Intrinsics kinect() { return Intrinsics{}; }
@@ -42,7 +42,7 @@ struct Intrinsics {
 
 /// Result of fitting intrinsics to an organized cloud.
 struct IntrinsicsFit {
-  Intrinsics intrinsics;
+  Intrinsics intrinsics;  ///< the fitted intrinsics
   double rms_px = 0.0;  ///< RMS reprojection residual in pixels
   std::size_t points = 0;  ///< number of points used
 };

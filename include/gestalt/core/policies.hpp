@@ -1,7 +1,7 @@
 #pragma once
 /// \file policies.hpp
 /// The contracts of the Segmenter's policy stages, in one place: what a Clusterer, SurfaceModel,
-/// Classifier and Partitioner must provide. check_*<T>() static_asserts each requirement with a
+/// Classifier and Partitioner must provide. `check_*<T>()` static_asserts each requirement with a
 /// plain message naming the missing member (tests/compile_fail/ shows each one firing). Every
 /// stage has a nested `struct Params` and a member `Params params;` holding its own defaults.
 /// Relations have their contract beside RelationSet (structural/relation_set.hpp).

@@ -8,9 +8,10 @@ namespace gestalt {
 /// border it stands for (the Segmenter sets the number of 3D border pixel pairs; a partitioner may
 /// ignore it).
 struct WeightedEdge {
-  int a = 0, b = 0;
-  double w = 1;
-  double length = 1;
+  int a = 0;          ///< one node (surface)
+  int b = 0;          ///< the other node
+  double w = 1;       ///< 1 − P(same), in [0, 1]
+  double length = 1;  ///< the border it stands for (pixel pairs)
 };
 
 }  // namespace gestalt

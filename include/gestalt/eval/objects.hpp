@@ -90,20 +90,33 @@ inline void boundary_mask(const std::vector<int>& lab, int W, int H, std::vector
 /// Metrics of one frame or accumulated over many.
 struct ObjectScores {
   // Seed metric (pixel sums).
-  double tp = 0, fp = 0, fn = 0;
+  double tp = 0;  ///< each object's pixels in its best-overlapping segment (thesis §4.8)
+  double fp = 0;  ///< those segments' pixels outside the object
+  double fn = 0;  ///< each object's pixels outside its best-overlapping segment
   // Unseen-object metrics (sums of per-frame values; divide by frames).
-  double overlap_p = 0, overlap_r = 0, overlap_f = 0, boundary_p = 0, boundary_r = 0, boundary_f = 0;
-  double objects = 0, objects_f75 = 0;
+  double overlap_p = 0;    ///< sum over frames of the overlap precision (Hungarian-matched pixels / predicted pixels)
+  double overlap_r = 0;    ///< ...overlap recall (matched pixels / object pixels)
+  double overlap_f = 0;    ///< ...overlap F
+  double boundary_p = 0;   ///< ...boundary precision of the matched pairs
+  double boundary_r = 0;   ///< ...boundary recall
+  double boundary_f = 0;   ///< ...boundary F
+  double objects = 0;      ///< ground-truth objects
+  double objects_f75 = 0;  ///< of them, those with overlap F ≥ 0.75
+  ///@{
   double predicted = 0, spurious = 0, spurious_pixels = 0;  ///< predicted objects, of them spurious, and their pixels
+  ///@}
   double fragments = 0;  ///< spurious objects lying mostly on one ground-truth object (over-segmentation, not background)
-  std::size_t frames = 0;
+  std::size_t frames = 0;  ///< frames summed
 
-  double precision() const { return tp + fp > 0 ? tp / (tp + fp) : 0.0; }
-  double recall() const { return tp + fn > 0 ? tp / (tp + fn) : 0.0; }
+  double precision() const { return tp + fp > 0 ? tp / (tp + fp) : 0.0; }  ///< tp / (tp + fp)
+  double recall() const { return tp + fn > 0 ? tp / (tp + fn) : 0.0; }     ///< tp / (tp + fn)
   /// Precision with the spurious objects' pixels as false positives too.
   double precision_with_spurious() const { return tp + fp + spurious_pixels > 0 ? tp / (tp + fp + spurious_pixels) : 0.0; }
+  /// A per-frame sum (overlap_f, ...) as its mean over the frames.
   double mean(double sum) const { return frames ? sum / double(frames) : 0.0; }
+  /// objects_f75 / objects.
   double share_f75() const { return objects > 0 ? objects_f75 / objects : 0.0; }
+  /// Adds o's sums and counts: the scores of several frames.
   ObjectScores& operator+=(const ObjectScores& o) {
     tp += o.tp; fp += o.fp; fn += o.fn;
     overlap_p += o.overlap_p; overlap_r += o.overlap_r; overlap_f += o.overlap_f;

@@ -20,12 +20,15 @@ namespace gestalt {
 
 /// Pixel counts of one or many frames.
 struct PresegmentationCounts {
-  double tp = 0, fp = 0, fn = 0;
-  std::size_t patches = 0;
-  std::size_t frames = 0;
-  double fos() const { return tp + fn > 0 ? fn / (tp + fn) : 0.0; }
-  double fus() const { return tp + fn > 0 ? fp / (tp + fn) : 0.0; }
-  double patches_per_frame() const { return frames ? double(patches) / double(frames) : 0.0; }
+  double tp = 0;                                                     ///< object pixels in patches assigned to that object
+  double fp = 0;                                                     ///< pixels of something else in patches assigned to an object
+  double fn = 0;                                                     ///< object pixels in patches assigned elsewhere
+  std::size_t patches = 0;                                           ///< patches counted
+  std::size_t frames = 0;                                            ///< frames counted
+  double fos() const { return tp + fn > 0 ? fn / (tp + fn) : 0.0; }  ///< F_os: over-segmentation
+  double fus() const { return tp + fn > 0 ? fp / (tp + fn) : 0.0; }  ///< F_us: under-segmentation
+  double patches_per_frame() const { return frames ? double(patches) / double(frames) : 0.0; }  ///< mean patches per frame
+  /// Adds o's counts.
   PresegmentationCounts& operator+=(const PresegmentationCounts& o) {
     tp += o.tp; fp += o.fp; fn += o.fn; patches += o.patches; frames += o.frames;
     return *this;

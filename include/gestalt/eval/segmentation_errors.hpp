@@ -32,19 +32,28 @@ struct SegmentationErrors {
   double merge_partition = 0;   ///< every such edge below 0.5: the partition joined them anyway
   double merge_table = 0;       ///< pixels of the table inside a predicted object
   double object_pixels = 0;     ///< scored ground-truth object pixels (the denominator of the splits)
-  std::size_t frames = 0;
+  std::size_t frames = 0;       ///< frames summed
   /// Relation vectors of the 3D-neighbour edges between labelled surfaces (not table–table), summed
   /// by how the classifier judged them: which relations the wrong decisions look like.
-  enum EdgeGroup { same_joined, same_apart, different_apart, different_joined, edge_groups };
-  std::vector<double> relation_sum[edge_groups];
-  double edges[edge_groups] = {0, 0, 0, 0};
+  enum EdgeGroup {
+    same_joined,       ///< same object, P(same) >= 0.5
+    same_apart,        ///< same object, P(same) < 0.5
+    different_apart,   ///< different objects, P(same) < 0.5
+    different_joined,  ///< different objects, P(same) >= 0.5
+    edge_groups        ///< the number of groups
+  };
+  std::vector<double> relation_sum[edge_groups];  ///< per group: the relation vectors' sum
+  double edges[edge_groups] = {0, 0, 0, 0};       ///< per group: the edges summed
   /// Mean of relation k over the edges of group g (NaN where the group is empty).
   double relation_mean(int g, std::size_t k) const {
     return edges[g] > 0 && k < relation_sum[g].size() ? relation_sum[g][k] / edges[g] : std::numeric_limits<double>::quiet_NaN();
   }
 
+  /// All split pixels.
   double splits() const { return split_classifier + split_partition + split_depth_step + split_not_adjacent + split_support; }
+  /// All merged pixels (the table's not included).
   double merges() const { return merge_classifier + merge_partition; }
+  /// Adds o's sums and counts.
   SegmentationErrors& operator+=(const SegmentationErrors& o) {
     split_classifier += o.split_classifier, split_partition += o.split_partition, split_depth_step += o.split_depth_step;
     split_not_adjacent += o.split_not_adjacent, split_support += o.split_support;

@@ -31,9 +31,12 @@ namespace gestalt {
 
 /// A ground-truth object: its merged id (L/10), mask bounding box and pixel count.
 struct GtObject {
-  std::uint32_t id = 0;
-  int u0 = 0, v0 = 0, u1 = -1, v1 = -1;
-  std::size_t pixels = 0;
+  std::uint32_t id = 0;                            ///< merged ground-truth id (label / 10)
+  int u0 = 0;                                      ///< bounding box: first column
+  int v0 = 0;                                      ///< bounding box: first row
+  int u1 = -1;                                     ///< bounding box: last column (inclusive)
+  int v1 = -1;                                     ///< bounding box: last row (inclusive)
+  std::size_t pixels = 0;                          ///< mask pixels
   std::optional<grouping2d::ShapeClass> expected;  ///< the class a correct shape must have, if known
 };
 
@@ -133,17 +136,26 @@ inline std::vector<bool> objects_reached(const std::vector<grouping2d::Shape>& s
 
 /// Detection counts of one set of shapes on one frame.
 struct ShapeScore {
-  std::size_t objects = 0, detected = 0, detected_any_class = 0;
-  std::size_t shapes = 0, correct = 0, correct_any_class = 0;
-  std::vector<int> object_shape;  ///< per object: the class-aware matched shape, or −1
+  std::size_t objects = 0;             ///< ground-truth objects
+  std::size_t detected = 0;            ///< objects matched by a shape of their expected class
+  std::size_t detected_any_class = 0;  ///< objects matched by a shape of any class
+  std::size_t shapes = 0;              ///< shapes reported
+  std::size_t correct = 0;             ///< shapes matched to an object, class included
+  std::size_t correct_any_class = 0;   ///< shapes matched to an object of any class
+  std::vector<int> object_shape;       ///< per object: the class-aware matched shape, or −1
+  /// Adds o's counts (not object_shape): the totals of several frames.
   ShapeScore& operator+=(const ShapeScore& o) {
     objects += o.objects, detected += o.detected, detected_any_class += o.detected_any_class;
     shapes += o.shapes, correct += o.correct, correct_any_class += o.correct_any_class;
     return *this;
   }
+  /// detected / objects (0 without objects).
   double detection_rate() const { return objects ? double(detected) / double(objects) : 0.0; }
+  /// correct / shapes (0 without shapes).
   double precision() const { return shapes ? double(correct) / double(shapes) : 0.0; }
+  /// detected_any_class / objects.
   double detection_rate_any_class() const { return objects ? double(detected_any_class) / double(objects) : 0.0; }
+  /// correct_any_class / shapes.
   double precision_any_class() const { return shapes ? double(correct_any_class) / double(shapes) : 0.0; }
 };
 
@@ -191,9 +203,9 @@ inline ShapeScore score_shapes(const std::vector<grouping2d::Shape>& shapes, con
 /// An object's exact box (camera frame), where it is known, as on synthetic scenes: centre of
 /// the box, axes (columns: footprint axis 1, footprint axis 2, up), full extents along them.
 struct TrueBox {
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< centre of the box, metres
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  ///< columns: footprint axis 1, footprint axis 2, up
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();      ///< full extents along the axes, metres
   bool has_yaw = true;  ///< false for bodies of revolution, whose footprint axes are arbitrary
 };
 
@@ -204,6 +216,7 @@ struct ExactLiftError {
   double yaw_rad = 0;     ///< footprint orientation error modulo a quarter turn (0 where the true box has no yaw)
 };
 
+/// The error of L against the exact box T.
 inline ExactLiftError lift_error_exact(const grouping2d::LiftedShape& L, const TrueBox& T) {
   ExactLiftError e;
   e.centroid_m = (L.centroid - T.centroid).norm();
@@ -230,6 +243,8 @@ struct LiftError {
   double size_m = 0;      ///< largest absolute difference of the three sizes
 };
 
+/// The error of L on plane P against the points of object object_id (label / 10, parts 20 and
+/// up) in f; nullopt when fewer than 10 of its points are valid.
 inline std::optional<LiftError> lift_error(const grouping2d::LiftedShape& L, const grouping2d::SupportPlane& P, const RgbdFrame& f,
                                            const LabelImage& labels, std::uint32_t object_id) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);

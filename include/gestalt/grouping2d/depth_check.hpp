@@ -23,20 +23,25 @@ namespace gestalt::grouping2d {
 
 /// Options of DepthCheck.
 struct DepthCheckOptions {
+  ///@{
   /// Outline samples are taken every step_px pixels along the outline, and depth is read
   /// offset_px inside and outside it.
   double step_px = 3, offset_px = 4;
+  ///@}
+  ///@{
   /// A sample shows an object boundary when the point outside is at least depth_jump_m farther
   /// from the camera than the point inside, or at least height_jump_m lower above the plane.
   double depth_jump_m = 0.03, height_jump_m = 0.01;
+  ///@}
   /// A shape is accepted when at least this share of its (valid) outline samples shows a
   /// boundary: an object's outline mostly is one, print and parts of objects mostly are not
-  /// (chosen on mOSD learn: docs/tuning.md#depthcheckoptionsmin_contrast).
+  /// (chosen on mOSD learn: `docs/tuning.md#depthcheckoptionsmin_contrast`).
   double min_contrast = 0.5;
   /// ...or when fewer than this share of its outline samples have valid depth on both sides:
   /// where depth is missing (black or shiny surfaces, out of range) it cannot speak against a
   /// shape.
   double min_valid_share = 0.25;
+  ///@{
   /// Cuboids also need one connected surface inside their outline: a box is a convex solid,
   /// whose visible faces meet at convex edges, so the depth seen inside its outline has no step.
   /// A cuboid spanning a box and another behind it, or the background, has one. Depth is sampled
@@ -50,22 +55,24 @@ struct DepthCheckOptions {
   /// is one surface too, so two boxes standing apart on it are connected through it (letting the
   /// table join no piece lost a box on mOSD learn). Cylinders, cones and spheres are not tested:
   /// pots, mugs and bowls are open and show their inside, or the background through a handle.
-  /// The values were chosen on mOSD learn (docs/tuning.md#depthcheckoptionsmin_connected_share).
+  /// The values were chosen on mOSD learn (`docs/tuning.md#depthcheckoptionsmin_connected_share`).
   double interior_step_px = 4, interior_margin_px = 6, connect_m = 0.02, connect_spacing = 3;
-  int interior_max_gap = 2, min_interior_samples = 10;
-  double min_connected_share = 0.8;
+  int interior_max_gap = 2;          ///< neighbouring samples may have this many samples without depth between them
+  int min_interior_samples = 10;     ///< a cuboid with fewer interior samples taken passes untested
+  double min_connected_share = 0.8;  ///< the largest depth-connected piece must hold this share of the valid interior samples
+  ///@}
   /// An accepted shape ranks by its score × contrast^contrast_weight (contrast: the share of its
   /// valid outline samples that show a boundary; 1 where too little depth tells). A cuboid
   /// spanning two boxes closes as strongly in colour as either box and encloses more, so it
   /// outranks and masks both; but its outline runs across their faces, where depth shows no
   /// step. 0 leaves the ranking untouched (chosen on mOSD learn:
-  /// docs/tuning.md#depthcheckoptionscontrast_weight).
+  /// `docs/tuning.md#depthcheckoptionscontrast_weight`).
   double contrast_weight = 1;
   /// Shapes the check weighs are reported down to this share of the best one's weighted score
   /// (it replaces GroupingParams::min_relative_significance, 0.3, which holds for colour alone).
   /// Objects beside a larger or stronger one score below 0.3 of it; the parts of objects and
   /// print that a lower cut lets in mostly fail the contrast test (chosen on mOSD learn:
-  /// docs/tuning.md#depthcheckoptionsmin_relative_significance).
+  /// `docs/tuning.md#depthcheckoptionsmin_relative_significance`).
   double min_relative_significance = 0.05;
 };
 
@@ -82,6 +89,8 @@ struct DepthCheckOptions {
 /// candidate index, so one check serves every poll of one grouper; the frame must outlive it.
 class DepthCheck {
 public:
+  /// A check of shapes against frame (which must outlive it) and its support plane. Throws
+  /// InvalidArgument naming a bad option.
   DepthCheck(const RgbdFrame& frame, const SupportPlane& plane, const DepthCheckOptions& opt = {}) : frame_(&frame), plane_(plane), opt_(opt) {
     gestalt::detail::require(opt.step_px > 0 && std::isfinite(opt.step_px) && opt.offset_px > 0 && std::isfinite(opt.offset_px),
                              "DepthCheck: step_px and offset_px must be > 0");
@@ -106,7 +115,9 @@ public:
   /// Outline samples of a shape: how many were taken, how many had valid depth on both sides,
   /// and how many of those show an object boundary.
   struct Samples {
-    std::size_t taken = 0, valid = 0, boundary = 0;
+    std::size_t taken = 0;     ///< samples taken along the outline
+    std::size_t valid = 0;     ///< with valid depth on both sides
+    std::size_t boundary = 0;  ///< of the valid ones, those showing a boundary
   };
 
   /// The outline samples of s (input-image pixels).
@@ -132,7 +143,9 @@ public:
   /// Interior samples of a shape: how many grid samples were taken inside its outline, how many
   /// had valid depth, and how many of those lie in the largest piece connected in depth.
   struct Interior {
-    std::size_t taken = 0, valid = 0, connected = 0;
+    std::size_t taken = 0;      ///< grid samples inside the outline
+    std::size_t valid = 0;      ///< with valid depth
+    std::size_t connected = 0;  ///< of the valid ones, those in the largest depth-connected piece
   };
 
   /// The interior samples of s (input-image pixels), whatever its class; none for a degenerate
@@ -320,7 +333,7 @@ public:
     return bound_[index];
   }
 
-  const DepthCheckOptions& options() const { return opt_; }
+  const DepthCheckOptions& options() const { return opt_; }  ///< the options it was made with
   /// The relative cut for the shapes it weighs (DepthCheckOptions::min_relative_significance).
   double min_relative_significance() const { return opt_.min_relative_significance; }
 

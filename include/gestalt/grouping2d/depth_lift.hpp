@@ -23,23 +23,30 @@ namespace gestalt::grouping2d {
 
 /// Options of support_height and of lift_shapes with a depth frame.
 struct DepthSupportOptions {
+  ///@{
   /// Depth is read offset_px outside the outline (just below the shape), every step_px along the
   /// part of it within band_share of the outline's image height (at least min_band_px) above its
   /// lowest point.
   double offset_px = 5, step_px = 2, band_share = 0.15, min_band_px = 6;
+  ///@}
+  ///@{
   /// A sample is on a supporting surface when it lies at least min_raise_m above the plane and
   /// the surface there is horizontal: its normal (from the points normal_px pixels around it)
   /// within max_tilt_rad of the plane's.
   double min_raise_m = 0.025, normal_px = 3, max_tilt_rad = 0.45;
+  ///@}
   /// The shape is lifted off the plane when at least min_samples samples, and at least
   /// min_share of those with valid depth, are on a supporting surface.
   int min_samples = 5;
-  double min_share = 0.35;
+  double min_share = 0.35;  ///< see min_samples
+  ///@{
   /// ...and when the shape's own bottom, read offset_px inside the same part of the outline
   /// (median height), lies between max_below_m under and max_above_m over that surface: the
   /// shape stands on it, rather than in front of a higher surface behind it (min_share and these
-  /// chosen on mOSD learn: docs/tuning.md#depthsupportoptionsmax_below_m-max_above_m).
+  /// chosen on mOSD learn: `docs/tuning.md#depthsupportoptionsmax_below_m-max_above_m`).
   double max_below_m = 0.01, max_above_m = 0.08;
+  ///@}
+  ///@{
   /// ...and when the surface is not in front of the shape, hiding its bottom (a box behind a
   /// lower box, its outline reaching over that box's top): such a surface ends in a step in
   /// depth before the shape's own face, while one the shape stands on meets its face at a
@@ -47,8 +54,9 @@ struct DepthSupportOptions {
   /// time for offset_px + occlusion_march_px pixels; a step of more than occlusion_step_m
   /// farther makes the sample one in front. The shape stays on the plane when more than
   /// max_occluded_share of its supporting samples are (checked on mOSD learn:
-  /// docs/tuning.md#depthsupportoptions-occlusion).
+  /// `docs/tuning.md#depthsupportoptions-occlusion`).
   double occlusion_march_px = 20, occlusion_step_m = 0.03, max_occluded_share = 0.5;
+  ///@}
   /// lift_shapes: lift each cuboid with the height depth shows at its top (top_height, less the
   /// support height; LiftOptions::cuboid_height_m) where that is at least 1 cm (docs/grouping2d.md).
   bool cuboid_height = true;
@@ -61,6 +69,7 @@ struct DepthSupportOptions {
   /// depth_ground) rather than where their rays meet the plane, which is behind the box when
   /// its bottom is hidden by a lower object in front (docs/grouping2d.md).
   bool cuboid_ground = true;
+  ///@{
   /// extend_box_back: depth is followed from extent_offset_px inside the outline's upper edges
   /// (every step_px), one pixel at a time away from the outline for at most extent_march_share
   /// of the outline's image height, while the points stay within extent_tolerance_m of the
@@ -68,12 +77,16 @@ struct DepthSupportOptions {
   /// pixels without depth between them). The box is extended when at least min_samples marches
   /// ran, to the median of where they ended.
   double extent_offset_px = 3, extent_march_share = 1.5, extent_tolerance_m = 0.015, extent_max_step_m = 0.02;
-  int extent_max_gap_px = 3;
+  ///@}
+  int extent_max_gap_px = 3;  ///< see extent_offset_px
   /// lift_shapes: fit each lifted cuboid's footprint to the points depth shows inside its
   /// outline (fit_box_to_depth), before extending it back; fit_* are its parameters.
   bool cuboid_fit = true;
-  double fit_step_px = 2, fit_inset_px = 3, fit_quantile = 0.02, fit_min_height_m = 0.01;
-  int fit_min_points = 30;
+  double fit_step_px = 2;          ///< fit_box_to_depth: depth is sampled every fit_step_px inside the outline...
+  double fit_inset_px = 3;         ///< ...at least fit_inset_px from its edge
+  double fit_quantile = 0.02;      ///< the footprint spans this..(1 − this) quantile range of the points
+  double fit_min_height_m = 0.01;  ///< points lower than this above the plane are not the box's
+  int fit_min_points = 30;         ///< fewer points than this leave the box unchanged
 };
 
 /// The height above plane P (metres) of the surface shape s stands on, from the depth frame f of

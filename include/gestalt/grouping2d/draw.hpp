@@ -12,8 +12,14 @@ namespace gestalt::grouping2d {
 
 /// Colours of the overlay.
 struct OverlayColors {
-  Rgb8 search_line{150, 150, 150}, closure{255, 230, 0}, rectangle{0, 120, 255};
-  Rgb8 cuboid{255, 0, 0}, cylinder{0, 220, 0}, cone{255, 140, 0}, sphere{230, 0, 230};
+  Rgb8 search_line{150, 150, 150};  ///< search lines
+  Rgb8 closure{255, 230, 0};        ///< closures
+  Rgb8 rectangle{0, 120, 255};      ///< rectangles
+  Rgb8 cuboid{255, 0, 0};           ///< cuboids
+  Rgb8 cylinder{0, 220, 0};         ///< cylinders
+  Rgb8 cone{255, 140, 0};           ///< cones
+  Rgb8 sphere{230, 0, 230};         ///< spheres
+  /// The colour of a shape class.
   Rgb8 of(ShapeClass c) const {
     switch (c) {
       case ShapeClass::cuboid: return cuboid;
@@ -41,6 +47,7 @@ inline void draw_segment(Image<Rgb8>& img, const Vec2& a, const Vec2& b, Rgb8 c,
   }
 }
 
+/// Draws the closed polygon p (pixels).
 inline void draw_polygon(Image<Rgb8>& img, const std::vector<Vec2>& p, Rgb8 c, int thickness = 1) {
   for (std::size_t i = 0; i < p.size(); ++i) draw_segment(img, p[i], p[(i + 1) % p.size()], c, thickness);
 }

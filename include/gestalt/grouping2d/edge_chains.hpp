@@ -15,8 +15,8 @@ namespace gestalt::grouping2d {
 /// An ordered run of edge pixels; consecutive pixels are 8-neighbours. closed means the last
 /// pixel is an 8-neighbour of the first (a loop).
 struct EdgeChain {
-  std::vector<Eigen::Vector2i> points;
-  bool closed = false;
+  std::vector<Eigen::Vector2i> points;  ///< the pixels (u, v), in order
+  bool closed = false;                  ///< the chain is a loop
 };
 
 namespace detail {

@@ -14,13 +14,15 @@ namespace gestalt::grouping2d {
 /// An image ellipse: centre, semi-axes a ≥ b (pixels) and the angle of the a axis (radians,
 /// from the u axis towards v).
 struct Ellipse {
-  Eigen::Vector2d centre{0, 0};
-  double a = 0, b = 0, angle = 0;
+  Eigen::Vector2d centre{0, 0};  ///< pixels
+  double a = 0;                  ///< semi-major axis, pixels
+  double b = 0;                  ///< semi-minor axis, pixels
+  double angle = 0;              ///< of the major axis, radians from u towards v
   double significance = 0;  ///< supported circumference (pixels)
   double support = 0;       ///< share of the circumference with edge support, in [0, 1]
   std::vector<int> arcs;    ///< the arcs it was fitted to
-  Eigen::Vector2d major_axis() const { return {std::cos(angle), std::sin(angle)}; }
-  Eigen::Vector2d minor_axis() const { return {-std::sin(angle), std::cos(angle)}; }
+  Eigen::Vector2d major_axis() const { return {std::cos(angle), std::sin(angle)}; }   ///< unit direction of a
+  Eigen::Vector2d minor_axis() const { return {-std::sin(angle), std::cos(angle)}; }  ///< unit direction of b
   /// The point at parameter t (radians).
   Eigen::Vector2d point(double t) const { return centre + a * std::cos(t) * major_axis() + b * std::sin(t) * minor_axis(); }
   /// The two ends of the major axis (the vertices).
@@ -40,7 +42,8 @@ struct Ellipse {
     const Eigen::Vector2d d = q - centre;
     return std::atan2(d.dot(minor_axis()) / b, d.dot(major_axis()) / a);
   }
-  double circumference() const {  // Ramanujan
+  /// Circumference, pixels (Ramanujan's approximation).
+  double circumference() const {
     const double h = (a - b) * (a - b) / ((a + b) * (a + b));
     return M_PI * (a + b) * (1 + 3 * h / (10 + std::sqrt(4 - 3 * h)));
   }

@@ -47,18 +47,23 @@ public:
   /// A search line: a ray from a primitive's end (tangential) or vertex (normal), grown one pixel
   /// at a time. owner_kind: 0 line, 1 arc, 2 ellipse.
   struct SearchLine {
-    int owner = -1;
-    std::uint8_t owner_kind = 0, end = 0, normal = 0;
-    Vec2 origin{0, 0}, dir{1, 0};
-    int length = 0;
-    Eigen::Vector2i last{-1, -1};
-    bool done = false;
+    int owner = -1;                ///< the primitive it grows from
+    std::uint8_t owner_kind = 0;   ///< 0 line, 1 arc, 2 ellipse
+    std::uint8_t end = 0;          ///< the owner's end (or vertex) it starts at
+    std::uint8_t normal = 0;       ///< 1: grown along the normal at a vertex; 0: tangential
+    Vec2 origin{0, 0};             ///< where it starts, pixels
+    Vec2 dir{1, 0};                ///< its direction (unit)
+    int length = 0;                ///< pixels grown so far
+    Eigen::Vector2i last{-1, -1};  ///< the last pixel it reached
+    bool done = false;             ///< reached the image border
   };
 
-  /// Edges, chains, lines and arcs of the image, ready to run. Throws InvalidArgument on bad
-  /// parameters. An image without structure gives a grouper with nothing to do.
+  /// The clock of deadlines.
   using Clock = std::chrono::steady_clock;
 
+  /// Edges, chains, lines and arcs of the image, ready to run. Throws InvalidArgument on bad
+  /// parameters. An image without structure gives a grouper with nothing to do. A deadline
+  /// bounds this preprocessing too.
   explicit AnytimeGrouper(const Image<float>& grey, const GroupingParams& p = {}, Clock::time_point deadline = Clock::time_point::max())
       : params(p), deadline_(deadline) {
     validate();
@@ -115,7 +120,7 @@ public:
     init();
   }
 
-  GroupingParams params;
+  GroupingParams params;  ///< the grouping's parameters, checked by the constructors
 
   /// Grows up to n search-line steps; returns how many were done (fewer once exhausted).
   std::size_t run_steps(std::size_t n) {
@@ -127,8 +132,8 @@ public:
   /// Grows search lines for ms milliseconds of wall-clock time (or until exhausted).
   std::size_t run_for(double ms);
 
-  bool exhausted() const { return active_.empty(); }
-  std::size_t steps() const { return steps_; }
+  bool exhausted() const { return active_.empty(); }  ///< every search line has reached the image border
+  std::size_t steps() const { return steps_; }        ///< search-line steps grown so far
 
   /// The best results so far, ranked and masked (see GroupingResult).
   GroupingResult results() const {
@@ -176,15 +181,15 @@ public:
   GroupingResult results(Accept&& accept, Clock::time_point deadline) const;
 
   // Everything found so far (processing-resolution pixels), for overlays and tests.
-  const Image<std::uint8_t>& edges() const { return edges_; }
-  const std::vector<EdgeChain>& chains() const { return chains_; }
-  const std::vector<Line>& lines() const { return lines_; }
-  const std::vector<Arc>& arcs() const { return arcs_; }
-  const std::vector<Ellipse>& ellipses() const { return ellipses_; }
-  const std::vector<Junction>& junctions() const { return junctions_; }
-  const std::vector<Closure>& closures() const { return closures_; }
-  const std::vector<Rectangle>& rectangles() const { return rects_; }
-  const std::vector<Flap>& flaps() const { return flaps_; }
+  const Image<std::uint8_t>& edges() const { return edges_; }            ///< the Canny edges (255 on an edge)
+  const std::vector<EdgeChain>& chains() const { return chains_; }       ///< the linked edge chains
+  const std::vector<Line>& lines() const { return lines_; }              ///< the lines, then the halves T-junctions split off
+  const std::vector<Arc>& arcs() const { return arcs_; }                 ///< the arcs
+  const std::vector<Ellipse>& ellipses() const { return ellipses_; }     ///< the ellipses formed so far
+  const std::vector<Junction>& junctions() const { return junctions_; }  ///< the junctions found so far
+  const std::vector<Closure>& closures() const { return closures_; }     ///< every closure found so far (unmasked)
+  const std::vector<Rectangle>& rectangles() const { return rects_; }    ///< every rectangle found so far (unmasked)
+  const std::vector<Flap>& flaps() const { return flaps_; }              ///< every flap found so far
   /// Every shape hypothesis found so far, unranked and unmasked (processing resolution).
   const std::vector<Shape>& candidate_shapes() const { return shapes_; }
   /// The score results() ranks candidate i by before any check weighs it (its significance
@@ -193,16 +198,16 @@ public:
     gestalt::detail::require(i < shapes_.size(), "AnytimeGrouper::ranking_score: no such candidate");
     return ranking_score(i, params.support_region.empty() ? std::vector<Vec2>{} : detail::convex_hull(params.support_region));
   }
-  const std::vector<SearchLine>& search_lines() const { return sls_; }
+  const std::vector<SearchLine>& search_lines() const { return sls_; }  ///< every search line, grown or not
   /// The line that line l was split from (T-junctions split lines into virtual halves, appended
   /// to lines()); l itself for a line of the input or the edges.
   int line_origin(int l) const {
     gestalt::detail::require(l >= 0 && std::size_t(l) < lines_.size(), "AnytimeGrouper::line_origin: no such line");
     return root(l);
   }
-  double scale() const { return scale_; }
-  int width() const { return W_; }
-  int height() const { return H_; }
+  double scale() const { return scale_; }  ///< input pixels per processing pixel (1: full resolution)
+  int width() const { return W_; }         ///< processing-resolution width
+  int height() const { return H_; }        ///< processing-resolution height
 
 private:
   /// Whether kept shape k masks shape s by the rules of results(): a shared element (unless the

@@ -18,39 +18,55 @@ namespace gestalt::grouping2d {
 /// vertex, b the line and eb its end at the vertex. turn is the turning sign (+1/−1) of going
 /// along a out of end ea and into b at end eb (0 for collinearities).
 struct Junction {
-  enum class Kind { collinearity, l_junction, t_junction, arc_junction, ellipse_junction };
-  Kind kind = Kind::l_junction;
-  int a = -1, ea = 0, b = -1, eb = 0;
-  Vec2 point{0, 0};
-  double gap = 0;  ///< pixels between the primitive ends and the junction point
-  int turn = 0;
+  /// What joins the two primitives.
+  enum class Kind {
+    collinearity,     ///< two lines continuing each other
+    l_junction,       ///< two lines meeting at a corner
+    t_junction,       ///< a line ending on another one's interior
+    arc_junction,     ///< two arcs continuing each other
+    ellipse_junction  ///< a line leaving an ellipse at a vertex
+  };
+  Kind kind = Kind::l_junction;  ///< what joins a and b
+  int a = -1;                    ///< the first primitive (see the struct comment)
+  int ea = 0;                    ///< a's end (ellipse junctions: the vertex)
+  int b = -1;                    ///< the second primitive
+  int eb = 0;                    ///< b's end at the junction
+  Vec2 point{0, 0};              ///< where the junction is, in image pixels
+  double gap = 0;                ///< pixels between the primitive ends and the junction point
+  int turn = 0;                  ///< turning sign, +1/−1 (0 for collinearities)
   int side = 0;  ///< ellipse junctions: side of the major axis the line leaves to (+1/−1)
 };
 
 /// A convex closed contour of lines joined by L-junctions and collinearities.
 struct Closure {
-  std::vector<int> lines, entry, junctions;  ///< in order; entry = the end each line is entered at
-  std::vector<Vec2> polygon;                 ///< corner points (convex)
-  double significance = 0;
+  std::vector<int> lines;      ///< its lines, in order around the contour
+  std::vector<int> entry;      ///< per line, the end (0 or 1) it is entered at
+  std::vector<int> junctions;  ///< the junctions between consecutive lines, in order
+  std::vector<Vec2> polygon;   ///< corner points (convex)
+  double significance = 0;     ///< how unlikely the closure is by accident (higher: more significant)
 };
 
 /// A closure with four L-junction corners and at least one pair of parallel opposite sides.
 struct Rectangle {
-  int closure = -1;
-  std::array<Vec2, 4> corners;
-  std::vector<int> lines;
-  double significance = 0;
+  int closure = -1;             ///< the closure it was found as (index into GroupingResult::closures' source list)
+  std::array<Vec2, 4> corners;  ///< its corners in order around it, image pixels
+  std::vector<int> lines;       ///< the lines of its sides
+  double significance = 0;      ///< how unlikely the rectangle is by accident (higher: more significant)
 };
 
 /// Two rectangles sharing an edge: side s0 of r0 is side s1 of r1.
 struct Flap {
-  int r0 = -1, r1 = -1, s0 = 0, s1 = 0;
-  double significance = 0;
+  int r0 = -1;              ///< the first rectangle
+  int r1 = -1;              ///< the second rectangle
+  int s0 = 0;               ///< the shared side's index (0–3) in r0
+  int s1 = 0;               ///< the shared side's index (0–3) in r1
+  double significance = 0;  ///< the two rectangles' significance combined
 };
 
 /// The classes of the shapes returned as results.
 enum class ShapeClass { cuboid, cylinder, cone, sphere };
 
+/// The class's name as written in JSON and reports: "cuboid", "cylinder", "cone", "sphere".
 inline const char* to_string(ShapeClass c) {
   switch (c) {
     case ShapeClass::cuboid: return "cuboid";
@@ -66,16 +82,16 @@ inline const char* to_string(ShapeClass c) {
 /// ends of their side lines; cone — V0, V1, apex; sphere — none. elements are the primitives it
 /// uses (lines ≥ 0, ellipses as −1 − index) for masking.
 struct Shape {
-  ShapeClass cls = ShapeClass::cuboid;
-  std::vector<Vec2> outline;
-  std::vector<Vec2> corners;
+  ShapeClass cls = ShapeClass::cuboid;  ///< its class
+  std::vector<Vec2> outline;            ///< convex 2D outline, image pixels
+  std::vector<Vec2> corners;            ///< class-specific corners (see the struct comment)
   Ellipse ellipse;          ///< cylinder, cone and sphere
   int faces = 0;            ///< cuboid: visible faces found (3, or 2 for a flap whose third face is hidden)
   double significance = 0;  ///< in results(): the ranking score (weighed by size, with agreement and attention)
   /// Hypotheses of the same class at about the same place and size, itself included. Counted
   /// only when GroupingParams::agreement_weight > 0 (otherwise 1: the count costs steps).
   int agreeing = 1;
-  std::vector<int> elements;
+  std::vector<int> elements;  ///< primitives it uses: lines as their index, ellipses as −1 − index
 };
 
 namespace detail {
@@ -96,10 +112,14 @@ struct has_relative_cut<A, std::void_t<decltype(std::declval<std::remove_referen
 /// masked so that no two share a primitive and none lies inside another; the closures and
 /// rectangles ranked by significance and masked likewise; counts of everything.
 struct GroupingResult {
-  std::vector<Shape> shapes;
-  std::vector<Closure> closures;
-  std::vector<Rectangle> rectangles;
-  std::size_t lines = 0, arcs = 0, ellipses = 0, junctions = 0, steps = 0;
+  std::vector<Shape> shapes;          ///< shapes found, most significant first, masked
+  std::vector<Closure> closures;      ///< closures found, most significant first, masked
+  std::vector<Rectangle> rectangles;  ///< rectangles found, most significant first, masked
+  std::size_t lines = 0;              ///< lines fitted to the edge chains
+  std::size_t arcs = 0;               ///< arcs fitted to the edge chains
+  std::size_t ellipses = 0;           ///< ellipses formed from arc groups
+  std::size_t junctions = 0;          ///< junctions found so far
+  std::size_t steps = 0;              ///< search-line growth steps run so far
   bool exhausted = false;  ///< every search line has grown to the image border
   double scale = 1;        ///< coordinates are in the input image; processing ran at 1/scale
   /// The poll reached its deadline before checking every shape that could be reported: the

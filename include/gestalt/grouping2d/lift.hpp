@@ -31,10 +31,10 @@ namespace gestalt::grouping2d {
 /// axis 2, up) and size along them (metres; cylinders and cones: diameter, diameter, height;
 /// spheres: diameter ×3).
 struct LiftedShape {
-  ShapeClass cls = ShapeClass::cuboid;
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  ShapeClass cls = ShapeClass::cuboid;                 ///< the 2D shape's class
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< centre, camera frame (metres)
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  ///< columns: footprint axis 1, footprint axis 2, up
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();      ///< extents along the axes (metres)
   /// lift_shapes: the index of the cuboid this shape stands on; −1 when it stands on the plane.
   int support = -1;
   /// Height (metres) above the support plane of the surface the shape was lifted onto: the

@@ -37,28 +37,30 @@ namespace gestalt::grouping2d {
 /// number of steps (one result, reproducible across machines and runs).
 struct Budget {
   std::vector<double> ms;  ///< ascending budgets (milliseconds), when steps is unset
-  std::optional<std::size_t> steps;
+  std::optional<std::size_t> steps;  ///< a fixed number of search-line steps instead of time
 
-  static Budget milliseconds(double ms) { return Budget{{ms}, std::nullopt}; }
-  static Budget polls(std::vector<double> ms) { return Budget{std::move(ms), std::nullopt}; }
-  static Budget step_count(std::size_t n) { return Budget{{}, n}; }
+  static Budget milliseconds(double ms) { return Budget{{ms}, std::nullopt}; }                 ///< one poll after ms
+  static Budget polls(std::vector<double> ms) { return Budget{std::move(ms), std::nullopt}; }  ///< a poll after each of ms (ascending)
+  static Budget step_count(std::size_t n) { return Budget{{}, n}; }                            ///< one poll after n steps
 };
 
 /// One poll of a detection: the grouping's result (shapes in input-image pixels) and each shape
 /// lifted into 3D (nullopt where it could not be lifted, or nothing to lift onto).
 struct ShapePoll {
   double budget_ms = 0;  ///< the budget of this poll (0 with a step budget)
-  GroupingResult grouping;
-  std::vector<std::optional<LiftedShape>> lifted;
+  GroupingResult grouping;                         ///< the grouping's result at this poll
+  std::vector<std::optional<LiftedShape>> lifted;  ///< per shape of grouping.shapes: its 3D lift
 };
 
 /// What RgbdShapeDetector::detect found: the support plane it used, one poll per budget, and the
 /// grouper itself (for overlays: draw_grouping; and for candidate_shapes before selection).
 struct ShapeDetection {
-  std::optional<SupportPlane> plane;
+  std::optional<SupportPlane> plane;  ///< the support plane used (given or estimated), if any
+  ///@{
   bool upright = false, support_region = false, depth_check = false, depth_lines = false, rim_depth = false;  ///< which steps ran
-  std::vector<ShapePoll> polls;
-  std::optional<AnytimeGrouper> grouper;
+  ///@}
+  std::vector<ShapePoll> polls;           ///< one per budget, ascending
+  std::optional<AnytimeGrouper> grouper;  ///< the grouper as the last poll left it
   double ms = 0;  ///< wall-clock milliseconds of the whole detect() call (plane and lifting included)
 
   /// The last poll (the largest budget): what a caller stopping at the end gets.
@@ -66,8 +68,8 @@ struct ShapeDetection {
     gestalt::detail::require(!polls.empty(), "ShapeDetection: no poll");
     return polls.back();
   }
-  const std::vector<Shape>& shapes() const { return last().grouping.shapes; }
-  const std::vector<std::optional<LiftedShape>>& lifted() const { return last().lifted; }
+  const std::vector<Shape>& shapes() const { return last().grouping.shapes; }              ///< the last poll's shapes
+  const std::vector<std::optional<LiftedShape>>& lifted() const { return last().lifted; }  ///< the last poll's lifts
 };
 
 /// The RGB-D shape pipeline with one Params aggregating the options of every step. Steps that
@@ -76,6 +78,7 @@ struct ShapeDetection {
 /// is given or estimated.
 class RgbdShapeDetector {
 public:
+  /// The options of every step.
   struct Params {
     GroupingParams grouping;            ///< the anytime grouping (seed, attention, tolerances)
     DepthCheckOptions depth_check;      ///< DepthCheck: outlines must show depth boundaries
@@ -96,10 +99,11 @@ public:
     /// faces' depth (lift_shapes with a frame); off, or with lift.stacking: onto the plane alone.
     bool depth_lift = true;
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
   RgbdShapeDetector() = default;
-  explicit RgbdShapeDetector(const Params& p) : params(p) {}
+  explicit RgbdShapeDetector(const Params& p) : params(p) {}  ///< a detector with parameters p
 
   /// An RGB-D frame; the support plane is estimated from its depth (estimate_support_plane).
   ShapeDetection detect(const RgbdFrame& frame, const Budget& budget) const {

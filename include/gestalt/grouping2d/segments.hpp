@@ -17,16 +17,20 @@
 
 namespace gestalt::grouping2d {
 
+/// An image point or direction, in pixels (u right, v down).
 using Vec2 = Eigen::Vector2d;
 
 /// A straight image line. p[0] and p[1] are its end points (pixels); chain / first / last name
 /// the chain pixels it explains. significance is its length in pixels (the ranking value of
 /// the anytime grouping); straightness is the Rosin & West ratio length / max deviation.
 struct Line {
-  Vec2 p[2];
-  double significance = 0;
-  double straightness = 0;
-  int chain = -1, first = 0, last = 0;
+  Vec2 p[2];                ///< end points, pixels
+  double significance = 0;  ///< its length in pixels: the grouping's ranking value
+  double straightness = 0;  ///< Rosin & West: length / largest deviation of its pixels
+  int chain = -1;           ///< the edge chain it explains (−1: given, not fitted)
+  int first = 0;            ///< the first chain pixel it explains
+  int last = 0;             ///< the last chain pixel it explains
+  /// Distance between the end points, pixels.
   double length() const { return (p[1] - p[0]).norm(); }
   /// Unit direction from p[0] to p[1].
   Vec2 direction() const {
@@ -42,16 +46,21 @@ struct Line {
 /// signed sweep (radians, positive = counter-clockwise in image coordinates with v down,
 /// i.e. increasing atan2(v, u)). significance is the arc length in pixels.
 struct Arc {
-  Vec2 centre{0, 0};
-  double radius = 0;
-  double start_angle = 0, sweep = 0;
-  double significance = 0;
+  Vec2 centre{0, 0};         ///< pixels
+  double radius = 0;         ///< pixels
+  double start_angle = 0;    ///< radians, atan2(v, u) about the centre
+  double sweep = 0;          ///< signed radians from start_angle (positive: increasing angle)
+  double significance = 0;   ///< its length in pixels
   double fit_deviation = 0;  ///< max radial deviation of its pixels (pixels)
-  int chain = -1, first = 0, last = 0;
-  Vec2 point(double t) const {  // t in [0, 1] along the arc
+  int chain = -1;            ///< the edge chain it explains
+  int first = 0;             ///< the first chain pixel it explains
+  int last = 0;              ///< the last chain pixel it explains
+  /// The point at t in [0, 1] along the arc.
+  Vec2 point(double t) const {
     const double a = start_angle + t * sweep;
     return centre + radius * Vec2(std::cos(a), std::sin(a));
   }
+  /// End e (0: start, 1: end).
   Vec2 end_point(int e) const { return point(e == 0 ? 0.0 : 1.0); }
   /// Unit tangent pointing out of the arc at end e.
   Vec2 outward(int e) const {
@@ -60,7 +69,7 @@ struct Arc {
     const double s = sweep >= 0 ? 1.0 : -1.0;
     return e == 0 ? Vec2(-s * t) : Vec2(s * t);
   }
-  double length() const { return std::abs(sweep) * radius; }
+  double length() const { return std::abs(sweep) * radius; }  ///< arc length, pixels
 };
 
 /// Parameters of the line and arc segmentation.
@@ -76,8 +85,8 @@ struct SegmentParams {
 
 /// Lines and arcs of a set of chains.
 struct Segments {
-  std::vector<Line> lines;
-  std::vector<Arc> arcs;
+  std::vector<Line> lines;  ///< the lines
+  std::vector<Arc> arcs;    ///< the arcs
 };
 
 namespace detail {

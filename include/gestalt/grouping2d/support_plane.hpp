@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <random>
 #include <vector>
 
 #include <Eigen/Core>
@@ -24,9 +25,9 @@ namespace gestalt::grouping2d {
 /// A plane n·X + d = 0 in camera coordinates (metres), n a unit vector oriented so that the
 /// camera centre lies on the positive side (d > 0): objects standing on it have n·X + d > 0.
 struct SupportPlane {
-  Eigen::Vector3d n{0, -1, 0};
-  double d = 1;
-  double distance(const Eigen::Vector3d& X) const { return n.dot(X) + d; }
+  Eigen::Vector3d n{0, -1, 0};                                              ///< unit normal, towards the camera's side
+  double d = 1;                                                             ///< offset: the camera's height above the plane (metres)
+  double distance(const Eigen::Vector3d& X) const { return n.dot(X) + d; }  ///< signed height of X above the plane
   /// Plane from a camera pose: camera height h (metres) above the plane and the plane normal
   /// ("up") expressed in camera coordinates.
   static SupportPlane from_camera(const Eigen::Vector3d& up_in_camera, double height) {

@@ -23,9 +23,9 @@ namespace gestalt {
 
 /// Intrinsics, image size and depth scale of one camera.
 struct CameraInfo {
-  Intrinsics intrinsics;
+  Intrinsics intrinsics;  ///< fx, fy, cx, cy
   int width = 0;  ///< pixels; 0 when not stated (then any image size is accepted)
-  int height = 0;
+  int height = 0;          ///< pixels; 0 when not stated
   double depth_scale = 0;  ///< depth image units per metre (TUM 5000, millimetres 1000); 0 when not stated
 
   /// Throws InvalidArgument unless the intrinsics are valid, the size is non-negative and the depth

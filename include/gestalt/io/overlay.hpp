@@ -31,7 +31,7 @@ inline const std::uint8_t* digit_glyph(int d) {
 
 /// Size in pixels of a number drawn by draw_number() at the given scale.
 inline int number_width(std::uint32_t n, int scale) { return int(std::to_string(n).size()) * 6 * scale - scale; }
-inline int number_height(int scale) { return 7 * scale; }
+inline int number_height(int scale) { return 7 * scale; }  ///< see number_width
 
 /// Draws the decimal number n with its top-left corner at (x, y), each font pixel a scale × scale
 /// square in `ink`, with a one-pixel `halo` around the strokes so it reads on any background.

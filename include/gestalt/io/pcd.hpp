@@ -26,8 +26,13 @@
 namespace gestalt {
 
 /// How a PCD stores its points.
-enum class PcdEncoding { ascii, binary, binary_compressed };
+enum class PcdEncoding {
+  ascii,             ///< one text line per point
+  binary,            ///< the points as raw bytes, array of structs
+  binary_compressed  ///< LZF-compressed, structure of arrays
+};
 
+/// The encoding's name as the PCD header's DATA line writes it.
 inline const char* to_string(PcdEncoding e) {
   switch (e) {
     case PcdEncoding::ascii: return "ascii";
@@ -39,28 +44,29 @@ inline const char* to_string(PcdEncoding e) {
 /// One PCD field: name, bytes per element (SIZE), TYPE ('F', 'U', 'I'), COUNT, and its byte
 /// offset inside a point of the in-memory (array-of-structs) layout.
 struct PcdField {
-  std::string name;
-  int size = 4;
-  char type = 'F';
-  int count = 1;
-  std::size_t offset = 0;
+  std::string name;        ///< FIELDS entry, e.g. "x", "rgb", "label"
+  int size = 4;            ///< SIZE: bytes per element (1, 2, 4 or 8)
+  char type = 'F';         ///< TYPE: 'F' float, 'U' unsigned, 'I' signed
+  int count = 1;           ///< COUNT: elements per point
+  std::size_t offset = 0;  ///< byte offset inside a point of the in-memory layout
+  /// Bytes the field takes in a point.
   std::size_t bytes() const { return std::size_t(size) * std::size_t(count); }
 };
 
 /// A PCD cloud held as its header plus point data in array-of-structs layout (point_size bytes per
 /// point, fields at their offsets), whatever encoding it came from.
 struct PcdCloud {
-  std::string version = "0.7";
-  std::vector<PcdField> fields;
-  std::uint32_t width = 0;
-  std::uint32_t height = 0;
-  double viewpoint[7] = {0, 0, 0, 1, 0, 0, 0};
+  std::string version = "0.7";                            ///< VERSION
+  std::vector<PcdField> fields;                           ///< the fields, in point order
+  std::uint32_t width = 0;                                ///< WIDTH: points per row (all points when unorganized)
+  std::uint32_t height = 0;                               ///< HEIGHT: rows (1: unorganized)
+  double viewpoint[7] = {0, 0, 0, 1, 0, 0, 0};            ///< VIEWPOINT: translation x y z, quaternion w x y z
   PcdEncoding encoding = PcdEncoding::binary_compressed;  ///< encoding it was read with
-  std::size_t point_size = 0;
-  std::vector<std::uint8_t> data;
+  std::size_t point_size = 0;                             ///< bytes per point, every field
+  std::vector<std::uint8_t> data;                         ///< the points, point_size bytes each
 
-  std::size_t points() const { return std::size_t(width) * std::size_t(height); }
-  bool organized() const { return height > 1; }
+  std::size_t points() const { return std::size_t(width) * std::size_t(height); }  ///< width × height
+  bool organized() const { return height > 1; }                                    ///< an image of points (HEIGHT > 1)
   /// The field called name, or nullptr.
   const PcdField* find(const std::string& name) const {
     for (const auto& f : fields)
@@ -74,14 +80,17 @@ struct PcdCloud {
     fields.push_back(f);
     point_size += f.bytes();
   }
+  /// Sets the size and zeroes every point (after the fields are added).
   void resize(std::uint32_t w, std::uint32_t h) {
     width = w;
     height = h;
     data.assign(points() * point_size, 0);
   }
+  /// The bytes of element k of field f of point i (unchecked).
   const std::uint8_t* element(std::size_t i, const PcdField& f, int k = 0) const {
     return data.data() + i * point_size + f.offset + std::size_t(k) * std::size_t(f.size);
   }
+  /// The bytes of element k of field f of point i, writable (unchecked).
   std::uint8_t* element(std::size_t i, const PcdField& f, int k = 0) {
     return data.data() + i * point_size + f.offset + std::size_t(k) * std::size_t(f.size);
   }
@@ -449,7 +458,7 @@ struct PcdFrameOptions {
   /// intrinsics of an organized cloud cannot be fitted.
   Intrinsics intrinsics = Intrinsics::kinect();
   int width = 640;   ///< image size used to organize an unorganized cloud
-  int height = 480;
+  int height = 480;  ///< see width
 };
 
 /// Turns a cloud with fields x y z (F) and optionally rgb/rgba and label into an organized frame

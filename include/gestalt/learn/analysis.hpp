@@ -102,7 +102,9 @@ std::vector<double> cross_validate(const Classifier& proto, const FeatureMatrix&
 
 /// One cell of a grid search.
 struct GridResult {
-  double C = 0, gamma = 0, balanced_error = 1;
+  double C = 0;               ///< the SVM's C
+  double gamma = 0;           ///< the RBF γ
+  double balanced_error = 1;  ///< mean of the two classes' cross-validated error rates
 };
 
 /// Cross-validated balanced error rate of SvmClassifier over the (C, γ) grid; best first.

@@ -26,16 +26,19 @@ namespace gestalt {
 
 /// RBF SVM on features scaled to [−1, 1]; probability() is P(class 1) from Platt scaling.
 struct SvmClassifier {
+  /// Training parameters.
   struct Params {
-    SvmParams svm;
+    SvmParams svm;      ///< the SVM's C, γ, probability folds, ...
     bool scale = true;  ///< fit a FeatureScaler on the training data and apply it
     /// Balance classes: weight_positive = negatives/positives (assembly data has ~5 % positives).
     bool balance_classes = false;
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
-  FeatureScaler scaler;
-  SvmModel model;
+  FeatureScaler scaler;  ///< feature ranges of the training set (unfitted: features are used as given)
+  SvmModel model;        ///< the trained model, with Platt's probability parameters
 
+  /// Trains on the rows of X with labels y (0/1); both classes must occur.
   void train(const FeatureMatrix& X, const std::vector<int>& y) {
     detail::check_training_set(X, y, "SvmClassifier::train");
     SvmParams sp = params.svm;
@@ -54,8 +57,10 @@ struct SvmClassifier {
       model = train_svm(X, y, sp);
     }
   }
-  std::size_t dim() const { return model.dim; }
-  bool trained() const { return model.dim > 0; }
+  std::size_t dim() const { return model.dim; }   ///< features per vector (0: untrained)
+  bool trained() const { return model.dim > 0; }  ///< train() or load() has run
+  /// P(class 1) of the feature vector x[0..n); n must be dim(). Throws InvalidArgument when
+  /// untrained or on a wrong n or a non-finite feature.
   double probability(const double* x, std::size_t n) const {
     if (!trained()) throw InvalidArgument("SvmClassifier::probability: classifier is not trained");
     detail::check_features(x, Eigen::Index(n), Eigen::Index(model.dim), "SvmClassifier::probability");
@@ -93,15 +98,18 @@ struct SvmClassifier {
 
 /// L2-regularised logistic regression trained by Newton's method (IRLS) on scaled features.
 struct LogisticClassifier {
+  /// Training parameters.
   struct Params {
     double l2 = 1e-3;    ///< ridge penalty on the weights (not the bias)
-    int max_iter = 50;
-    double tol = 1e-8;
+    int max_iter = 50;   ///< Newton iterations at most
+    double tol = 1e-8;   ///< stop when the Newton step's norm is below this
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
-  FeatureScaler scaler;
-  Eigen::VectorXd w;  ///< weights, bias last
+  FeatureScaler scaler;  ///< feature ranges of the training set
+  Eigen::VectorXd w;     ///< weights, bias last
 
+  /// Trains on the rows of X with labels y (0/1); both classes must occur.
   void train(const FeatureMatrix& X, const std::vector<int>& y) {
     detail::check_training_set(X, y, "LogisticClassifier::train");
     detail::require(params.l2 >= 0 && std::isfinite(params.l2), "LogisticClassifier::Params::l2 must be finite and >= 0");
@@ -134,7 +142,9 @@ struct LogisticClassifier {
       if (step.norm() < params.tol) break;
     }
   }
-  std::size_t dim() const { return scaler.dim(); }
+  std::size_t dim() const { return scaler.dim(); }  ///< features per vector (0: untrained)
+  /// P(class 1) of x[0..n); n must be dim(). Throws InvalidArgument when untrained or on a
+  /// wrong n or a non-finite feature.
   double probability(const double* x, std::size_t n) const {
     if (w.size() == 0) throw InvalidArgument("LogisticClassifier::probability: classifier is not trained");
     detail::check_features(x, Eigen::Index(n), Eigen::Index(dim()), "LogisticClassifier::probability");

@@ -43,8 +43,8 @@ namespace gestalt {
 
 /// A table plane n·p + offset = 0 (metres), the unit normal n towards the camera.
 struct TablePlane {
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
-  double offset = 0;
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit normal, towards the camera
+  double offset = 0;                                  ///< the plane's offset (metres)
   double rms = 0;           ///< RMS distance of the table points to the plane (metres)
   std::size_t points = 0;   ///< table points used
   /// Signed distance (metres), positive on the camera's side.
@@ -494,7 +494,7 @@ struct OccludeParams {
   /// the other only if it is taller; the occluder is raised off the table in lift_step steps up
   /// to max_lift (metres) until it cuts the target in two (an object held or hanging in front).
   double lift_step = 0.03;
-  double max_lift = 0.3;
+  double max_lift = 0.3;               ///< see lift_step
   std::size_t min_piece_pixels = 400;  ///< both visible pieces of the target at least this big
 };
 

@@ -18,32 +18,33 @@ namespace gestalt {
 
 /// Training parameters (libsvm's names and defaults where they exist).
 struct SvmParams {
-  double C = 1.0;
+  double C = 1.0;             ///< soft-margin penalty
   double gamma = 0;           ///< RBF γ; 0 means 1 / number of features (libsvm's default)
   double eps = 1e-3;          ///< stopping tolerance on the KKT violation
   double cache_mb = 100;      ///< kernel column cache bound (MiB)
-  bool shrinking = true;
+  bool shrinking = true;      ///< libsvm's shrinking heuristic (same solution, faster)
   double weight_positive = 1; ///< C of class 1 is C · weight_positive (unbalanced data)
   double weight_negative = 1; ///< C of class 0 is C · weight_negative
   bool probability = true;    ///< fit Platt scaling on internal cross-validation
-  int probability_folds = 5;
+  int probability_folds = 5;  ///< folds of that cross-validation (>= 2)
   std::uint64_t seed = 1;     ///< fold assignment of the probability cross-validation
 };
 
 /// A trained binary RBF SVM: f(x) = Σ coef_i exp(−γ‖sv_i − x‖²) − ρ; f > 0 predicts
 /// `positive_label` (libsvm's label[0]). P(positive_label | x) = 1 / (1 + exp(A f + B)).
 struct SvmModel {
-  double gamma = 0;
-  double rho = 0;
+  double gamma = 0;         ///< RBF γ
+  double rho = 0;           ///< the decision function's offset ρ
   int positive_label = 1;   ///< label of f > 0 (libsvm's label[0]); the other label is 1 − it
-  bool has_probability = false;
-  double prob_a = 0, prob_b = 0;
-  std::size_t dim = 0;
+  bool has_probability = false;  ///< Platt's A and B were fitted (libsvm's probA/probB)
+  double prob_a = 0;             ///< Platt's A
+  double prob_b = 0;             ///< Platt's B
+  std::size_t dim = 0;           ///< features per vector
   FeatureMatrix sv;          ///< support vectors, one per row
   std::vector<double> coef;  ///< α_i y_i
   std::size_t n_sv_positive = 0;  ///< the first n_sv_positive rows belong to positive_label
 
-  std::size_t support_vectors() const { return coef.size(); }
+  std::size_t support_vectors() const { return coef.size(); }  ///< number of support vectors
 
   /// f(x) for a dim-long feature vector (no checks: see decision()).
   double decision_raw(const double* x) const {

@@ -17,6 +17,8 @@
 
 namespace gestalt {
 
+/// The model as libsvm's svm-train writes it (svm_type c_svc, kernel_type rbf, probA/probB
+/// when fitted), readable by libsvm's svm-predict.
 inline std::string format_svm_model(const SvmModel& m) {
   std::string s;
   char buf[64];
@@ -159,6 +161,8 @@ inline std::string format_scaler(const FeatureScaler& s) {
   return out;
 }
 
+/// Parses svm-scale's range file (an "x" line, lower upper, then "index min max" lines); throws
+/// IoError naming `name` and the line at fault.
 inline FeatureScaler parse_scaler(const std::string& text, const std::string& name = "<scale>") {
   std::istringstream in(text);
   std::string line;
@@ -195,9 +199,13 @@ inline FeatureScaler parse_scaler(const std::string& text, const std::string& na
   return s;
 }
 
+/// parse_svm_model of the file at path.
 inline SvmModel read_svm_model(const std::string& path) { return parse_svm_model(detail::read_text_file(path), path); }
+/// format_svm_model into the file at path.
 inline void write_svm_model(const std::string& path, const SvmModel& m) { detail::write_text_file(path, format_svm_model(m)); }
+/// parse_scaler of the file at path.
 inline FeatureScaler read_scaler(const std::string& path) { return parse_scaler(detail::read_text_file(path), path); }
+/// format_scaler into the file at path.
 inline void write_scaler(const std::string& path, const FeatureScaler& s) { detail::write_text_file(path, format_scaler(s)); }
 
 }  // namespace gestalt

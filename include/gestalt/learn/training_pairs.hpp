@@ -68,13 +68,17 @@ void append_training_pairs(const Seg& seg, const RgbdFrame& f, const LabelImage&
 /// or append_training_pairs on that frame): 2D neighbours that are not 3D neighbours, labelled
 /// by the rules of append_training_pairs; `same` of the `total` lie on one object.
 struct DepthStepCounts {
-  std::size_t same = 0, total = 0;
+  std::size_t same = 0;   ///< pairs on one object
+  std::size_t total = 0;  ///< depth-step pairs
+  /// Adds o's counts.
   DepthStepCounts& operator+=(const DepthStepCounts& o) {
     same += o.same;
     total += o.total;
     return *this;
   }
 };
+/// The depth-step pairs of the frame ws last segmented, against ground truth gt; only_object:
+/// only pairs touching that object (label / 10), 0 for all.
 template <class Workspace>
 DepthStepCounts count_depth_step_pairs(const Workspace& ws, const LabelImage& gt, std::uint32_t only_object = 0) {
   const SurfaceSet& S = ws.result.surfaces;

@@ -2,6 +2,10 @@
 /// \file opencv/frame.hpp
 /// OpenCV adapters (optional; link gestalt::opencv): view cv::Mat point/colour images as an
 /// RgbdFrame without copying, read RGB + 16-bit depth PNG pairs, and convert images back.
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -10,6 +14,7 @@
 
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
+#include "gestalt/core/text.hpp"
 
 namespace gestalt::cv_adapter {
 
@@ -56,19 +61,115 @@ inline RgbdFrame frame_from_depth(const cv::Mat& bgr, const cv::Mat& depth16, do
   return f;
 }
 
-/// Reads an RGB PNG and a 16-bit depth PNG (see frame_from_depth). Throws IoError naming the file.
+/// The largest image read_rgbd_png / decode_rgbd_png accept: 2^26 pixels (8192 × 8192). The
+/// check reads the header before anything is decoded, so a hostile file cannot make OpenCV
+/// allocate for a size it only claims.
+inline constexpr std::size_t kMaxImagePixels = std::size_t(1) << 26;
+
+/// What an encoded image's header says, read without decoding it (see encoded_image_info).
+struct EncodedImageInfo {
+  /// The image's format, as its first bytes say.
+  enum class Format {
+    unknown,  ///< neither PNG nor JPEG, or a header cut short
+    png,      ///< PNG signature and IHDR chunk
+    jpeg      ///< JPEG start-of-image marker, then a start-of-frame marker
+  };
+  Format format = Format::unknown;  ///< see Format
+  int width = 0;                    ///< from PNG's IHDR or JPEG's first SOF marker
+  int height = 0;                   ///< from PNG's IHDR or JPEG's first SOF marker
+  int png_bit_depth = 0;            ///< PNG only: IHDR's bit depth
+  int png_color_type = 0;           ///< PNG only: IHDR's colour type (0 = grey)
+};
+
+/// Reads the size of a PNG (IHDR) or JPEG (first start-of-frame marker) from its first bytes.
+inline EncodedImageInfo encoded_image_info(const std::uint8_t* p, std::size_t n) {
+  EncodedImageInfo info;
+  auto be16 = [&](std::size_t i) { return int(p[i]) << 8 | int(p[i + 1]); };
+  auto be32 = [&](std::size_t i) { return std::uint32_t(be16(i)) << 16 | std::uint32_t(be16(i + 2)); };
+  static const std::uint8_t png_magic[8] = {0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x1a, 0x0a};
+  if (n >= 26 && std::equal(png_magic, png_magic + 8, p) && std::equal(p + 12, p + 16, "IHDR")) {
+    const std::uint32_t w = be32(16), h = be32(20);
+    if (w == 0 || h == 0 || w > 0x7fffffffu || h > 0x7fffffffu) return info;
+    info = {EncodedImageInfo::Format::png, int(w), int(h), p[24], p[25]};
+    return info;
+  }
+  if (n < 4 || p[0] != 0xff || p[1] != 0xd8) return info;
+  // JPEG: marker segments (FF xx, then a big-endian length that counts itself) up to the first
+  // SOF0..SOF15 other than DHT (C4), JPG (C8) and DAC (CC): precision, height, width.
+  std::size_t i = 2;
+  while (i + 4 <= n) {
+    if (p[i] != 0xff) return info;
+    const std::uint8_t m = p[i + 1];
+    if (m == 0xff) {
+      ++i;
+      continue;
+    }  // fill byte
+    if (m == 0xd8 || m == 0x01 || (m >= 0xd0 && m <= 0xd7)) {
+      i += 2;
+      continue;
+    }                                         // markers without a length
+    if (m == 0xd9 || m == 0xda) return info;  // end of image or start of scan before any SOF
+    const std::size_t len = std::size_t(be16(i + 2));
+    if (len < 2) return info;
+    if (m >= 0xc0 && m <= 0xcf && m != 0xc4 && m != 0xc8 && m != 0xcc) {
+      if (i + 9 > n || len < 7) return info;
+      const int h = be16(i + 5), w = be16(i + 7);
+      if (w > 0 && h > 0) info = {EncodedImageInfo::Format::jpeg, w, h, 0, 0};
+      return info;
+    }
+    i += 2 + len;
+  }
+  return info;
+}
+
+/// Decodes an RGB-D pair held in memory: a 16-bit greyscale depth PNG and, unless color_size is
+/// 0, a colour PNG or JPEG of the same size (see frame_from_depth for depth_scale). Both headers
+/// are checked before anything is decoded: format, bit depth, equal sizes, at most
+/// kMaxImagePixels. Throws IoError naming color_name / depth_name.
+inline RgbdFrame decode_rgbd_png(const std::uint8_t* color, std::size_t color_size, const std::uint8_t* depth, std::size_t depth_size,
+                                 double depth_scale, const Intrinsics& K = Intrinsics::kinect(), const std::string& color_name = "colour image",
+                                 const std::string& depth_name = "depth image") {
+  using F = EncodedImageInfo::Format;
+  const EncodedImageInfo d = encoded_image_info(depth, depth_size);
+  if (d.format != F::png) throw IoError(depth_name, "depth image is not a PNG (no PNG signature and IHDR header)");
+  if (d.png_bit_depth != 16 || d.png_color_type != 0)
+    throw IoError(depth_name, "depth image must be a 16-bit greyscale PNG, got bit depth " + std::to_string(d.png_bit_depth) + ", colour type " +
+                                  std::to_string(d.png_color_type));
+  if (std::size_t(d.width) * std::size_t(d.height) > kMaxImagePixels)
+    throw IoError(depth_name, "depth image of " + std::to_string(d.width) + " x " + std::to_string(d.height) + " exceeds 2^26 pixels");
+  if (color_size > 0) {
+    const EncodedImageInfo c = encoded_image_info(color, color_size);
+    if (c.format == F::unknown) throw IoError(color_name, "colour image is neither a PNG nor a JPEG (or its header is cut short)");
+    if (c.width != d.width || c.height != d.height)
+      throw IoError(color_name, "colour image is " + std::to_string(c.width) + " x " + std::to_string(c.height) + ", the depth image " +
+                                    std::to_string(d.width) + " x " + std::to_string(d.height));
+  }
+  auto bytes = [](const std::uint8_t* p, std::size_t n) { return cv::Mat(1, int(n), CV_8U, const_cast<std::uint8_t*>(p)); };
+  if (depth_size > std::size_t(std::numeric_limits<int>::max()) || color_size > std::size_t(std::numeric_limits<int>::max()))
+    throw IoError(depth_name, "encoded image over 2 GiB");
+  const cv::Mat dm = cv::imdecode(bytes(depth, depth_size), cv::IMREAD_ANYDEPTH);
+  if (dm.empty()) throw IoError(depth_name, "cannot decode depth image");
+  if (dm.type() != CV_16UC1 || dm.cols != d.width || dm.rows != d.height)
+    throw IoError(depth_name, "depth image did not decode as the 16-bit single channel image its header describes");
+  cv::Mat bgr;
+  if (color_size > 0) {
+    bgr = cv::imdecode(bytes(color, color_size), cv::IMREAD_COLOR);
+    if (bgr.empty()) throw IoError(color_name, "cannot decode colour image");
+    if (bgr.size() != dm.size()) throw IoError(color_name, "colour and depth images differ in size");
+  }
+  return frame_from_depth(bgr, dm, depth_scale, K);
+}
+
+/// Reads an RGB PNG (or JPEG; empty color_path: none) and a 16-bit depth PNG: decode_rgbd_png on
+/// the files' bytes. Throws IoError naming the file.
 inline RgbdFrame read_rgbd_png(const std::string& color_path, const std::string& depth_path, double depth_scale,
                                const Intrinsics& K = Intrinsics::kinect()) {
-  const cv::Mat depth = cv::imread(depth_path, cv::IMREAD_ANYDEPTH);
-  if (depth.empty()) throw IoError(depth_path, "cannot read depth image");
-  if (depth.type() != CV_16UC1) throw IoError(depth_path, "depth image must be 16-bit single channel");
-  cv::Mat bgr;
-  if (!color_path.empty()) {
-    bgr = cv::imread(color_path, cv::IMREAD_COLOR);
-    if (bgr.empty()) throw IoError(color_path, "cannot read colour image");
-    if (bgr.size() != depth.size()) throw IoError(color_path, "colour and depth images differ in size");
-  }
-  return frame_from_depth(bgr, depth, depth_scale, K);
+  const std::size_t max_file = std::size_t(1) << 28;  // 256 MiB: far above any PNG of kMaxImagePixels that a sensor writes
+  const std::string depth = detail::read_text_file(depth_path, max_file);
+  const std::string color = color_path.empty() ? std::string() : detail::read_text_file(color_path, max_file);
+  if (!color_path.empty() && color.empty()) throw IoError(color_path, "colour image is empty");
+  return decode_rgbd_png(reinterpret_cast<const std::uint8_t*>(color.data()), color.size(), reinterpret_cast<const std::uint8_t*>(depth.data()),
+                         depth.size(), depth_scale, K, color_path, depth_path);
 }
 
 /// Copies a gestalt RGB image into a BGR cv::Mat.

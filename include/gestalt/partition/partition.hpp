@@ -48,13 +48,21 @@ inline void check_edges(std::size_t nodes, const std::vector<WeightedEdge>& edge
 /// over edge w when w <= min(Int(A) + τ(A), Int(B) + τ(B)), τ(C) = k / |C|. |C| counts pixels
 /// (default; k in pixels) or patches (the seed's §4.8 setting is k = 0.5 over patches).
 struct FelzenszwalbPartitioner {
-  enum class SizeMeasure { patches, pixels };
-  struct Params {
-    double k = 1000;  ///< chosen on mOSD learn, leave-one-category-out (docs/results.md)
-    SizeMeasure size = SizeMeasure::pixels;
+  /// What |C| in τ(C) = k / |C| counts.
+  enum class SizeMeasure {
+    patches,  ///< the surfaces in the component
+    pixels    ///< the pixels of its surfaces
   };
+  /// Parameters of the Felzenszwalb–Huttenlocher merge.
+  struct Params {
+    double k = 1000;                         ///< chosen on mOSD learn, leave-one-category-out (docs/results.md)
+    SizeMeasure size = SizeMeasure::pixels;  ///< what |C| counts
+  };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
+  /// The Partitioner contract (core/policies.hpp): labels[i] = the component of node i, numbered
+  /// 0, 1, ... in node order; edges carry w = 1 − P(same); node_pixels[i] = pixels of node i.
   void partition(std::size_t nodes, const std::vector<WeightedEdge>& edges, const std::vector<double>& node_pixels,
                  std::vector<int>& labels) const {
     detail::require(params.k >= 0 && std::isfinite(params.k), "FelzenszwalbPartitioner::Params::k must be finite and >= 0");
@@ -80,11 +88,15 @@ struct FelzenszwalbPartitioner {
 
 /// Connected components over edges with w < threshold (P(same) > 1 − threshold).
 struct ThresholdPartitioner {
+  /// Parameters of the threshold partition.
   struct Params {
-    double threshold = 0.5;
+    double threshold = 0.5;  ///< edges with w below this (P(same) above 1 − this) join, in [0, 1]
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
+  /// The Partitioner contract (core/policies.hpp): labels[i] = the component of node i, numbered
+  /// 0, 1, ... in node order; edges carry w = 1 − P(same); node_pixels[i] = pixels of node i.
   void partition(std::size_t nodes, const std::vector<WeightedEdge>& edges, const std::vector<double>& node_pixels,
                  std::vector<int>& labels) const {
     detail::require_in(params.threshold, 0, 1, "ThresholdPartitioner::Params::threshold");
@@ -108,6 +120,7 @@ struct ThresholdPartitioner {
 /// "different" edges outvote one "same" edge. Deterministic (ties broken by node ids); about
 /// O(E log E) for the sparse patch graph.
 struct GreedyContractionPartitioner {
+  /// Parameters of the greedy contraction.
   struct Params {
     double prior = 0.85;         ///< p0: P(same) at which an edge is neutral, in (0, 1); chosen on mOSD learn (docs/results.md)
     double clamp = 1e-4;         ///< P is clamped to [clamp, 1 − clamp] before the log-odds
@@ -119,8 +132,11 @@ struct GreedyContractionPartitioner {
     /// that is negative: fragments too small to carry evidence of their own.
     double min_pixels = 1000;  ///< chosen on mOSD learn with the prior (docs/results.md)
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
+  /// The Partitioner contract (core/policies.hpp): labels[i] = the component of node i, numbered
+  /// 0, 1, ... in node order; edges carry w = 1 − P(same); node_pixels[i] = pixels of node i.
   void partition(std::size_t nodes, const std::vector<WeightedEdge>& edges, const std::vector<double>& node_pixels,
                  std::vector<int>& labels) const {
     detail::require(params.prior > 0 && params.prior < 1, "GreedyContractionPartitioner::Params::prior must be in (0, 1)");
@@ -207,15 +223,24 @@ struct GreedyContractionPartitioner {
 /// One of the partitioners above, chosen at run time (from a command line or a config file);
 /// each keeps its own Params.
 struct RuntimePartitioner {
-  enum class Kind { greedy_contraction, felzenszwalb, threshold };
-  struct Params {
-    Kind kind = Kind::greedy_contraction;
+  /// Which partitioner runs.
+  enum class Kind {
+    greedy_contraction,  ///< GreedyContractionPartitioner
+    felzenszwalb,        ///< FelzenszwalbPartitioner
+    threshold            ///< ThresholdPartitioner
   };
+  /// The choice; each partitioner keeps its own Params below.
+  struct Params {
+    Kind kind = Kind::greedy_contraction;  ///< the partitioner that runs
+  };
+  /// Its parameters, checked at each call that uses them.
   Params params;
-  GreedyContractionPartitioner greedy_contraction;
-  FelzenszwalbPartitioner felzenszwalb;
-  ThresholdPartitioner threshold;
+  GreedyContractionPartitioner greedy_contraction;  ///< runs for Kind::greedy_contraction
+  FelzenszwalbPartitioner felzenszwalb;             ///< runs for Kind::felzenszwalb
+  ThresholdPartitioner threshold;                   ///< runs for Kind::threshold
 
+  /// The Partitioner contract (core/policies.hpp): labels[i] = the component of node i, numbered
+  /// 0, 1, ... in node order; edges carry w = 1 − P(same); node_pixels[i] = pixels of node i.
   void partition(std::size_t nodes, const std::vector<WeightedEdge>& edges, const std::vector<double>& node_pixels,
                  std::vector<int>& labels) const {
     switch (params.kind) {

@@ -40,8 +40,8 @@ struct PclFrameOptions {
   /// Organized clouds: the fall-back when intrinsics cannot be fitted to the points (fewer than
   /// 16 valid points, or an RMS residual of 0.5 px or more). Unorganized clouds: the projection.
   Intrinsics intrinsics = Intrinsics::kinect();
-  int width = 640;  ///< image size an unorganized cloud is projected into
-  int height = 480;
+  int width = 640;   ///< image size an unorganized cloud is projected into
+  int height = 480;  ///< see width
 };
 
 namespace detail {

@@ -44,11 +44,21 @@ namespace gestalt {
 
 /// Wall-clock milliseconds of each stage of the last segment() call.
 struct StageTimings {
-  double normals = 0, clustering = 0, surfaces = 0, relations = 0, classification = 0, partition = 0, total = 0;
+  double normals = 0;         ///< depth-adaptive normals (level 1)
+  double clustering = 0;      ///< normals clustering into planar patches (level 1)
+  double surfaces = 0;        ///< surface models and their MDL merges (level 2)
+  double relations = 0;       ///< patch graph, per-frame features and the structural relations (level 3)
+  double classification = 0;  ///< the structural classifier's P(same) per edge
+  double partition = 0;       ///< the graph partition and the object hypotheses
+  double total = 0;           ///< the whole segment() call
   /// The assembly level, all of it (its parts: Workspace::assembly.timings); 0 when it is off.
   double assembly = 0;
 };
 
+/// The RGB-D segmenter, one policy per level (see the file comment): each template argument is
+/// checked against its concept (core/policies.hpp) when the class is instantiated. segment()
+/// turns a frame into object hypotheses; the stages are public members whose Params a user
+/// sets directly.
 template <class Clusterer = NormalsClusterer, class SurfaceModel = PlaneSurfaceModel, class Relations = StructuralRelations,
           class Classifier = SvmClassifier, class Partitioner = GreedyContractionPartitioner, class Assembly = AssemblyLevel<>>
 class Segmenter {
@@ -58,8 +68,11 @@ class Segmenter {
   static_assert(check_partitioner<Partitioner>());
 
 public:
+  /// The structural relations' values for one pair of neighbouring surfaces.
   using RelationVector = typename Relations::Vector;
 
+  /// The segmenter's own parameters: what counts as an object, the support-plane rule and the
+  /// depth-step edges.
   struct Params {
     std::size_t min_object_pixels = 100;  ///< smaller segments are not reported as objects
     // The support plane and further supports (pipeline/support.hpp, SupportRule).
@@ -79,32 +92,33 @@ public:
     double depth_step_same = 0.2133;
   };
 
-  DepthAdaptiveNormals normals;
-  Clusterer clusterer;
-  SurfaceModel surface_model;
-  Relations relations;
-  Classifier classifier;
+  DepthAdaptiveNormals normals;  ///< level 1: per-pixel normals
+  Clusterer clusterer;           ///< level 1: normals into planar patches
+  SurfaceModel surface_model;    ///< level 2: surface models and MDL merges
+  Relations relations;           ///< level 3: the structural relations of neighbouring surfaces
+  Classifier classifier;         ///< level 3: P(same object) from the relation vector
   Partitioner partitioner;  ///< starts with its own Params defaults
   Assembly assembly;        ///< the assembly level (or NoAssembly)
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
   /// Per-thread buffers, reused across frames: the stages' results and each stage's own
   /// workspace (a policy declares one as its nested Workspace).
   struct Workspace {
-    DepthAdaptiveNormals::Workspace normals;
-    detail::workspace_of_t<Clusterer> clusterer;
-    detail::workspace_of_t<SurfaceModel> surface_model;
-    NormalMap normal_map;
-    PatchMap patches;
-    PatchGraph graph;
-    FrameFeatures features;
+    DepthAdaptiveNormals::Workspace normals;             ///< the normal estimator's buffers
+    detail::workspace_of_t<Clusterer> clusterer;         ///< the clusterer's buffers (if it declares any)
+    detail::workspace_of_t<SurfaceModel> surface_model;  ///< the surface model's buffers (if it declares any)
+    NormalMap normal_map;                                ///< the last frame's normals
+    PatchMap patches;                                    ///< the last frame's surfaces, as a label per pixel
+    PatchGraph graph;                                    ///< the last frame's neighbouring surfaces
+    FrameFeatures features;                              ///< the per-frame features the relations share
     std::vector<RelationVector> edge_features;  ///< relation vectors of graph.edges (3D neighbours only are valid)
     std::vector<int> edge_index;                ///< edge of graph.edges behind each weighted edge
-    std::vector<WeightedEdge> weighted;
-    std::vector<double> node_pixels;
-    std::vector<int> components;
-    ObjectHypotheses result;
-    StageTimings timings;
+    std::vector<WeightedEdge> weighted;         ///< the partition's edges with their P(same)
+    std::vector<double> node_pixels;            ///< pixels per surface, for the partition's size terms
+    std::vector<int> components;                ///< the partition's component per surface
+    ObjectHypotheses result;                    ///< what segment() returned last
+    StageTimings timings;                       ///< the last call's stage times
     detail::workspace_of_t<Assembly> assembly;  ///< candidates, their relations and P(same)
     std::vector<WeightedEdge> group_edges;      ///< with the assembly level: the edges between structural groups...
     std::vector<double> group_pixels;           ///< ...the groups' pixels...

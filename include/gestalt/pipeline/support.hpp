@@ -39,9 +39,9 @@ struct SupportRule {
 /// The supports of one frame: surface indices into the SurfaceSet and their planes, the support
 /// plane first. Empty when no surface qualifies.
 struct SupportChoice {
-  std::vector<int> surfaces;
-  std::vector<Eigen::Vector4f> planes;
-  bool found() const { return !surfaces.empty(); }
+  std::vector<int> surfaces;                        ///< the support surfaces, the support plane first
+  std::vector<Eigen::Vector4f> planes;              ///< their planes (n, d), n towards the camera
+  bool found() const { return !surfaces.empty(); }  ///< a support plane was found
 };
 
 /// Metric area (square metres) of surface k: each pixel covers (z / fx)(z / fy) of a

@@ -29,8 +29,10 @@ namespace gestalt {
 
 /// Result of a B-spline fit.
 struct BSplineFit {
-  std::shared_ptr<BSplineSurface> surface;
+  std::shared_ptr<BSplineSurface> surface;  ///< the fitted surface
+  ///@{
   std::vector<double> s, t;  ///< parameters of every input point
+  ///@}
   std::vector<double> distance;  ///< ‖S(ξ_k, η_k) − p_k‖ of every input point (metres)
   double rms = 0;            ///< RMS distance of the points to S(ξ_k, η_k) (metres)
   int iterations = 0;        ///< alternations of (a) and (b), over all refinements
@@ -39,9 +41,12 @@ struct BSplineFit {
 
 /// Least-squares B-spline surface fitter (§4.6.2).
 struct BSplineFitter {
+  /// The surface's degree and grid, the fit's weights and stopping rules.
   struct Params {
-    int degree = 2;
+    int degree = 2;  ///< polynomial degree (2: quadratic)
+    ///@{
     int nu = 3, nv = 3;          ///< control grid
+    ///@}
     double smoothness = 0.1;     ///< w_s, weight of the thin-plate energy
     int max_iterations = 10;     ///< alternations of (a) and (b)
     double tolerance = 1e-6;     ///< stop when the RMS changes less than this (metres)
@@ -50,9 +55,10 @@ struct BSplineFitter {
     /// (Boehm) in the middle of the span and direction where the residual is least explained,
     /// and continue fitting, up to max_refinements times and max_ctrl control points per direction.
     double refine_rms = 0;
-    int max_refinements = 2;
-    int max_ctrl = 6;
+    int max_refinements = 2;  ///< knots inserted at most
+    int max_ctrl = 6;         ///< control points per direction at most
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
   /// Fits points (metres). Throws InvalidArgument for fewer points than control points, identical

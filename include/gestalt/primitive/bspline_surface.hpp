@@ -207,14 +207,17 @@ void newton_closest(const Eval& eval, const Eigen::Vector3d& p, double& s, doubl
 
 /// A fitted B-spline surface with the parameter region its points cover.
 struct BSplineSurface {
-  int degree = 2, nu = 3, nv = 3;
-  std::vector<double> knots_u, knots_v;
+  int degree = 2;                                                  ///< polynomial degree in both directions
+  int nu = 3;                                                      ///< control points along u
+  int nv = 3;                                                      ///< control points along v
+  std::vector<double> knots_u;                                     ///< clamped knot vector along u, in [0, 1]
+  std::vector<double> knots_v;                                     ///< clamped knot vector along v, in [0, 1]
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> ctrl;  ///< control points (rows), index i + nu·j
   /// Coverage of the parameter square by the fitted points: kCover × kCover cells.
   static constexpr int kCover = 16;
-  std::array<std::uint8_t, kCover * kCover> coverage{};
+  std::array<std::uint8_t, kCover * kCover> coverage{};  ///< 1 where a cell holds fitted points
 
-  std::size_t parameters() const { return std::size_t(3 * nu * nv); }
+  std::size_t parameters() const { return std::size_t(3 * nu * nv); }  ///< model parameters (for MDL): 3 per control point
 
   /// Rebuilds the power-form basis tables from the knot vectors (the fitter and insert_knot call
   /// it; call it after changing knots_u or knots_v by hand: the tables are checked against the
@@ -226,6 +229,7 @@ struct BSplineSurface {
   }
   /// Basis functions along u (v) at x, as detail::basis_derivatives; returns the span.
   int basis_u(double x, double ders[3][8], int want) const { return basis(poly_u, knots_u, nu, x, ders, want); }
+  /// The same along v.
   int basis_v(double x, double ders[3][8], int want) const { return basis(poly_v, knots_v, nv, x, ders, want); }
 
   /// Point and derivatives at (ξ, η) ∈ [0, 1]²; any of the outputs may be null.
@@ -246,6 +250,7 @@ struct BSplineSurface {
     if (Suv) *Suv = r[4];
     if (Svv) *Svv = r[5];
   }
+  /// The surface point at (ξ, η) ∈ [0, 1]².
   Eigen::Vector3d point(double s, double t) const {
     Eigen::Vector3d p;
     evaluate(s, t, &p);

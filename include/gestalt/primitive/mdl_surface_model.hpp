@@ -34,12 +34,18 @@
 
 namespace gestalt {
 
+/// The SurfaceModel of the thesis (§4.6): each patch as a plane or a B-spline, whichever has the
+/// shorter description (MDL: model parameters against the error of the points under the
+/// depth-dependent noise σ(z)), and neighbouring patches merged while one model of the union
+/// describes it more briefly than the two apart.
 struct MdlSurfaceModel {
+  /// The B-spline fitter's parameters used for MDL: BSplineFitter's with a coarser tolerance.
   static BSplineFitter::Params mdl_fit_params() {
     BSplineFitter::Params p;
     p.tolerance = 3e-5;
     return p;
   }
+  /// The MDL costs and the merge's candidate rules.
   struct Params {
     double kappa1 = 0.003;        ///< cost per model parameter
     double kappa2 = 0.9;          ///< weight of the error term
@@ -47,7 +53,7 @@ struct MdlSurfaceModel {
     double sigma_scale = 1.0;     ///< multiplies σ(z) of the error model
     std::size_t min_points = 200; ///< smaller patches stay planes
     std::size_t max_fit_points = 600;  ///< evenly spaced samples per patch (all points of a smaller one)
-    bool merge = true;
+    bool merge = true;                 ///< merge neighbouring patches (false: one model per patch)
     bool merge_into_planes = true;  ///< a merged group may be a plane, not only a B-spline (Algorithm 1 fits B-splines only)
     /// A candidate pair whose smaller group has fewer than this share of the larger one's pixels
     /// is evaluated with the larger group's model extended to the smaller group's points (no
@@ -65,6 +71,7 @@ struct MdlSurfaceModel {
     /// of σ(z) at the patch's median depth; 0 keeps the control grid of `bspline`.
     double refine_factor = 0;
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
   /// Error model σ(z) (metres) at depth z.
@@ -88,6 +95,8 @@ struct MdlSurfaceModel {
   struct Workspace {
     PatchStatsScratch stats;  ///< merge_patches' buffers
   };
+  /// Fits a model to each patch of `patches`, merges neighbours (Params::merge) and writes the
+  /// surfaces to out, with the buffers of ws.
   void fit(const RgbdFrame& f, const NormalMap& nm, const PatchMap& patches, SurfaceSet& out, Workspace& ws) const;
   /// As above with buffers of its own (allocates).
   void fit(const RgbdFrame& f, const NormalMap& nm, const PatchMap& patches, SurfaceSet& out) const {

@@ -15,7 +15,9 @@ namespace gestalt {
 /// Every patch is modelled by its least-squares plane; nothing is merged.
 struct PlaneSurfaceModel {
   struct Params {};
+  /// Its parameters, checked at each call that uses them.
   Params params;
+  /// One plane surface per patch of `patches`, written to out.
   void fit(const RgbdFrame&, const NormalMap&, const PatchMap& patches, SurfaceSet& out) const {
     out.map.labels = patches.labels;
     out.map.patches = patches.patches;

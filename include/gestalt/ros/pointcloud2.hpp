@@ -35,10 +35,12 @@ namespace gestalt {
 /// sensor_msgs/PointField datatypes.
 namespace point_field {
 enum : std::uint8_t { int8 = 1, uint8 = 2, int16 = 3, uint16 = 4, int32 = 5, uint32 = 6, float32 = 7, float64 = 8 };
+/// The datatype's name ("float32", ...); "unknown" outside 1–8.
 inline const char* type_name(int t) {
   static const char* names[] = {"unknown", "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
   return t >= 1 && t <= 8 ? names[t] : names[0];
 }
+/// Bytes of one element of the datatype; 0 outside 1–8.
 inline std::size_t type_size(int t) {
   static const std::size_t sizes[] = {0, 1, 1, 2, 2, 4, 4, 4, 8};
   return t >= 1 && t <= 8 ? sizes[t] : 0;
@@ -47,19 +49,22 @@ inline std::size_t type_size(int t) {
 
 /// Where a PointCloud2's points and colours are, as checked by pointcloud2_layout().
 struct PointCloud2Layout {
-  int width = 0, height = 0;
-  std::size_t point_step = 0, row_step = 0;
-  std::size_t xyz_offset = 0;  ///< byte offset of x; y and z follow as float32
-  bool has_color = false;
+  int width = 0;                 ///< the message's width
+  int height = 0;                ///< the message's height (1: unorganized)
+  std::size_t point_step = 0;    ///< bytes per point
+  std::size_t row_step = 0;      ///< bytes per row
+  std::size_t xyz_offset = 0;    ///< byte offset of x; y and z follow as float32
+  bool has_color = false;        ///< an rgb or rgba field was found
   std::size_t color_offset = 0;  ///< byte offset of the packed colour (bytes b, g, r)
-  bool organized() const { return height > 1; }
+  bool organized() const { return height > 1; }  ///< an image of points
 };
 
 /// How frame_from_pointcloud2 treats an unorganized cloud (height 1): projected into a
 /// width × height image with these intrinsics.
 struct PointCloud2Options {
-  Intrinsics intrinsics{};
-  int width = 640, height = 480;
+  Intrinsics intrinsics{};  ///< the projection (and, organized, the frame's intrinsics)
+  int width = 640;          ///< image width an unorganized cloud is projected into
+  int height = 480;         ///< image height an unorganized cloud is projected into
 };
 
 /// Checks a PointCloud2's layout; throws InvalidArgument naming the field or member at fault.

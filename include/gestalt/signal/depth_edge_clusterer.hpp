@@ -14,20 +14,27 @@
 
 namespace gestalt {
 
+/// A simpler Clusterer than NormalsClusterer: connected components of 4-neighbours that are
+/// close in 3D and have similar normals (the seed's depth-edge segmentation).
 struct DepthEdgeClusterer {
+  /// When two neighbours join.
   struct Params {
     double close_factor = 0.01;  ///< neighbours closer than close_factor·z (metres) are connected
     double max_angle = 0.35;     ///< and their normals differ by less than this (radians)
     int min_patch_size = 50;     ///< smaller components are kept but flagged unknown
-    double neighbor_3d_factor = kNeighbor3dFactor;
+    double neighbor_3d_factor = kNeighbor3dFactor;  ///< 3D adjacency: border points closer than factor·z
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
   /// Buffers reused across frames (one per thread).
   struct Workspace {
+    ///@{
+    /// Scratch kept only for its allocations: contents are not part of the API.
     std::vector<std::uint32_t> queue;
     std::vector<std::uint8_t> unknown;
     PatchStatsScratch stats;
+    ///@}
   };
 
   /// As below with buffers of its own (allocates).
@@ -36,6 +43,7 @@ struct DepthEdgeClusterer {
     cluster(f, nm, pm, ws);
   }
 
+  /// Labels every valid pixel of f with a patch and fills pm, with the buffers of ws.
   void cluster(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm, Workspace& ws) const {
     detail::require(params.close_factor > 0 && std::isfinite(params.close_factor), "DepthEdgeClusterer::Params::close_factor must be finite and > 0");
     detail::require(params.max_angle > 0 && std::isfinite(params.max_angle), "DepthEdgeClusterer::Params::max_angle must be finite and > 0");

@@ -70,8 +70,8 @@ inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigm
 
 /// Canny thresholds on the L2 magnitude of the 3×3 Sobel gradient of a [0, 255] image.
 struct CannyParams {
-  double low = 50;
-  double high = 100;
+  double low = 50;          ///< hysteresis: weak edges above this join strong ones
+  double high = 100;        ///< strong edges: magnitude above this
   double blur_sigma = 1.0;  ///< Gaussian pre-blur (0 = none)
 };
 

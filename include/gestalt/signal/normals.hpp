@@ -33,6 +33,7 @@ namespace gestalt {
 
 /// Normal estimator with the depth-adaptive kernel and inlier distance of §4.5.1.
 struct DepthAdaptiveNormals {
+  /// The kernel's radius by depth and the inlier test.
   struct Params {
     double kappa = 0.005125;  ///< inlier distance factor: ‖p − q‖ < κ·r·z_q (metres per pixel ring per metre)
     /// Depth limits (metres) above which the kernel radius grows by one pixel, from 3 px.
@@ -41,6 +42,7 @@ struct DepthAdaptiveNormals {
     int min_inliers = 4;  ///< fewer inliers (centre included) → invalid normal
     int threads = 1;      ///< worker threads; 0 = hardware concurrency. Output is bit-identical for any value.
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
   /// Kernel radius in pixels for a point at depth z (metres).
@@ -55,8 +57,8 @@ struct DepthAdaptiveNormals {
   /// border is zero), and the shape they were laid out for (padded row length, rows, border; the
   /// border is zeroed again only when it changes).
   struct Workspace {
-    std::vector<float> planes;
-    std::array<std::size_t, 3> shape{};
+    std::vector<float> planes;           ///< x, y, z and (κ·z)², interleaved by rows
+    std::array<std::size_t, 3> shape{};  ///< padded row length, rows, border
   };
 
   /// Computes normals of every valid pixel of f into out (allocates its buffers; the overload

@@ -28,6 +28,7 @@ namespace gestalt {
 
 /// Greedy normals clustering into planar patches with depth-linear thresholds (§4.5.2).
 struct NormalsClusterer {
+  /// The thresholds of region growing, linear in depth z, and the clean-up of what is left.
   struct Params {
     double angle_offset = 0.58;    ///< ε_c (radians)
     double angle_gain = 0.1;       ///< ε_g (radians per metre)
@@ -39,6 +40,7 @@ struct NormalsClusterer {
     int cleanup_passes = 2;        ///< passes of the thin-pixel clean-up (0 = off)
     double neighbor_3d_factor = kNeighbor3dFactor;  ///< 3D adjacency: border points closer than factor·z
   };
+  /// Its parameters, checked at each call that uses them.
   Params params;
 
   /// Angle threshold γ(z) in radians.
@@ -48,6 +50,8 @@ struct NormalsClusterer {
 
   /// The clusterer's buffers, reused across frames (one per thread; Segmenter::Workspace holds one).
   struct Workspace {
+    ///@{
+    /// Scratch of cluster(), kept only for its allocations: contents are not part of the API.
     std::vector<std::uint32_t> order, queue, bucket_start, counts, sizes;
     std::vector<float> cos_lut;
     std::vector<std::uint16_t> bins;
@@ -55,6 +59,7 @@ struct NormalsClusterer {
     std::vector<std::uint8_t> unknown, thin;
     std::vector<std::int32_t> remap;
     PatchStatsScratch stats;
+    ///@}
   };
 
   /// Labels every valid pixel of f with a planar patch and fills pm (allocates its buffers; the
@@ -64,6 +69,7 @@ struct NormalsClusterer {
     cluster(f, nm, pm, ws);
   }
 
+  /// The same with the buffers of sc, reused across frames.
   void cluster(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm, Workspace& sc) const {
     validate();
     detail::require(nm.width == f.width() && nm.height == f.height(), "NormalsClusterer::cluster: normal map and frame differ in size");
@@ -77,6 +83,7 @@ struct NormalsClusterer {
     finalize_patch_map(f, nm, pm, dense, sc.unknown, params.neighbor_3d_factor, sc.stats);
   }
 
+  /// Throws InvalidArgument naming the first bad field of params.
   void validate() const {
     detail::require(std::isfinite(params.angle_offset) && params.angle_offset > 0, "NormalsClusterer::Params::angle_offset must be > 0 radians");
     detail::require(std::isfinite(params.angle_gain) && params.angle_gain >= 0, "NormalsClusterer::Params::angle_gain must be >= 0");

@@ -92,11 +92,14 @@ inline void set_patch_plane(Patch& P, const double C[6]) {
 /// Buffers of finalize_patch_map and merge_patches, reused across frames (a clusterer's or
 /// surface model's Workspace holds one).
 struct PatchStatsScratch {
+  ///@{
+  /// Scratch kept only for its allocations: contents are not part of the API.
   std::vector<std::uint32_t> counts;
   std::vector<double> sums;
   std::vector<std::uint64_t> runs, pair_keys;
   std::vector<std::uint32_t> pair_table;
   std::vector<std::uint32_t> pixels_alt, merge_a, merge_b;
+  ///@}
 };
 
 /// Fills pm.patches, pm.pixels and pm.adjacency from pm.labels (patch ids 0..num_patches-1, -1

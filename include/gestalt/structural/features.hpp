@@ -47,22 +47,24 @@ double bhattacharyya(const float* p, const float* q) {
 
 /// Shared per-frame features, indexed by surface.
 struct FrameFeatures {
-  static constexpr int kGaborOrientations = 6;
-  static constexpr int kGaborSizes = 5;
-  static constexpr int kGaborDim = 2 * kGaborOrientations * kGaborSizes;  // mean and std per filter
-  static constexpr int kFourierCoefficients = 5, kFourierBins = 8;
+  static constexpr int kGaborOrientations = 6;                            ///< Gabor filter orientations
+  static constexpr int kGaborSizes = 5;                                   ///< Gabor filter sizes
+  static constexpr int kGaborDim = 2 * kGaborOrientations * kGaborSizes;  ///< mean and std per filter
+  static constexpr int kFourierCoefficients = 5;                          ///< Fourier coefficients histogrammed
+  static constexpr int kFourierBins = 8;                                  ///< bins per coefficient histogram
 
-  unsigned computed = features::none;
+  unsigned computed = features::none;              ///< the features:: flags compute() filled
   std::vector<std::array<float, 64>> yuv;          ///< normalised YUV 4×4×4 histogram per surface
   Image<float> grey;                               ///< luma [0, 255]
   Image<std::uint8_t> edge_map;                    ///< Canny edges of grey
   std::vector<float> texture;                      ///< share of edge pixels per surface, [0, 1]
   std::vector<std::array<float, kGaborDim>> gabor;  ///< [size][orientation][mean, std] per surface
   std::vector<std::array<float, kFourierCoefficients * kFourierBins>> fourier;  ///< normalised histograms per surface
-  CannyParams canny_params;
+  CannyParams canny_params;                                                     ///< the edges behind texture
   int gabor_samples = 48;   ///< pixels per surface at which Gabor responses are taken
   int fourier_stride = 2;   ///< every n-th pixel of a surface feeds its Fourier histograms
 
+  /// Computes the features the flags `needs` name for the surfaces s of frame f.
   void compute(unsigned needs, const RgbdFrame& f, const SurfaceSet& s) {
     computed = needs;
     const std::size_t n = s.size();
@@ -240,11 +242,11 @@ private:
 
 /// Everything a relation may read for one frame.
 struct RelationContext {
-  const RgbdFrame& frame;
-  const NormalMap& normals;
-  const SurfaceSet& surfaces;
-  const PatchGraph& graph;
-  const FrameFeatures& features;
+  const RgbdFrame& frame;         ///< the frame's points and colours
+  const NormalMap& normals;       ///< its normals
+  const SurfaceSet& surfaces;     ///< its surfaces with their models
+  const PatchGraph& graph;        ///< the neighbouring pairs
+  const FrameFeatures& features;  ///< the shared per-frame features
 };
 
 }  // namespace gestalt

@@ -14,18 +14,23 @@
 
 namespace gestalt {
 
+/// The graph of neighbouring surfaces of one frame: an edge per pair of surfaces that touch in
+/// the image, with their shared border; the structural relations are evaluated on its edges.
 struct PatchGraph {
   /// A 2D-neighbouring pair a < b; border pixel pairs [first, first + count) of border_pairs,
   /// each (pixel of a, pixel of b) 4-neighbours.
   struct Edge {
-    std::int32_t a = 0, b = 0;
-    bool neighbors_3d = false;
-    std::uint32_t border_2d = 0, border_3d = 0;
-    std::uint32_t first = 0, count = 0;
+    std::int32_t a = 0;           ///< the lower surface index
+    std::int32_t b = 0;           ///< the higher surface index
+    bool neighbors_3d = false;    ///< some border pixel pair is also close in 3D
+    std::uint32_t border_2d = 0;  ///< border pixel pairs in the image
+    std::uint32_t border_3d = 0;  ///< of them, those close in 3D (neighbor_3d_factor · z)
+    std::uint32_t first = 0;      ///< first border pair in border_pairs
+    std::uint32_t count = 0;      ///< border pairs of this edge
   };
-  std::vector<Edge> edges;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> border_pairs;
-  std::size_t nodes = 0;
+  std::vector<Edge> edges;                                            ///< the edges, by (a, b)
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> border_pairs;  ///< every edge's border pixel pairs (pixel of a, pixel of b)
+  std::size_t nodes = 0;                                              ///< surfaces
 
   /// Builds the graph from a surface set; d_max = neighbor_3d_factor · z.
   void build(const RgbdFrame&, const SurfaceSet& s) {
@@ -57,7 +62,9 @@ struct PatchGraph {
     });
     for (std::size_t k = 0; k < edges.size(); ++k) edges[k].count = fill[k];
   }
+  /// The first of e's border pixel pairs.
   const std::pair<std::uint32_t, std::uint32_t>* begin(const Edge& e) const { return border_pairs.data() + e.first; }
+  /// Past the last of e's border pixel pairs.
   const std::pair<std::uint32_t, std::uint32_t>* end(const Edge& e) const { return border_pairs.data() + e.first + e.count; }
 };
 

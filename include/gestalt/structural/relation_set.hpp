@@ -29,6 +29,7 @@ struct is_relation_of<Context, Pair, R,
 template <class R>
 using is_relation = is_relation_of<RelationContext, PatchGraph::Edge, R>;
 
+/// Static-asserts, with a message naming the members, that R is a structural relation.
 template <class R>
 constexpr bool check_relation() {
   static_assert(is_relation<R>::value,
@@ -42,11 +43,12 @@ constexpr bool check_relation() {
 /// two uses; each checks its members with its own message.
 template <class Context, class Pair, class... R>
 struct BasicRelationSet {
-  static constexpr std::size_t size = sizeof...(R);
+  static constexpr std::size_t size = sizeof...(R);  ///< relations in the set
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = (features::none | ... | R::needs);
-  using Vector = std::array<double, size>;
+  using Vector = std::array<double, size>;  ///< one value per relation, in feature order
 
-  std::tuple<R...> relations;
+  std::tuple<R...> relations;  ///< the relation functors (each may carry parameters)
 
   /// Names of the relations, in feature order.
   static std::array<std::string, size> names() { return {std::string(R::name)...}; }
@@ -61,6 +63,7 @@ private:
   }
 };
 
+/// The structural relations R..., evaluated per patch-graph edge into a fixed-size vector.
 template <class... R>
 struct RelationSet : BasicRelationSet<RelationContext, PatchGraph::Edge, R...> {
   static_assert((check_relation<R>() && ...), "every member of a RelationSet must be a Relation");

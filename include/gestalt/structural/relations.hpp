@@ -20,8 +20,11 @@ namespace gestalt::relations {
 
 /// r_co: colour similarity, Bhattacharyya coefficient of the surfaces' YUV 4×4×4 histograms. [0, 1]
 struct ColorSimilarity {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_co";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::yuv_hist;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     return detail::bhattacharyya<64>(c.features.yuv[std::size_t(e.a)].data(), c.features.yuv[std::size_t(e.b)].data());
   }
@@ -29,8 +32,11 @@ struct ColorSimilarity {
 
 /// r_rs: relative size, smaller pixel count over larger. (0, 1]
 struct RelativeSize {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_rs";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     const double a = c.surfaces.map.patches[std::size_t(e.a)].count, b = c.surfaces.map.patches[std::size_t(e.b)].count;
     return std::min(a, b) / std::max(std::max(a, b), 1.0);
@@ -39,8 +45,11 @@ struct RelativeSize {
 
 /// r_tr: difference of texture quantity, |edge-pixel share of a − that of b| (Canny). [0, 1]
 struct TextureRate {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_tr";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::edges;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     return std::abs(double(c.features.texture[std::size_t(e.a)]) - double(c.features.texture[std::size_t(e.b)]));
   }
@@ -50,8 +59,11 @@ struct TextureRate {
 /// (mean and standard deviation of 6 orientations × 5 sizes) over the 6 cyclic orientation
 /// shifts, so that a rotated texture still matches. [0, ∞), grey levels
 struct GaborMatch {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_ga";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::gabor;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     const auto& A = c.features.gabor[std::size_t(e.a)];
     const auto& B = c.features.gabor[std::size_t(e.b)];
@@ -73,8 +85,11 @@ struct GaborMatch {
 /// r_fo: Fourier match, mean Bhattacharyya coefficient of the 5 per-coefficient 8-bin histograms
 /// of |DFT| over each pixel's 8-neighbour ring. [0, 1]
 struct FourierMatch {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_fo";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::fourier;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     const auto& A = c.features.fourier[std::size_t(e.a)];
     const auto& B = c.features.fourier[std::size_t(e.b)];
@@ -88,8 +103,11 @@ struct FourierMatch {
 /// r_co3: colour similarity along the border, Bhattacharyya coefficient of the YUV histograms of
 /// the border pixels on either side. [0, 1]
 struct BorderColor {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_co3";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     float ha[64] = {}, hb[64] = {};
     std::size_t n = 0;
@@ -181,8 +199,11 @@ inline bool depth_step(const RelationContext& c, const std::pair<std::uint32_t, 
 /// r_cu3: mean signed curvature angle across the 3D border (radians, see detail::border_angle),
 /// over border pairs closer than the 3D-neighbour distance. [−π, π]; 0 without a 3D border.
 struct BorderCurvatureMean {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_cu3";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::curvature_3d(c, p, x); }).first;
   }
@@ -190,8 +211,11 @@ struct BorderCurvatureMean {
 
 /// r_cv3: variance of the signed curvature angle across the 3D border (radians²). [0, π²]
 struct BorderCurvatureVariance {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_cv3";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::curvature_3d(c, p, x); }).second;
   }
@@ -199,8 +223,11 @@ struct BorderCurvatureVariance {
 
 /// r_di2: mean relative depth step across the 2D border, |z_a − z_b| / min(z_a, z_b). [0, ∞)
 struct BorderDepthMean {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_di2";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::depth_step(c, p, x); }).first;
   }
@@ -208,8 +235,11 @@ struct BorderDepthMean {
 
 /// r_vd2: variance of the relative depth step across the 2D border. [0, ∞)
 struct BorderDepthVariance {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_vd2";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
     return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::depth_step(c, p, x); }).second;
   }
@@ -217,8 +247,11 @@ struct BorderDepthVariance {
 
 /// r_3d2: share of the 2D border that is also a 3D border (points closer than kNeighbor3dFactor·z). [0, 1]
 struct Border3dRatio {
+  /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_3d2";
+  /// The shared per-frame features it reads (features:: flags), computed once per frame.
   static constexpr unsigned needs = features::none;
+  /// The relation's value for the pair of surfaces e.
   double operator()(const RelationContext&, const PatchGraph::Edge& e) const {
     return e.border_2d ? double(e.border_3d) / double(e.border_2d) : 0.0;
   }

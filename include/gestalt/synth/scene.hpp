@@ -24,8 +24,16 @@ namespace gestalt {
 
 /// One synthetic object in the world frame (table top is z = 0, z up, metres).
 struct SynthObject {
-  enum class Kind { box, cylinder, sphere, cone, cup, bowl };
-  Kind kind = Kind::box;
+  /// The object's shape.
+  enum class Kind {
+    box,       ///< a box standing on the table, turned by yaw
+    cylinder,  ///< an upright cylinder
+    sphere,    ///< a ball resting on the table
+    cone,      ///< an upright cone on its base
+    cup,       ///< an open-topped hollow cylinder
+    bowl       ///< the lower half of a hollow sphere
+  };
+  Kind kind = Kind::box;            ///< its shape
   Eigen::Vector3d center{0, 0, 0};  ///< box/cylinder/sphere centre; cone base centre
   double yaw = 0;                   ///< rotation about world z (radians), boxes only
   /// box: half extents; cylinder and cup: (r, r, half height); sphere and bowl: (r, r, r); cone: (r, r, height)
@@ -34,8 +42,8 @@ struct SynthObject {
   /// without its handle), a bowl the lower half of a hollow sphere (its centre is at the rim's
   /// height): their inside is a concave surface of the same object.
   double wall = 0.005;
-  Rgb8 color{200, 60, 60};
-  bool textured = false;
+  Rgb8 color{200, 60, 60};  ///< its base colour
+  bool textured = false;    ///< a procedural texture over the colour
 
   /// Distance (metres, >= 0) from a world point to this object's visible surface (not the
   /// hidden bottom face); used to check rendered points against the analytic geometry.
@@ -244,11 +252,11 @@ private:
 
 /// Sensor and scene options of the generator.
 struct SynthParams {
-  int width = 640;
-  int height = 480;
-  Intrinsics intrinsics = Intrinsics::kinect();
+  int width = 640;                               ///< image width, pixels
+  int height = 480;                              ///< image height, pixels
+  Intrinsics intrinsics = Intrinsics::kinect();  ///< the rendering camera
   int min_objects = 2;          ///< objects per scene, drawn uniformly in [min, max]
-  int max_objects = 4;
+  int max_objects = 4;          ///< see min_objects
   double textured_share = 0.5;  ///< probability that an object (and the table) is textured
   /// Probability that an object is a cup (open-topped hollow cylinder) instead of the kind drawn
   /// among box, cylinder, sphere and cone. 0 (the default) draws no cups, and the scenes of a
@@ -271,17 +279,23 @@ struct SynthParams {
 
 /// A sampled scene: the table, the objects, and the camera pose.
 struct SynthScene {
-  enum class Layout { side_by_side, stacked, occluding, mixed };
-  Layout layout = Layout::side_by_side;
-  std::vector<SynthObject> objects;
+  /// How the objects were placed.
+  enum class Layout {
+    side_by_side,  ///< apart on the table
+    stacked,       ///< one on another
+    occluding,     ///< one in front of another from the camera
+    mixed          ///< some of each
+  };
+  Layout layout = Layout::side_by_side;   ///< how the objects were placed
+  std::vector<SynthObject> objects;       ///< the objects, world frame
   Eigen::Vector2d table_half{0.55, 0.4};  ///< table top half extents in x, y (metres)
-  Rgb8 table_color{170, 140, 100};
-  bool table_textured = false;
+  Rgb8 table_color{170, 140, 100};        ///< the table's base colour
+  bool table_textured = false;            ///< a procedural texture over it
   Eigen::Matrix3d R_wc = Eigen::Matrix3d::Identity();  ///< camera axes in world coordinates (columns x, y, z)
   Eigen::Vector3d t_wc{0, 0, 0};                       ///< camera centre in world coordinates
 
-  Eigen::Vector3d to_world(const Eigen::Vector3d& pc) const { return R_wc * pc + t_wc; }
-  Eigen::Vector3d to_camera(const Eigen::Vector3d& pw) const { return R_wc.transpose() * (pw - t_wc); }
+  Eigen::Vector3d to_world(const Eigen::Vector3d& pc) const { return R_wc * pc + t_wc; }                 ///< camera → world
+  Eigen::Vector3d to_camera(const Eigen::Vector3d& pw) const { return R_wc.transpose() * (pw - t_wc); }  ///< world → camera
   /// Table plane in the camera frame as (n, d) with n·p + d = 0, n towards the camera.
   Eigen::Vector4d table_plane_camera() const {
     const Eigen::Vector3d n = R_wc.transpose() * Eigen::Vector3d(0, 0, 1);
