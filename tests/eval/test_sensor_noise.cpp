@@ -126,6 +126,15 @@ TEST_CASE("sensor noise: frames without a plane and bad options are refused", "[
   CHECK(p.planes == 0);
   CHECK(p.bins.empty());
   CHECK_THROWS_AS(suggest_parameters(p), InvalidArgument);
+  // A point at an absurd depth is not binned (it would otherwise size the bins).
+  SynthParams bare;
+  bare.min_objects = bare.max_objects = 0;
+  RgbdFrame g = synth_frame(1, bare).frame;
+  g.set_point(0, 0, Eigen::Vector3f(0, 0, 1e30f));
+  g.update_validity();
+  SensorNoiseMeter far;
+  CHECK(far.add(g));
+  CHECK(far.profile().bins.size() < 20);
   SensorNoiseMeter bad;
   bad.options.bin_m = 0;
   CHECK_THROWS_WITH(bad.add(f), Catch::Contains("bin_m"));

@@ -120,6 +120,7 @@ public:
       for (int u = 0; u < f.width(); ++u) {
         if (!f.valid(u, v)) continue;
         const Eigen::Vector3d X = f.point(u, v).cast<double>();
+        if (!(X.z() > 0 && X.z() < 100)) continue;     // beyond any depth sensor's range: not binned (bounds the bins)
         const double along = plane->n.dot(X / X.z());  // n·ray, ray = X / z
         if (std::abs(along) < 0.1) continue;           // grazing view: an error there is not axial noise
         const double e = plane->distance(X) / along;   // depth change that puts X on the plane
