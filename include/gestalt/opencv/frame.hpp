@@ -100,14 +100,14 @@ inline EncodedImageInfo encoded_image_info(const std::uint8_t* p, std::size_t n)
   while (i + 4 <= n) {
     if (p[i] != 0xff) return info;
     const std::uint8_t m = p[i + 1];
-    if (m == 0xff) {
+    if (m == 0xff) {  // a fill byte
       ++i;
       continue;
-    }  // fill byte
-    if (m == 0xd8 || m == 0x01 || (m >= 0xd0 && m <= 0xd7)) {
+    }
+    if (m == 0xd8 || m == 0x01 || (m >= 0xd0 && m <= 0xd7)) {  // markers without a length
       i += 2;
       continue;
-    }                                         // markers without a length
+    }
     if (m == 0xd9 || m == 0xda) return info;  // end of image or start of scan before any SOF
     const std::size_t len = std::size_t(be16(i + 2));
     if (len < 2) return info;
