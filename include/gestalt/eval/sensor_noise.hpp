@@ -220,8 +220,9 @@ private:
 /// kinect_depth_sigma model and a table top is not exactly flat; suggest_parameters scales by
 /// a sensor's ρ over this one, so that mOSD's own frames would keep the defaults.
 inline constexpr double kReferenceNoiseRatio = 1.541;
-/// SensorNoiseProfile::normal_p95 of the same measurement on mOSD learn (radians): the normal
-/// noise the clustering's angle thresholds were chosen with.
+/// SensorNoiseProfile::normal_p95 of the same measurement on mOSD learn (radians; the same
+/// command prints it in degrees): the normal noise the clustering's angle thresholds were
+/// chosen with.
 inline constexpr double kReferenceNormalP95 = 0.2236;
 
 /// The depth-dependent parameters suggested for a measured sensor, each beside the default it
@@ -231,8 +232,8 @@ struct SensorSuggestion {
   double noise_ratio = 0;     ///< ρ / kReferenceNoiseRatio: how much noisier than mOSD's Kinect (the scale applied)
   double fx_ratio = 0;        ///< fx / 525: pixel spacing of the reference Kinect over this sensor's
   /// The normals' 95th-percentile deviation over mOSD's (kReferenceNormalP95). Reported, not
-  /// applied: the angle thresholds also pass the curvature of the surfaces they were chosen on,
-  /// and scaling them by it made segmentation worse (docs/parameters.md).
+  /// applied: the angle thresholds also pass the curvature of the surfaces they were chosen on
+  /// (docs/parameters.md).
   double angle_ratio = 1;
   /// One parameter: its name as in the code, the default and the suggested value.
   struct Value {
