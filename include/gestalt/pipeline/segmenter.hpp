@@ -74,6 +74,11 @@ public:
   /// The segmenter's own parameters: what counts as an object, the support-plane rule and the
   /// depth-step edges.
   struct Params {
+    /// Threads inside one segment() call, the caller's included: 1 runs every stage on the
+    /// caller, 0 takes std::thread::hardware_concurrency(). The output is bit-identical for any
+    /// value (each parallel stage splits independent items and combines them in a fixed order);
+    /// the workers belong to the Workspace and are started once.
+    int threads = 1;
     std::size_t min_object_pixels = 100;  ///< smaller segments are not reported as objects
     // The support plane and further supports (pipeline/support.hpp, SupportRule).
     double support_min_share = 0.10;               ///< the support plane: the largest surface covering this share of valid pixels...

@@ -203,39 +203,45 @@ private:
   }
 
   // |DFT| of the 8 grey values on each pixel's 8-neighbour ring, coefficients 0..4, histogrammed
-  // per surface into 8 bins (coefficient 0 over [0, 2040], the others over [0, 255]).
+  // per surface into 8 bins (coefficient 0 over [0, 2040], the others over [0, 255]). The DFT of
+  // eight values is written out (the twiddle factors are 0, ±1 and ±√½), which gives the
+  // coefficients of the plain sum Σ ring_t·e^(−2πi·c·t/8) up to the last bits of a double.
   void compute_fourier(const SurfaceSet& s) {
     const int W = grey.width(), H = grey.height();
-    static const int du[8] = {1, 1, 0, -1, -1, -1, 0, 1}, dv[8] = {0, 1, 1, 1, 0, -1, -1, -1};
-    double cs[5][8], sn[5][8];
-    for (int c = 0; c < 5; ++c)
-      for (int t = 0; t < 8; ++t) {
-        cs[c][t] = std::cos(2 * 3.14159265358979 * c * t / 8);
-        sn[c][t] = std::sin(2 * 3.14159265358979 * c * t / 8);
-      }
+    constexpr double h = 0.70710678118654752440;  // √½
+    constexpr double scale0 = kFourierBins / 2040.0, scale = kFourierBins / 255.0;
     fourier.assign(s.size(), {});
+    const float* const G = grey.data();
     for (std::size_t k = 0; k < s.size(); ++k) {
-      auto& h = fourier[k];
+      auto& hist = fourier[k];
+      std::array<std::uint32_t, kFourierCoefficients * kFourierBins> count{};
       const std::uint32_t cnt = s.map.patches[k].count;
-      double used = 0;
+      std::uint32_t used = 0;
+      auto bin = [](double mag, double sc) { return std::min(int(mag * sc), kFourierBins - 1); };
       for (std::uint32_t q = 0; q < cnt; q += std::uint32_t(std::max(1, fourier_stride))) {
         const std::uint32_t i = s.map.pixels[s.map.patches[k].first + q];
         const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
         if (u < 1 || v < 1 || u + 1 >= W || v + 1 >= H) continue;
-        double ring[8];
-        for (int t = 0; t < 8; ++t) ring[t] = grey(u + du[t], v + dv[t]);
-        for (int c = 0; c < 5; ++c) {
-          double re = 0, im = 0;
-          for (int t = 0; t < 8; ++t) { re += ring[t] * cs[c][t]; im -= ring[t] * sn[c][t]; }
-          const double mag = std::sqrt(re * re + im * im);
-          const double range = c == 0 ? 2040.0 : 255.0;
-          const int b = std::clamp(int(mag / range * kFourierBins), 0, kFourierBins - 1);
-          h[std::size_t(c * kFourierBins + b)] += 1;
-        }
-        used += 1;
+        const float *const up = G + (i - std::uint32_t(W)), *const mid = G + i, *const down = G + (i + std::uint32_t(W));
+        // The ring from the right neighbour, clockwise in image coordinates (v down).
+        const double r0 = mid[1], r1 = down[1], r2 = down[0], r3 = down[-1], r4 = mid[-1], r5 = up[-1], r6 = up[0], r7 = up[1];
+        const double a04 = r0 - r4, a15 = r1 - r5, a26 = r2 - r6, a37 = r3 - r7;  // odd coefficients
+        const double s04 = r0 + r4, s15 = r1 + r5, s26 = r2 + r6, s37 = r3 + r7;  // even coefficients
+        const double p = h * (a15 - a37), m = h * (a15 + a37);
+        const double c0 = (s04 + s26) + (s15 + s37);
+        const double c4 = std::abs((s04 + s26) - (s15 + s37));
+        const double c2 = std::sqrt((s04 - s26) * (s04 - s26) + (s15 - s37) * (s15 - s37));
+        const double c1 = std::sqrt((a04 + p) * (a04 + p) + (a26 + m) * (a26 + m));
+        const double c3 = std::sqrt((a04 - p) * (a04 - p) + (m - a26) * (m - a26));
+        ++count[std::size_t(bin(c0, scale0))];
+        ++count[std::size_t(kFourierBins + bin(c1, scale))];
+        ++count[std::size_t(2 * kFourierBins + bin(c2, scale))];
+        ++count[std::size_t(3 * kFourierBins + bin(c3, scale))];
+        ++count[std::size_t(4 * kFourierBins + bin(c4, scale))];
+        ++used;
       }
       if (used > 0)
-        for (auto& x : h) x = float(x / used);
+        for (std::size_t b = 0; b < hist.size(); ++b) hist[b] = float(double(count[b]) / double(used));
     }
   }
 };
