@@ -151,8 +151,20 @@ public:
     const std::uint8_t* c = rgb_ + v * rgb_row_ + u * rgb_elem_;
     return bgr_ ? Rgb8{c[2], c[1], c[0]} : Rgb8{c[0], c[1], c[2]};
   }
-  /// Colour of pixel index i = v·width + u.
-  Rgb8 color(std::size_t i) const noexcept { return color(int(i % std::size_t(width_)), int(i / std::size_t(width_))); }
+  /// Colour of pixel index i = v·width + u (no division when the frame's rows are contiguous).
+  Rgb8 color(std::size_t i) const noexcept {
+    if (!rgb_) return Rgb8{};
+    if (rgb_row_ != rgb_elem_ * width_) return color(int(i % std::size_t(width_)), int(i / std::size_t(width_)));
+    const std::uint8_t* c = rgb_ + std::ptrdiff_t(i) * rgb_elem_;
+    return bgr_ ? Rgb8{c[2], c[1], c[0]} : Rgb8{c[0], c[1], c[2]};
+  }
+  /// The colour bytes of pixel (u, v) where they lie in the owned or viewed buffer (nullptr for a
+  /// depth-only frame): red, green, blue, or blue, green, red when color_is_bgr().
+  const std::uint8_t* color_ptr(int u, int v) const noexcept { return rgb_ ? rgb_ + v * rgb_row_ + u * rgb_elem_ : nullptr; }
+  /// Bytes from one pixel's colour to the next one's in a row.
+  std::ptrdiff_t color_stride() const noexcept { return rgb_elem_; }
+  /// The colour bytes are in blue, green, red order (an OpenCV view).
+  bool color_is_bgr() const noexcept { return bgr_; }
 
   bool valid(int u, int v) const noexcept { return valid_(u, v) != 0; }  ///< pixel (u, v) has a measured point
   bool valid(std::size_t i) const noexcept { return valid_[i] != 0; }    ///< pixel index i has a measured point

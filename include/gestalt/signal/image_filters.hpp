@@ -8,6 +8,10 @@
 #include <cstdint>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/image.hpp"
@@ -16,17 +20,30 @@ namespace gestalt {
 
 /// Luma 0.299 R + 0.587 G + 0.114 B in [0, 255].
 inline void grey_image(const RgbdFrame& f, Image<float>& out) {
-  out.resize(f.width(), f.height());
-  for (int v = 0; v < f.height(); ++v)
-    for (int u = 0; u < f.width(); ++u) {
-      const Rgb8 c = f.color(u, v);
-      out(u, v) = 0.299f * c.r + 0.587f * c.g + 0.114f * c.b;
+  const int W = f.width(), H = f.height();
+  out.resize_no_fill(W, H);
+  if (!f.has_color()) {
+    out.fill(0.f);
+    return;
+  }
+  // Per row over the colour bytes, each channel's offset fixed, so that the loop vectorises for
+  // the packed layouts; the sum is the same in every layout.
+  const std::ptrdiff_t step = f.color_stride();
+  const int ir = f.color_is_bgr() ? 2 : 0, ib = 2 - ir;
+  for (int v = 0; v < H; ++v) {
+    const std::uint8_t* const c = f.color_ptr(0, v);
+    float* const o = &out(0, v);
+    if (step == 3) {
+      for (int u = 0; u < W; ++u) o[u] = 0.299f * c[3 * u + ir] + 0.587f * c[3 * u + 1] + 0.114f * c[3 * u + ib];
+    } else {
+      for (int u = 0; u < W; ++u) o[u] = 0.299f * c[step * u + ir] + 0.587f * c[step * u + 1] + 0.114f * c[step * u + ib];
     }
+  }
 }
 
 /// Separable Gaussian blur with standard deviation sigma (pixels), kernel radius ceil(3σ),
-/// borders replicated.
-inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigma) {
+/// borders replicated; tmp holds the horizontal pass (reused across calls).
+inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigma, Image<float>& tmp) {
   detail::require(sigma > 0 && sigma < 100, "gaussian_blur: sigma must be in (0, 100) pixels");
   const int r = int(std::ceil(3 * sigma));
   std::vector<float> k(std::size_t(2 * r + 1));
@@ -34,8 +51,8 @@ inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigm
   for (int i = -r; i <= r; ++i) sum += k[std::size_t(i + r)] = float(std::exp(-0.5 * i * i / (sigma * sigma)));
   for (auto& x : k) x = float(x / sum);
   const int W = in.width(), H = in.height();
-  Image<float> tmp(W, H);
-  out.resize(W, H);
+  tmp.resize_no_fill(W, H);
+  out.resize_no_fill(W, H);
   if (W == 0 || H == 0) return;
   // Each output is Σ_i k_i · x_{u+i} summed with i ascending, coordinates clamped to the image.
   // The loops run over i outside and pixels inside, so the compiler vectorises across pixels
@@ -68,11 +85,28 @@ inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigm
   }
 }
 
+/// Separable Gaussian blur with standard deviation sigma (pixels), kernel radius ceil(3σ),
+/// borders replicated.
+inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigma) {
+  Image<float> tmp;
+  gaussian_blur(in, out, sigma, tmp);
+}
+
 /// Canny thresholds on the L2 magnitude of the 3×3 Sobel gradient of a [0, 255] image.
 struct CannyParams {
   double low = 50;          ///< hysteresis: weak edges above this join strong ones
   double high = 100;        ///< strong edges: magnitude above this
   double blur_sigma = 1.0;  ///< Gaussian pre-blur (0 = none)
+};
+
+/// Buffers of the Canny detector, reused across calls (a long-lived owner keeps one).
+struct CannyScratch {
+  ///@{
+  /// Scratch kept only for its allocations: contents are not part of the API.
+  Image<float> blurred, tmp, mag;
+  Image<std::uint8_t> cls;
+  std::vector<std::size_t> stack;
+  ///@}
 };
 
 namespace detail {
@@ -85,24 +119,54 @@ inline std::uint8_t gradient_sector(float gx, float gy) {
   return (gx > 0) == (gy > 0) ? 3 : 1;
 }
 
+/// L2 magnitude of the 3×3 Sobel gradient at pixels [1, W − 1) of the row b (a above, c below),
+/// with sobel_at's terms in its order: the same values, vectorised. The squares are summed in one
+/// loop the compiler vectorises; the square roots are taken four at a time with SSE where there
+/// is SSE (std::sqrt may set errno, so GCC keeps a loop of it scalar; sqrtps rounds as sqrtss).
+inline void sobel_magnitude_row(const float* __restrict a, const float* __restrict b, const float* __restrict c, float* __restrict m, int W) {
+  for (int u = 1; u < W - 1; ++u) {
+    const float gx = (a[u + 1] + 2 * b[u + 1] + c[u + 1]) - (a[u - 1] + 2 * b[u - 1] + c[u - 1]);
+    const float gy = (c[u - 1] + 2 * c[u] + c[u + 1]) - (a[u - 1] + 2 * a[u] + a[u + 1]);
+    m[u] = gx * gx + gy * gy;
+  }
+  int u = 1;
+#if defined(__SSE2__)
+  for (; u + 4 <= W - 1; u += 4) _mm_storeu_ps(m + u, _mm_sqrt_ps(_mm_loadu_ps(m + u)));
+#endif
+  for (; u < W - 1; ++u) m[u] = std::sqrt(m[u]);
+}
+
 /// 3×3 Sobel gradient of g at an interior pixel.
 inline void sobel_at(const Image<float>& g, int u, int v, float& gx, float& gy) {
   gx = (g(u + 1, v - 1) + 2 * g(u + 1, v) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u - 1, v) + g(u - 1, v + 1));
   gy = (g(u - 1, v + 1) + 2 * g(u, v + 1) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u, v - 1) + g(u + 1, v - 1));
 }
 
-/// Canny's non-maximum suppression along the gradient sector, then hysteresis from strong
-/// pixels over 8-connected weak ones. out must be W × H and zero.
-inline void canny_suppress(const Image<float>& mag, const Image<std::uint8_t>& dir, Image<std::uint8_t>& out, const CannyParams& p) {
+/// Canny's non-maximum suppression along the gradient sector (sector(u, v), asked only of
+/// pixels above the low threshold), then hysteresis from strong pixels over 8-connected weak
+/// ones. out must be W × H and zero; mag's one-pixel border zero.
+template <class Sector>
+void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t>& out, const CannyParams& p, CannyScratch& sc) {
   const int W = mag.width(), H = mag.height();
-  Image<std::uint8_t> cls(W, H, 0);  // 0 none, 1 weak, 2 strong
-  std::vector<std::size_t> stack;
-  for (int v = 1; v < H - 1; ++v)
+  Image<std::uint8_t>& cls = sc.cls;  // 0 none, 1 weak, 2 strong
+  cls.resize(W, H, 0);
+  std::vector<std::size_t>& stack = sc.stack;
+  stack.clear();
+  const float low = float(p.low);
+  for (int v = 1; v < H - 1; ++v) {
+    const float* const row = &mag(0, v);
     for (int u = 1; u < W - 1; ++u) {
-      const float m = mag(u, v);
+      // Most pixels are below the low threshold: skip eight at a time.
+      while (u + 8 < W - 1) {
+        bool any = false;
+        for (int k = 0; k < 8; ++k) any |= !(row[u + k] <= low);
+        if (any) break;
+        u += 8;
+      }
+      const float m = row[u];
       if (m <= p.low) continue;
       float a, b;
-      switch (dir(u, v)) {
+      switch (sector(u, v)) {
         case 0: a = mag(u - 1, v); b = mag(u + 1, v); break;
         case 2: a = mag(u, v - 1); b = mag(u, v + 1); break;
         case 1: a = mag(u - 1, v + 1); b = mag(u + 1, v - 1); break;
@@ -113,6 +177,7 @@ inline void canny_suppress(const Image<float>& mag, const Image<std::uint8_t>& d
         if (m > p.high) stack.push_back(cls.index(u, v));
       }
     }
+  }
   while (!stack.empty()) {
     const std::size_t i = stack.back();
     stack.pop_back();
@@ -132,28 +197,40 @@ inline void canny_suppress(const Image<float>& mag, const Image<std::uint8_t>& d
 }  // namespace detail
 
 /// Canny edges of a grey image: out is 1 on edge pixels, 0 elsewhere. The one-pixel border is
-/// never an edge (as in OpenCV).
-inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const CannyParams& p = {}) {
+/// never an edge (as in OpenCV). sc holds the intermediate images (reused across calls).
+inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const CannyParams& p, CannyScratch& sc) {
   detail::require(p.low >= 0 && p.high >= p.low, "CannyParams: need 0 <= low <= high");
   const int W = grey.width(), H = grey.height();
   out.resize(W, H, 0);
   if (W < 3 || H < 3) return;
-  Image<float> blurred;
   const Image<float>* src = &grey;
   if (p.blur_sigma > 0) {
-    gaussian_blur(grey, blurred, p.blur_sigma);
-    src = &blurred;
+    gaussian_blur(grey, sc.blurred, p.blur_sigma, sc.tmp);
+    src = &sc.blurred;
   }
-  Image<float> mag(W, H, 0.f);
-  Image<std::uint8_t> dir(W, H, 0);
-  for (int v = 1; v < H - 1; ++v)
-    for (int u = 1; u < W - 1; ++u) {
-      float gx, gy;
-      detail::sobel_at(*src, u, v, gx, gy);
-      mag(u, v) = std::sqrt(gx * gx + gy * gy);
-      dir(u, v) = detail::gradient_sector(gx, gy);
-    }
-  detail::canny_suppress(mag, dir, out, p);
+  sc.mag.resize_no_fill(W, H);
+  // Row by row over plain pointers, with the terms of sobel_at in its order, so the loop
+  // vectorises and every value is what sobel_at gives. The gradient's sector is needed only where
+  // the magnitude passes the low threshold, a small share of pixels: suppression asks sobel_at.
+  std::fill_n(&sc.mag(0, 0), W, 0.f);
+  std::fill_n(&sc.mag(0, H - 1), W, 0.f);
+  for (int v = 1; v < H - 1; ++v) {
+    float* const m = &sc.mag(0, v);
+    m[0] = m[W - 1] = 0.f;
+    detail::sobel_magnitude_row(&(*src)(0, v - 1), &(*src)(0, v), &(*src)(0, v + 1), m, W);
+  }
+  const auto sector = [src](int u, int v) {
+    float gx, gy;
+    detail::sobel_at(*src, u, v, gx, gy);
+    return detail::gradient_sector(gx, gy);
+  };
+  detail::canny_suppress(sc.mag, sector, out, p, sc);
+}
+
+/// As above with buffers of its own (allocates per call).
+inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const CannyParams& p = {}) {
+  CannyScratch sc;
+  canny(grey, out, p, sc);
 }
 
 /// Canny edges of a colour image: at each pixel the gradient of the channel (R, G or B) with the
@@ -187,7 +264,9 @@ inline void canny_color(const Image<Rgb8>& rgb, Image<std::uint8_t>& out, const 
       mag(u, v) = std::sqrt(bm);
       dir(u, v) = detail::gradient_sector(bx, by);
     }
-  detail::canny_suppress(mag, dir, out, p);
+  CannyScratch sc;
+  detail::canny_suppress(
+      mag, [&dir](int u, int v) { return dir(u, v); }, out, p, sc);
 }
 
 }  // namespace gestalt

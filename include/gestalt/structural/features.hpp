@@ -85,7 +85,7 @@ struct FrameFeatures {
       }
     }
     if (needs & features::edges) {
-      canny(grey, edge_map, canny_params);
+      canny(grey, edge_map, canny_params, canny_scratch_);
       texture.assign(n, 0.f);
       for (std::size_t k = 0; k < n; ++k) {
         std::size_t e = 0;
@@ -138,6 +138,7 @@ private:
   /// the samples of an odd-sized frame's last column or row, which lie just past the half image.
   static constexpr int kGaborPad = 10;
   std::vector<float> gabor_half_;  ///< half-resolution grey, border replicated by kGaborPad
+  CannyScratch canny_scratch_;     ///< the edge detector's intermediate images
 
   void compute_gabor(const SurfaceSet& s) {
     static const GaborBank bank;
