@@ -1,5 +1,7 @@
-// Frame to objects: the whole gestalt segmenter (structural level) per frame, beside PCL's
-// supervoxel + LCCP segmentation on the same frames in the same binary.
+// Frame to objects: the whole gestalt segmenter per frame — with the assembly level
+// (BM_gestalt_segment) and without it (BM_gestalt_structural), on one thread and on two
+// (Segmenter::Params::threads) — beside PCL's supervoxel + LCCP segmentation on the same frames
+// in the same binary.
 #include <benchmark/benchmark.h>
 
 #include "bench_frames.hpp"
@@ -13,12 +15,20 @@
 using namespace gestalt;
 
 namespace {
-void bm_segment(benchmark::State& st, const LabeledFrame* lf) {
-  static const Segmenter<> seg = [] {
+struct Config {
+  bool assembly;
+  int threads;
+};
+
+void bm_segment(benchmark::State& st, const LabeledFrame* lf, Config cfg) {
+  static const Segmenter<> loaded = [] {
     Segmenter<> s;
     load_model_folder(s, std::string(GESTALT_SOURCE_DIR) + "/models/structural");
     return s;
   }();
+  Segmenter<> seg = loaded;
+  seg.assembly.params.enabled = cfg.assembly;
+  seg.params.threads = cfg.threads;
   Segmenter<>::Workspace ws;
   seg.segment(lf->frame, ws);
   StageTimings sum;
@@ -28,6 +38,7 @@ void bm_segment(benchmark::State& st, const LabeledFrame* lf) {
     benchmark::DoNotOptimize(r.objects.data());
     sum.normals += ws.timings.normals;
     sum.clustering += ws.timings.clustering;
+    sum.surfaces += ws.timings.surfaces;
     sum.relations += ws.timings.relations;
     sum.classification += ws.timings.classification;
     sum.partition += ws.timings.partition;
@@ -40,6 +51,7 @@ void bm_segment(benchmark::State& st, const LabeledFrame* lf) {
   const double n = double(st.iterations());
   st.counters["normals_ms"] = sum.normals / n;
   st.counters["cluster_ms"] = sum.clustering / n;
+  st.counters["surfaces_ms"] = sum.surfaces / n;
   st.counters["relations_ms"] = sum.relations / n;
   st.counters["svm_ms"] = sum.classification / n;
   st.counters["partition_ms"] = sum.partition / n;
@@ -65,7 +77,11 @@ void bm_lccp(benchmark::State& st, const LabeledFrame* lf) {
 int main(int argc, char** argv) {
   static const auto frames = bench::load_frames();
   for (const auto& f : frames) {
-    benchmark::RegisterBenchmark(("BM_gestalt_segment/" + f.name).c_str(), bm_segment, &f.frame)->Unit(benchmark::kMillisecond);
+    for (const auto& [name, cfg] : {std::pair<const char*, Config>{"BM_gestalt_segment/", {true, 1}},
+                                    {"BM_gestalt_segment_2threads/", {true, 2}},
+                                    {"BM_gestalt_structural/", {false, 1}},
+                                    {"BM_gestalt_structural_2threads/", {false, 2}}})
+      benchmark::RegisterBenchmark((name + f.name).c_str(), bm_segment, &f.frame, cfg)->Unit(benchmark::kMillisecond);
 #ifdef GESTALT_BENCH_WITH_PCL
     benchmark::RegisterBenchmark(("BM_pcl_lccp/" + f.name).c_str(), bm_lccp, &f.frame)->Unit(benchmark::kMillisecond);
 #endif

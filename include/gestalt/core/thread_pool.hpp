@@ -109,16 +109,16 @@ private:
     bool quit = false;
 
     /// Takes items of job until none is left.
-    void run(Job& job) {
+    void run(Job& j) {
       for (;;) {
-        const std::size_t i = job.next.fetch_add(1, std::memory_order_relaxed);
-        if (i >= job.n || job.failed.load(std::memory_order_relaxed)) return;
+        const std::size_t i = j.next.fetch_add(1, std::memory_order_relaxed);
+        if (i >= j.n || j.failed.load(std::memory_order_relaxed)) return;
         try {
-          job.call(job.fn, i);
+          j.call(j.fn, i);
         } catch (...) {
           std::lock_guard<std::mutex> lock(m);
-          if (!job.error) job.error = std::current_exception();
-          job.failed = true;
+          if (!j.error) j.error = std::current_exception();
+          j.failed = true;
         }
       }
     }

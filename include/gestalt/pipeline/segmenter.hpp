@@ -30,6 +30,7 @@
 #include "gestalt/core/pca.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/objects.hpp"
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/learn/classifier.hpp"
 #include "gestalt/partition/partition.hpp"
 #include "gestalt/pipeline/support.hpp"
@@ -128,25 +129,33 @@ public:
     std::vector<WeightedEdge> group_edges;      ///< with the assembly level: the edges between structural groups...
     std::vector<double> group_pixels;           ///< ...the groups' pixels...
     std::vector<int> group_labels;              ///< ...and their partition (join_groups)
+    std::vector<double> edge_probability;       ///< the structural classifier's P(same) per edge of graph.edges
+    /// The threads of Params::threads beyond the caller's, started at the first segment() that
+    /// asks for them and kept for the next frames (a copied Workspace starts without them).
+    ThreadPool pool;
   };
 
   /// Runs the levels up to the relation features (used by training and by segment()).
   void compute_relations(const RgbdFrame& f, Workspace& ws) const {
     using clock = std::chrono::steady_clock;
     auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    check_threads();
+    ws.pool.resize(params.threads);
+    ThreadPool* const pool = ws.pool.size() > 1 ? &ws.pool : nullptr;
     auto t0 = clock::now();
-    normals.compute(f, ws.normal_map, ws.normals);
+    normals.compute(f, ws.normal_map, ws.normals, pool);
     auto t1 = clock::now();
     detail::run_cluster(clusterer, f, ws.normal_map, ws.patches, ws.clusterer);
     auto t2 = clock::now();
     detail::run_fit(surface_model, f, ws.normal_map, ws.patches, ws.result.surfaces, ws.surface_model);
     auto t3 = clock::now();
     ws.graph.build(f, ws.result.surfaces);
-    ws.features.compute(Relations::needs, f, ws.result.surfaces);
+    ws.features.compute(Relations::needs, f, ws.result.surfaces, pool);
     const RelationContext ctx{f, ws.normal_map, ws.result.surfaces, ws.graph, ws.features};
     ws.edge_features.resize(ws.graph.edges.size());
-    for (std::size_t k = 0; k < ws.graph.edges.size(); ++k)
+    for_edge_blocks(pool, ws.graph.edges.size(), [&](std::size_t k) {
       if (ws.graph.edges[k].neighbors_3d) relations.evaluate(ctx, ws.graph.edges[k], ws.edge_features[k]);
+    });
     auto t4 = clock::now();
     ws.timings.normals = ms(t0, t1);
     ws.timings.clustering = ms(t1, t2);
@@ -200,7 +209,21 @@ public:
   }
 
 private:
+  /// fn(k) for every edge k < n: blocks of edges are the items on pool's threads when one is
+  /// given. Each edge writes only its own outputs, so the result is the serial one.
+  template <class Fn>
+  static void for_edge_blocks(ThreadPool* pool, std::size_t n, Fn&& fn) {
+    constexpr std::size_t block = 8;
+    parallel_for(pool, (n + block - 1) / block, [&](std::size_t b) {
+      for (std::size_t k = b * block; k < std::min(n, (b + 1) * block); ++k) fn(k);
+    });
+  }
+  void check_threads() const {
+    if (!(params.threads >= 0 && params.threads <= 256))
+      throw InvalidArgument("Segmenter::Params::threads must be in [0, 256] (0: hardware concurrency), got " + std::to_string(params.threads));
+  }
   void check_params() const {
+    check_threads();
     if (classifier.dim() != Relations::size)
       throw InvalidArgument("Segmenter: classifier expects " + std::to_string(classifier.dim()) + " features but the RelationSet has " +
                             std::to_string(Relations::size) + " (model trained for another set of relations?)");
@@ -226,10 +249,14 @@ private:
     const SurfaceSet& S = ws.result.surfaces;
     ws.weighted.clear();
     ws.edge_index.clear();
+    ws.edge_probability.resize(ws.graph.edges.size());
+    for_edge_blocks(ws.pool.size() > 1 ? &ws.pool : nullptr, ws.graph.edges.size(), [&](std::size_t k) {
+      if (ws.graph.edges[k].neighbors_3d) ws.edge_probability[k] = classifier.probability(ws.edge_features[k].data(), Relations::size);
+    });
     for (std::size_t k = 0; k < ws.graph.edges.size(); ++k) {
       const auto& e = ws.graph.edges[k];
       if (!e.neighbors_3d) continue;
-      const double p = classifier.probability(ws.edge_features[k].data(), Relations::size);
+      const double p = ws.edge_probability[k];
       ws.weighted.push_back({e.a, e.b, std::clamp(1.0 - p, 0.0, 1.0), double(e.border_3d)});
       ws.edge_index.push_back(int(k));
     }

@@ -15,22 +15,19 @@
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/image.hpp"
+#include "gestalt/core/thread_pool.hpp"
 
 namespace gestalt {
 
-/// Luma 0.299 R + 0.587 G + 0.114 B in [0, 255].
-inline void grey_image(const RgbdFrame& f, Image<float>& out) {
-  const int W = f.width(), H = f.height();
-  out.resize_no_fill(W, H);
-  if (!f.has_color()) {
-    out.fill(0.f);
-    return;
-  }
-  // Per row over the colour bytes, each channel's offset fixed, so that the loop vectorises for
-  // the packed layouts; the sum is the same in every layout.
+namespace detail {
+/// Rows [v0, v1) of grey_image (out already sized): per row over the colour bytes, each channel's
+/// offset fixed, so that the loop vectorises for the packed layouts; the sum is the same in every
+/// layout.
+inline void grey_rows(const RgbdFrame& f, Image<float>& out, int v0, int v1) {
+  const int W = f.width();
   const std::ptrdiff_t step = f.color_stride();
   const int ir = f.color_is_bgr() ? 2 : 0, ib = 2 - ir;
-  for (int v = 0; v < H; ++v) {
+  for (int v = v0; v < v1; ++v) {
     const std::uint8_t* const c = f.color_ptr(0, v);
     float* const o = &out(0, v);
     if (step == 3) {
@@ -40,10 +37,34 @@ inline void grey_image(const RgbdFrame& f, Image<float>& out) {
     }
   }
 }
+/// Rows per item when a filter runs on a ThreadPool.
+constexpr int kFilterBandRows = 32;
+/// fn(v0, v1) over bands of kFilterBandRows rows of [0, H), on pool's threads when given.
+template <class Fn>
+void for_row_bands(ThreadPool* pool, int H, Fn&& fn) {
+  const std::size_t bands = std::size_t((H + kFilterBandRows - 1) / kFilterBandRows);
+  parallel_for(pool, bands, [&](std::size_t b) {
+    const int v0 = int(b) * kFilterBandRows;
+    fn(v0, std::min(H, v0 + kFilterBandRows));
+  });
+}
+}  // namespace detail
+
+/// Luma 0.299 R + 0.587 G + 0.114 B in [0, 255] (0 for a depth-only frame); by bands of rows on
+/// pool's threads when one is given, with the same values.
+inline void grey_image(const RgbdFrame& f, Image<float>& out, ThreadPool* pool = nullptr) {
+  out.resize_no_fill(f.width(), f.height());
+  if (!f.has_color()) {
+    out.fill(0.f);
+    return;
+  }
+  detail::for_row_bands(pool, f.height(), [&](int v0, int v1) { detail::grey_rows(f, out, v0, v1); });
+}
 
 /// Separable Gaussian blur with standard deviation sigma (pixels), kernel radius ceil(3σ),
-/// borders replicated; tmp holds the horizontal pass (reused across calls).
-inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigma, Image<float>& tmp) {
+/// borders replicated; tmp holds the horizontal pass (reused across calls). Rows are the items on
+/// pool's threads when one is given (each output pixel is computed alike either way).
+inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigma, Image<float>& tmp, ThreadPool* pool = nullptr) {
   detail::require(sigma > 0 && sigma < 100, "gaussian_blur: sigma must be in (0, 100) pixels");
   const int r = int(std::ceil(3 * sigma));
   std::vector<float> k(std::size_t(2 * r + 1));
@@ -58,31 +79,35 @@ inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigm
   // The loops run over i outside and pixels inside, so the compiler vectorises across pixels
   // while every pixel keeps exactly that order of operations.
   const int lo = std::min(r, W), hi = std::max(lo, W - r);  // columns [lo, hi) need no clamping
-  for (int v = 0; v < H; ++v) {
-    const float* const row = &in(0, v);
-    float* const t = &tmp(0, v);
-    for (int u = lo; u < hi; ++u) t[u] = 0;
-    for (int i = -r; i <= r; ++i) {
-      const float ki = k[std::size_t(i + r)];
-      for (int u = lo; u < hi; ++u) t[u] += ki * row[u + i];
+  detail::for_row_bands(pool, H, [&](int v0, int v1) {
+    for (int v = v0; v < v1; ++v) {
+      const float* const row = &in(0, v);
+      float* const t = &tmp(0, v);
+      for (int u = lo; u < hi; ++u) t[u] = 0;
+      for (int i = -r; i <= r; ++i) {
+        const float ki = k[std::size_t(i + r)];
+        for (int u = lo; u < hi; ++u) t[u] += ki * row[u + i];
+      }
+      auto edge = [&](int u) {
+        float s = 0;
+        for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * row[std::clamp(u + i, 0, W - 1)];
+        t[u] = s;
+      };
+      for (int u = 0; u < lo; ++u) edge(u);
+      for (int u = hi; u < W; ++u) edge(u);
     }
-    auto edge = [&](int u) {
-      float s = 0;
-      for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * row[std::clamp(u + i, 0, W - 1)];
-      t[u] = s;
-    };
-    for (int u = 0; u < lo; ++u) edge(u);
-    for (int u = hi; u < W; ++u) edge(u);
-  }
-  for (int v = 0; v < H; ++v) {
-    float* const o = &out(0, v);
-    for (int u = 0; u < W; ++u) o[u] = 0;
-    for (int i = -r; i <= r; ++i) {
-      const float ki = k[std::size_t(i + r)];
-      const float* const src = &tmp(0, std::clamp(v + i, 0, H - 1));
-      for (int u = 0; u < W; ++u) o[u] += ki * src[u];
+  });
+  detail::for_row_bands(pool, H, [&](int v0, int v1) {
+    for (int v = v0; v < v1; ++v) {
+      float* const o = &out(0, v);
+      for (int u = 0; u < W; ++u) o[u] = 0;
+      for (int i = -r; i <= r; ++i) {
+        const float ki = k[std::size_t(i + r)];
+        const float* const src = &tmp(0, std::clamp(v + i, 0, H - 1));
+        for (int u = 0; u < W; ++u) o[u] += ki * src[u];
+      }
     }
-  }
+  });
 }
 
 /// Separable Gaussian blur with standard deviation sigma (pixels), kernel radius ceil(3σ),
@@ -106,6 +131,7 @@ struct CannyScratch {
   Image<float> blurred, tmp, mag;
   Image<std::uint8_t> cls;
   std::vector<std::size_t> stack;
+  std::vector<std::vector<std::size_t>> band_stacks;
   ///@}
 };
 
@@ -144,40 +170,64 @@ inline void sobel_at(const Image<float>& g, int u, int v, float& gx, float& gy) 
 
 /// Canny's non-maximum suppression along the gradient sector (sector(u, v), asked only of
 /// pixels above the low threshold), then hysteresis from strong pixels over 8-connected weak
-/// ones. out must be W × H and zero; mag's one-pixel border zero.
+/// ones. out must be W × H and zero; mag's one-pixel border zero. The suppression runs by bands of
+/// rows on pool's threads when one is given; the edges are the same (hysteresis keeps every weak
+/// pixel connected to a strong one, whatever the order it starts from).
 template <class Sector>
-void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t>& out, const CannyParams& p, CannyScratch& sc) {
+void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t>& out, const CannyParams& p, CannyScratch& sc,
+                    ThreadPool* pool = nullptr) {
   const int W = mag.width(), H = mag.height();
   Image<std::uint8_t>& cls = sc.cls;  // 0 none, 1 weak, 2 strong
   cls.resize(W, H, 0);
   std::vector<std::size_t>& stack = sc.stack;
   stack.clear();
   const float low = float(p.low);
-  for (int v = 1; v < H - 1; ++v) {
-    const float* const row = &mag(0, v);
-    for (int u = 1; u < W - 1; ++u) {
-      // Most pixels are below the low threshold: skip eight at a time.
-      while (u + 8 < W - 1) {
-        bool any = false;
-        for (int k = 0; k < 8; ++k) any |= !(row[u + k] <= low);
-        if (any) break;
-        u += 8;
-      }
-      const float m = row[u];
-      if (m <= p.low) continue;
-      float a, b;
-      switch (sector(u, v)) {
-        case 0: a = mag(u - 1, v); b = mag(u + 1, v); break;
-        case 2: a = mag(u, v - 1); b = mag(u, v + 1); break;
-        case 1: a = mag(u - 1, v + 1); b = mag(u + 1, v - 1); break;
-        default: a = mag(u - 1, v - 1); b = mag(u + 1, v + 1); break;
-      }
-      if (m > a && m >= b) {
-        cls(u, v) = m > p.high ? 2 : 1;
-        if (m > p.high) stack.push_back(cls.index(u, v));
+  const int band_rows = pool ? kFilterBandRows : std::max(H, 1);
+  const std::size_t bands = std::size_t((H + band_rows - 1) / band_rows);
+  if (sc.band_stacks.size() < bands) sc.band_stacks.resize(bands);
+  parallel_for(pool, bands, [&](std::size_t band) {
+    std::vector<std::size_t>& strong = sc.band_stacks[band];
+    strong.clear();
+    const int v0 = std::max(1, int(band) * band_rows), v1 = std::min(H - 1, (int(band) + 1) * band_rows);
+    for (int v = v0; v < v1; ++v) {
+      const float* const row = &mag(0, v);
+      for (int u = 1; u < W - 1; ++u) {
+        // Most pixels are below the low threshold: skip eight at a time.
+        while (u + 8 < W - 1) {
+          bool any = false;
+          for (int k = 0; k < 8; ++k) any |= !(row[u + k] <= low);
+          if (any) break;
+          u += 8;
+        }
+        const float m = row[u];
+        if (m <= p.low) continue;
+        float a, b;
+        switch (sector(u, v)) {
+          case 0:
+            a = mag(u - 1, v);
+            b = mag(u + 1, v);
+            break;
+          case 2:
+            a = mag(u, v - 1);
+            b = mag(u, v + 1);
+            break;
+          case 1:
+            a = mag(u - 1, v + 1);
+            b = mag(u + 1, v - 1);
+            break;
+          default:
+            a = mag(u - 1, v - 1);
+            b = mag(u + 1, v + 1);
+            break;
+        }
+        if (m > a && m >= b) {
+          cls(u, v) = m > p.high ? 2 : 1;
+          if (m > p.high) strong.push_back(cls.index(u, v));
+        }
       }
     }
-  }
+  });
+  for (std::size_t b = 0; b < bands; ++b) stack.insert(stack.end(), sc.band_stacks[b].begin(), sc.band_stacks[b].end());
   while (!stack.empty()) {
     const std::size_t i = stack.back();
     stack.pop_back();
@@ -197,15 +247,16 @@ void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t
 }  // namespace detail
 
 /// Canny edges of a grey image: out is 1 on edge pixels, 0 elsewhere. The one-pixel border is
-/// never an edge (as in OpenCV). sc holds the intermediate images (reused across calls).
-inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const CannyParams& p, CannyScratch& sc) {
+/// never an edge (as in OpenCV). sc holds the intermediate images (reused across calls). On pool's
+/// threads when one is given, with the same edges.
+inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const CannyParams& p, CannyScratch& sc, ThreadPool* pool = nullptr) {
   detail::require(p.low >= 0 && p.high >= p.low, "CannyParams: need 0 <= low <= high");
   const int W = grey.width(), H = grey.height();
   out.resize(W, H, 0);
   if (W < 3 || H < 3) return;
   const Image<float>* src = &grey;
   if (p.blur_sigma > 0) {
-    gaussian_blur(grey, sc.blurred, p.blur_sigma, sc.tmp);
+    gaussian_blur(grey, sc.blurred, p.blur_sigma, sc.tmp, pool);
     src = &sc.blurred;
   }
   sc.mag.resize_no_fill(W, H);
@@ -214,17 +265,19 @@ inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const Cann
   // the magnitude passes the low threshold, a small share of pixels: suppression asks sobel_at.
   std::fill_n(&sc.mag(0, 0), W, 0.f);
   std::fill_n(&sc.mag(0, H - 1), W, 0.f);
-  for (int v = 1; v < H - 1; ++v) {
-    float* const m = &sc.mag(0, v);
-    m[0] = m[W - 1] = 0.f;
-    detail::sobel_magnitude_row(&(*src)(0, v - 1), &(*src)(0, v), &(*src)(0, v + 1), m, W);
-  }
+  detail::for_row_bands(pool, H, [&](int v0, int v1) {
+    for (int v = std::max(1, v0); v < std::min(H - 1, v1); ++v) {
+      float* const m = &sc.mag(0, v);
+      m[0] = m[W - 1] = 0.f;
+      detail::sobel_magnitude_row(&(*src)(0, v - 1), &(*src)(0, v), &(*src)(0, v + 1), m, W);
+    }
+  });
   const auto sector = [src](int u, int v) {
     float gx, gy;
     detail::sobel_at(*src, u, v, gx, gy);
     return detail::gradient_sector(gx, gy);
   };
-  detail::canny_suppress(sc.mag, sector, out, p, sc);
+  detail::canny_suppress(sc.mag, sector, out, p, sc, pool);
 }
 
 /// As above with buffers of its own (allocates per call).

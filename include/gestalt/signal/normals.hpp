@@ -18,6 +18,7 @@
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/signal/detail/eigen3.hpp"
 #include "gestalt/signal/detail/normals_dispatch.hpp"
 #include "gestalt/signal/detail/normals_kernel.hpp"
@@ -68,8 +69,14 @@ struct DepthAdaptiveNormals {
     compute(f, out, ws);
   }
 
-  /// Computes normals of every valid pixel of f into out, with ws's buffers.
-  void compute(const RgbdFrame& f, NormalMap& out, Workspace& ws) const {
+  /// Computes normals of every valid pixel of f into out, with ws's buffers; on params.threads
+  /// threads started for the call.
+  void compute(const RgbdFrame& f, NormalMap& out, Workspace& ws) const { compute(f, out, ws, nullptr); }
+
+  /// The same on the threads of pool when one with more than one thread is given (params.threads
+  /// is then not used): bands of kBandRows rows are the items, so the output is that of one
+  /// thread, bit for bit.
+  void compute(const RgbdFrame& f, NormalMap& out, Workspace& ws, ThreadPool* pool) const {
     detail::require(params.kappa > 0 && std::isfinite(params.kappa), "DepthAdaptiveNormals::Params::kappa must be finite and > 0");
     detail::require(params.base_radius >= 1 && params.base_radius <= 16, "DepthAdaptiveNormals::Params::base_radius must be in [1, 16]");
     detail::require(params.min_inliers >= 3, "DepthAdaptiveNormals::Params::min_inliers must be >= 3");
@@ -103,9 +110,20 @@ struct DepthAdaptiveNormals {
     const bool packed = W < 2 || reinterpret_cast<const char*>(f.point_ptr(1, 0)) - reinterpret_cast<const char*>(f.point_ptr(0, 0)) ==
                                      std::ptrdiff_t(3 * sizeof(float));
     const std::uint8_t* const vmask = f.valid_mask().data();
+    const bool pooled = pool && pool->size() > 1;
+    const std::size_t bands = std::size_t((H + kBandRows - 1) / kBandRows);
     if (packed && H > 0 && W > 0) {
       const std::ptrdiff_t src_row = H < 2 ? 0 : reinterpret_cast<const char*>(f.point_ptr(0, 1)) - reinterpret_cast<const char*>(f.point_ptr(0, 0));
-      detail::normals_fill(f.point_ptr(0, 0), src_row, vmask, B + std::size_t(P) * RS + std::size_t(P), PW, W, H, kappa);
+      float* const dst = B + std::size_t(P) * RS + std::size_t(P);
+      const auto fill = [&](std::size_t band) {
+        const int v0 = int(band) * kBandRows, rows_in = std::min(kBandRows, H - v0);
+        detail::normals_fill(f.point_ptr(0, v0), src_row, vmask + std::size_t(v0) * std::size_t(W), dst + std::size_t(v0) * RS, PW, W, rows_in,
+                             kappa);
+      };
+      if (pooled)
+        pool->parallel_for(bands, fill);
+      else
+        detail::normals_fill(f.point_ptr(0, 0), src_row, vmask, dst, PW, W, H, kappa);
     } else {
       for (int v = 0; v < H; ++v) {
         const std::size_t jrow = std::size_t(v + P) * RS + std::size_t(P);
@@ -122,15 +140,22 @@ struct DepthAdaptiveNormals {
         }
       }
     }
+    if (pooled) {
+      pool->parallel_for(bands, [&](std::size_t band) {
+        const int v0 = int(band) * kBandRows;
+        rows(f, ws, out, v0, std::min(H, v0 + kBandRows));
+      });
+      return;
+    }
     int threads = params.threads == 0 ? int(std::max(1u, std::thread::hardware_concurrency())) : params.threads;
     threads = std::max(1, std::min(threads, H / 8 + 1));
     if (threads == 1) {
       rows(f, ws, out, 0, H);
     } else {
-      std::vector<std::thread> pool;
-      pool.reserve(std::size_t(threads));
-      for (int t = 0; t < threads; ++t) pool.emplace_back([&, t] { rows(f, ws, out, H * t / threads, H * (t + 1) / threads); });
-      for (auto& th : pool) th.join();
+      std::vector<std::thread> workers;
+      workers.reserve(std::size_t(threads));
+      for (int t = 0; t < threads; ++t) workers.emplace_back([&, t] { rows(f, ws, out, H * t / threads, H * (t + 1) / threads); });
+      for (auto& th : workers) th.join();
     }
   }
 
@@ -138,6 +163,10 @@ struct DepthAdaptiveNormals {
   int max_radius() const noexcept { return params.base_radius + int(params.radius_steps.size()); }
 
 private:
+  /// Rows per item on a ThreadPool: enough work to outweigh handing it out, few enough rows that
+  /// the last items even out the threads.
+  static constexpr int kBandRows = 16;
+
   template <class Kernel>
   typename Kernel::Input kernel_input(const Workspace& ws, int W) const {
     const std::size_t PW = padded_width(W);

@@ -12,6 +12,7 @@
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/surface_set.hpp"
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/signal/image_filters.hpp"
 #include "gestalt/structural/patch_graph.hpp"
 
@@ -64,40 +65,76 @@ struct FrameFeatures {
   int gabor_samples = 48;   ///< pixels per surface at which Gabor responses are taken
   int fourier_stride = 2;   ///< every n-th pixel of a surface feeds its Fourier histograms
 
-  /// Computes the features the flags `needs` name for the surfaces s of frame f.
-  void compute(unsigned needs, const RgbdFrame& f, const SurfaceSet& s) {
+  /// Computes the features the flags `needs` name for the surfaces s of frame f; on pool's threads
+  /// when one is given, with the same values (surfaces and chunks of their pixels are the items;
+  /// what a chunk counts is summed in chunk order).
+  void compute(unsigned needs, const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool = nullptr) {
     computed = needs;
     const std::size_t n = s.size();
-    if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey);
-    if (needs & features::yuv_hist) {
-      yuv.assign(n, {});
-      for (std::size_t k = 0; k < n; ++k) {
-        // Integer counts in two interleaved histograms: consecutive pixels mostly share a bin,
-        // and one counter would make each increment wait for the previous one.
-        std::array<std::uint32_t, 128> count{};
-        std::size_t j = 0;
-        for (auto it = s.map.begin(k); it != s.map.end(k); ++it, j ^= 64) ++count[j + std::size_t(detail::yuv_bin(f.color(std::size_t(*it))))];
-        auto& h = yuv[k];
-        const float c = float(s.map.patches[k].count);
-        for (std::size_t b = 0; b < 64; ++b) h[b] = float(count[b] + count[b + 64]);
-        if (c > 0)
-          for (auto& x : h) x /= c;
-      }
-    }
+    if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey, pool);
+    make_chunks(s);
+    if (needs & features::yuv_hist) compute_yuv(f, s, pool);
     if (needs & features::edges) {
-      canny(grey, edge_map, canny_params, canny_scratch_);
+      canny(grey, edge_map, canny_params, canny_scratch_, pool);
+      chunk_counts_.resize(chunks_.size());
+      parallel_for(pool, chunks_.size(), [&](std::size_t c) {
+        const Chunk& ch = chunks_[c];
+        const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
+        std::uint32_t e = 0;
+        for (std::uint32_t q = ch.q0; q < ch.q1; ++q) e += edge_map[px[q]];
+        chunk_counts_[c][0] = e;
+      });
       texture.assign(n, 0.f);
-      for (std::size_t k = 0; k < n; ++k) {
-        std::size_t e = 0;
-        for (auto it = s.map.begin(k); it != s.map.end(k); ++it) e += edge_map[*it];
-        texture[k] = s.map.patches[k].count ? float(e) / float(s.map.patches[k].count) : 0.f;
-      }
+      std::vector<std::uint32_t> edge_pixels(n, 0);
+      for (std::size_t c = 0; c < chunks_.size(); ++c) edge_pixels[chunks_[c].surface] += chunk_counts_[c][0];
+      for (std::size_t k = 0; k < n; ++k) texture[k] = s.map.patches[k].count ? float(edge_pixels[k]) / float(s.map.patches[k].count) : 0.f;
     }
-    if (needs & features::gabor) compute_gabor(s);
-    if (needs & features::fourier) compute_fourier(s);
+    if (needs & features::gabor) compute_gabor(s, pool);
+    if (needs & features::fourier) compute_fourier(s, pool);
   }
 
 private:
+  /// Pixels [q0, q1) of a surface's pixel list: the unit of work of the per-pixel features.
+  struct Chunk {
+    std::uint32_t surface, q0, q1;
+  };
+  /// Pixels per chunk: enough work to outweigh handing it out, and a surface of a VGA frame is a
+  /// few dozen chunks at most.
+  static constexpr std::uint32_t kChunkPixels = 1u << 14;
+  std::vector<Chunk> chunks_;
+  std::vector<std::array<std::uint32_t, 64>> chunk_counts_;  ///< what each chunk counted
+
+  void make_chunks(const SurfaceSet& s) {
+    chunks_.clear();
+    for (std::size_t k = 0; k < s.size(); ++k)
+      for (std::uint32_t q = 0; q < s.map.patches[k].count; q += kChunkPixels)
+        chunks_.push_back({std::uint32_t(k), q, std::min(s.map.patches[k].count, q + kChunkPixels)});
+  }
+
+  void compute_yuv(const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool) {
+    chunk_counts_.resize(chunks_.size());
+    parallel_for(pool, chunks_.size(), [&](std::size_t c) {
+      // Integer counts in two interleaved histograms: consecutive pixels mostly share a bin,
+      // and one counter would make each increment wait for the previous one.
+      const Chunk& ch = chunks_[c];
+      const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
+      std::array<std::uint32_t, 128> count{};
+      std::size_t j = 0;
+      for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j ^= 64) ++count[j + std::size_t(detail::yuv_bin(f.color(std::size_t(px[q]))))];
+      for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = count[b] + count[b + 64];
+    });
+    yuv.assign(s.size(), {});
+    std::vector<std::array<std::uint32_t, 64>> total(s.size(), std::array<std::uint32_t, 64>{});
+    for (std::size_t c = 0; c < chunks_.size(); ++c)
+      for (std::size_t b = 0; b < 64; ++b) total[chunks_[c].surface][b] += chunk_counts_[c][b];
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      const float cnt = float(s.map.patches[k].count);
+      for (std::size_t b = 0; b < 64; ++b) yuv[k][b] = float(total[k][b]);
+      if (cnt > 0)
+        for (auto& x : yuv[k]) x /= cnt;
+    }
+  }
+
   // Gabor filters at the kernel sizes 17, 21, 25, 31, 37 px of the full image, applied to a
   // half-resolution grey image with half-size kernels (9, 11, 13, 15, 19): σ = size / 6,
   // wavelength λ = size / 3, aspect 0.5, zero mean, unit L1 norm. The six orientations of a size
@@ -140,7 +177,7 @@ private:
   std::vector<float> gabor_half_;  ///< half-resolution grey, border replicated by kGaborPad
   CannyScratch canny_scratch_;     ///< the edge detector's intermediate images
 
-  void compute_gabor(const SurfaceSet& s) {
+  void compute_gabor(const SurfaceSet& s, ThreadPool* pool) {
     static const GaborBank bank;
     const int W = grey.width(), H = grey.height();
     const int hw = std::max(1, W / 2), hh = std::max(1, H / 2);
@@ -167,9 +204,9 @@ private:
       }
     }
     gabor.assign(s.size(), {});
-    for (std::size_t k = 0; k < s.size(); ++k) {
+    parallel_for(pool, s.size(), [&](std::size_t k) {
       const std::uint32_t cnt = s.map.patches[k].count;
-      if (cnt == 0) continue;
+      if (cnt == 0) return;
       const std::uint32_t step = std::max<std::uint32_t>(1, cnt / std::uint32_t(gabor_samples));
       std::array<double, kGaborDim / 2> sum{}, sq{};
       int m = 0;
@@ -200,27 +237,29 @@ private:
         gabor[k][2 * j] = float(mean);
         gabor[k][2 * j + 1] = float(std::sqrt(var));
       }
-    }
+    });
   }
 
   // |DFT| of the 8 grey values on each pixel's 8-neighbour ring, coefficients 0..4, histogrammed
   // per surface into 8 bins (coefficient 0 over [0, 2040], the others over [0, 255]). The DFT of
   // eight values is written out (the twiddle factors are 0, ±1 and ±√½), which gives the
   // coefficients of the plain sum Σ ring_t·e^(−2πi·c·t/8) up to the last bits of a double.
-  void compute_fourier(const SurfaceSet& s) {
+  void compute_fourier(const SurfaceSet& s, ThreadPool* pool) {
     const int W = grey.width(), H = grey.height();
     constexpr double h = 0.70710678118654752440;  // √½
     constexpr double scale0 = kFourierBins / 2040.0, scale = kFourierBins / 255.0;
-    fourier.assign(s.size(), {});
     const float* const G = grey.data();
-    for (std::size_t k = 0; k < s.size(); ++k) {
-      auto& hist = fourier[k];
-      std::array<std::uint32_t, kFourierCoefficients * kFourierBins> count{};
-      const std::uint32_t cnt = s.map.patches[k].count;
-      std::uint32_t used = 0;
+    const std::uint32_t stride = std::uint32_t(std::max(1, fourier_stride));
+    chunk_counts_.resize(chunks_.size());
+    parallel_for(pool, chunks_.size(), [&](std::size_t c) {
+      const Chunk& ch = chunks_[c];
+      const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
+      std::array<std::uint32_t, 64>& count = chunk_counts_[c];
+      count.fill(0);
       auto bin = [](double mag, double sc) { return std::min(int(mag * sc), kFourierBins - 1); };
-      for (std::uint32_t q = 0; q < cnt; q += std::uint32_t(std::max(1, fourier_stride))) {
-        const std::uint32_t i = s.map.pixels[s.map.patches[k].first + q];
+      // Every stride-th pixel of the surface: the first multiple of stride in the chunk onwards.
+      for (std::uint32_t q = (ch.q0 + stride - 1) / stride * stride; q < ch.q1; q += stride) {
+        const std::uint32_t i = px[q];
         const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
         if (u < 1 || v < 1 || u + 1 >= W || v + 1 >= H) continue;
         const float *const up = G + (i - std::uint32_t(W)), *const mid = G + i, *const down = G + (i + std::uint32_t(W));
@@ -239,10 +278,17 @@ private:
         ++count[std::size_t(2 * kFourierBins + bin(c2, scale))];
         ++count[std::size_t(3 * kFourierBins + bin(c3, scale))];
         ++count[std::size_t(4 * kFourierBins + bin(c4, scale))];
-        ++used;
+        ++count[kFourierCoefficients * kFourierBins];  // pixels used
       }
+    });
+    fourier.assign(s.size(), {});
+    std::vector<std::array<std::uint32_t, 64>> total(s.size(), std::array<std::uint32_t, 64>{});
+    for (std::size_t c = 0; c < chunks_.size(); ++c)
+      for (std::size_t b = 0; b <= kFourierCoefficients * kFourierBins; ++b) total[chunks_[c].surface][b] += chunk_counts_[c][b];
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      const std::uint32_t used = total[k][kFourierCoefficients * kFourierBins];
       if (used > 0)
-        for (std::size_t b = 0; b < hist.size(); ++b) hist[b] = float(double(count[b]) / double(used));
+        for (std::size_t b = 0; b < fourier[k].size(); ++b) fourier[k][b] = float(double(total[k][b]) / double(used));
     }
   }
 };
