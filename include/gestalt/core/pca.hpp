@@ -33,10 +33,19 @@ PointScatter point_scatter(ForEachPoint&& for_each_point) {
   });
   if (s.n == 0) return s;
   s.mean = sum / double(s.n);
+  // The six distinct sums of the symmetric scatter, each added in point order (what
+  // `scatter += d dᵀ` adds to each entry, as d_i·d_j = d_j·d_i), without its three repeats.
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
   for_each_point([&](const Eigen::Vector3d& p) {
-    const Eigen::Vector3d d = p - s.mean;
-    s.scatter += d * d.transpose();
+    const double dx = p.x() - s.mean.x(), dy = p.y() - s.mean.y(), dz = p.z() - s.mean.z();
+    xx += dx * dx;
+    xy += dx * dy;
+    xz += dx * dz;
+    yy += dy * dy;
+    yz += dy * dz;
+    zz += dz * dz;
   });
+  s.scatter << xx, xy, xz, xy, yy, yz, xz, yz, zz;
   return s;
 }
 

@@ -455,8 +455,9 @@ private:
       const int o = seg_to_obj[std::size_t(ws.components[std::size_t(k)])];
       R.labels[i] = o >= 0 ? std::uint32_t(o + 1) : 0u;
     }
-    // Centroid and PCA-oriented bounding box per object.
-    for (auto& obj : R.objects) {
+    // Centroid and PCA-oriented bounding box per object (objects are the items on the pool).
+    parallel_for(ws.pool.size() > 1 ? &ws.pool : nullptr, R.objects.size(), [&](std::size_t o) {
+      ObjectHypothesis& obj = R.objects[o];
       const auto for_each_point = [&](auto&& fn) {
         for (int k : obj.surfaces)
           for (auto it = S.map.begin(std::size_t(k)); it != S.map.end(std::size_t(k)); ++it)
@@ -478,7 +479,7 @@ private:
       obj.box.axes = axes.cast<float>();
       obj.box.center = (c + axes * ((lo + hi) / 2)).cast<float>();
       obj.box.half_extents = ((hi - lo) / 2).cast<float>();
-    }
+    });
   }
 };
 
