@@ -14,6 +14,7 @@
 #include "gestalt/core/surface_set.hpp"
 #include "gestalt/core/thread_pool.hpp"
 #include "gestalt/signal/image_filters.hpp"
+#include "gestalt/structural/detail/gabor_kernel.hpp"
 #include "gestalt/structural/patch_graph.hpp"
 
 namespace gestalt {
@@ -139,10 +140,9 @@ private:
   // half-resolution grey image with half-size kernels (9, 11, 13, 15, 19): σ = size / 6,
   // wavelength λ = size / 3, aspect 0.5, zero mean, unit L1 norm. The six orientations of a size
   // are stored interleaved per tap (eight floats, the last two zero), so one sample's six
-  // responses are two 4-float multiply-adds per tap.
-  typedef float v4f __attribute__((vector_size(16)));
+  // responses are one 8-float multiply-add per tap (detail/gabor_kernel.hpp).
   struct GaborBank {
-    std::array<std::vector<v4f>, 5> w;  ///< [size]: 2 vectors per tap, taps row by row
+    std::array<std::vector<detail::gabor_v8f>, 5> w;  ///< [size]: one vector per tap, taps row by row
     std::array<int, 5> r;
     GaborBank() {
       const int sizes[5] = {9, 11, 13, 15, 19};
@@ -152,7 +152,7 @@ private:
         const double sigma = sizes[si] / 6.0, lambda = sizes[si] / 3.0, gamma = 0.5;
         std::vector<float> ker(std::size_t(side * side));
         auto& W = w[std::size_t(si)];
-        W.assign(std::size_t(2 * side * side), v4f{0, 0, 0, 0});
+        W.assign(std::size_t(side * side), detail::gabor_v8f{0, 0, 0, 0, 0, 0, 0, 0});
         for (int o = 0; o < 6; ++o) {
           const double th = o * 3.14159265358979 / 6;
           double mean = 0;
@@ -166,7 +166,7 @@ private:
           mean /= double(ker.size());
           double l1 = 0;
           for (auto& v : ker) l1 += std::abs(v -= float(mean));
-          for (std::size_t t = 0; t < ker.size(); ++t) W[2 * t + std::size_t(o / 4)][o % 4] = float(ker[t] / l1);
+          for (std::size_t t = 0; t < ker.size(); ++t) W[t][o] = float(ker[t] / l1);
         }
       }
     }
@@ -203,6 +203,14 @@ private:
         row[hw + P + u] = row[hw + P - 1];
       }
     }
+    detail::GaborKernelInput in;
+    in.half = half;
+    in.stride = std::size_t(stride);
+    in.pad = P;
+    for (std::size_t si = 0; si < 5; ++si) {
+      in.w[si] = bank.w[si].data();
+      in.r[si] = bank.r[si];
+    }
     gabor.assign(s.size(), {});
     parallel_for(pool, s.size(), [&](std::size_t k) {
       const std::uint32_t cnt = s.map.patches[k].count;
@@ -210,27 +218,31 @@ private:
       const std::uint32_t step = std::max<std::uint32_t>(1, cnt / std::uint32_t(gabor_samples));
       std::array<double, kGaborDim / 2> sum{}, sq{};
       int m = 0;
-      for (std::uint32_t q = 0; q < cnt; q += step) {
-        const std::uint32_t i = s.map.pixels[s.map.patches[k].first + q];
-        const int u = int(i % std::uint32_t(W)) / 2, v = int(i / std::uint32_t(W)) / 2;
-        for (int si = 0; si < 5; ++si) {
-          const int rad = bank.r[std::size_t(si)], side = 2 * rad + 1;
-          const v4f* w = bank.w[std::size_t(si)].data();
-          v4f a0{0, 0, 0, 0}, a1{0, 0, 0, 0};
-          for (int y = 0; y < side; ++y) {
-            const float* row = half + std::size_t(v + P - rad + y) * std::size_t(stride) + std::size_t(u + P - rad);
-            for (int x = 0; x < side; ++x, w += 2) {
-              a0 += w[0] * row[x];
-              a1 += w[1] * row[x];
-            }
-          }
-          for (int o = 0; o < 6; ++o) {
-            const double resp = std::abs(double(o < 4 ? a0[o] : a1[o - 4]));
-            sum[std::size_t(si * 6 + o)] += resp;
-            sq[std::size_t(si * 6 + o)] += resp * resp;
-          }
+      // Samples in batches of kGaborBatch (the last batch filled up with its first sample, whose
+      // repeats are not counted); each sample's responses are summed in sample order.
+      int us[detail::kGaborBatch], vs[detail::kGaborBatch];
+      float resp[detail::kGaborBatch][5][8];
+      for (std::uint32_t q0 = 0; q0 < cnt; q0 += step * detail::kGaborBatch) {
+        int got = 0;
+        for (std::uint32_t q = q0; got < detail::kGaborBatch && q < cnt; q += step, ++got) {
+          const std::uint32_t i = s.map.pixels[s.map.patches[k].first + q];
+          us[got] = int(i % std::uint32_t(W)) / 2;
+          vs[got] = int(i / std::uint32_t(W)) / 2;
         }
-        ++m;
+        for (int b = got; b < detail::kGaborBatch; ++b) {
+          us[b] = us[0];
+          vs[b] = vs[0];
+        }
+        detail::gabor_responses(in, us, vs, resp);
+        for (int b = 0; b < got; ++b) {
+          for (int si = 0; si < 5; ++si)
+            for (int o = 0; o < 6; ++o) {
+              const double r = std::abs(double(resp[b][si][o]));
+              sum[std::size_t(si * 6 + o)] += r;
+              sq[std::size_t(si * 6 + o)] += r * r;
+            }
+          ++m;
+        }
       }
       for (std::size_t j = 0; j < sum.size(); ++j) {
         const double mean = sum[j] / m, var = std::max(0.0, sq[j] / m - mean * mean);
