@@ -229,3 +229,68 @@ TEST_CASE("Gabor descriptors equal the plain convolution, at the image border an
     CHECK(largest > 10);  // the stripes respond strongly: the comparison is not between zeros
   }
 }
+
+TEST_CASE("YUV bins in integers equal the defining doubles for every colour", "[structural][relations]") {
+  long differ = 0, on_edges = 0;
+  for (int r = 0; r < 256; ++r)
+    for (int g = 0; g < 256; ++g)
+      for (int b = 0; b < 256; ++b) {
+        const Rgb8 c{std::uint8_t(r), std::uint8_t(g), std::uint8_t(b)};
+        const auto d = detail::yuv_bins(c);
+        differ += detail::yuv_bin(c) != d[0] * 16 + d[1] * 4 + d[2];
+        // colours whose exact luma is a bin edge, where the doubles fall just below it
+        on_edges += (29900 * r + 58700 * g + 11400 * b) % 6400000 == 0 && d[0] * 6400000 != 29900 * r + 58700 * g + 11400 * b;
+      }
+  CHECK(differ == 0);
+  CHECK(on_edges > 0);  // the integer path alone would have put these in the next bin
+}
+
+TEST_CASE("Fourier descriptors equal the plain eight-point DFT, over chunks of large surfaces", "[structural][relations]") {
+  // A textured wall of 300 x 200 pixels: its surfaces are larger than a chunk of the per-pixel
+  // features (2^14 pixels), and a stride of 3 does not divide a chunk's length.
+  const int W = 300, H = 200;
+  RgbdFrame f = RgbdFrame::allocate(W, H);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      f.set_point(u, v, Eigen::Vector3f(float(u - W / 2) / 525.f, float(v - H / 2) / 525.f, 1.0f));
+      const int g = (u * 37 + v * 91 + (u * v) % 53) % 256;
+      f.set_color(u, v, Rgb8{std::uint8_t(g), std::uint8_t((g * 7) % 256), std::uint8_t(255 - g)});
+    }
+  f.update_validity();
+  NormalMap nm;
+  PatchMap pm;
+  SurfaceSet ss;
+  DepthAdaptiveNormals().compute(f, nm);
+  NormalsClusterer().cluster(f, nm, pm);
+  PlaneSurfaceModel().fit(f, nm, pm, ss);
+  std::uint32_t largest = 0;
+  for (const auto& p : ss.map.patches) largest = std::max(largest, p.count);
+  REQUIRE(largest > (1u << 14));
+  for (int stride : {1, 3}) {
+    FrameFeatures ff;
+    ff.fourier_stride = stride;
+    ff.compute(features::fourier, f, ss);
+    for (std::size_t k = 0; k < ss.size(); ++k) {
+      std::array<double, 40> h{};
+      double used = 0;
+      for (std::uint32_t q = 0; q < ss.map.patches[k].count; q += std::uint32_t(stride)) {
+        const std::uint32_t i = ss.map.pixels[ss.map.patches[k].first + q];
+        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+        if (u < 1 || v < 1 || u + 1 >= W || v + 1 >= H) continue;
+        const int du[8] = {1, 1, 0, -1, -1, -1, 0, 1}, dv[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+        for (int c = 0; c < 5; ++c) {
+          double re = 0, im = 0;
+          for (int t = 0; t < 8; ++t) {
+            re += ff.grey(u + du[t], v + dv[t]) * std::cos(2 * 3.14159265358979 * c * t / 8);
+            im -= ff.grey(u + du[t], v + dv[t]) * std::sin(2 * 3.14159265358979 * c * t / 8);
+          }
+          const double range = c == 0 ? 2040.0 : 255.0;
+          h[std::size_t(c * 8 + std::clamp(int(std::sqrt(re * re + im * im) / range * 8), 0, 7))] += 1;
+        }
+        used += 1;
+      }
+      INFO("stride " << stride << ", surface " << k << " of " << ss.map.patches[k].count << " pixels");
+      for (std::size_t b = 0; b < 40; ++b) CHECK(double(ff.fourier[k][b]) == Approx(used > 0 ? h[b] / used : 0.0).margin(1e-6));
+    }
+  }
+}

@@ -1,11 +1,15 @@
 // Thread safety of what a node shares between threads: one const Segmenter and one const
 // RgbdShapeDetector serve several threads on different frames, each thread with its own
-// Workspace, and every thread gets what a sequential run gets, bit for bit. tools/test.sh also
+// Workspace, and every thread gets what a sequential run gets, bit for bit; Params::threads spreads
+// one segment() call over a ThreadPool with the same result. tools/test.sh also
 // builds this file alone under ThreadSanitizer (gestalt_thread_tests), where a data race fails
 // the run.
+#include <algorithm>
+#include <cstring>
 #include <thread>
 #include <vector>
 
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/grouping2d/rgbd_shape_detector.hpp"
 #include "gestalt/pipeline/model_folder.hpp"
 #include "gestalt/pipeline/segmenter.hpp"
@@ -78,4 +82,56 @@ TEST_CASE("threads: one RgbdShapeDetector on several threads gives each frame it
     CHECK(!expected[i].empty());
     CHECK(got[i] == expected[i]);
   }
+}
+
+TEST_CASE("threads: Params::threads = 2 gives the one-thread result, relation vectors included, bit for bit", "[threads][pipeline]") {
+  Segmenter<> one;
+  load_model_folder(one, GESTALT_SOURCE_DIR "/models/structural");
+  Segmenter<> two = one;
+  two.params.threads = 2;
+  Segmenter<>::Workspace ws1, ws2;
+  for (std::uint64_t s = 7; s < 10; ++s) {
+    INFO("synthetic frame " << s);
+    const RgbdFrame f = synth_frame(s).frame;
+    const test::Outcome a = test::outcome_of(one.segment(f, ws1));
+    const test::Outcome b = test::outcome_of(two.segment(f, ws2));
+    CHECK(ws2.pool.size() == 2);
+    CHECK(test::bit_identical(a, b));
+    REQUIRE(ws1.edge_features.size() == ws2.edge_features.size());
+    bool same = true;
+    for (std::size_t k = 0; k < ws1.graph.edges.size(); ++k)
+      if (ws1.graph.edges[k].neighbors_3d) same = same && ws1.edge_features[k] == ws2.edge_features[k];
+    CHECK(same);
+    CHECK(ws1.features.yuv == ws2.features.yuv);
+    CHECK(ws1.features.fourier == ws2.features.fourier);
+    CHECK(ws1.features.gabor == ws2.features.gabor);
+    CHECK(ws1.features.edge_map.size() == ws2.features.edge_map.size());
+    CHECK(std::equal(ws1.features.edge_map.data(), ws1.features.edge_map.data() + ws1.features.edge_map.size(), ws2.features.edge_map.data()));
+    CHECK(std::memcmp(ws1.normal_map.normals.data(), ws2.normal_map.normals.data(),
+                      ws1.normal_map.normals.size() * sizeof(ws1.normal_map.normals[0])) == 0);
+  }
+  two.params.threads = -1;
+  CHECK_THROWS_AS(two.segment(synth_frame(7).frame, ws2), InvalidArgument);
+}
+
+TEST_CASE("threads: a ThreadPool runs every item once and rethrows an item's exception", "[threads]") {
+  ThreadPool pool(3);
+  CHECK(pool.size() == 3);
+  for (int round = 0; round < 20; ++round) {
+    std::vector<int> hits(1000, 0);
+    pool.parallel_for(hits.size(), [&](std::size_t i) { hits[i] += 1; });
+    CHECK(std::count(hits.begin(), hits.end(), 1) == 1000);
+  }
+  CHECK_THROWS_WITH(pool.parallel_for(100,
+                                      [](std::size_t i) {
+                                        if (i == 42) throw InvalidArgument("item 42");
+                                      }),
+                    "item 42");
+  std::vector<int> after(10, 0);  // the pool still works after an item threw
+  pool.parallel_for(after.size(), [&](std::size_t i) { after[i] = int(i); });
+  CHECK(after[9] == 9);
+  pool.resize(1);
+  CHECK(pool.size() == 1);
+  CHECK_THROWS_AS(pool.resize(-2), InvalidArgument);
+  CHECK_THROWS_AS(pool.resize(1000), InvalidArgument);
 }

@@ -7,8 +7,8 @@
 /// fixed: a stage stays bit-identical to its serial form when every item writes only its own
 /// outputs and the caller combines them in item order afterwards.
 ///
-/// A pool of size 1 (the default) starts no thread and runs everything on the caller. Copying a
-/// pool gives one of size 1 (threads are not shared), so a Workspace stays copyable.
+/// A pool of size 1 (the default) starts no thread and runs everything on the caller. A pool
+/// moves but does not copy: its threads have one owner.
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
@@ -32,10 +32,8 @@ public:
   ThreadPool() = default;
   /// A pool of `threads` threads, the caller's included (0: hardware concurrency).
   explicit ThreadPool(int threads) { resize(threads); }
-  /// A copy starts with no workers (size 1): threads belong to one owner.
-  ThreadPool(const ThreadPool&) {}
-  /// Keeps this pool's own workers.
-  ThreadPool& operator=(const ThreadPool&) { return *this; }
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
   ThreadPool(ThreadPool&&) noexcept = default;      ///< takes the other pool's workers
   ThreadPool& operator=(ThreadPool&& o) noexcept {  ///< stops this pool's workers, takes the other's
     if (this != &o) {

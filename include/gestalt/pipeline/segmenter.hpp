@@ -131,7 +131,7 @@ public:
     std::vector<int> group_labels;              ///< ...and their partition (join_groups)
     std::vector<double> edge_probability;       ///< the structural classifier's P(same) per edge of graph.edges
     /// The threads of Params::threads beyond the caller's, started at the first segment() that
-    /// asks for them and kept for the next frames (a copied Workspace starts without them).
+    /// asks for them and kept for the next frames.
     ThreadPool pool;
   };
 
