@@ -230,21 +230,6 @@ TEST_CASE("Gabor descriptors equal the plain convolution, at the image border an
   }
 }
 
-TEST_CASE("YUV bins in integers equal the defining doubles for every colour", "[structural][relations]") {
-  long differ = 0, on_edges = 0;
-  for (int r = 0; r < 256; ++r)
-    for (int g = 0; g < 256; ++g)
-      for (int b = 0; b < 256; ++b) {
-        const Rgb8 c{std::uint8_t(r), std::uint8_t(g), std::uint8_t(b)};
-        const auto d = detail::yuv_bins(c);
-        differ += detail::yuv_bin(c) != d[0] * 16 + d[1] * 4 + d[2];
-        // colours whose exact luma is a bin edge, where the doubles fall just below it
-        on_edges += (29900 * r + 58700 * g + 11400 * b) % 6400000 == 0 && d[0] * 6400000 != 29900 * r + 58700 * g + 11400 * b;
-      }
-  CHECK(differ == 0);
-  CHECK(on_edges > 0);  // the integer path alone would have put these in the next bin
-}
-
 TEST_CASE("Fourier descriptors equal the plain eight-point DFT, over chunks of large surfaces", "[structural][relations]") {
   // A textured wall of 300 x 200 pixels: its surfaces are larger than a chunk of the per-pixel
   // features (2^14 pixels), and a stride of 3 does not divide a chunk's length.

@@ -34,23 +34,9 @@ inline std::array<int, 3> yuv_bins(Rgb8 c) {
   auto bin = [](double x) { return int(x >= 64.0) + int(x >= 128.0) + int(x >= 192.0); };
   return {bin(y), bin(u), bin(v)};
 }
-/// yuv_bins as one index y·16 + u·4 + v. The channels are computed exactly in integers (the
-/// coefficients times 10^5), which decides the bin wherever a channel is not exactly on a bin
-/// edge: yuv_bins' doubles are within 10^-13 of the exact value, and an exact value off an edge
-/// is at least 10^-5 from it. On an edge the doubles decide, as in yuv_bins (82 of the 2^24
-/// colours; tests/structural/test_features.cpp checks all of them).
 inline int yuv_bin(Rgb8 c) {
-  const std::int32_t r = c.r, g = c.g, b = c.b;
-  const std::int32_t y = 29900 * r + 58700 * g + 11400 * b;
-  const std::int32_t u = -14713 * r - 28886 * g + 43600 * b + 12800000;
-  const std::int32_t v = 61500 * r - 51499 * g - 10001 * b + 12800000;
-  auto on_edge = [](std::int32_t x) { return x == 6400000 || x == 12800000 || x == 19200000; };
-  if (on_edge(y) || on_edge(u) || on_edge(v)) {
-    const auto d = yuv_bins(c);
-    return d[0] * 16 + d[1] * 4 + d[2];
-  }
-  auto bin = [](std::int32_t x) { return int(x >= 6400000) + int(x >= 12800000) + int(x >= 19200000); };
-  return bin(y) * 16 + bin(u) * 4 + bin(v);
+  const auto b = yuv_bins(c);
+  return b[0] * 16 + b[1] * 4 + b[2];
 }
 /// Bhattacharyya coefficient Σ sqrt(p_i q_i) of two normalised histograms, in [0, 1].
 template <std::size_t N>
@@ -280,8 +266,7 @@ private:
     parallel_for(pool, chunks_.size(), [&](std::size_t c) {
       const Chunk& ch = chunks_[c];
       const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
-      std::array<std::uint32_t, 64>& count = chunk_counts_[c];
-      count.fill(0);
+      std::array<std::uint32_t, 64> count{};
       auto bin = [](double mag, double sc) { return std::min(int(mag * sc), kFourierBins - 1); };
       // Every stride-th pixel of the surface: the first multiple of stride in the chunk onwards.
       for (std::uint32_t q = (ch.q0 + stride - 1) / stride * stride; q < ch.q1; q += stride) {
@@ -306,6 +291,7 @@ private:
         ++count[std::size_t(4 * kFourierBins + bin(c4, scale))];
         ++count[kFourierCoefficients * kFourierBins];  // pixels used
       }
+      chunk_counts_[c] = count;
     });
     fourier.assign(s.size(), {});
     std::vector<std::array<std::uint32_t, 64>> total(s.size(), std::array<std::uint32_t, 64>{});
