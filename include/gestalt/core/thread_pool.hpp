@@ -11,6 +11,7 @@
 /// moves but does not copy: its threads have one owner.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <exception>
@@ -78,7 +79,7 @@ public:
     {
       std::lock_guard<std::mutex> lock(s.m);
       s.job = &job;
-      ++s.generation;
+      s.generation.fetch_add(1, std::memory_order_release);
     }
     s.wake.notify_all();
     s.run(job);
@@ -89,6 +90,8 @@ public:
   }
 
 private:
+  /// How long a worker that finished an item watches for the next loop before it sleeps.
+  static constexpr int kSpinMicroseconds = 200;
   struct Job {
     void (*call)(void*, std::size_t) = nullptr;
     void* fn = nullptr;
@@ -103,7 +106,7 @@ private:
     std::mutex m;
     std::condition_variable wake, done;
     Job* job = nullptr;
-    std::size_t generation = 0;
+    std::atomic<std::size_t> generation{0};  ///< loops started; written under m
     bool quit = false;
 
     /// Takes items of job until none is left.
@@ -124,9 +127,18 @@ private:
       std::size_t seen = 0;
       std::unique_lock<std::mutex> lock(m);
       for (;;) {
-        wake.wait(lock, [&] { return quit || (job && generation != seen); });
+        // The stages of one frame start their loops a few microseconds apart: a worker that just
+        // finished one watches for the next for a moment before it sleeps, since waking a
+        // sleeping thread costs more than a short loop.
+        if (!quit && !(job && generation.load(std::memory_order_relaxed) != seen)) {
+          lock.unlock();
+          const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicroseconds);
+          while (generation.load(std::memory_order_acquire) == seen && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+          lock.lock();
+        }
+        wake.wait(lock, [&] { return quit || (job && generation.load(std::memory_order_relaxed) != seen); });
         if (quit) return;
-        seen = generation;
+        seen = generation.load(std::memory_order_relaxed);
         Job& j = *job;
         ++j.active;
         lock.unlock();
