@@ -2,7 +2,7 @@
 """Turns Google Benchmark JSON files (from tools/run_benchmarks.sh) into the Markdown tables of
 docs/benchmarks.md: medians, and ratios against the peer measured in the same run.
 
-usage: tools/bench_report.py OUT.md signal.json svm.json pipeline.json primitive.json [eval JSONs...]
+usage: tools/bench_report.py OUT.md signal.json svm.json pipeline.json primitive.json features.json
 """
 import json, sys, platform, os
 
@@ -76,20 +76,70 @@ for n in sorted(runs):
     if n.startswith("BM_gestalt_bspline") or n.startswith("BM_gestalt_mdl"):
         extra = ", ".join(f"{k} {runs[n][k]:.3g}" for k in ("rms_mm", "patches", "surfaces") if k in runs[n])
         lines.append(f"| {n} ({extra}) | {fmt(ms(n))} |")
+floor = {fr: ms(f"BM_floor_pass/{fr}") for fr in frames}
+
+
+def stage_row(fr, bench, peer):
+    b = runs.get(f"{bench}/{fr}")
+    if not b:
+        return None
+    g, p = ms(f"{bench}/{fr}"), ms(peer)
+    stages = " | ".join(f"{b.get(k, 0):.2f}" for k in ("normals_ms", "cluster_ms", "surfaces_ms", "relations_ms", "svm_ms", "partition_ms"))
+    return g, p, stages
+
+
+lines.append("\n## Frame to objects, structural level, per stage, vs PCL supervoxels + LCCP\n")
+lines.append("The committed model without the assembly level (`seg.assembly.params.enabled = false`), on one thread and on two "
+             "(`Segmenter::Params::threads = 2`, the same output bit for bit). Stage columns: the segmenter's own wall clock per stage, "
+             "mean over the benchmark's iterations (relations: the patch graph, the per-frame features and the relation vectors; "
+             "partition: the partition and the objects). The one-pass floor: one read of the frame's colours and one write of a "
+             "float per pixel (BM_floor_pass), the least any per-pixel stage costs.\n")
+lines.append("| frame | threads | total ms | normals | clustering | surfaces | relations | SVM | partition | one-pass floor ms | "
+             "PCL LCCP ms | gestalt / LCCP | two threads' speed-up |")
+lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+for fr in frames:
+    one = stage_row(fr, "BM_gestalt_structural", f"BM_pcl_lccp/{fr}")
+    two = stage_row(fr, "BM_gestalt_structural_2threads", f"BM_pcl_lccp/{fr}")
+    if not one:
+        continue
+    for threads, row in ((1, one), (2, two)):
+        if not row:
+            continue
+        g, p, stages = row
+        speedup = f"{one[0] / g:.2f}×" if threads == 2 else ""
+        lines.append(f"| {fr} | {threads} | {fmt(g)} | {stages} | {fmt(floor.get(fr))} | {fmt(p)} | {fmt(g / p) if p else '–'} | {speedup} |")
+
+lines.append("\n## The relation stage feature by feature\n")
+lines.append("`bench_features`: each piece alone on the surfaces the committed model's segmenter produces for the frame, one thread. "
+             "A feature's row includes the grey image it reads (edges, Gabor, Fourier each compute it). Relations: the functor over "
+             "the frame's 3D-neighbour edges; those not listed take under 0.01 ms.\n")
+names = ["BM_patch_graph", "BM_feature_yuv_hist", "BM_feature_edges", "BM_feature_gabor", "BM_feature_fourier"]
+rel = sorted({n.split("/", 1)[0] for n in runs if n.startswith("BM_relation_")})
+rel = [r for r in rel if any((ms(f"{r}/{fr}") or 0) >= 0.01 for fr in frames)]
+cols = names + rel
+lines.append("| frame | " + " | ".join(c.replace("BM_feature_", "").replace("BM_relation_", "").replace("BM_", "") for c in cols) +
+             " | one-pass floor |")
+lines.append("|---|" + "---|" * (len(cols) + 1))
+for fr in frames:
+    if ms(f"BM_patch_graph/{fr}") is None:
+        continue
+    lines.append(f"| {fr} | " + " | ".join(fmt(ms(f"{c}/{fr}")) for c in cols) + f" | {fmt(floor.get(fr))} |")
+
 lines.append("\n## Frame to objects (structural + assembly level, the committed model) vs PCL supervoxels + LCCP\n")
 lines.append("Stage columns: the segmenter's own per-stage wall clock, mean over the benchmark's iterations; assembly: the whole level "
              "(its candidates, contour grouping, relations and SVM, then broken down, and its extra partitions).\n")
-lines.append("| frame | gestalt total ms | normals | clustering | relations | SVM | partition | assembly | candidates | contour grouping | "
-             "assembly relations | assembly SVM | PCL LCCP ms | speed-up |")
-lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+lines.append("| frame | threads | gestalt total ms | normals | clustering | relations | SVM | partition | assembly | candidates | contour grouping | "
+             "assembly relations | assembly SVM | PCL LCCP ms | gestalt / LCCP |")
+lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for fr in frames:
-    b = runs.get(f"BM_gestalt_segment/{fr}")
-    if not b:
-        continue
-    g, p = ms(f"BM_gestalt_segment/{fr}"), ms(f"BM_pcl_lccp/{fr}")
-    stages = " | ".join(f"{b.get(k, 0):.2f}" for k in ("normals_ms", "cluster_ms", "relations_ms", "svm_ms", "partition_ms", "assembly_ms",
-                                                       "as_candidates_ms", "as_grouping_ms", "as_relations_ms", "as_svm_ms"))
-    lines.append(f"| {fr} | {fmt(g)} | {stages} | {fmt(p)} | {fmt(p / g) if p else '–'}× |")
+    for threads, bench in ((1, "BM_gestalt_segment"), (2, "BM_gestalt_segment_2threads")):
+        b = runs.get(f"{bench}/{fr}")
+        if not b:
+            continue
+        g, p = ms(f"{bench}/{fr}"), ms(f"BM_pcl_lccp/{fr}")
+        stages = " | ".join(f"{b.get(k, 0):.2f}" for k in ("normals_ms", "cluster_ms", "relations_ms", "svm_ms", "partition_ms", "assembly_ms",
+                                                           "as_candidates_ms", "as_grouping_ms", "as_relations_ms", "as_svm_ms"))
+        lines.append(f"| {fr} | {threads} | {fmt(g)} | {stages} | {fmt(p)} | {fmt(g / p) if p else '–'} |")
 with open(out, "w") as f:
     f.write("\n".join(lines) + "\n")
 print(f"wrote {out}")
