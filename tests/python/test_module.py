@@ -1,6 +1,7 @@
 """The Python module: frames from numpy view the caller's buffer, segment as the same frame read
 from a file does, bad input raises gestalt.Error naming what was wrong, evaluate() gives the
-figures of `gestalt eval`, and threads segment one Segmenter at once with the sequential result."""
+figures of `gestalt eval`, threads segment one Segmenter at once with the sequential result, and
+Segmenter.threads spreads one call over threads with the same result."""
 import json
 import os
 import subprocess
@@ -117,6 +118,17 @@ def test_threads_segment_one_segmenter_at_once(seg, scene):
     for t in threads:
         t.join()
     assert np.array_equal(got[0], expect[0]) and np.array_equal(got[1], expect[1])
+
+
+def test_threads_inside_one_call_give_the_same_result(seg, scene):
+    two = gestalt.Segmenter.from_model()
+    assert two.threads == 1
+    two.threads = 2
+    a, b = seg.segment(scene), two.segment(scene)
+    assert np.array_equal(a["labels"], b["labels"])
+    assert [o["centroid"].tolist() for o in a["objects"]] == [o["centroid"].tolist() for o in b["objects"]]
+    with pytest.raises(gestalt.Error, match="threads"):
+        two.threads = -1
 
 
 def test_assembly_level_can_be_turned_off(seg, scene):

@@ -323,6 +323,13 @@ void bind_segmenter(py::module_& m) {
             s.seg.assembly.params.enabled = on;
           },
           "whether the assembly level runs (SVM_st+as); False gives the structural level alone (SVM_st)")
+      .def_property(
+          "threads", [](const PySegmenter& s) { return s.seg.params.threads; },
+          [](PySegmenter& s, int n) {
+            if (n < 0 || n > 256) throw InvalidArgument("Segmenter.threads must be in [0, 256] (0: hardware concurrency), got " + std::to_string(n));
+            s.seg.params.threads = n;
+          },
+          "threads inside one segment() call, the caller's included (0: all cores); the result is the same for any value")
       .def(
           "segment",
           [](PySegmenter& s, const PyFrame& f) {
