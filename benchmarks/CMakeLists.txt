@@ -62,12 +62,14 @@ add_executable(calibration_effect calibration_effect.cpp)
 target_link_libraries(calibration_effect PRIVATE gestalt)
 target_compile_definitions(calibration_effect PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# The relation stage feature by feature (docs/benchmarks.md).
-add_executable(bench_features bench_features.cpp)
+# The relation stage feature by feature (docs/benchmarks.md). Not part of `all`, like the label
+# digest below: tools/run_benchmarks.sh builds it by name, and CI's build time stays as it was.
+add_executable(bench_features EXCLUDE_FROM_ALL bench_features.cpp)
 target_link_libraries(bench_features PRIVATE gestalt benchmark::benchmark)
 target_compile_definitions(bench_features PRIVATE GESTALT_BENCH_DATA_DIR="${GESTALT_BENCH_DATA_DIR}" GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# Labels and relation vectors per frame, to show a speed-up changes neither (docs/benchmarks.md).
-add_executable(label_digest label_digest.cpp)
+# Labels and relation vectors per frame, to show a speed-up changes neither (docs/robustness.md):
+# cmake --build build --target label_digest.
+add_executable(label_digest EXCLUDE_FROM_ALL label_digest.cpp)
 target_link_libraries(label_digest PRIVATE gestalt)
 target_compile_definitions(label_digest PRIVATE GESTALT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
