@@ -5,7 +5,8 @@
 /// a tap is one multiply and one add of eight lanes. Where GCC can build clones and the CPU has
 /// AVX2, those are 256-bit instructions (the condition of the normals kernel's dispatch); the
 /// baseline splits them into two 4-float halves. Products and sums are not contracted into fused
-/// multiply-adds in either, so both give the same responses, bit for bit.
+/// multiply-adds in either, so both give the same responses, bit for bit. A build that targets
+/// AVX2 itself (-march=native) has no clones, and its own flags decide about contraction.
 #include <cstddef>
 #include <cstring>
 
