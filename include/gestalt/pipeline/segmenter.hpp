@@ -43,6 +43,15 @@
 
 namespace gestalt {
 
+namespace detail {
+/// A stage's Workspace that has `ThreadPool* pool` gets the segmenter's pool there (null: one
+/// thread) before the stage runs.
+template <class W, class = void>
+struct has_pool : std::false_type {};
+template <class W>
+struct has_pool<W, std::void_t<decltype(std::declval<W&>().pool = static_cast<ThreadPool*>(nullptr))>> : std::true_type {};
+}  // namespace detail
+
 /// Wall-clock milliseconds of each stage of the last segment() call.
 struct StageTimings {
   double normals = 0;         ///< depth-adaptive normals (level 1)
@@ -145,6 +154,7 @@ public:
     auto t0 = clock::now();
     normals.compute(f, ws.normal_map, ws.normals, pool);
     auto t1 = clock::now();
+    if constexpr (detail::has_pool<detail::workspace_of_t<Clusterer>>::value) ws.clusterer.pool = pool;
     detail::run_cluster(clusterer, f, ws.normal_map, ws.patches, ws.clusterer);
     auto t2 = clock::now();
     detail::run_fit(surface_model, f, ws.normal_map, ws.patches, ws.result.surfaces, ws.surface_model);

@@ -19,6 +19,7 @@
 #include "gestalt/core/policies.hpp"
 #include "gestalt/core/constants.hpp"
 #include "gestalt/core/error.hpp"
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/patch_map.hpp"
@@ -60,6 +61,9 @@ struct NormalsClusterer {
     std::vector<std::int32_t> remap;
     PatchStatsScratch stats;
     ///@}
+    /// Threads for the seed ordering (its two halves), or null for the caller alone; the
+    /// Segmenter sets its own pool here. The seeds' order is the same either way.
+    ThreadPool* pool = nullptr;
   };
 
   /// Labels every valid pixel of f with a planar patch and fills pm (allocates its buffers; the
@@ -134,11 +138,21 @@ private:
       ++cnt[b];
       Lp[i] = nvalid[i] ? kFree : fvalid[i] ? kNoNormal : -1;
     };
-    for (std::size_t i = 0; i < half; ++i) {
-      bin_of(i, cnt0);
-      bin_of(half + i, cnt1);
+    if (sc.pool) {
+      // The two halves on two threads: each half's counters and bins are its own.
+      sc.pool->parallel_for(2, [&](std::size_t h) {
+        if (h == 0)
+          for (std::size_t i = 0; i < half; ++i) bin_of(i, cnt0);
+        else
+          for (std::size_t i = half; i < n; ++i) bin_of(i, cnt1);
+      });
+    } else {
+      for (std::size_t i = 0; i < half; ++i) {
+        bin_of(i, cnt0);
+        bin_of(half + i, cnt1);
+      }
+      for (std::size_t i = 2 * half; i < n; ++i) bin_of(i, cnt1);
     }
-    for (std::size_t i = 2 * half; i < n; ++i) bin_of(i, cnt1);
     // Counts to start offsets: bin b of the first half, then bin b of the second half.
     std::uint32_t run = 0;
     for (std::uint32_t b = 0; b <= kBins; ++b) {
@@ -150,11 +164,20 @@ private:
     const std::size_t nseeds = cnt0[kBins];
     sc.order.resize(n);
     std::uint32_t* const order = sc.order.data();
-    for (std::size_t i = 0; i < half; ++i) {
-      order[cnt0[bins[i]]++] = std::uint32_t(i);
-      order[cnt1[bins[half + i]]++] = std::uint32_t(half + i);
+    if (sc.pool) {
+      sc.pool->parallel_for(2, [&](std::size_t h) {
+        if (h == 0)
+          for (std::size_t i = 0; i < half; ++i) order[cnt0[bins[i]]++] = std::uint32_t(i);
+        else
+          for (std::size_t i = half; i < n; ++i) order[cnt1[bins[i]]++] = std::uint32_t(i);
+      });
+    } else {
+      for (std::size_t i = 0; i < half; ++i) {
+        order[cnt0[bins[i]]++] = std::uint32_t(i);
+        order[cnt1[bins[half + i]]++] = std::uint32_t(half + i);
+      }
+      for (std::size_t i = 2 * half; i < n; ++i) order[cnt1[bins[i]]++] = std::uint32_t(i);
     }
-    for (std::size_t i = 2 * half; i < n; ++i) order[cnt1[bins[i]]++] = std::uint32_t(i);
     return nseeds;
   }
 
