@@ -1,6 +1,6 @@
-// What a speed-up must leave unchanged, per frame: the object labels and the structural relation
-// vectors (every 3D-neighbour edge) of the committed model's segmenter, for every .pcd of the
-// folders given. Writes JSON: per frame a hash of the label image and the relation values
+// What a speed-up must leave unchanged, per frame: the object labels, the structural relation
+// vectors (every 3D-neighbour edge) and the assembly level's pair vectors of the committed model's
+// segmenter, for every .pcd of the folders given. Writes JSON: per frame a hash of the label image and the relation values
 // themselves, so that two builds (or two thread counts) can be compared exactly, or to within a
 // stated tolerance (tools/compare_digests.py).
 //   label_digest [--threads N] [--no-assembly] --json OUT FOLDER...
@@ -75,6 +75,19 @@ int main(int argc, char** argv) {
       }
       js << "]";
       first = false;
+    }
+    // The assembly level's candidate pairs and their relation vectors (empty when it is off).
+    js << "], \"assembly\": [";
+    if constexpr (decltype(seg.assembly)::compiled) {
+      const auto& A = ws.assembly;
+      for (std::size_t k = 0; k < A.candidates.pairs.size() && k < A.pair_features.size(); ++k) {
+        js << (k ? ", " : "") << "[" << A.candidates.pairs[k].a << ", " << A.candidates.pairs[k].b;
+        for (double x : A.pair_features[k]) {
+          std::snprintf(buf, sizeof buf, ", %.17g", x);
+          js << buf;
+        }
+        js << "]";
+      }
     }
     js << "]}";
   }

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Compares two label_digest JSON files (benchmarks/label_digest.cpp): the frames whose labels
-differ, and per relation the largest absolute and relative difference over all edges.
+differ, and per relation the largest absolute and relative difference over all edges (the
+structural edges, and the assembly level's candidate pairs where both digests hold them).
     python3 tools/compare_digests.py A.json B.json [--tolerance T]
 Exit status 1 when a frame's labels differ, its edges differ, or a relation differs by more than
 T relative (default 0: bit-identical)."""
@@ -41,10 +42,28 @@ def main():
                 diff = abs(x - y)
                 worst_abs[d] = max(worst_abs[d], diff)
                 worst_rel[d] = max(worst_rel[d], diff / max(abs(x), abs(y), 1e-12))
-    print(f"{len(A)} frames, {edges} edges; labels differ on {len(labels)} frames" + (f": {', '.join(labels)}" if labels else ""))
+    # The assembly pairs (digests written before they were added hold none).
+    pairs = 0
+    as_abs = as_rel = 0.0
+    for f in sorted(A):
+        if "assembly" not in A[f] or "assembly" not in B[f]:
+            continue
+        pa, pb = A[f]["assembly"], B[f]["assembly"]
+        if [e[:2] for e in pa] != [e[:2] for e in pb]:
+            print(f"{f}: different assembly pairs")
+            bad = True
+            continue
+        for ea, eb in zip(pa, pb):
+            pairs += 1
+            for x, y in zip(ea[2:], eb[2:]):
+                diff = abs(x - y)
+                as_abs = max(as_abs, diff)
+                as_rel = max(as_rel, diff / max(abs(x), abs(y), 1e-12))
+    print(f"{len(A)} frames, {edges} edges, {pairs} assembly pairs; labels differ on {len(labels)} frames" + (f": {', '.join(labels)}" if labels else ""))
     for d in range(dims):
         print(f"  {NAMES[d]:6s} max |diff| {worst_abs[d]:.3g}  max relative {worst_rel[d]:.3g}")
-    if labels or bad or max(worst_rel) > args.tolerance:
+    print(f"  assembly relations: max |diff| {as_abs:.3g}  max relative {as_rel:.3g}")
+    if labels or bad or max(worst_rel + [as_rel]) > args.tolerance:
         return 1
     return 0
 
