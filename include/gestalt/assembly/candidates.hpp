@@ -121,55 +121,47 @@ private:
   /// returns the smallest distance; appends nothing and returns infinity when no point of a is
   /// within `reject` of b's contour (which a few bounded queries tell). Exact, without a query
   /// for most points: they are visited by their distance to b's box (a lower bound of their
-  /// distance to b's contour), each query is bounded by the farthest point kept so far, and the
-  /// visit stops when the bound of the next point is no nearer than that.
+  /// distance to b's contour), in rounds of the nearest by that bound; each query is bounded by
+  /// the farthest point kept so far, and the visit stops when no point left has a bound nearer
+  /// than that. Of points at the same distance at the share's edge, the first visited is kept.
   float nearest_share(const SurfaceContours& C, std::size_t a, std::size_t b, double share, float reject) {
     constexpr float inf = std::numeric_limits<float>::infinity();
     const std::uint32_t f = C.first[a], n = C.first[a + 1] - f;
     if (n == 0 || C.count(b) == 0) return inf;
     const std::size_t keep = std::max<std::size_t>(1, std::size_t(std::ceil(share * double(n))));
-    // by_box_: (squared box distance, point), sorted as far as visited: the visit mostly stops
-    // within the first few times `keep` points, so only those are sorted up front.
     by_box_.resize(n);
     for (std::uint32_t i = 0; i < n; ++i) {
       const Eigen::Vector3f& x = C.points[f + i].p;
       by_box_[i] = {(lo_[b] - x).cwiseMax(x - hi_[b]).cwiseMax(0.f).squaredNorm(), f + i};
     }
-    std::size_t sorted = std::min<std::size_t>(n, 2 * keep + 16);
-    std::nth_element(by_box_.begin(), by_box_.begin() + long(sorted - 1), by_box_.end());
-    std::sort(by_box_.begin(), by_box_.begin() + long(sorted));
-    const auto visit = [&](std::size_t k) {
-      if (k >= sorted && sorted < n) {
-        std::sort(by_box_.begin() + long(sorted), by_box_.end());
-        sorted = n;
-      }
-      return k < n;
-    };
+    const std::size_t first_round = 2 * keep + 16;
     if (reject < inf) {
       // A little beyond `reject`: whether the pair is kept is decided on the exact distance.
       const float r2 = reject * reject * 1.001f;
       bool near_enough = false;
-      for (std::size_t k = 0; !near_enough && visit(k) && by_box_[k].first < r2; ++k)
-        near_enough = C.nearest_within(b, C.points[by_box_[k].second].p, r2).first >= 0;
+      visit_by_bound(first_round, r2, [&](std::uint32_t i) {
+        near_enough = C.nearest_within(b, C.points[i].p, r2).first >= 0;
+        return near_enough ? 0.f : r2;
+      });
       if (!near_enough) return inf;
     }
     // A max-heap (by squared distance) of the nearest points found so far.
     const auto farther = [](const NearPoint& x, const NearPoint& y) { return x.distance < y.distance; };
     tmp_.clear();
-    for (std::size_t k = 0; visit(k); ++k) {
-      const auto [lb, i] = by_box_[k];
+    visit_by_bound(first_round, inf, [&](std::uint32_t i) {
       const bool full = tmp_.size() == keep;
-      if (full && !(lb < tmp_.front().distance)) break;
       const auto [j, d2] = C.nearest_within(b, C.points[i].p, full ? tmp_.front().distance : inf);
-      if (j < 0) continue;
-      if (full) {
-        std::pop_heap(tmp_.begin(), tmp_.end(), farther);
-        tmp_.back() = {i, std::uint32_t(j), d2};
-      } else {
-        tmp_.push_back({i, std::uint32_t(j), d2});
+      if (j >= 0) {
+        if (full) {
+          std::pop_heap(tmp_.begin(), tmp_.end(), farther);
+          tmp_.back() = {i, std::uint32_t(j), d2};
+        } else {
+          tmp_.push_back({i, std::uint32_t(j), d2});
+        }
+        std::push_heap(tmp_.begin(), tmp_.end(), farther);
       }
-      std::push_heap(tmp_.begin(), tmp_.end(), farther);
-    }
+      return tmp_.size() == keep ? tmp_.front().distance : inf;
+    });
     std::sort(tmp_.begin(), tmp_.end(), [](const NearPoint& x, const NearPoint& y) { return x.p < y.p; });
     float best = inf;
     for (auto& q : tmp_) {
@@ -180,10 +172,29 @@ private:
     return best;
   }
 
+  /// Calls fn(point) for the points of by_box_ (squared box distance, point) whose bound is
+  /// below the cut, the cut being `cut` at first and then what fn returns. Points are taken in
+  /// rounds of the lowest bounds not yet visited (the first `first` of them, then twice as many
+  /// each round), each round in no particular order; the visit stops when the lowest bound left
+  /// is no lower than the cut. Nothing past a round needs ordering, and a large contour mostly
+  /// ends within the first.
+  template <class Fn>
+  void visit_by_bound(std::size_t first, float cut, Fn&& fn) {
+    const std::size_t n = by_box_.size();
+    for (std::size_t s = 0, step = first; s < n; s += step, step *= 2) {
+      const std::size_t e = std::min(n, s + step);
+      // After nth_element, every bound past e − 1 is at least the one at e − 1.
+      if (e < n) std::nth_element(by_box_.begin() + long(s), by_box_.begin() + long(e - 1), by_box_.end());
+      for (std::size_t k = s; k < e; ++k)
+        if (by_box_[k].first < cut) cut = fn(by_box_[k].second);
+      if (e == n || !(by_box_[e - 1].first < cut)) return;
+    }
+  }
+
   std::vector<Eigen::Vector3f> lo_, hi_;
   std::vector<char> use_;
   std::vector<NearPoint> tmp_;  ///< distances squared until the share is chosen
-  std::vector<std::pair<float, std::uint32_t>> by_box_;
+  std::vector<std::pair<float, std::uint32_t>> by_box_;  ///< (squared box distance to the other surface's contour box, point)
 };
 
 }  // namespace gestalt
