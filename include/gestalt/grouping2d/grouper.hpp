@@ -343,6 +343,16 @@ private:
   }
 
   void find_closure(int jid, int sense);
+  /// find_closure's per-node state (by 2 · line + end), kept across its calls: valid where a
+  /// node's stamp is the current search's.
+  struct ClosureSearch {
+    std::vector<double> dist, turned;
+    std::vector<std::pair<int, int>> prev;  // node -> (previous node, junction)
+    std::vector<int> depth;
+    std::vector<std::uint32_t> stamp;
+    std::uint32_t search = 0;
+    std::vector<std::pair<double, int>> queue;
+  } closure_search_;
 
   // ---- rectangles, flaps, cuboids ----------------------------------------------------------
 

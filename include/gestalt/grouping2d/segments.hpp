@@ -245,6 +245,8 @@ inline Segments segment_chains(const std::vector<EdgeChain>& chains, const Segme
   Segments S;
   std::vector<detail::Piece> pieces;
   std::vector<detail::ArcChoice> choice;
+  // split_arcs takes an arc only with min_arc_sweep <= |sweep| < 2π + 0.5.
+  const bool arcs_possible = p.min_arc_sweep < 2 * M_PI + 0.5;
   for (int ci = 0; ci < int(chains.size()); ++ci) {
     const auto& P = chains[std::size_t(ci)].points;
     const int n = int(P.size());
@@ -268,7 +270,13 @@ inline Segments segment_chains(const std::vector<EdgeChain>& chains, const Segme
       detail::split_lines(P, 0, n - 1, p, pieces);
     }
     choice.clear();
-    detail::split_arcs(P, pieces, 0, int(pieces.size()) - 1, p, choice);
+    if (arcs_possible) {
+      detail::split_arcs(P, pieces, 0, int(pieces.size()) - 1, p, choice);
+    } else {
+      // No sweep can pass (e.g. contours as polylines): what split_arcs would return, each
+      // piece a line, without its circle fits.
+      for (int i = 0; i < int(pieces.size()); ++i) choice.push_back({i, i, false, {}, pieces[std::size_t(i)].sig});
+    }
     for (const auto& ch : choice) {
       if (ch.arc) {
         Arc a = ch.a;

@@ -11,27 +11,44 @@ inline auto AnytimeGrouper::find_closure(int jid, int sense) -> void {
   // Path: enter b at eb, ..., end by entering a at 1 - ea; junction J closes it. The search
   // carries the accumulated turning: a convex contour turns once around (2π) with one sign.
   const int start = 2 * J.b + J.eb, target = 2 * J.a + (1 - J.ea);
+  // The search's per-node state lives in closure_search_, reused across calls: a node's entries
+  // count only when its stamp is this search's (a node never reached is at infinite distance).
+  auto& X = closure_search_;
   const std::size_t N = 2 * lines_.size();
-  std::vector<double> dist(N, std::numeric_limits<double>::infinity()), turned(N, 0.0);
-  std::vector<std::pair<int, int>> prev(N, {-1, -1});  // node -> (previous node, junction)
-  std::vector<int> depth(N, 0);
+  if (X.stamp.size() < N) {
+    X.dist.resize(N);
+    X.turned.resize(N);
+    X.prev.resize(N);
+    X.depth.resize(N);
+    X.stamp.resize(N, 0);
+  }
+  if (++X.search == 0) {  // the stamps wrapped around: start them afresh
+    std::fill(X.stamp.begin(), X.stamp.end(), 0u);
+    X.search = 1;
+  }
+  const auto dist = [&](int n) { return X.stamp[std::size_t(n)] == X.search ? X.dist[std::size_t(n)] : std::numeric_limits<double>::infinity(); };
   using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
-  dist[std::size_t(start)] = 0;
-  depth[std::size_t(start)] = 1;
-  turned[std::size_t(start)] = turning_angle(J.a, J.ea, J.b, J.eb);
-  pq.push({0, start});
+  auto& pq = X.queue;  // a min-heap, as std::priority_queue<Item, std::vector<Item>, std::greater<Item>> keeps it
+  pq.clear();
+  const auto later = std::greater<Item>();
+  X.stamp[std::size_t(start)] = X.search;
+  X.dist[std::size_t(start)] = 0;
+  X.prev[std::size_t(start)] = {-1, -1};
+  X.depth[std::size_t(start)] = 1;
+  X.turned[std::size_t(start)] = turning_angle(J.a, J.ea, J.b, J.eb);
+  pq.push_back({0, start});
   bool found = false;
   const double full = 2 * M_PI;
   while (!pq.empty()) {
-    const auto [d, node] = pq.top();
-    pq.pop();
-    if (d > dist[std::size_t(node)]) continue;
+    std::pop_heap(pq.begin(), pq.end(), later);
+    const auto [d, node] = pq.back();
+    pq.pop_back();
+    if (d > dist(node)) continue;
     if (node == target) {
-      found = std::abs(std::abs(turned[std::size_t(node)]) - full) < 0.6;
+      found = std::abs(std::abs(X.turned[std::size_t(node)]) - full) < 0.6;
       break;
     }
-    if (depth[std::size_t(node)] >= params.max_closure_lines) continue;
+    if (X.depth[std::size_t(node)] >= params.max_closure_lines) continue;
     const int line = node / 2, exit_end = 1 - node % 2;
     const int exit_rep = end_rep_[std::size_t(2 * line + exit_end)];
     for (int k : line_junctions_[std::size_t(exit_rep)]) {
@@ -51,15 +68,17 @@ inline auto AnytimeGrouper::find_closure(int jid, int sense) -> void {
       for (int next : end_members_[std::size_t(end_rep_[std::size_t(other)])]) {
         if (next / 2 == line) continue;
         if (next / 2 == J.b && next != start) continue;
-        const double tr = turned[std::size_t(node)] + turning_angle(line, exit_end, next / 2, next % 2);
+        const double tr = X.turned[std::size_t(node)] + turning_angle(line, exit_end, next / 2, next % 2);
         if (tr * sense < -0.3 || std::abs(tr) > full + 0.4) continue;  // turned back, or more than once around
         const double nd = d + K.gap + 1;
-        if (nd < dist[std::size_t(next)]) {
-          dist[std::size_t(next)] = nd;
-          prev[std::size_t(next)] = {node, k};
-          depth[std::size_t(next)] = depth[std::size_t(node)] + 1;
-          turned[std::size_t(next)] = tr;
-          pq.push({nd, next});
+        if (nd < dist(next)) {
+          X.stamp[std::size_t(next)] = X.search;
+          X.dist[std::size_t(next)] = nd;
+          X.prev[std::size_t(next)] = {node, k};
+          X.depth[std::size_t(next)] = X.depth[std::size_t(node)] + 1;
+          X.turned[std::size_t(next)] = tr;
+          pq.push_back({nd, next});
+          std::push_heap(pq.begin(), pq.end(), later);
         }
       }
     }
@@ -70,7 +89,7 @@ inline auto AnytimeGrouper::find_closure(int jid, int sense) -> void {
   for (int n = target;;) {
     nodes.push_back(n);
     if (n == start) break;
-    const auto pr = prev[std::size_t(n)];
+    const auto pr = X.prev[std::size_t(n)];
     juncs.push_back(pr.second);
     n = pr.first;
   }
