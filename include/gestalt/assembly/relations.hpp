@@ -18,6 +18,7 @@
 #include "gestalt/assembly/candidates.hpp"
 #include "gestalt/assembly/contour_grouping.hpp"
 #include "gestalt/assembly/contours.hpp"
+#include "gestalt/core/rounding.hpp"
 #include "gestalt/structural/relation_set.hpp"
 #include "gestalt/structural/relations.hpp"
 
@@ -229,7 +230,7 @@ struct ContourNormalDistance {
 namespace detail {
 /// The 3D point of image position x (nearest pixel with valid depth within 2 px), if any.
 inline bool point_at(const RgbdFrame& f, const grouping2d::Vec2& x, Eigen::Vector3f& out) {
-  const int u0 = int(std::lround(x.x())), v0 = int(std::lround(x.y()));
+  const int u0 = int(gestalt::detail::lround_inline(x.x())), v0 = int(gestalt::detail::lround_inline(x.y()));
   for (int r = 0; r <= 2; ++r)
     for (int dv = -r; dv <= r; ++dv)
       for (int du = -r; du <= r; ++du) {
@@ -311,7 +312,7 @@ struct CollinearityOcclusion {
     for (int t = 1; t < steps; ++t) {
       const double w = double(t) / steps;
       const grouping2d::Vec2 x = pa + w * (pb - pa);
-      const int u = int(std::lround(x.x())), v = int(std::lround(x.y()));
+      const int u = int(gestalt::detail::lround_inline(x.x())), v = int(gestalt::detail::lround_inline(x.y()));
       if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(u, v)) continue;
       const double z_hyp = (1 - w) * A.z() + w * B.z();
       s += z_hyp - double(f.point(u, v).z());
@@ -351,7 +352,7 @@ struct GapOcclusion {
         const double w = double(t) / steps;
         const Eigen::Vector3d X = A + w * (B - A);
         const Eigen::Vector2d x = K.project(X);
-        const int u = int(std::lround(x.x())), v = int(std::lround(x.y()));
+        const int u = int(gestalt::detail::lround_inline(x.x())), v = int(gestalt::detail::lround_inline(x.y()));
         if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(u, v)) continue;
         const std::int32_t owner = L(u, v);
         if (owner == e.a || owner == e.b) continue;
@@ -381,12 +382,28 @@ inline const EvidenceMemo::ClosureArea& closure_area(const AssemblyContext& c, i
   }
   const auto& L = c.base.surfaces.map.labels;
   std::vector<std::int32_t> owners;
-  for (int v = std::max(0, int(lo_v)); v <= std::min(L.height() - 1, int(hi_v)); v += 2)
-    for (int u = std::max(0, int(lo_u)); u <= std::min(L.width() - 1, int(hi_u)); u += 2) {
-      if (!grouping2d::detail::point_in_polygon(poly, grouping2d::Vec2(u, v))) continue;
+  // Per sampled row, the sides' crossings as point_in_polygon computes them (the same
+  // expression, which does not depend on u), sorted: a sample is inside where an odd number of
+  // crossings lie to its right, as point_in_polygon counts.
+  std::vector<double> xs;
+  const int u_first = std::max(0, int(lo_u)), u_last = std::min(L.width() - 1, int(hi_u));
+  for (int v = std::max(0, int(lo_v)); v <= std::min(L.height() - 1, int(hi_v)); v += 2) {
+    xs.clear();
+    const double y = v;
+    for (std::size_t i = 0, n = poly.size(), j = n - 1; i < n; j = i++)
+      if ((poly[i].y() > y) != (poly[j].y() > y)) {
+        const double x = (poly[j].x() - poly[i].x()) * (y - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x();
+        if (!std::isnan(x)) xs.push_back(x);  // u < NaN is false: such a side never counts
+      }
+    std::sort(xs.begin(), xs.end());
+    std::size_t left = 0;  // crossings at or left of u (not u < x)
+    for (int u = u_first; u <= u_last; u += 2) {
+      while (left < xs.size() && !(double(u) < xs[left])) ++left;
+      if ((xs.size() - left) % 2 == 0) continue;
       A.inside += 1;
       owners.push_back(L(u, v));
     }
+  }
   std::sort(owners.begin(), owners.end());
   for (std::size_t i = 0; i < owners.size();) {
     std::size_t j = i;

@@ -30,6 +30,7 @@
 #include "gestalt/core/image.hpp"
 #include "gestalt/core/intrinsics.hpp"
 #include "gestalt/core/random.hpp"
+#include "gestalt/core/rounding.hpp"
 #include "gestalt/grouping2d/detail/geometry.hpp"
 #include "gestalt/grouping2d/detail/upright.hpp"
 #include "gestalt/grouping2d/grouping_params.hpp"

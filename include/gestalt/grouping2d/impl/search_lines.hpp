@@ -229,7 +229,7 @@ inline auto AnytimeGrouper::add_sl(int owner, int kind, int end, int normal, con
   s.normal = std::uint8_t(normal);
   s.origin = origin;
   s.dir = dir;
-  s.last = Eigen::Vector2i(int(std::lround(origin.x())), int(std::lround(origin.y())));
+  s.last = Eigen::Vector2i(int(gestalt::detail::lround_inline(origin.x())), int(gestalt::detail::lround_inline(origin.y())));
   sls_.push_back(s);
   recent_hits_.emplace_back();
   recent_hits_.back().fill(-1);
@@ -251,7 +251,7 @@ inline auto AnytimeGrouper::draw_body(int li) -> void {
   Eigen::Vector2i prev(-1, -1);
   for (int k = 0; k <= n; ++k) {
     const Vec2 q = l.p[0] + (l.p[1] - l.p[0]) * (double(k) / n);
-    const Eigen::Vector2i px(int(std::lround(q.x())), int(std::lround(q.y())));
+    const Eigen::Vector2i px(int(gestalt::detail::lround_inline(q.x())), int(gestalt::detail::lround_inline(q.y())));
     if (px == prev || !head_.contains(px.x(), px.y())) continue;
     if (prev.x() >= 0 && px.x() != prev.x() && px.y() != prev.y() && head_.contains(px.x(), prev.y())) push_vote(px.x(), prev.y(), -1 - li);
     push_vote(px.x(), px.y(), -1 - li);
@@ -281,7 +281,7 @@ inline auto AnytimeGrouper::grow(int s) -> bool {
   SearchLine& L = sls_[std::size_t(s)];
   if (L.done) return false;
   const Vec2 q = L.origin + L.dir * double(L.length + 1);
-  const Eigen::Vector2i px(int(std::lround(q.x())), int(std::lround(q.y())));
+  const Eigen::Vector2i px(int(gestalt::detail::lround_inline(q.x())), int(gestalt::detail::lround_inline(q.y())));
   if (!head_.contains(px.x(), px.y())) {
     L.done = true;
     return false;
