@@ -16,6 +16,7 @@
 #include "gestalt/assembly/contours.hpp"
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/surface_set.hpp"
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/grouping2d/edge_chains.hpp"
 #include "gestalt/grouping2d/grouper.hpp"
 #include "gestalt/grouping2d/segments.hpp"
@@ -47,8 +48,10 @@ struct ContourGrouping {
   ///@}
   std::size_t steps_done = 0;  ///< search-line steps the last compute() ran
 
-  /// Groups the contours of the surfaces k with use[k] != 0.
-  void compute(const SurfaceSet& S, const SurfaceContours& C, const std::vector<char>& use, const Params& p) {
+  /// Groups the contours of the surfaces k with use[k] != 0. With a pool, the surfaces'
+  /// contours are split into lines on its threads (the grouping itself is one sequence of
+  /// steps): the same lines, junctions and closures.
+  void compute(const SurfaceSet& S, const SurfaceContours& C, const std::vector<char>& use, const Params& p, ThreadPool* pool = nullptr) {
     detail::require(use.size() == S.size(), "ContourGrouping::compute: one use flag per surface");
     lines.clear();
     owner.clear();
@@ -60,23 +63,27 @@ struct ContourGrouping {
     const int W = S.map.labels.width(), H = S.map.labels.height();
     grouping2d::SegmentParams sp = p.grouping.segments;
     sp.min_arc_sweep = 1e9;  // contours become polylines: every piece a line
-    Image<std::uint8_t> crop;
-    for (std::size_t k = 0; k < S.size(); ++k) {
-      if (!use[k] || C.count(k) == 0) continue;
+    if (surface_lines_.size() < S.size()) surface_lines_.resize(S.size());
+    parallel_for(pool, S.size(), [&](std::size_t k) {
+      auto& out = surface_lines_[k];
+      out.clear();
+      if (!use[k] || C.count(k) == 0) return;
       const Patch& P = S.map.patches[k];
       const int u0 = std::max(0, P.u_min - 1), v0 = std::max(0, P.v_min - 1);
       const int u1 = std::min(W - 1, P.u_max + 1), v1 = std::min(H - 1, P.v_max + 1);
-      crop.resize(u1 - u0 + 1, v1 - v0 + 1, 0);
+      Image<std::uint8_t> crop(u1 - u0 + 1, v1 - v0 + 1, 0);
       for (auto q = C.begin(k); q != C.end(k); ++q) crop(int(q->pixel % std::uint32_t(W)) - u0, int(q->pixel / std::uint32_t(W)) - v0) = 1;
       const auto chains = grouping2d::link_edge_chains(crop, p.min_chain_pixels);
-      auto seg = grouping2d::segment_chains(chains, sp);
-      for (auto& l : seg.lines) {
+      out = grouping2d::segment_chains(chains, sp).lines;
+      for (auto& l : out) {
         l.p[0] += grouping2d::Vec2(u0, v0);
         l.p[1] += grouping2d::Vec2(u0, v0);
         l.chain = -1;
-        lines.push_back(l);
-        owner.push_back(int(k));
       }
+    });
+    for (std::size_t k = 0; k < S.size(); ++k) {
+      lines.insert(lines.end(), surface_lines_[k].begin(), surface_lines_[k].end());
+      owner.insert(owner.end(), surface_lines_[k].size(), int(k));
     }
     if (lines.empty()) return;
     grouping2d::GroupingParams gp = p.grouping;
@@ -115,6 +122,8 @@ struct ContourGrouping {
   const std::vector<int>& closures_of(int a, int b) const { return find(pair_closures, a, b); }
 
 private:
+  std::vector<std::vector<grouping2d::Line>> surface_lines_;  // by surface, joined into lines
+
   static const std::vector<int>& find(const std::map<std::pair<int, int>, std::vector<int>>& m, int a, int b) {
     static const std::vector<int> none;
     const auto it = m.find(a < b ? std::make_pair(a, b) : std::make_pair(b, a));

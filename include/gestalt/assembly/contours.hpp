@@ -18,6 +18,7 @@
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/surface_set.hpp"
+#include "gestalt/core/thread_pool.hpp"
 
 namespace gestalt {
 
@@ -40,35 +41,17 @@ struct SurfaceContours {
   const Point* end(std::size_t k) const { return points.data() + first[k + 1]; }  ///< past surface k's last contour point
   std::size_t count(std::size_t k) const { return first[k + 1] - first[k]; }      ///< surface k's contour points
 
-  /// The contours of every surface of S (labels: S.map.labels).
-  void compute(const RgbdFrame& f, const NormalMap& nm, const SurfaceSet& S) {
-    const auto& L = S.map.labels;
-    const int W = L.width(), H = L.height();
+  /// The contours of every surface of S (labels: S.map.labels). With a pool, the surfaces are
+  /// traced on its threads and joined in their order: the same points.
+  void compute(const RgbdFrame& f, const NormalMap& nm, const SurfaceSet& S, ThreadPool* pool = nullptr) {
     const std::size_t n = S.size();
+    if (parts_.size() < n) parts_.resize(n);
+    parallel_for(pool, n, [&](std::size_t k) { trace(f, nm, S, k, parts_[k]); });
     first.assign(n + 1, 0);
     points.clear();
-    static const int du[8] = {1, 0, -1, 0, 1, -1, -1, 1}, dv[8] = {0, 1, 0, -1, 1, 1, -1, -1};
     for (std::size_t k = 0; k < n; ++k) {
       first[k] = std::uint32_t(points.size());
-      for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {
-        const std::uint32_t i = *it;
-        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
-        const auto inside = [&](int d) {
-          const int x = u + du[d], y = v + dv[d];
-          return x >= 0 && y >= 0 && x < W && y < H && L(x, y) == std::int32_t(k);
-        };
-        if (inside(0) && inside(1) && inside(2) && inside(3)) continue;  // not on the contour
-        Eigen::Vector2f out = Eigen::Vector2f::Zero();
-        for (int d = 0; d < 8; ++d)
-          if (!inside(d)) out += Eigen::Vector2f(float(du[d]), float(dv[d]));
-        Point q;
-        q.pixel = i;
-        q.p = f.point(i);
-        if (i < nm.valid.size() && nm.valid[i]) q.normal = nm.normals[i];
-        const float len = out.norm();
-        q.out = len > 0 ? Eigen::Vector2f(out / len) : Eigen::Vector2f::Zero();
-        points.push_back(q);
-      }
+      points.insert(points.end(), parts_[k].begin(), parts_[k].end());
     }
     first[n] = std::uint32_t(points.size());
     trees.clear();
@@ -121,6 +104,33 @@ struct SurfaceContours {
   }
 
 private:
+  /// Surface k's contour points, in the order of its pixels.
+  static void trace(const RgbdFrame& f, const NormalMap& nm, const SurfaceSet& S, std::size_t k, std::vector<Point>& out) {
+    const auto& L = S.map.labels;
+    const int W = L.width(), H = L.height();
+    static const int du[8] = {1, 0, -1, 0, 1, -1, -1, 1}, dv[8] = {0, 1, 0, -1, 1, 1, -1, -1};
+    out.clear();
+    for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {
+      const std::uint32_t i = *it;
+      const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+      const auto inside = [&](int d) {
+        const int x = u + du[d], y = v + dv[d];
+        return x >= 0 && y >= 0 && x < W && y < H && L(x, y) == std::int32_t(k);
+      };
+      if (inside(0) && inside(1) && inside(2) && inside(3)) continue;  // not on the contour
+      Eigen::Vector2f o = Eigen::Vector2f::Zero();
+      for (int d = 0; d < 8; ++d)
+        if (!inside(d)) o += Eigen::Vector2f(float(du[d]), float(dv[d]));
+      Point q;
+      q.pixel = i;
+      q.p = f.point(i);
+      if (i < nm.valid.size() && nm.valid[i]) q.normal = nm.normals[i];
+      const float len = o.norm();
+      q.out = len > 0 ? Eigen::Vector2f(o / len) : Eigen::Vector2f::Zero();
+      out.push_back(q);
+    }
+  }
+
   /// nanoflann result set of one nearest neighbour strictly nearer than a bound.
   struct Nearest {
     float d2;
@@ -141,6 +151,7 @@ private:
     std::unique_ptr<Tree> tree;
   };
   mutable std::vector<std::unique_ptr<TreeData>> trees;
+  std::vector<std::vector<Point>> parts_;  // by surface, joined into points
 };
 
 }  // namespace gestalt

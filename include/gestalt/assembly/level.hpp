@@ -23,6 +23,7 @@
 #include "gestalt/assembly/relations.hpp"
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/policies.hpp"
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/learn/classifier.hpp"
 
 namespace gestalt {
@@ -104,24 +105,33 @@ struct AssemblyLevel {
   bool active() const { return params.enabled; }
 
   /// Candidates and their relations. groups: a structural group per surface, or empty (all
-  /// pairs, for training).
-  void compute_relations(const RelationContext& base, const std::vector<int>& groups, Workspace& ws) const {
+  /// pairs, for training). With a pool, the contours, the candidates' searches, the contour
+  /// chains and the pairs' relations are spread over its threads, with the same result.
+  void compute_relations(const RelationContext& base, const std::vector<int>& groups, Workspace& ws, ThreadPool* pool = nullptr) const {
     using clock = std::chrono::steady_clock;
     auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
     const auto t0 = clock::now();
-    ws.contours.compute(base.frame, base.normals, base.surfaces);
-    ws.candidates.find(base.surfaces, ws.contours, groups, params.candidates);
+    ws.contours.compute(base.frame, base.normals, base.surfaces, pool);
+    ws.candidates.find(base.surfaces, ws.contours, groups, params.candidates, pool);
     const auto t1 = clock::now();
     // Only surfaces in some candidate pair need their contours grouped.
     std::vector<char> use(base.surfaces.size(), 0);
     for (const auto& e : ws.candidates.pairs) use[std::size_t(e.a)] = use[std::size_t(e.b)] = 1;
-    ws.grouping.compute(base.surfaces, ws.contours, use, params.grouping);
+    ws.grouping.compute(base.surfaces, ws.contours, use, params.grouping, pool);
     const auto t2 = clock::now();
     ws.features.compute(base.normals, base.surfaces);
-    assembly_relations::detail::EvidenceMemo evidence;
-    const AssemblyContext ctx{base, ws.contours, ws.candidates, ws.grouping, ws.features, evidence};
-    ws.pair_features.resize(ws.candidates.pairs.size());
-    for (std::size_t k = 0; k < ws.candidates.pairs.size(); ++k) relations.evaluate(ctx, ws.candidates.pairs[k], ws.pair_features[k]);
+    // The closures' areas are counted once, before the pairs share them; each block of pairs
+    // keeps its own memo of the pair being evaluated.
+    assembly_relations::detail::EvidenceMemo frame_memo;
+    assembly_relations::detail::count_closure_areas(AssemblyContext{base, ws.contours, ws.candidates, ws.grouping, ws.features, frame_memo}, pool);
+    const std::size_t n = ws.candidates.pairs.size(), block = 8;
+    ws.pair_features.resize(n);
+    parallel_for(pool, (n + block - 1) / block, [&](std::size_t b) {
+      assembly_relations::detail::EvidenceMemo memo;
+      memo.counted = &frame_memo.closure_area;
+      const AssemblyContext ctx{base, ws.contours, ws.candidates, ws.grouping, ws.features, memo};
+      for (std::size_t k = b * block; k < std::min(n, (b + 1) * block); ++k) relations.evaluate(ctx, ws.candidates.pairs[k], ws.pair_features[k]);
+    });
     const auto t3 = clock::now();
     ws.timings.candidates = ms(t0, t1);
     ws.timings.grouping = ms(t1, t2);

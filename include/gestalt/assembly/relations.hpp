@@ -19,6 +19,7 @@
 #include "gestalt/assembly/contour_grouping.hpp"
 #include "gestalt/assembly/contours.hpp"
 #include "gestalt/core/rounding.hpp"
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/structural/relation_set.hpp"
 #include "gestalt/structural/relations.hpp"
 
@@ -85,6 +86,9 @@ struct EvidenceMemo {
     }
   };
   std::vector<ClosureArea> closure_area;
+  /// Closure areas counted beforehand (by count_closure_areas on another memo), read before
+  /// closure_area: memos of pairs evaluated on different threads share them. Null: none.
+  const std::vector<ClosureArea>* counted = nullptr;
 };
 }  // namespace assembly_relations::detail
 
@@ -369,6 +373,8 @@ struct GapOcclusion {
 namespace detail {
 /// The area samples of closure `id` and the surfaces they fall on (EvidenceMemo::ClosureArea).
 inline const EvidenceMemo::ClosureArea& closure_area(const AssemblyContext& c, int id) {
+  if (const auto* shared = c.evidence.counted; shared && std::size_t(id) < shared->size() && (*shared)[std::size_t(id)].counted)
+    return (*shared)[std::size_t(id)];
   auto& all = c.evidence.closure_area;
   if (all.size() != c.grouping.closures.size()) all.assign(c.grouping.closures.size(), {});
   auto& A = all[std::size_t(id)];
@@ -412,6 +418,19 @@ inline const EvidenceMemo::ClosureArea& closure_area(const AssemblyContext& c, i
     i = j;
   }
   return A;
+}
+/// Counts, into c.evidence, the areas of every closure that joins a candidate pair, each on one
+/// thread of the pool (or all on the caller's): what closure_area would count on first use.
+inline void count_closure_areas(const AssemblyContext& c, ThreadPool* pool) {
+  auto& all = c.evidence.closure_area;
+  if (all.size() != c.grouping.closures.size()) all.assign(c.grouping.closures.size(), {});
+  std::vector<int> ids;
+  for (const auto& e : c.candidates.pairs)
+    for (int id : c.grouping.closures_of(e.a, e.b)) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  // Each item writes only its own closure's entry (the vector is sized above).
+  parallel_for(pool, ids.size(), [&](std::size_t k) { closure_area(c, ids[k]); });
 }
 inline ClosureSupport closure_support(const AssemblyContext& c, const AssemblyPair& e, int id) {
   ClosureSupport s;

@@ -290,7 +290,7 @@ private:
     partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
     const RelationContext ctx{f, ws.normal_map, S, ws.graph, ws.features};
     auto& A = ws.assembly;
-    assembly.compute_relations(ctx, ws.components, A);
+    assembly.compute_relations(ctx, ws.components, A, ws.pool.size() > 1 ? &ws.pool : nullptr);
     const GreedyContractionPartitioner* g = detail::greedy_of(partitioner);
     assembly.classify(g ? g->params.prior : 0.5, A);
     if (!A.candidates.pairs.empty()) {
