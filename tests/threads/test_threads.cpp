@@ -84,12 +84,14 @@ TEST_CASE("threads: one RgbdShapeDetector on several threads gives each frame it
   }
 }
 
-TEST_CASE("threads: Params::threads = 2 gives the one-thread result, relation vectors included, bit for bit", "[threads][pipeline]") {
+TEST_CASE("threads: Params::threads = 2 gives the one-thread result, structural and assembly relation vectors included, bit for bit",
+          "[threads][pipeline]") {
   Segmenter<> one;
   load_model_folder(one, GESTALT_SOURCE_DIR "/models/structural");
   Segmenter<> two = one;
   two.params.threads = 2;
   Segmenter<>::Workspace ws1, ws2;
+  std::size_t assembly_pairs = 0;
   for (std::uint64_t s = 7; s < 10; ++s) {
     INFO("synthetic frame " << s);
     const RgbdFrame f = synth_frame(s).frame;
@@ -109,7 +111,33 @@ TEST_CASE("threads: Params::threads = 2 gives the one-thread result, relation ve
     CHECK(std::equal(ws1.features.edge_map.data(), ws1.features.edge_map.data() + ws1.features.edge_map.size(), ws2.features.edge_map.data()));
     CHECK(std::memcmp(ws1.normal_map.normals.data(), ws2.normal_map.normals.data(),
                       ws1.normal_map.normals.size() * sizeof(ws1.normal_map.normals[0])) == 0);
+    // The assembly level: its contours, candidate pairs with their nearest points, contour
+    // lines and pair relation vectors.
+    const auto &A1 = ws1.assembly, &A2 = ws2.assembly;
+    CHECK(A1.contours.first == A2.contours.first);
+    REQUIRE(A1.contours.points.size() == A2.contours.points.size());
+    bool same_points = true;
+    for (std::size_t k = 0; k < A1.contours.points.size(); ++k)
+      same_points =
+          same_points && A1.contours.points[k].pixel == A2.contours.points[k].pixel && A1.contours.points[k].out == A2.contours.points[k].out;
+    CHECK(same_points);
+    REQUIRE(A1.candidates.pairs.size() == A2.candidates.pairs.size());
+    assembly_pairs += A1.candidates.pairs.size();
+    for (std::size_t k = 0; k < A1.candidates.pairs.size(); ++k) {
+      const auto &e1 = A1.candidates.pairs[k], &e2 = A2.candidates.pairs[k];
+      CHECK((e1.a == e2.a && e1.b == e2.b && e1.first == e2.first && e1.count == e2.count && e1.min_distance == e2.min_distance));
+    }
+    REQUIRE(A1.candidates.near.size() == A2.candidates.near.size());
+    bool same_near = true;
+    for (std::size_t k = 0; k < A1.candidates.near.size(); ++k)
+      same_near = same_near && A1.candidates.near[k].p == A2.candidates.near[k].p && A1.candidates.near[k].q == A2.candidates.near[k].q &&
+                  A1.candidates.near[k].distance == A2.candidates.near[k].distance;
+    CHECK(same_near);
+    CHECK(A1.grouping.owner == A2.grouping.owner);
+    CHECK(A1.grouping.closures.size() == A2.grouping.closures.size());
+    CHECK(A1.pair_features == A2.pair_features);
   }
+  CHECK(assembly_pairs > 0);  // the assembly checks above compared something
   two.params.threads = -1;
   CHECK_THROWS_AS(two.segment(synth_frame(7).frame, ws2), InvalidArgument);
 }
