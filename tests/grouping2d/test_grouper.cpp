@@ -79,6 +79,30 @@ TEST_CASE("grouping: three faces of a cube give a cuboid with the cube's outline
   CHECK(three);
 }
 
+TEST_CASE("grouping: closures_only stops at closures, with the lines, junctions and closures of a full run", "[grouping2d]") {
+  Image<float> img(320, 240, 30.f);
+  test::draw_cube(img);
+  GroupingParams p;
+  AnytimeGrouper full(img, p);
+  p.closures_only = true;
+  AnytimeGrouper cut(img, p);
+  CHECK(full.run_steps(20000) == cut.run_steps(20000));
+  REQUIRE(full.flaps().size() >= 1);  // the full run built on its closures...
+  CHECK(cut.rectangles().empty());    // ...this one did not
+  CHECK(cut.flaps().empty());
+  REQUIRE(cut.lines().size() == full.lines().size());
+  for (std::size_t k = 0; k < cut.lines().size(); ++k)
+    CHECK((cut.lines()[k].p[0] == full.lines()[k].p[0] && cut.lines()[k].p[1] == full.lines()[k].p[1]));
+  REQUIRE(cut.junctions().size() == full.junctions().size());
+  for (std::size_t k = 0; k < cut.junctions().size(); ++k) {
+    const Junction &a = cut.junctions()[k], &b = full.junctions()[k];
+    CHECK((a.kind == b.kind && a.a == b.a && a.b == b.b && a.ea == b.ea && a.eb == b.eb && a.point == b.point));
+  }
+  REQUIRE(cut.closures().size() == full.closures().size());
+  REQUIRE(!cut.closures().empty());
+  for (std::size_t k = 0; k < cut.closures().size(); ++k) CHECK(cut.closures()[k].lines == full.closures()[k].lines);
+}
+
 TEST_CASE("grouping: an upright cylinder gives a cylinder from its ellipse and side lines", "[grouping2d]") {
   const auto img = test::cylinder_image();
   AnytimeGrouper g(img);

@@ -87,6 +87,7 @@ struct ContourGrouping {
     }
     if (lines.empty()) return;
     grouping2d::GroupingParams gp = p.grouping;
+    gp.closures_only = true;  // the relations read junctions and closures alone
     grouping2d::AnytimeGrouper g(lines, W, H, gp);
     steps_done = g.run_steps(p.steps);
     // The grouping splits lines at T-junctions into halves appended to its lines: they belong to

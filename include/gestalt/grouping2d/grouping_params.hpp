@@ -73,6 +73,10 @@ struct GroupingParams {
   double min_closure_area = 80;       ///< pixels²
   double min_closure_coverage = 0.6;  ///< share of a closure's contour explained by lines (not gaps)
   double corner_tolerance = 0.2;      ///< share of the shorter side for shared edges
+  /// Stop the hierarchy at closures: no rectangles, flaps or cuboids from them. They feed nothing
+  /// back, so the lines, junctions and closures are those of a full run; the assembly level's
+  /// contour grouping, which reads only those, sets it.
+  bool closures_only = false;
   bool silhouette_cuboids = true;     ///< a hexagonal closure with three pairs of parallel opposite sides is a cuboid
   bool two_face_cuboids = true;       ///< report a flap as a cuboid with two visible faces...
   double two_face_weight = 0.5;       ///< ...at this share of its significance (three-face cuboids win)

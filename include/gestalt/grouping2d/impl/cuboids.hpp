@@ -25,6 +25,7 @@ inline auto AnytimeGrouper::restore_cut_corner(std::vector<Vec2>& P, int sides) 
 }
 
 inline auto AnytimeGrouper::on_closure(int ci) -> void {
+  if (params.closures_only) return;
   const Closure& c = closures_[std::size_t(ci)];
   if (params.silhouette_cuboids) {
     std::vector<Vec2> H = c.polygon;
