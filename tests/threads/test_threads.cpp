@@ -136,6 +136,7 @@ TEST_CASE("threads: Params::threads = 2 gives the one-thread result, structural 
     CHECK(A1.grouping.owner == A2.grouping.owner);
     CHECK(A1.grouping.closures.size() == A2.grouping.closures.size());
     CHECK(A1.pair_features == A2.pair_features);
+    CHECK(A1.probability == A2.probability);
   }
   CHECK(assembly_pairs > 0);  // the assembly checks above compared something
   two.params.threads = -1;

@@ -138,8 +138,9 @@ struct AssemblyLevel {
     ws.timings.relations = ms(t2, t3);
   }
 
-  /// P(same) of every candidate pair of ws, mapped for a partition of prior p0 (see neutral_p).
-  void classify(double p0, Workspace& ws) const {
+  /// P(same) of every candidate pair of ws, mapped for a partition of prior p0 (see neutral_p);
+  /// with a pool, by blocks of pairs on its threads (the same values).
+  void classify(double p0, Workspace& ws, ThreadPool* pool = nullptr) const {
     const auto t0 = std::chrono::steady_clock::now();
     if (classifier.dim() != Relations::size)
       throw InvalidArgument("AssemblyLevel: classifier expects " + std::to_string(classifier.dim()) + " features but the assembly RelationSet has " +
@@ -149,11 +150,14 @@ struct AssemblyLevel {
       throw InvalidArgument("AssemblyLevel::Params::neutral_p must be in (0, 1), got " + std::to_string(params.neutral_p));
     auto logit = [](double p) { return std::log(p / (1 - p)); };
     const double shift = logit(p0) - logit(params.neutral_p);
-    ws.probability.resize(ws.pair_features.size());
-    for (std::size_t k = 0; k < ws.pair_features.size(); ++k) {
-      const double p = std::clamp(classifier.probability(ws.pair_features[k].data(), Relations::size), 1e-6, 1 - 1e-6);
-      ws.probability[k] = 1.0 / (1.0 + std::exp(-(logit(p) + shift)));
-    }
+    const std::size_t n = ws.pair_features.size(), block = 8;
+    ws.probability.resize(n);
+    parallel_for(pool, (n + block - 1) / block, [&](std::size_t b) {
+      for (std::size_t k = b * block; k < std::min(n, (b + 1) * block); ++k) {
+        const double p = std::clamp(classifier.probability(ws.pair_features[k].data(), Relations::size), 1e-6, 1 - 1e-6);
+        ws.probability[k] = 1.0 / (1.0 + std::exp(-(logit(p) + shift)));
+      }
+    });
     ws.timings.classification = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
 };

@@ -290,9 +290,10 @@ private:
     partitioner.partition(S.size(), ws.weighted, ws.node_pixels, ws.components);
     const RelationContext ctx{f, ws.normal_map, S, ws.graph, ws.features};
     auto& A = ws.assembly;
-    assembly.compute_relations(ctx, ws.components, A, ws.pool.size() > 1 ? &ws.pool : nullptr);
+    ThreadPool* const pool = ws.pool.size() > 1 ? &ws.pool : nullptr;
+    assembly.compute_relations(ctx, ws.components, A, pool);
     const GreedyContractionPartitioner* g = detail::greedy_of(partitioner);
-    assembly.classify(g ? g->params.prior : 0.5, A);
+    assembly.classify(g ? g->params.prior : 0.5, A, pool);
     if (!A.candidates.pairs.empty()) {
       std::size_t out = 0;
       for (std::size_t q = 0; q < ws.weighted.size(); ++q) {
