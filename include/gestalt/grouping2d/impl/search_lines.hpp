@@ -180,21 +180,30 @@ inline auto AnytimeGrouper::init() -> void {
   // pixel) meet there already: their search lines start back to back and would never cross.
   {
     const double r = params.touch_distance;
-    std::map<std::pair<int, int>, std::vector<int>> grid;  // cell -> 2 * line + end
+    // (cell, 2 * line + end), sorted: a cell's ends in the order of their index.
+    std::vector<std::pair<std::int64_t, int>> grid;
     const double cell = std::max(1.0, 2 * r);
-    auto key = [&](const Vec2& q) { return std::make_pair(int(std::floor(q.x() / cell)), int(std::floor(q.y() / cell))); };
+    // Line ends lie within four image sizes of the image (require_near), so cells fit 32 bits.
+    auto key = [](std::int64_t x, std::int64_t y) { return x * (std::int64_t(1) << 32) + y; };
+    auto cell_of = [&](const Vec2& q) { return std::make_pair(std::int64_t(std::floor(q.x() / cell)), std::int64_t(std::floor(q.y() / cell))); };
     const int n = int(lines_.size());
+    grid.reserve(std::size_t(2 * n));
     for (int i = 0; i < n; ++i)
-      for (int e = 0; e < 2; ++e) grid[key(lines_[std::size_t(i)].p[e])].push_back(2 * i + e);
+      for (int e = 0; e < 2; ++e) {
+        const auto c = cell_of(lines_[std::size_t(i)].p[e]);
+        grid.emplace_back(key(c.first, c.second), 2 * i + e);
+      }
+    std::sort(grid.begin(), grid.end());
     for (int i = 0; i < n; ++i)
       for (int e = 0; e < 2; ++e) {
         const Vec2 q = lines_[std::size_t(i)].p[e];
-        const auto k = key(q);
+        const auto k = cell_of(q);
         for (int dx = -1; dx <= 1; ++dx)
           for (int dy = -1; dy <= 1; ++dy) {
-            auto it = grid.find({k.first + dx, k.second + dy});
-            if (it == grid.end()) continue;
-            for (int o : it->second) {
+            const std::int64_t c = key(k.first + dx, k.second + dy);
+            auto it = std::lower_bound(grid.begin(), grid.end(), std::make_pair(c, std::numeric_limits<int>::min()));
+            for (; it != grid.end() && it->first == c; ++it) {
+              const int o = it->second;
               const int j = o / 2, f = o % 2;
               if (j <= i || (lines_[std::size_t(j)].p[f] - q).norm() > r) continue;
               if (!collinearity(i, e, j, f)) l_junction(i, e, j, f);
