@@ -119,7 +119,7 @@ struct AssemblyLevel {
     for (const auto& e : ws.candidates.pairs) use[std::size_t(e.a)] = use[std::size_t(e.b)] = 1;
     ws.grouping.compute(base.surfaces, ws.contours, use, params.grouping, pool);
     const auto t2 = clock::now();
-    ws.features.compute(base.normals, base.surfaces);
+    ws.features.compute(base.normals, base.surfaces, pool);
     // The closures' areas are counted once, before the pairs share them; each block of pairs
     // keeps its own memo of the pair being evaluated.
     assembly_relations::detail::EvidenceMemo frame_memo;

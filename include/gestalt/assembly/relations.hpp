@@ -30,10 +30,11 @@ namespace gestalt {
 struct AssemblyFeatures {
   /// R per surface, indexed like the SurfaceSet.
   std::vector<float> normal_resultant;
-  /// Fills normal_resultant from the normal map's pixels of each surface.
-  void compute(const NormalMap& nm, const SurfaceSet& S) {
+  /// Fills normal_resultant from the normal map's pixels of each surface (with a pool, the
+  /// surfaces on its threads).
+  void compute(const NormalMap& nm, const SurfaceSet& S, ThreadPool* pool = nullptr) {
     normal_resultant.assign(S.size(), 0.f);
-    for (std::size_t k = 0; k < S.size(); ++k) {
+    parallel_for(pool, S.size(), [&](std::size_t k) {
       Eigen::Vector3f sum = Eigen::Vector3f::Zero();
       float n = 0;
       for (auto it = S.map.begin(k); it != S.map.end(k); ++it)
@@ -42,7 +43,7 @@ struct AssemblyFeatures {
           n += 1;
         }
       normal_resultant[k] = n > 0 ? sum.norm() / n : 0.f;
-    }
+    });
   }
 };
 
