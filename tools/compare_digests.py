@@ -12,6 +12,30 @@ import sys
 NAMES = ["r_co", "r_rs", "r_tr", "r_ga", "r_fo", "r_co3", "r_cu3", "r_cv3", "r_di2", "r_vd2", "r_3d2"]
 
 
+def compare_rows(A, B, key, what, dims, slot):
+    """Rows [a, b, values...] of every frame under `key`: how many, and the largest absolute and
+    relative difference of the values, value d counted in slot(d) of `dims`; whether some frame's
+    rows name different pairs (reported)."""
+    count, bad = 0, False
+    worst_abs, worst_rel = [0.0] * dims, [0.0] * dims
+    for f in sorted(A):
+        if key not in A[f] or key not in B[f]:
+            continue
+        ra, rb = A[f][key], B[f][key]
+        if [e[:2] for e in ra] != [e[:2] for e in rb]:
+            print(f"{f}: different {what}")
+            bad = True
+            continue
+        for ea, eb in zip(ra, rb):
+            count += 1
+            for d, (x, y) in enumerate(zip(ea[2:], eb[2:])):
+                diff = abs(x - y)
+                k = slot(d)
+                worst_abs[k] = max(worst_abs[k], diff)
+                worst_rel[k] = max(worst_rel[k], diff / max(abs(x), abs(y), 1e-12))
+    return count, worst_abs, worst_rel, bad
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("a")
@@ -23,42 +47,14 @@ def main():
     if set(A) != set(B):
         print("the two digests hold different frames")
         return 1
-    bad = False
     labels = [f for f in sorted(A) if A[f]["labels"] != B[f]["labels"]]
     dims = len(NAMES)
-    worst_abs = [0.0] * dims
-    worst_rel = [0.0] * dims
-    edges = 0
-    for f in sorted(A):
-        ra, rb = A[f]["relations"], B[f]["relations"]
-        if [e[:2] for e in ra] != [e[:2] for e in rb]:
-            print(f"{f}: different edges")
-            bad = True
-            continue
-        for ea, eb in zip(ra, rb):
-            edges += 1
-            for d in range(len(ea) - 2):
-                x, y = ea[d + 2], eb[d + 2]
-                diff = abs(x - y)
-                worst_abs[d] = max(worst_abs[d], diff)
-                worst_rel[d] = max(worst_rel[d], diff / max(abs(x), abs(y), 1e-12))
-    # The assembly pairs (digests written before they were added hold none).
-    pairs = 0
-    as_abs = as_rel = 0.0
-    for f in sorted(A):
-        if "assembly" not in A[f] or "assembly" not in B[f]:
-            continue
-        pa, pb = A[f]["assembly"], B[f]["assembly"]
-        if [e[:2] for e in pa] != [e[:2] for e in pb]:
-            print(f"{f}: different assembly pairs")
-            bad = True
-            continue
-        for ea, eb in zip(pa, pb):
-            pairs += 1
-            for x, y in zip(ea[2:], eb[2:]):
-                diff = abs(x - y)
-                as_abs = max(as_abs, diff)
-                as_rel = max(as_rel, diff / max(abs(x), abs(y), 1e-12))
+    # The structural edges per relation; the assembly pairs (digests written before they were
+    # added hold none) over all their relations at once.
+    edges, worst_abs, worst_rel, bad_edges = compare_rows(A, B, "relations", "edges", dims, lambda d: d)
+    pairs, as_abs, as_rel, bad_pairs = compare_rows(A, B, "assembly", "assembly pairs", 1, lambda d: 0)
+    bad = bad_edges or bad_pairs
+    as_abs, as_rel = as_abs[0], as_rel[0]
     print(f"{len(A)} frames, {edges} edges, {pairs} assembly pairs; labels differ on {len(labels)} frames" + (f": {', '.join(labels)}" if labels else ""))
     for d in range(dims):
         print(f"  {NAMES[d]:6s} max |diff| {worst_abs[d]:.3g}  max relative {worst_rel[d]:.3g}")
