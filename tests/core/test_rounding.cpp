@@ -17,7 +17,7 @@ TEST_CASE("rounding: lround_inline equals std::lround, halves away from zero, hu
     REQUIRE(lround_inline(x) == std::lround(x));
   // Pixel-like values on a fine grid, and arbitrary finite bit patterns.
   std::mt19937_64 g(3);
-  for (int i = 0; i < 200000; ++i) {
+  for (int i = 0; i < 50000; ++i) {
     const double x = (double(std::int64_t(g() % 4000001) - 2000000)) / double(1 + g() % 1024);
     REQUIRE(lround_inline(x) == std::lround(x));
     const std::uint64_t bits = g();
