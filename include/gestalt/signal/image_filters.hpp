@@ -189,14 +189,21 @@ void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t
     std::vector<std::size_t>& strong = sc.band_stacks[band];
     strong.clear();
     const int v0 = std::max(1, int(band) * band_rows), v1 = std::min(H - 1, (int(band) + 1) * band_rows);
+    const double high = p.high;
     for (int v = v0; v < v1; ++v) {
-      const float* const row = &mag(0, v);
+      const float *const above = &mag(0, v - 1), *const row = &mag(0, v), *const below = &mag(0, v + 1);
+      std::uint8_t* const c = &cls(0, v);
       for (int u = 1; u < W - 1; ++u) {
         // Most pixels are below the low threshold: skip eight at a time.
         while (u + 8 < W - 1) {
+#if defined(__SSE2__)
+          const __m128 l = _mm_set1_ps(low);
+          if (_mm_movemask_ps(_mm_or_ps(_mm_cmpnle_ps(_mm_loadu_ps(row + u), l), _mm_cmpnle_ps(_mm_loadu_ps(row + u + 4), l)))) break;
+#else
           bool any = false;
           for (int k = 0; k < 8; ++k) any |= !(row[u + k] <= low);
           if (any) break;
+#endif
           u += 8;
         }
         const float m = row[u];
@@ -204,25 +211,25 @@ void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t
         float a, b;
         switch (sector(u, v)) {
           case 0:
-            a = mag(u - 1, v);
-            b = mag(u + 1, v);
+            a = row[u - 1];
+            b = row[u + 1];
             break;
           case 2:
-            a = mag(u, v - 1);
-            b = mag(u, v + 1);
+            a = above[u];
+            b = below[u];
             break;
           case 1:
-            a = mag(u - 1, v + 1);
-            b = mag(u + 1, v - 1);
+            a = below[u - 1];
+            b = above[u + 1];
             break;
           default:
-            a = mag(u - 1, v - 1);
-            b = mag(u + 1, v + 1);
+            a = above[u - 1];
+            b = below[u + 1];
             break;
         }
         if (m > a && m >= b) {
-          cls(u, v) = m > p.high ? 2 : 1;
-          if (m > p.high) strong.push_back(cls.index(u, v));
+          c[u] = m > high ? 2 : 1;
+          if (m > high) strong.push_back(cls.index(u, v));
         }
       }
     }
