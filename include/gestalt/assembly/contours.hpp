@@ -110,12 +110,25 @@ private:
     const int W = L.width(), H = L.height();
     static const int du[8] = {1, 0, -1, 0, 1, -1, -1, 1}, dv[8] = {0, 1, 0, -1, 1, 1, -1, -1};
     out.clear();
+    const std::int32_t* const l = L.data();
+    const auto label = std::int32_t(k);
+    std::uint32_t row0 = 0, row1 = 0;  // the pixels [row0, row1) of row v: a surface's pixels come row by row
+    int v = 0;
     for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {
       const std::uint32_t i = *it;
-      const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+      if (i < row0 || i >= row1) {
+        v = int(i / std::uint32_t(W));
+        row0 = std::uint32_t(v) * std::uint32_t(W);
+        row1 = row0 + std::uint32_t(W);
+      }
+      const int u = int(i - row0);
+      // Away from the image border the four neighbours need no bounds checks.
+      if (u > 0 && v > 0 && u < W - 1 && v < H - 1 && l[i - 1] == label && l[i + 1] == label && l[i - std::uint32_t(W)] == label &&
+          l[i + std::uint32_t(W)] == label)
+        continue;  // not on the contour
       const auto inside = [&](int d) {
         const int x = u + du[d], y = v + dv[d];
-        return x >= 0 && y >= 0 && x < W && y < H && L(x, y) == std::int32_t(k);
+        return x >= 0 && y >= 0 && x < W && y < H && L(x, y) == label;
       };
       if (inside(0) && inside(1) && inside(2) && inside(3)) continue;  // not on the contour
       Eigen::Vector2f o = Eigen::Vector2f::Zero();
