@@ -7,12 +7,14 @@
 namespace gestalt::detail {
 
 /// std::lround(x), bit for bit: the nearest integer, halves away from zero. Inline for
-/// |x| < 2^31; NaN, infinities and larger values go to std::lround itself.
+/// |x| < 2^31; NaN, infinities and larger values go to std::lround itself. The rounding step is
+/// branch-free: pixel positions round up or down at random, and a branch on it mispredicts half
+/// the time (four times the library call's cost).
 inline long lround_inline(double x) {
   if (!(std::abs(x) < 2147483648.0)) return std::lround(x);
   const long t = long(x);          // towards zero
   const double f = x - double(t);  // exact: x and t lie within a factor of two (or t = 0)
-  return f >= 0.5 ? t + 1 : f <= -0.5 ? t - 1 : t;
+  return t + long(f >= 0.5) - long(f <= -0.5);
 }
 
 }  // namespace gestalt::detail
