@@ -150,13 +150,10 @@ struct AssemblyLevel {
       throw InvalidArgument("AssemblyLevel::Params::neutral_p must be in (0, 1), got " + std::to_string(params.neutral_p));
     auto logit = [](double p) { return std::log(p / (1 - p)); };
     const double shift = logit(p0) - logit(params.neutral_p);
-    const std::size_t n = ws.pair_features.size(), block = 8;
-    ws.probability.resize(n);
-    parallel_for(pool, (n + block - 1) / block, [&](std::size_t b) {
-      for (std::size_t k = b * block; k < std::min(n, (b + 1) * block); ++k) {
-        const double p = std::clamp(classifier.probability(ws.pair_features[k].data(), Relations::size), 1e-6, 1 - 1e-6);
-        ws.probability[k] = 1.0 / (1.0 + std::exp(-(logit(p) + shift)));
-      }
+    ws.probability.resize(ws.pair_features.size());
+    parallel_for_blocks(pool, ws.pair_features.size(), 8, [&](std::size_t k) {
+      const double p = std::clamp(classifier.probability(ws.pair_features[k].data(), Relations::size), 1e-6, 1 - 1e-6);
+      ws.probability[k] = 1.0 / (1.0 + std::exp(-(logit(p) + shift)));
     });
     ws.timings.classification = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }

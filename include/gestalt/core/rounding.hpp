@@ -8,8 +8,8 @@ namespace gestalt::detail {
 
 /// std::lround(x), bit for bit: the nearest integer, halves away from zero. Inline for
 /// |x| < 2^31; NaN, infinities and larger values go to std::lround itself. The rounding step is
-/// branch-free: pixel positions round up or down at random, and a branch on it mispredicts half
-/// the time (four times the library call's cost).
+/// branch-free: pixel positions round up or down at random, so a branch on it mispredicts half
+/// the time.
 inline long lround_inline(double x) {
   if (!(std::abs(x) < 2147483648.0)) return std::lround(x);
   const long t = long(x);          // towards zero

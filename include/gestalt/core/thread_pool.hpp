@@ -170,4 +170,13 @@ void parallel_for(ThreadPool* pool, std::size_t n, Fn&& fn) {
     for (std::size_t i = 0; i < n; ++i) fn(i);
 }
 
+/// fn(k) for every k in [0, n), the items on pool's threads being blocks of `block` consecutive
+/// k (cheap items, such as the pairs of a relation stage, are not handed out one by one).
+template <class Fn>
+void parallel_for_blocks(ThreadPool* pool, std::size_t n, std::size_t block, Fn&& fn) {
+  parallel_for(pool, (n + block - 1) / block, [&](std::size_t b) {
+    for (std::size_t k = b * block; k < std::min(n, (b + 1) * block); ++k) fn(k);
+  });
+}
+
 }  // namespace gestalt

@@ -223,10 +223,7 @@ private:
   /// given. Each edge writes only its own outputs, so the result is the serial one.
   template <class Fn>
   static void for_edge_blocks(ThreadPool* pool, std::size_t n, Fn&& fn) {
-    constexpr std::size_t block = 8;
-    parallel_for(pool, (n + block - 1) / block, [&](std::size_t b) {
-      for (std::size_t k = b * block; k < std::min(n, (b + 1) * block); ++k) fn(k);
-    });
+    parallel_for_blocks(pool, n, 8, fn);
   }
   void check_threads() const {
     if (!(params.threads >= 0 && params.threads <= 256))
