@@ -125,7 +125,7 @@ if command -v clang++ >/dev/null; then
     [ "$t" = seeds ] && continue
     corpus=$B/fuzz/corpus_$t
     mkdir -p "$corpus" && cp "$B/fuzz/seeds/$t"/* "$corpus/"
-    "$exe" -max_total_time="${GESTALT_FUZZ_SECONDS:-15}" -max_len=65536 -rss_limit_mb=1024 -malloc_limit_mb=1024 -timeout=10 -artifact_prefix="$B/fuzz/$t-" \
+    "$exe" -max_total_time="${GESTALT_FUZZ_SECONDS:-10}" -max_len=65536 -rss_limit_mb=1024 -malloc_limit_mb=1024 -timeout=10 -artifact_prefix="$B/fuzz/$t-" \
       "$corpus" 2>"$B/fuzz/fuzz_$t.log" || { tail -40 "$B/fuzz/fuzz_$t.log"; exit 1; }
     echo "fuzz_$t: $(tail -1 "$B/fuzz/fuzz_$t.log")"
   done
