@@ -5,6 +5,8 @@
 // builds this file alone under ThreadSanitizer (gestalt_thread_tests), where a data race fails
 // the run.
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstring>
 #include <thread>
 #include <vector>
@@ -159,8 +161,38 @@ TEST_CASE("threads: a ThreadPool runs every item once and rethrows an item's exc
   std::vector<int> after(10, 0);  // the pool still works after an item threw
   pool.parallel_for(after.size(), [&](std::size_t i) { after[i] = int(i); });
   CHECK(after[9] == 9);
+  for (std::size_t n : {2u, 3u, 7u, 1000u}) {  // parallel_for_rows: runs of any length, every item once
+    std::vector<int> rows(n, 0);
+    pool.parallel_for_rows(n, [&](std::size_t i) { rows[i] += 1; });
+    CHECK(std::count(rows.begin(), rows.end(), 1) == int(n));
+  }
+  CHECK_THROWS_WITH(pool.parallel_for_rows(9,
+                                           [](std::size_t i) {
+                                             if (i == 4) throw InvalidArgument("row 4");
+                                           }),
+                    "row 4");
   pool.resize(1);
   CHECK(pool.size() == 1);
   CHECK_THROWS_AS(pool.resize(-2), InvalidArgument);
   CHECK_THROWS_AS(pool.resize(1000), InvalidArgument);
+}
+
+TEST_CASE("threads: parallel_for_rows hands a blocked thread's remaining items to the others", "[threads]") {
+  // Item 0 is the front of the caller's run (or, when a worker got there first, nothing waits
+  // on it). Whoever runs it waits for every other item, which a pool that kept each thread to its
+  // own run would never finish: the caller's items 1..3 must be taken by the workers.
+  ThreadPool pool(3);
+  constexpr std::size_t n = 12;
+  std::atomic<int> done{0};
+  bool others_finished = false;
+  pool.parallel_for_rows(n, [&](std::size_t i) {
+    if (i == 0) {
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+      while (done.load() < int(n) - 1 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+      others_finished = done.load() == int(n) - 1;
+    } else {
+      done.fetch_add(1);
+    }
+  });
+  CHECK(others_finished);
 }

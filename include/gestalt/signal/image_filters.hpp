@@ -39,11 +39,12 @@ inline void grey_rows(const RgbdFrame& f, Image<float>& out, int v0, int v1) {
 }
 /// Rows per item when a filter runs on a ThreadPool.
 constexpr int kFilterBandRows = 32;
-/// fn(v0, v1) over bands of kFilterBandRows rows of [0, H), on pool's threads when given.
+/// fn(v0, v1) over bands of kFilterBandRows rows of [0, H), on pool's threads when given (each
+/// thread starting on its own run of bands: parallel_for_rows).
 template <class Fn>
 void for_row_bands(ThreadPool* pool, int H, Fn&& fn) {
   const std::size_t bands = std::size_t((H + kFilterBandRows - 1) / kFilterBandRows);
-  parallel_for(pool, bands, [&](std::size_t b) {
+  parallel_for_rows(pool, bands, [&](std::size_t b) {
     const int v0 = int(b) * kFilterBandRows;
     fn(v0, std::min(H, v0 + kFilterBandRows));
   });
@@ -185,7 +186,7 @@ void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t
   const int band_rows = pool ? kFilterBandRows : std::max(H, 1);
   const std::size_t bands = std::size_t((H + band_rows - 1) / band_rows);
   if (sc.band_stacks.size() < bands) sc.band_stacks.resize(bands);
-  parallel_for(pool, bands, [&](std::size_t band) {
+  parallel_for_rows(pool, bands, [&](std::size_t band) {
     std::vector<std::size_t>& strong = sc.band_stacks[band];
     strong.clear();
     const int v0 = std::max(1, int(band) * band_rows), v1 = std::min(H - 1, (int(band) + 1) * band_rows);

@@ -121,7 +121,7 @@ struct DepthAdaptiveNormals {
                              kappa);
       };
       if (pooled)
-        pool->parallel_for(bands, fill);
+        pool->parallel_for_rows(bands, fill);
       else
         detail::normals_fill(f.point_ptr(0, 0), src_row, vmask, dst, PW, W, H, kappa);
     } else {
@@ -141,7 +141,7 @@ struct DepthAdaptiveNormals {
       }
     }
     if (pooled) {
-      pool->parallel_for(bands, [&](std::size_t band) {
+      pool->parallel_for_rows(bands, [&](std::size_t band) {
         const int v0 = int(band) * kBandRows;
         rows(f, ws, out, v0, std::min(H, v0 + kBandRows));
       });
