@@ -279,3 +279,49 @@ TEST_CASE("Fourier descriptors equal the plain eight-point DFT, over chunks of l
     }
   }
 }
+
+TEST_CASE("YUV bins four pixels at a time equal yuv_bin on every colour, in RGB and BGR layouts", "[structural][relations]") {
+  // Rows of 256 blue (or red) values for every red-green (green-blue) pair: 2^24 colours. A row of
+  // 257 pixels leaves one for the scalar tail.
+  std::array<std::uint8_t, 257 * 4> row{};
+  std::array<std::uint8_t, 257> out{};
+  long wrong = 0;
+  for (int a = 0; a < 256; ++a)
+    for (int g = 0; g < 256; ++g) {
+      for (int t = 0; t < 257; ++t) {
+        row[std::size_t(3 * t)] = std::uint8_t(a);
+        row[std::size_t(3 * t + 1)] = std::uint8_t(g);
+        row[std::size_t(3 * t + 2)] = std::uint8_t(t % 256);
+      }
+      detail::yuv_bin_row(row.data(), 3, 0, 2, out.data(), 257);
+      for (int t = 0; t < 257; ++t) wrong += out[std::size_t(t)] != detail::yuv_bin(Rgb8{std::uint8_t(a), std::uint8_t(g), std::uint8_t(t % 256)});
+    }
+  CHECK(wrong == 0);
+  // Four bytes per pixel, blue first (a BGRA view), on every 7th red-green pair.
+  for (int a = 0; a < 256; a += 7)
+    for (int g = 0; g < 256; g += 7) {
+      for (int t = 0; t < 257; ++t) {
+        row[std::size_t(4 * t)] = std::uint8_t(t % 256);
+        row[std::size_t(4 * t + 1)] = std::uint8_t(g);
+        row[std::size_t(4 * t + 2)] = std::uint8_t(a);
+        row[std::size_t(4 * t + 3)] = 255;
+      }
+      detail::yuv_bin_row(row.data(), 4, 2, 0, out.data(), 257);
+      for (int t = 0; t < 257; ++t) wrong += out[std::size_t(t)] != detail::yuv_bin(Rgb8{std::uint8_t(a), std::uint8_t(g), std::uint8_t(t % 256)});
+    }
+  CHECK(wrong == 0);
+}
+
+TEST_CASE("features: compute_images then compute_surfaces equals compute, and refuses to run without the images", "[structural][relations]") {
+  Fixture fx(one_box(0.4), 5);
+  FrameFeatures split;
+  CHECK_THROWS_AS(split.compute_surfaces(StructuralRelations::needs, fx.lf.frame, fx.ss), InvalidArgument);
+  split.compute_images(StructuralRelations::needs, fx.lf.frame);
+  split.compute_surfaces(StructuralRelations::needs, fx.lf.frame, fx.ss);
+  REQUIRE(fx.ss.size() > 1);
+  CHECK(split.yuv == fx.feats.yuv);
+  CHECK(split.texture == fx.feats.texture);
+  CHECK(split.gabor == fx.feats.gabor);
+  CHECK(split.fourier == fx.feats.fourier);
+  CHECK(split.edge_map.storage() == fx.feats.edge_map.storage());
+}

@@ -55,7 +55,9 @@ struct has_pool<W, std::void_t<decltype(std::declval<W&>().pool = static_cast<Th
 /// Wall-clock milliseconds of each stage of the last segment() call.
 struct StageTimings {
   double normals = 0;         ///< depth-adaptive normals (level 1)
-  double clustering = 0;      ///< normals clustering into planar patches (level 1)
+  /// Normals clustering into planar patches (level 1); on more than one thread this includes
+  /// the relations' images (grey, Canny edges, YUV bins), computed beside it.
+  double clustering = 0;
   double surfaces = 0;        ///< surface models and their MDL merges (level 2)
   double relations = 0;       ///< patch graph, per-frame features and the structural relations (level 3)
   double classification = 0;  ///< the structural classifier's P(same) per edge
@@ -154,13 +156,28 @@ public:
     auto t0 = clock::now();
     normals.compute(f, ws.normal_map, ws.normals, pool);
     auto t1 = clock::now();
-    if constexpr (detail::has_pool<detail::workspace_of_t<Clusterer>>::value) ws.clusterer.pool = pool;
-    detail::run_cluster(clusterer, f, ws.normal_map, ws.patches, ws.clusterer);
+    // On more than one thread the relations' images (grey, Canny edges, YUV bins), which need no
+    // surfaces, are computed beside the clustering (the caller's run of two items), whose region
+    // growing is serial; the clustering then runs without the pool.
+    if constexpr (detail::has_pool<detail::workspace_of_t<Clusterer>>::value) ws.clusterer.pool = nullptr;
+    if (pool) {
+      pool->parallel_for_rows(2, [&](std::size_t item) {
+        if (item == 0)
+          detail::run_cluster(clusterer, f, ws.normal_map, ws.patches, ws.clusterer);
+        else
+          ws.features.compute_images(Relations::needs, f);
+      });
+    } else {
+      detail::run_cluster(clusterer, f, ws.normal_map, ws.patches, ws.clusterer);
+    }
     auto t2 = clock::now();
     detail::run_fit(surface_model, f, ws.normal_map, ws.patches, ws.result.surfaces, ws.surface_model);
     auto t3 = clock::now();
     ws.graph.build(f, ws.result.surfaces);
-    ws.features.compute(Relations::needs, f, ws.result.surfaces, pool);
+    if (pool)
+      ws.features.compute_surfaces(Relations::needs, f, ws.result.surfaces, pool);
+    else
+      ws.features.compute(Relations::needs, f, ws.result.surfaces);
     const RelationContext ctx{f, ws.normal_map, ws.result.surfaces, ws.graph, ws.features};
     ws.edge_features.resize(ws.graph.edges.size());
     for_edge_blocks(pool, ws.graph.edges.size(), [&](std::size_t k) {

@@ -38,6 +38,39 @@ inline int yuv_bin(Rgb8 c) {
   const auto b = yuv_bins(c);
   return b[0] * 16 + b[1] * 4 + b[2];
 }
+/// yuv_bin of W pixels of one row (colour bytes c, step bytes apart, red at c[ir], blue at c[ib])
+/// into out. Four pixels at a time in float: 1000·Y and 10⁵·(U − 128), 10⁵·(V − 128) are whole
+/// numbers below 2²⁴ in magnitude for 8-bit channels, so float computes them exactly, and the
+/// doubles of yuv_bins lie within 10⁻¹² of them: the bins agree wherever an exact value is off a
+/// bin edge. Four pixels with one on an edge (grey pixels lie on V's) go to yuv_bin itself.
+/// Tested against yuv_bin on every colour.
+inline void yuv_bin_row(const std::uint8_t* c, std::ptrdiff_t step, int ir, int ib, std::uint8_t* out, int W) {
+  typedef float v4f __attribute__((vector_size(16)));
+  typedef int v4i __attribute__((vector_size(16)));
+  auto splat = [](float x) { return v4f{x, x, x, x}; };
+  auto bin = [&](v4f x, float lo, float mid, float hi) { return -((x >= splat(lo)) + (x >= splat(mid)) + (x >= splat(hi))); };
+  auto on_edge = [&](v4f x, float lo, float mid, float hi) { return (x == splat(lo)) | (x == splat(mid)) | (x == splat(hi)); };
+  int u = 0;
+  for (; u + 4 <= W; u += 4) {
+    const std::uint8_t* const p = c + step * u;
+    auto channel = [&](int o) { return v4f{float(p[o]), float(p[step + o]), float(p[2 * step + o]), float(p[3 * step + o])}; };
+    const v4f r = channel(ir), g = channel(1), b = channel(ib);
+    const v4f y = r * splat(299.f) + g * splat(587.f) + b * splat(114.f);
+    const v4f cu = r * splat(-14713.f) - g * splat(28886.f) + b * splat(43600.f);
+    const v4f cv = r * splat(61500.f) - g * splat(51499.f) - b * splat(10001.f);
+    const v4i edge = on_edge(y, 64000.f, 128000.f, 192000.f) | on_edge(cu, -6400000.f, 0.f, 6400000.f) | on_edge(cv, -6400000.f, 0.f, 6400000.f);
+    const v4i bins = bin(y, 64000.f, 128000.f, 192000.f) * 16 + bin(cu, -6400000.f, 0.f, 6400000.f) * 4 + bin(cv, -6400000.f, 0.f, 6400000.f);
+    const bool any_edge = (edge[0] | edge[1] | edge[2] | edge[3]) != 0;
+    for (int k = 0; k < 4; ++k) {
+      const std::uint8_t* const q = p + step * k;
+      out[u + k] = std::uint8_t(any_edge ? yuv_bin(Rgb8{q[ir], q[1], q[ib]}) : bins[k]);
+    }
+  }
+  for (; u < W; ++u) {
+    const std::uint8_t* const q = c + step * u;
+    out[u] = std::uint8_t(yuv_bin(Rgb8{q[ir], q[1], q[ib]}));
+  }
+}
 /// Bhattacharyya coefficient Σ sqrt(p_i q_i) of two normalised histograms, in [0, 1].
 template <std::size_t N>
 double bhattacharyya(const float* p, const float* q) {
@@ -70,13 +103,27 @@ struct FrameFeatures {
   /// when one is given, with the same values (surfaces and chunks of their pixels are the items;
   /// what a chunk counts is summed in chunk order).
   void compute(unsigned needs, const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool = nullptr) {
+    images(needs, f, pool, false);
+    compute_surfaces(needs, f, s, pool);
+  }
+
+  /// The part of compute() that needs no surfaces: the grey image and its Canny edges, and every
+  /// pixel's YUV bin (which compute() takes only at surface pixels), as far as the flags ask for
+  /// them. The Segmenter runs it beside the clustering.
+  void compute_images(unsigned needs, const RgbdFrame& f, ThreadPool* pool = nullptr) { images(needs, f, pool, true); }
+
+  /// The rest of compute(), after compute_images(needs, f) for the same frame. Throws
+  /// InvalidArgument when the images are missing or of another size.
+  void compute_surfaces(unsigned needs, const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool = nullptr) {
+    const auto fits = [&](const auto& im) { return im.width() == f.width() && im.height() == f.height(); };
+    detail::require((!(needs & (features::edges | features::gabor | features::fourier)) || fits(grey)) &&
+                        (!(needs & features::edges) || fits(edge_map)) && (!(needs & features::yuv_hist) || !bins_mapped_ || fits(yuv_bin_map_)),
+                    "FrameFeatures::compute_surfaces: compute_images(needs, frame) must come first");
     computed = needs;
     const std::size_t n = s.size();
-    if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey, pool);
     make_chunks(s);
     if (needs & features::yuv_hist) compute_yuv(f, s, pool);
     if (needs & features::edges) {
-      canny(grey, edge_map, canny_params, canny_scratch_, pool);
       chunk_counts_.resize(chunks_.size());
       parallel_for(pool, chunks_.size(), [&](std::size_t c) {
         const Chunk& ch = chunks_[c];
@@ -104,6 +151,30 @@ private:
   static constexpr std::uint32_t kChunkPixels = 1u << 14;
   std::vector<Chunk> chunks_;
   std::vector<std::array<std::uint32_t, 64>> chunk_counts_;  ///< what each chunk counted
+  Image<std::uint8_t> yuv_bin_map_;                          ///< detail::yuv_bin of every pixel...
+  bool bins_mapped_ = false;                                 ///< ...when compute_images() made it
+
+  /// compute_images(); with map_bins false (compute()), without the YUV bin map.
+  void images(unsigned needs, const RgbdFrame& f, ThreadPool* pool, bool map_bins) {
+    if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey, pool);
+    if (needs & features::edges) canny(grey, edge_map, canny_params, canny_scratch_, pool);
+    bins_mapped_ = map_bins && (needs & features::yuv_hist);
+    if (!bins_mapped_) return;
+    const int W = f.width();
+    yuv_bin_map_.resize_no_fill(W, f.height());
+    detail::for_row_bands(pool, f.height(), [&](int v0, int v1) {
+      for (int v = v0; v < v1; ++v) {
+        std::uint8_t* const out = yuv_bin_map_.data() + std::size_t(v) * std::size_t(W);
+        const std::uint8_t* const c = f.color_ptr(0, v);
+        if (!c) {
+          std::fill(out, out + W, std::uint8_t(detail::yuv_bin(Rgb8{})));
+          continue;
+        }
+        const int ir = f.color_is_bgr() ? 2 : 0;
+        detail::yuv_bin_row(c, f.color_stride(), ir, 2 - ir, out, W);
+      }
+    });
+  }
 
   void make_chunks(const SurfaceSet& s) {
     chunks_.clear();
@@ -121,7 +192,12 @@ private:
       const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
       std::array<std::uint32_t, 128> count{};
       std::size_t j = 0;
-      for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j ^= 64) ++count[j + std::size_t(detail::yuv_bin(f.color(std::size_t(px[q]))))];
+      if (bins_mapped_) {
+        const std::uint8_t* const bin = yuv_bin_map_.data();
+        for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j ^= 64) ++count[j + std::size_t(bin[px[q]])];
+      } else {
+        for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j ^= 64) ++count[j + std::size_t(detail::yuv_bin(f.color(std::size_t(px[q]))))];
+      }
       for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = count[b] + count[b + 64];
     });
     yuv.assign(s.size(), {});
