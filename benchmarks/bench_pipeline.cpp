@@ -1,7 +1,11 @@
 // Frame to objects: the whole gestalt segmenter per frame — with the assembly level
 // (BM_gestalt_segment) and without it (BM_gestalt_structural), on one thread and on two
 // (Segmenter::Params::threads) — beside PCL's supervoxel + LCCP segmentation on the same frames
-// in the same binary.
+// in the same binary. BM_machine_compute is the machine's own two-thread speed-up in the same run:
+// the same fixed arithmetic on one thread and split over two, the ceiling the segmenter's two-
+// thread speed-up is read against (on a shared host a second core can give much less than 2×).
+#include <array>
+
 #include <benchmark/benchmark.h>
 
 #include "bench_frames.hpp"
@@ -63,6 +67,29 @@ void bm_segment(benchmark::State& st, const LabeledFrame* lf, Config cfg) {
   st.counters["objects"] = double(ws.result.objects.size());
 }
 
+/// One item of BM_machine_compute: independent float multiply-adds in sixteen chains, which the
+/// compiler vectorises. Not inlined, so that both pool sizes run the same code.
+[[gnu::noinline]] float machine_item(std::size_t item) {
+  std::array<float, 16> a;
+  for (std::size_t k = 0; k < a.size(); ++k) a[k] = 1.0f + float(k + item) * 1e-3f;
+  benchmark::DoNotOptimize(a.data());  // not known at compile time: the loop runs every time
+  for (int i = 0; i < 1 << 20; ++i)
+    for (float& x : a) x = x * 0.9999999f + 1e-7f;
+  float s = 0;
+  for (float x : a) s += x;
+  return s;
+}
+
+/// Two items of machine_item on a pool of `threads`.
+void bm_machine(benchmark::State& st, int threads) {
+  ThreadPool pool(threads);
+  std::array<float, 2> out{};
+  for (auto _ : st) {
+    pool.parallel_for(2, [&](std::size_t item) { out[item] = machine_item(item); });
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+
 #ifdef GESTALT_BENCH_WITH_PCL
 void bm_lccp(benchmark::State& st, const LabeledFrame* lf) {
   bench::LccpPeer peer;
@@ -86,6 +113,8 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark(("BM_pcl_lccp/" + f.name).c_str(), bm_lccp, &f.frame)->Unit(benchmark::kMillisecond);
 #endif
   }
+  benchmark::RegisterBenchmark("BM_machine_compute/1thread", bm_machine, 1)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_machine_compute/2threads", bm_machine, 2)->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -109,6 +109,13 @@ for fr in frames:
         speedup = f"{one[0] / g:.2f}×" if threads == 2 else ""
         lines.append(f"| {fr} | {threads} | {fmt(g)} | {stages} | {fmt(floor.get(fr))} | {fmt(p)} | {fmt(g / p) if p else '–'} | {speedup} |")
 
+m1, m2 = ms("BM_machine_compute/1thread"), ms("BM_machine_compute/2threads")
+if m1 and m2:
+    lines.append(f"\nThe machine's own two-thread speed-up in the same run: {m1 / m2:.2f}× (BM_machine_compute: the same fixed "
+                 "arithmetic on one thread and split over two; on a shared host the second core can give much less than 2×). "
+                 "On two threads the clustering column includes the relations' grey image, Canny edges and YUV bins, computed "
+                 "beside it.")
+
 lines.append("\n## The relation stage feature by feature\n")
 lines.append("`bench_features`: each piece alone on the surfaces the committed model's segmenter produces for the frame, one thread. "
              "A feature's row includes the grey image it reads (edges, Gabor, Fourier each compute it). Relations: the functor over "
