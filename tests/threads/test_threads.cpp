@@ -178,9 +178,9 @@ TEST_CASE("threads: a ThreadPool runs every item once and rethrows an item's exc
 }
 
 TEST_CASE("threads: parallel_for_rows hands a blocked thread's remaining items to the others", "[threads]") {
-  // Item 0 is the front of the caller's run (or, when a worker got there first, nothing waits
-  // on it). Whoever runs it waits for every other item, which a pool that kept each thread to its
-  // own run would never finish: the caller's items 1..3 must be taken by the workers.
+  // Whoever runs item 0 (normally the caller, as the front of its run) waits for every other
+  // item. A pool that kept each thread to its own run would never finish that thread's other
+  // items (the caller's 1..3): the other threads must take them.
   ThreadPool pool(3);
   constexpr std::size_t n = 12;
   std::atomic<int> done{0};
