@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #if defined(__SSE2__)
@@ -130,7 +131,7 @@ struct CannyScratch {
   ///@{
   /// Scratch kept only for its allocations: contents are not part of the API.
   Image<float> blurred, tmp, mag;
-  Image<std::uint8_t> cls;
+  Image<std::uint8_t> sector, cls;
   std::vector<std::size_t> stack;
   std::vector<std::vector<std::size_t>> band_stacks;
   ///@}
@@ -146,21 +147,40 @@ inline std::uint8_t gradient_sector(float gx, float gy) {
   return (gx > 0) == (gy > 0) ? 3 : 1;
 }
 
-/// L2 magnitude of the 3×3 Sobel gradient at pixels [1, W − 1) of the row b (a above, c below),
-/// with sobel_at's terms in its order: the same values, vectorised. The squares are summed in one
-/// loop the compiler vectorises; the square roots are taken four at a time with SSE where there
-/// is SSE (std::sqrt may set errno, so GCC keeps a loop of it scalar; sqrtps rounds as sqrtss).
-inline void sobel_magnitude_row(const float* __restrict a, const float* __restrict b, const float* __restrict c, float* __restrict m, int W) {
-  for (int u = 1; u < W - 1; ++u) {
-    const float gx = (a[u + 1] + 2 * b[u + 1] + c[u + 1]) - (a[u - 1] + 2 * b[u - 1] + c[u - 1]);
-    const float gy = (c[u - 1] + 2 * c[u] + c[u + 1]) - (a[u - 1] + 2 * a[u] + a[u + 1]);
-    m[u] = gx * gx + gy * gy;
-  }
+/// L2 magnitude (m) and gradient_sector (s) of the 3×3 Sobel gradient at pixels [1, W − 1) of the
+/// row b (a above, c below), with sobel_at's terms in its order: the same values. Four pixels at a
+/// time with SSE2 where there is SSE2 (sqrtps rounds as sqrtss, the comparisons are
+/// gradient_sector's), the rest one at a time.
+inline void sobel_row(const float* __restrict a, const float* __restrict b, const float* __restrict c, float* __restrict m,
+                      std::uint8_t* __restrict s, int W) {
   int u = 1;
 #if defined(__SSE2__)
-  for (; u + 4 <= W - 1; u += 4) _mm_storeu_ps(m + u, _mm_sqrt_ps(_mm_loadu_ps(m + u)));
+  const __m128 two = _mm_set1_ps(2.f), t0 = _mm_set1_ps(0.41421356f), t2 = _mm_set1_ps(2.41421356f), zero = _mm_setzero_ps();
+  const __m128 sign = _mm_set1_ps(-0.f);
+  const __m128i i1 = _mm_set1_epi32(1), i2 = _mm_set1_epi32(2);
+  for (; u + 4 <= W - 1; u += 4) {
+    const __m128 a0 = _mm_loadu_ps(a + u - 1), a1 = _mm_loadu_ps(a + u), a2 = _mm_loadu_ps(a + u + 1);
+    const __m128 b0 = _mm_loadu_ps(b + u - 1), b2 = _mm_loadu_ps(b + u + 1);
+    const __m128 c0 = _mm_loadu_ps(c + u - 1), c1 = _mm_loadu_ps(c + u), c2 = _mm_loadu_ps(c + u + 1);
+    const __m128 gx = _mm_sub_ps(_mm_add_ps(_mm_add_ps(a2, _mm_mul_ps(two, b2)), c2), _mm_add_ps(_mm_add_ps(a0, _mm_mul_ps(two, b0)), c0));
+    const __m128 gy = _mm_sub_ps(_mm_add_ps(_mm_add_ps(c0, _mm_mul_ps(two, c1)), c2), _mm_add_ps(_mm_add_ps(a0, _mm_mul_ps(two, a1)), a2));
+    _mm_storeu_ps(m + u, _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(gx, gx), _mm_mul_ps(gy, gy))));
+    const __m128 ax = _mm_andnot_ps(sign, gx), ay = _mm_andnot_ps(sign, gy);
+    const __m128i horizontal = _mm_castps_si128(_mm_cmple_ps(ay, _mm_mul_ps(ax, t0)));
+    const __m128i vertical = _mm_castps_si128(_mm_cmpge_ps(ay, _mm_mul_ps(ax, t2)));
+    const __m128i same = _mm_castps_si128(_mm_xor_ps(_mm_cmpgt_ps(gx, zero), _mm_cmpgt_ps(gy, zero)));  // all ones where the signs differ
+    const __m128i diagonal = _mm_add_epi32(i1, _mm_andnot_si128(same, i2));                             // 3 where (gx > 0) == (gy > 0), else 1
+    const __m128i k = _mm_andnot_si128(horizontal, _mm_or_si128(_mm_and_si128(vertical, i2), _mm_andnot_si128(vertical, diagonal)));
+    const int packed = _mm_cvtsi128_si32(_mm_packus_epi16(_mm_packs_epi32(k, k), _mm_setzero_si128()));
+    std::memcpy(s + u, &packed, 4);
+  }
 #endif
-  for (; u < W - 1; ++u) m[u] = std::sqrt(m[u]);
+  for (; u < W - 1; ++u) {
+    const float gx = (a[u + 1] + 2 * b[u + 1] + c[u + 1]) - (a[u - 1] + 2 * b[u - 1] + c[u - 1]);
+    const float gy = (c[u - 1] + 2 * c[u] + c[u + 1]) - (a[u - 1] + 2 * a[u] + a[u + 1]);
+    m[u] = std::sqrt(gx * gx + gy * gy);
+    s[u] = gradient_sector(gx, gy);
+  }
 }
 
 /// 3×3 Sobel gradient of g at an interior pixel.
@@ -169,20 +189,80 @@ inline void sobel_at(const Image<float>& g, int u, int v, float& gx, float& gy) 
   gy = (g(u - 1, v + 1) + 2 * g(u, v + 1) + g(u + 1, v + 1)) - (g(u - 1, v - 1) + 2 * g(u, v - 1) + g(u + 1, v - 1));
 }
 
-/// Canny's non-maximum suppression along the gradient sector (sector(u, v), asked only of
-/// pixels above the low threshold), then hysteresis from strong pixels over 8-connected weak
-/// ones. out must be W × H and zero; mag's one-pixel border zero. The suppression runs by bands of
-/// rows on pool's threads when one is given; the edges are the same (hysteresis keeps every weak
-/// pixel connected to a strong one, whatever the order it starts from).
-template <class Sector>
-void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t>& out, const CannyParams& p, CannyScratch& sc,
-                    ThreadPool* pool = nullptr) {
+/// The largest float not above x, so that for every float m, m > float_at_most(x) exactly when
+/// m > x in double.
+inline float float_at_most(double x) {
+  float f = float(x);
+  if (double(f) > x) f = std::nextafter(f, -INFINITY);
+  return f;
+}
+
+/// Non-maximum suppression of the row (above, below its neighbours) at pixels [1, W − 1): c is 2
+/// where the magnitude is a maximum along its sector s and above high, 1 where it is one and
+/// above only low, 0 elsewhere. Four pixels at a time without branches with SSE2 where there is
+/// SSE2, the rest one at a time.
+inline void suppress_row(const float* __restrict above, const float* __restrict row, const float* __restrict below, const std::uint8_t* __restrict s,
+                         std::uint8_t* __restrict c, int W, float low, float high) {
+  int u = 1;
+#if defined(__SSE2__)
+  const __m128 lo = _mm_set1_ps(low), hi = _mm_set1_ps(high);
+  const __m128i i0 = _mm_setzero_si128(), i1 = _mm_set1_epi32(1), i2 = _mm_set1_epi32(2), one = i1;
+  for (; u + 4 <= W - 1; u += 4) {
+    int packed;
+    std::memcpy(&packed, s + u, 4);
+    const __m128i k = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(packed), i0), i0);
+    const __m128 k0 = _mm_castsi128_ps(_mm_cmpeq_epi32(k, i0)), k1 = _mm_castsi128_ps(_mm_cmpeq_epi32(k, i1)),
+                 k2 = _mm_castsi128_ps(_mm_cmpeq_epi32(k, i2));
+    const __m128 k3 = _mm_andnot_ps(_mm_or_ps(_mm_or_ps(k0, k1), k2), _mm_castsi128_ps(_mm_cmpeq_epi32(i0, i0)));
+    const __m128 m = _mm_loadu_ps(row + u);
+    const __m128 a = _mm_or_ps(_mm_or_ps(_mm_and_ps(k0, _mm_loadu_ps(row + u - 1)), _mm_and_ps(k2, _mm_loadu_ps(above + u))),
+                               _mm_or_ps(_mm_and_ps(k1, _mm_loadu_ps(below + u - 1)), _mm_and_ps(k3, _mm_loadu_ps(above + u - 1))));
+    const __m128 b = _mm_or_ps(_mm_or_ps(_mm_and_ps(k0, _mm_loadu_ps(row + u + 1)), _mm_and_ps(k2, _mm_loadu_ps(below + u))),
+                               _mm_or_ps(_mm_and_ps(k1, _mm_loadu_ps(above + u + 1)), _mm_and_ps(k3, _mm_loadu_ps(below + u + 1))));
+    const __m128 keep = _mm_and_ps(_mm_and_ps(_mm_cmpgt_ps(m, lo), _mm_cmpgt_ps(m, a)), _mm_cmpge_ps(m, b));
+    const __m128 strong = _mm_and_ps(keep, _mm_cmpgt_ps(m, hi));
+    const __m128i cls = _mm_add_epi32(_mm_and_si128(_mm_castps_si128(keep), one), _mm_and_si128(_mm_castps_si128(strong), one));
+    packed = _mm_cvtsi128_si32(_mm_packus_epi16(_mm_packs_epi32(cls, cls), i0));
+    std::memcpy(c + u, &packed, 4);
+  }
+#endif
+  for (; u < W - 1; ++u) {
+    const float m = row[u];
+    float a, b;
+    switch (s[u]) {
+      case 0:
+        a = row[u - 1];
+        b = row[u + 1];
+        break;
+      case 2:
+        a = above[u];
+        b = below[u];
+        break;
+      case 1:
+        a = below[u - 1];
+        b = above[u + 1];
+        break;
+      default:
+        a = above[u - 1];
+        b = below[u + 1];
+        break;
+    }
+    c[u] = std::uint8_t(m > low && m > a && m >= b ? (m > high ? 2 : 1) : 0);
+  }
+}
+
+/// Canny's non-maximum suppression along the gradient sectors (sector: one per pixel), then
+/// hysteresis from strong pixels over 8-connected weak ones. out must be W × H and zero; mag's
+/// one-pixel border zero. The suppression runs by bands of rows on pool's threads when one is
+/// given; the edges are the same (hysteresis keeps every weak pixel connected to a strong one,
+/// whatever the order it starts from).
+inline void canny_suppress(const Image<float>& mag, const Image<std::uint8_t>& sector, Image<std::uint8_t>& out, const CannyParams& p,
+                           CannyScratch& sc, ThreadPool* pool = nullptr) {
   const int W = mag.width(), H = mag.height();
-  Image<std::uint8_t>& cls = sc.cls;  // 0 none, 1 weak, 2 strong
+  Image<std::uint8_t>& cls = sc.cls;  // 0 none, 1 weak, 2 strong; the one-pixel border stays 0
   cls.resize(W, H, 0);
-  std::vector<std::size_t>& stack = sc.stack;
-  stack.clear();
-  const float low = float(p.low);
+  if (W < 3 || H < 3) return;
+  const float low = float_at_most(p.low), high = float_at_most(p.high);
   const int band_rows = pool ? kFilterBandRows : std::max(H, 1);
   const std::size_t bands = std::size_t((H + band_rows - 1) / band_rows);
   if (sc.band_stacks.size() < bands) sc.band_stacks.resize(bands);
@@ -190,66 +270,42 @@ void canny_suppress(const Image<float>& mag, Sector&& sector, Image<std::uint8_t
     std::vector<std::size_t>& strong = sc.band_stacks[band];
     strong.clear();
     const int v0 = std::max(1, int(band) * band_rows), v1 = std::min(H - 1, (int(band) + 1) * band_rows);
-    const double high = p.high;
     for (int v = v0; v < v1; ++v) {
-      const float *const above = &mag(0, v - 1), *const row = &mag(0, v), *const below = &mag(0, v + 1);
       std::uint8_t* const c = &cls(0, v);
-      for (int u = 1; u < W - 1; ++u) {
-        // Most pixels are below the low threshold: skip eight at a time.
-        while (u + 8 < W - 1) {
-#if defined(__SSE2__)
-          const __m128 l = _mm_set1_ps(low);
-          if (_mm_movemask_ps(_mm_or_ps(_mm_cmpnle_ps(_mm_loadu_ps(row + u), l), _mm_cmpnle_ps(_mm_loadu_ps(row + u + 4), l)))) break;
-#else
-          bool any = false;
-          for (int k = 0; k < 8; ++k) any |= !(row[u + k] <= low);
-          if (any) break;
-#endif
-          u += 8;
-        }
-        const float m = row[u];
-        if (m <= p.low) continue;
-        float a, b;
-        switch (sector(u, v)) {
-          case 0:
-            a = row[u - 1];
-            b = row[u + 1];
-            break;
-          case 2:
-            a = above[u];
-            b = below[u];
-            break;
-          case 1:
-            a = below[u - 1];
-            b = above[u + 1];
-            break;
-          default:
-            a = above[u - 1];
-            b = below[u + 1];
-            break;
-        }
-        if (m > a && m >= b) {
-          c[u] = m > high ? 2 : 1;
-          if (m > high) strong.push_back(cls.index(u, v));
-        }
+      suppress_row(&mag(0, v - 1), &mag(0, v), &mag(0, v + 1), &sector(0, v), c, W, low, high);
+      // Strong pixels are few: look at eight classes at a time (bit 1 is set only in 2).
+      for (int u = 1; u < W - 1; u += 8) {
+        std::uint64_t w = 0;
+        std::memcpy(&w, c + u, std::size_t(std::min(8, W - 1 - u)));
+        if (!(w & 0x0202020202020202ull)) continue;
+        for (int k = u; k < std::min(u + 8, W - 1); ++k)
+          if (c[k] == 2) strong.push_back(cls.index(k, v));
       }
     }
   });
-  for (std::size_t b = 0; b < bands; ++b) stack.insert(stack.end(), sc.band_stacks[b].begin(), sc.band_stacks[b].end());
-  while (!stack.empty()) {
-    const std::size_t i = stack.back();
-    stack.pop_back();
-    if (out[i]) continue;
-    out[i] = 1;
-    const int u = int(i % std::size_t(W)), v = int(i / std::size_t(W));
-    for (int dv = -1; dv <= 1; ++dv)
-      for (int du = -1; du <= 1; ++du) {
-        const int x = u + du, y = v + dv;
-        if (x < 1 || y < 1 || x >= W - 1 || y >= H - 1) continue;
-        const std::size_t j = cls.index(x, y);
-        if (cls[j] && !out[j]) stack.push_back(j);
+  // Hysteresis, marking a pixel when it is stacked. Every stacked pixel is interior (the border's
+  // class is 0), so its eight neighbours are in the image.
+  std::vector<std::size_t>& stack = sc.stack;
+  stack.clear();
+  const std::ptrdiff_t w = W;
+  const std::ptrdiff_t around[8] = {-w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1};
+  for (std::size_t b = 0; b < bands; ++b)
+    for (const std::size_t i : sc.band_stacks[b]) {
+      if (out[i]) continue;
+      out[i] = 1;
+      stack.push_back(i);
+      while (!stack.empty()) {
+        const std::size_t j = stack.back();
+        stack.pop_back();
+        for (const std::ptrdiff_t d : around) {
+          const std::size_t n = std::size_t(std::ptrdiff_t(j) + d);
+          if (cls[n] && !out[n]) {
+            out[n] = 1;
+            stack.push_back(n);
+          }
+        }
       }
-  }
+    }
 }
 
 }  // namespace detail
@@ -268,24 +324,19 @@ inline void canny(const Image<float>& grey, Image<std::uint8_t>& out, const Cann
     src = &sc.blurred;
   }
   sc.mag.resize_no_fill(W, H);
+  sc.sector.resize_no_fill(W, H);
   // Row by row over plain pointers, with the terms of sobel_at in its order, so the loop
-  // vectorises and every value is what sobel_at gives. The gradient's sector is needed only where
-  // the magnitude passes the low threshold, a small share of pixels: suppression asks sobel_at.
+  // vectorises and every value is what sobel_at gives.
   std::fill_n(&sc.mag(0, 0), W, 0.f);
   std::fill_n(&sc.mag(0, H - 1), W, 0.f);
   detail::for_row_bands(pool, H, [&](int v0, int v1) {
     for (int v = std::max(1, v0); v < std::min(H - 1, v1); ++v) {
       float* const m = &sc.mag(0, v);
       m[0] = m[W - 1] = 0.f;
-      detail::sobel_magnitude_row(&(*src)(0, v - 1), &(*src)(0, v), &(*src)(0, v + 1), m, W);
+      detail::sobel_row(&(*src)(0, v - 1), &(*src)(0, v), &(*src)(0, v + 1), m, &sc.sector(0, v), W);
     }
   });
-  const auto sector = [src](int u, int v) {
-    float gx, gy;
-    detail::sobel_at(*src, u, v, gx, gy);
-    return detail::gradient_sector(gx, gy);
-  };
-  detail::canny_suppress(sc.mag, sector, out, p, sc, pool);
+  detail::canny_suppress(sc.mag, sc.sector, out, p, sc, pool);
 }
 
 /// As above with buffers of its own (allocates per call).
@@ -326,8 +377,7 @@ inline void canny_color(const Image<Rgb8>& rgb, Image<std::uint8_t>& out, const 
       dir(u, v) = detail::gradient_sector(bx, by);
     }
   CannyScratch sc;
-  detail::canny_suppress(
-      mag, [&dir](int u, int v) { return dir(u, v); }, out, p, sc);
+  detail::canny_suppress(mag, dir, out, p, sc);
 }
 
 }  // namespace gestalt
