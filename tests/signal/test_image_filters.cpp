@@ -99,3 +99,62 @@ TEST_CASE("canny: a threshold between two floats is compared as the double it is
   canny(g, e, p);
   CHECK(e(7, 3) + e(8, 3) == 0);
 }
+
+TEST_CASE("grey_image: every colour layout gives the luma of each pixel", "[signal][grey]") {
+  const int W = 37, H = 5;
+  std::mt19937 rng(3);
+  std::vector<std::uint8_t> rgb(std::size_t(3 * W * H));
+  for (auto& c : rgb) c = std::uint8_t(rng() & 255);
+  const std::vector<float> xyz(std::size_t(3 * W * H), 1.f);
+  for (const int step : {3, 4})
+    for (const int pad : {0, 12})
+      for (const bool bgr : {false, true}) {
+        const int row = step * W + pad;
+        std::vector<std::uint8_t> buf(std::size_t(row * H), 9);
+        for (int i = 0; i < W * H; ++i) {
+          std::uint8_t* const d = &buf[std::size_t((i / W) * row + (i % W) * step)];
+          const std::uint8_t* const s = &rgb[std::size_t(3 * i)];
+          d[0] = bgr ? s[2] : s[0], d[1] = s[1], d[2] = bgr ? s[0] : s[2];
+        }
+        const RgbdFrame f = RgbdFrame::view(W, H, xyz.data(), 12, 12 * W, buf.data(), step, row, bgr ? ColorOrder::bgr : ColorOrder::rgb);
+        Image<float> g;
+        grey_image(f, g);
+        std::size_t differ = 0;
+        for (int i = 0; i < W * H; ++i) {
+          const std::uint8_t* const s = &rgb[std::size_t(3 * i)];
+          differ += g[std::size_t(i)] != 0.299f * s[0] + 0.587f * s[1] + 0.114f * s[2];
+        }
+        INFO("step " << step << " pad " << pad << " bgr " << bgr);
+        CHECK(differ == 0);
+      }
+}
+
+TEST_CASE("gaussian_blur: the vectorised passes give the clamped convolution", "[signal][blur]") {
+  for (const int W : {1, 2, 7, 8, 9, 23, 64})
+    for (const double sigma : {0.5, 1.0, 2.5}) {
+      const Image<float> g = test_image(W, 11, std::uint32_t(W + 100));
+      Image<float> out, tmp;
+      gaussian_blur(g, out, sigma, tmp);
+      const int r = int(std::ceil(3 * sigma)), H = g.height();
+      std::vector<float> k(std::size_t(2 * r + 1));
+      double sum = 0;
+      for (int i = -r; i <= r; ++i) sum += k[std::size_t(i + r)] = float(std::exp(-0.5 * i * i / (sigma * sigma)));
+      for (auto& x : k) x = float(x / sum);
+      Image<float> h(W, H, 0.f);
+      for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u) {
+          float s = 0;
+          for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * g(std::clamp(u + i, 0, W - 1), v);
+          h(u, v) = s;
+        }
+      std::size_t differ = 0;
+      for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u) {
+          float s = 0;
+          for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * h(u, std::clamp(v + i, 0, H - 1));
+          differ += out(u, v) != s;
+        }
+      INFO("W " << W << " sigma " << sigma);
+      CHECK(differ == 0);
+    }
+}

@@ -17,26 +17,90 @@
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/image.hpp"
 #include "gestalt/core/thread_pool.hpp"
+#include "gestalt/signal/detail/target_clones.hpp"
+
+// 32-byte vector-extension types are only passed between inline functions of this file, so the
+// ABI note GCC and Clang give for them without AVX does not concern users.
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
 
 namespace gestalt {
 
 namespace detail {
+/// Eight floats, as two SSE2 halves on the baseline and one AVX register in the clones.
+typedef float filter_v8f __attribute__((vector_size(32)));
+
+/// out[u] = Σ_i k[i] · p[i][u] for u in [u0, u1), the sum started at 0 and taken over i = 0 … n − 1
+/// in that order; eight pixels at a time, their sums in a register.
+inline __attribute__((always_inline)) void weighted_rows_impl(const float* const* p, const float* k, int n, float* out, int u0, int u1) {
+  int u = u0;
+  for (; u + 8 <= u1; u += 8) {
+    filter_v8f acc{0, 0, 0, 0, 0, 0, 0, 0};
+    for (int i = 0; i < n; ++i) {
+      filter_v8f x;
+      std::memcpy(&x, p[i] + u, sizeof x);
+      acc += k[i] * x;
+    }
+    std::memcpy(out + u, &acc, sizeof acc);
+  }
+  for (; u < u1; ++u) {
+    float s = 0;
+    for (int i = 0; i < n; ++i) s += k[i] * p[i][u];
+    out[u] = s;
+  }
+}
+#if defined(GESTALT_TARGET_CLONES)
+/// weighted_rows_impl with AVX2 where the CPU has it. Products and sums are not contracted into
+/// fused multiply-adds, so every clone gives the baseline's values, bit for bit.
+__attribute__((target_clones("arch=x86-64-v3", "default"), optimize("fp-contract=off"))) inline void weighted_rows(const float* const* p,
+                                                                                                                   const float* k, int n, float* out,
+                                                                                                                   int u0, int u1) {
+  weighted_rows_impl(p, k, n, out, u0, u1);
+}
+#else
+/// weighted_rows_impl, built for the compiler's target.
+inline void weighted_rows(const float* const* p, const float* k, int n, float* out, int u0, int u1) { weighted_rows_impl(p, k, n, out, u0, u1); }
+#endif
 /// Rows [v0, v1) of grey_image (out already sized): per row over the colour bytes, each channel's
 /// offset fixed, so that the loop vectorises for the packed layouts; the sum is the same in every
 /// layout.
-inline void grey_rows(const RgbdFrame& f, Image<float>& out, int v0, int v1) {
-  const int W = f.width();
-  const std::ptrdiff_t step = f.color_stride();
-  const int ir = f.color_is_bgr() ? 2 : 0, ib = 2 - ir;
-  for (int v = v0; v < v1; ++v) {
-    const std::uint8_t* const c = f.color_ptr(0, v);
-    float* const o = &out(0, v);
-    if (step == 3) {
-      for (int u = 0; u < W; ++u) o[u] = 0.299f * c[3 * u + ir] + 0.587f * c[3 * u + 1] + 0.114f * c[3 * u + ib];
+inline __attribute__((always_inline)) void grey_rows_impl(const std::uint8_t* c0, std::ptrdiff_t row_step, std::ptrdiff_t step, bool bgr, float* o0,
+                                                          std::ptrdiff_t out_row, int W, int rows) {
+  const int ir = bgr ? 2 : 0, ib = 2 - ir;
+  for (int v = 0; v < rows; ++v) {
+    const std::uint8_t* const c = c0 + v * row_step;
+    float* const o = o0 + v * out_row;
+    if (step == 3 && !bgr) {
+      for (int u = 0; u < W; ++u) o[u] = 0.299f * c[3 * u] + 0.587f * c[3 * u + 1] + 0.114f * c[3 * u + 2];
+    } else if (step == 3) {
+      for (int u = 0; u < W; ++u) o[u] = 0.299f * c[3 * u + 2] + 0.587f * c[3 * u + 1] + 0.114f * c[3 * u];
     } else {
       for (int u = 0; u < W; ++u) o[u] = 0.299f * c[step * u + ir] + 0.587f * c[step * u + 1] + 0.114f * c[step * u + ib];
     }
   }
+}
+#if defined(GESTALT_TARGET_CLONES)
+/// grey_rows_impl with AVX-512 or AVX2 where the CPU has them; not contracted into fused
+/// multiply-adds, so every clone gives the baseline's values, bit for bit.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("fp-contract=off"))) inline void grey_rows_kernel(
+    const std::uint8_t* c0, std::ptrdiff_t row_step, std::ptrdiff_t step, bool bgr, float* o0, std::ptrdiff_t out_row, int W, int rows) {
+  grey_rows_impl(c0, row_step, step, bgr, o0, out_row, W, rows);
+}
+#else
+/// grey_rows_impl, built for the compiler's target.
+inline void grey_rows_kernel(const std::uint8_t* c0, std::ptrdiff_t row_step, std::ptrdiff_t step, bool bgr, float* o0, std::ptrdiff_t out_row, int W,
+                             int rows) {
+  grey_rows_impl(c0, row_step, step, bgr, o0, out_row, W, rows);
+}
+#endif
+/// Rows [v0, v1) of grey_image (out already sized).
+inline void grey_rows(const RgbdFrame& f, Image<float>& out, int v0, int v1) {
+  if (v1 <= v0) return;
+  const std::ptrdiff_t row_step = v1 - v0 > 1 ? f.color_ptr(0, v0 + 1) - f.color_ptr(0, v0) : 0;
+  const std::ptrdiff_t out_row = v1 - v0 > 1 ? &out(0, v0 + 1) - &out(0, v0) : 0;
+  grey_rows_kernel(f.color_ptr(0, v0), row_step, f.color_stride(), f.color_is_bgr(), &out(0, v0), out_row, f.width(), v1 - v0);
 }
 /// Rows per item when a filter runs on a ThreadPool.
 constexpr int kFilterBandRows = 32;
@@ -77,19 +141,16 @@ inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigm
   tmp.resize_no_fill(W, H);
   out.resize_no_fill(W, H);
   if (W == 0 || H == 0) return;
-  // Each output is Σ_i k_i · x_{u+i} summed with i ascending, coordinates clamped to the image.
-  // The loops run over i outside and pixels inside, so the compiler vectorises across pixels
-  // while every pixel keeps exactly that order of operations.
-  const int lo = std::min(r, W), hi = std::max(lo, W - r);  // columns [lo, hi) need no clamping
+  // Each output is Σ_i k_i · x_{u+i} summed with i ascending from 0, coordinates clamped to the
+  // image: weighted_rows over the shifted row (horizontal) or the 2r + 1 rows around (vertical).
+  const int n = 2 * r + 1, lo = std::min(r, W), hi = std::max(lo, W - r);  // columns [lo, hi) need no clamping
   detail::for_row_bands(pool, H, [&](int v0, int v1) {
+    std::vector<const float*> p(std::size_t(n), nullptr);
     for (int v = v0; v < v1; ++v) {
       const float* const row = &in(0, v);
       float* const t = &tmp(0, v);
-      for (int u = lo; u < hi; ++u) t[u] = 0;
-      for (int i = -r; i <= r; ++i) {
-        const float ki = k[std::size_t(i + r)];
-        for (int u = lo; u < hi; ++u) t[u] += ki * row[u + i];
-      }
+      for (int i = 0; i < n; ++i) p[std::size_t(i)] = row + i;
+      if (lo < hi) detail::weighted_rows(p.data(), k.data(), n, t + r, lo - r, hi - r);  // t[u] from row[u − r + i]
       auto edge = [&](int u) {
         float s = 0;
         for (int i = -r; i <= r; ++i) s += k[std::size_t(i + r)] * row[std::clamp(u + i, 0, W - 1)];
@@ -100,14 +161,10 @@ inline void gaussian_blur(const Image<float>& in, Image<float>& out, double sigm
     }
   });
   detail::for_row_bands(pool, H, [&](int v0, int v1) {
+    std::vector<const float*> p(std::size_t(n), nullptr);
     for (int v = v0; v < v1; ++v) {
-      float* const o = &out(0, v);
-      for (int u = 0; u < W; ++u) o[u] = 0;
-      for (int i = -r; i <= r; ++i) {
-        const float ki = k[std::size_t(i + r)];
-        const float* const src = &tmp(0, std::clamp(v + i, 0, H - 1));
-        for (int u = 0; u < W; ++u) o[u] += ki * src[u];
-      }
+      for (int i = 0; i < n; ++i) p[std::size_t(i)] = &tmp(0, std::clamp(v + i - r, 0, H - 1));
+      detail::weighted_rows(p.data(), k.data(), n, &out(0, v), 0, W);
     }
   });
 }
@@ -381,3 +438,7 @@ inline void canny_color(const Image<Rgb8>& rgb, Image<std::uint8_t>& out, const 
 }
 
 }  // namespace gestalt
+
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif

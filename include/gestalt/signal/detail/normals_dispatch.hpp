@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "gestalt/signal/detail/normals_kernel.hpp"
+#include "gestalt/signal/detail/target_clones.hpp"
 
 // 32- and 64-byte vector-extension types are only passed between inline functions of these
 // files, so the ABI note GCC and Clang give for them without AVX does not concern users.
@@ -17,15 +18,10 @@
 
 namespace gestalt::detail {
 
-// Not under the sanitizers: a clone's resolver runs while the program is relocated, before the
-// sanitizer's runtime is up, and instrumented it crashes there.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && \
-    !defined(__AVX2__) && !defined(GESTALT_NO_TARGET_CLONES)
+#if defined(GESTALT_TARGET_CLONES)
 #define GESTALT_NORMALS_DISPATCH 1
-// Runtime dispatch; users' compile flags are untouched. The fast paths contract a·b + c, so their
-// output differs from the SSE2 path's in the last bits; on one machine the output is the same for
-// any thread count. A build that already targets AVX2 (-mavx2, -march=native) gets no dispatch:
-// it needs none, and GCC 12 fails with an internal error on clones on top of it.
+// The fast paths contract a·b + c, so their output differs from the SSE2 path's in the last bits;
+// on one machine the output is the same for any thread count.
 /// AVX-512 (x86-64-v4): sixteen centres per block.
 __attribute__((target("arch=x86-64-v4"), optimize("fp-contract=fast", "no-math-errno"))) inline void normals_rows_v4(
     const NormalsKernel<16, true>::Input& in, NormalMap& out, int v0, int v1) {

@@ -1,0 +1,14 @@
+#pragma once
+/// \file target_clones.hpp
+/// Whether gestalt's kernels get run-time clones for wider vector units (GESTALT_TARGET_CLONES):
+/// GCC on x86-64 building for the baseline, outside the sanitizers. Users' compile flags are
+/// untouched; each cloned kernel says whether its clones give the baseline's values bit for bit.
+
+// Not under the sanitizers: a clone's resolver runs while the program is relocated, before the
+// sanitizer's runtime is up, and instrumented it crashes there. A build that already targets
+// AVX2 (-mavx2, -march=native) gets no clones: it needs none, and GCC 12 fails with an internal
+// error on clones on top of it. GESTALT_NO_TARGET_CLONES turns them off.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && \
+    !defined(__AVX2__) && !defined(GESTALT_NO_TARGET_CLONES)
+#define GESTALT_TARGET_CLONES 1
+#endif
