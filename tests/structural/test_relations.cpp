@@ -280,7 +280,7 @@ TEST_CASE("Fourier descriptors equal the plain eight-point DFT, over chunks of l
   }
 }
 
-TEST_CASE("YUV bins four pixels at a time equal yuv_bin on every colour, in RGB and BGR layouts", "[structural][relations]") {
+TEST_CASE("The vectorised YUV bins equal yuv_bin on every colour, in RGB, BGR and BGRA layouts", "[structural][relations]") {
   // Rows of 256 blue (or red) values for every red-green (green-blue) pair: 2^24 colours. A row of
   // 257 pixels leaves one for the scalar tail.
   std::array<std::uint8_t, 257 * 4> row{};
@@ -294,6 +294,18 @@ TEST_CASE("YUV bins four pixels at a time equal yuv_bin on every colour, in RGB 
         row[std::size_t(3 * t + 2)] = std::uint8_t(t % 256);
       }
       detail::yuv_bin_row(row.data(), 3, 0, 2, out.data(), 257);
+      for (int t = 0; t < 257; ++t) wrong += out[std::size_t(t)] != detail::yuv_bin(Rgb8{std::uint8_t(a), std::uint8_t(g), std::uint8_t(t % 256)});
+    }
+  CHECK(wrong == 0);
+  // Three bytes per pixel, blue first, on every 3rd red-green pair.
+  for (int a = 0; a < 256; a += 3)
+    for (int g = 0; g < 256; g += 3) {
+      for (int t = 0; t < 257; ++t) {
+        row[std::size_t(3 * t)] = std::uint8_t(t % 256);
+        row[std::size_t(3 * t + 1)] = std::uint8_t(g);
+        row[std::size_t(3 * t + 2)] = std::uint8_t(a);
+      }
+      detail::yuv_bin_row(row.data(), 3, 2, 0, out.data(), 257);
       for (int t = 0; t < 257; ++t) wrong += out[std::size_t(t)] != detail::yuv_bin(Rgb8{std::uint8_t(a), std::uint8_t(g), std::uint8_t(t % 256)});
     }
   CHECK(wrong == 0);

@@ -39,38 +39,51 @@ inline int yuv_bin(Rgb8 c) {
   return b[0] * 16 + b[1] * 4 + b[2];
 }
 /// yuv_bin of W pixels of one row (colour bytes c, step bytes apart, red at c[ir], blue at c[ib])
-/// into out. Four pixels at a time in float: 1000·Y and 10⁵·(U − 128), 10⁵·(V − 128) are whole
-/// numbers below 2²⁴ in magnitude for 8-bit channels, so float computes them exactly, and the
-/// doubles of yuv_bins lie within 10⁻¹² of them: the bins agree wherever an exact value is off a
-/// bin edge. Four pixels with one on an edge (grey pixels lie on V's) go to yuv_bin itself.
-/// Tested against yuv_bin on every colour.
-inline void yuv_bin_row(const std::uint8_t* c, std::ptrdiff_t step, int ir, int ib, std::uint8_t* out, int W) {
-  typedef float v4f __attribute__((vector_size(16)));
-  typedef int v4i __attribute__((vector_size(16)));
-  auto splat = [](float x) { return v4f{x, x, x, x}; };
-  auto bin = [&](v4f x, float lo, float mid, float hi) { return -((x >= splat(lo)) + (x >= splat(mid)) + (x >= splat(hi))); };
-  auto on_edge = [&](v4f x, float lo, float mid, float hi) { return (x == splat(lo)) | (x == splat(mid)) | (x == splat(hi)); };
-  int u = 0;
-  for (; u + 4 <= W; u += 4) {
-    const std::uint8_t* const p = c + step * u;
-    auto channel = [&](int o) { return v4f{float(p[o]), float(p[step + o]), float(p[2 * step + o]), float(p[3 * step + o])}; };
-    const v4f r = channel(ir), g = channel(1), b = channel(ib);
-    const v4f y = r * splat(299.f) + g * splat(587.f) + b * splat(114.f);
-    const v4f cu = r * splat(-14713.f) - g * splat(28886.f) + b * splat(43600.f);
-    const v4f cv = r * splat(61500.f) - g * splat(51499.f) - b * splat(10001.f);
-    const v4i edge = on_edge(y, 64000.f, 128000.f, 192000.f) | on_edge(cu, -6400000.f, 0.f, 6400000.f) | on_edge(cv, -6400000.f, 0.f, 6400000.f);
-    const v4i bins = bin(y, 64000.f, 128000.f, 192000.f) * 16 + bin(cu, -6400000.f, 0.f, 6400000.f) * 4 + bin(cv, -6400000.f, 0.f, 6400000.f);
-    const bool any_edge = (edge[0] | edge[1] | edge[2] | edge[3]) != 0;
-    for (int k = 0; k < 4; ++k) {
-      const std::uint8_t* const q = p + step * k;
-      out[u + k] = std::uint8_t(any_edge ? yuv_bin(Rgb8{q[ir], q[1], q[ib]}) : bins[k]);
+/// into out, in float: 1000·Y and 10⁵·(U − 128), 10⁵·(V − 128) are whole numbers below 2²⁴ in
+/// magnitude for 8-bit channels, so float computes them exactly in any order of operations, and
+/// the doubles of yuv_bins lie within 10⁻¹² of them: the bins agree wherever an exact value is off
+/// a bin edge. Pixels on an edge (grey pixels lie on V's) are marked in the first pass, which
+/// vectorises, and go to yuv_bin itself in the second. Tested against yuv_bin on every colour.
+inline __attribute__((always_inline)) void yuv_bin_row_impl(const std::uint8_t* c, std::ptrdiff_t step, int ir, int ib, std::uint8_t* out, int W) {
+  constexpr std::uint8_t kOnEdge = 255;
+  auto bin = [](float x, float lo, float mid, float hi) { return int(x >= lo) + int(x >= mid) + int(x >= hi); };
+  auto on_edge = [](float x, float lo, float mid, float hi) { return int(x == lo) | int(x == mid) | int(x == hi); };
+  auto one = [&](float r, float g, float b) {
+    const float y = r * 299.f + g * 587.f + b * 114.f;
+    const float cu = r * -14713.f - g * 28886.f + b * 43600.f;
+    const float cv = r * 61500.f - g * 51499.f - b * 10001.f;
+    const int edge = on_edge(y, 64000.f, 128000.f, 192000.f) | on_edge(cu, -6400000.f, 0.f, 6400000.f) | on_edge(cv, -6400000.f, 0.f, 6400000.f);
+    const int bins = bin(y, 64000.f, 128000.f, 192000.f) * 16 + bin(cu, -6400000.f, 0.f, 6400000.f) * 4 + bin(cv, -6400000.f, 0.f, 6400000.f);
+    return std::uint8_t(bins | (-edge & kOnEdge));  // bins < 64
+  };
+  // The packed layouts with the channels' offsets fixed, so that the loop vectorises.
+  if (step == 3 && ir == 0) {
+    for (int u = 0; u < W; ++u) out[u] = one(c[3 * u], c[3 * u + 1], c[3 * u + 2]);
+  } else if (step == 3) {
+    for (int u = 0; u < W; ++u) out[u] = one(c[3 * u + 2], c[3 * u + 1], c[3 * u]);
+  } else {
+    for (int u = 0; u < W; ++u) out[u] = one(c[step * u + ir], c[step * u + 1], c[step * u + ib]);
+  }
+  for (int u = 0; u < W; ++u)
+    if (out[u] == kOnEdge) {
+      const std::uint8_t* const q = c + step * u;
+      out[u] = std::uint8_t(yuv_bin(Rgb8{q[ir], q[1], q[ib]}));
     }
-  }
-  for (; u < W; ++u) {
-    const std::uint8_t* const q = c + step * u;
-    out[u] = std::uint8_t(yuv_bin(Rgb8{q[ir], q[1], q[ib]}));
-  }
 }
+#if defined(GESTALT_TARGET_CLONES)
+/// yuv_bin_row_impl with AVX-512 or AVX2 where the CPU has them. The float values are exact in
+/// any case; the doubles of yuv_bin, on the edges, are not contracted into fused multiply-adds, so
+/// every clone gives the baseline's bins.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"), optimize("fp-contract=off"))) inline void yuv_bin_row(
+    const std::uint8_t* c, std::ptrdiff_t step, int ir, int ib, std::uint8_t* out, int W) {
+  yuv_bin_row_impl(c, step, ir, ib, out, W);
+}
+#else
+/// yuv_bin_row_impl, built for the compiler's target.
+inline void yuv_bin_row(const std::uint8_t* c, std::ptrdiff_t step, int ir, int ib, std::uint8_t* out, int W) {
+  yuv_bin_row_impl(c, step, ir, ib, out, W);
+}
+#endif
 /// Bhattacharyya coefficient Σ sqrt(p_i q_i) of two normalised histograms, in [0, 1].
 template <std::size_t N>
 double bhattacharyya(const float* p, const float* q) {
@@ -103,26 +116,30 @@ struct FrameFeatures {
   /// when one is given, with the same values (surfaces and chunks of their pixels are the items;
   /// what a chunk counts is summed in chunk order).
   void compute(unsigned needs, const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool = nullptr) {
-    images(needs, f, pool, false);
+    compute_images(needs, f, pool);
     compute_surfaces(needs, f, s, pool);
   }
 
   /// The part of compute() that needs no surfaces: the grey image and its Canny edges, and every
-  /// pixel's YUV bin (which compute() takes only at surface pixels), as far as the flags ask for
-  /// them. The Segmenter runs it beside the clustering.
-  void compute_images(unsigned needs, const RgbdFrame& f, ThreadPool* pool = nullptr) { images(needs, f, pool, true); }
+  /// pixel's YUV bin, as far as the flags ask for them. The Segmenter runs it beside the
+  /// clustering on more than one thread.
+  void compute_images(unsigned needs, const RgbdFrame& f, ThreadPool* pool = nullptr) {
+    if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey, pool);
+    if (needs & features::edges) canny(grey, edge_map, canny_params, canny_scratch_, pool);
+    if (needs & features::yuv_hist) map_yuv_bins(f, pool);
+  }
 
   /// The rest of compute(), after compute_images(needs, f) for the same frame. Throws
   /// InvalidArgument when the images are missing or of another size.
   void compute_surfaces(unsigned needs, const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool = nullptr) {
     const auto fits = [&](const auto& im) { return im.width() == f.width() && im.height() == f.height(); };
     detail::require((!(needs & (features::edges | features::gabor | features::fourier)) || fits(grey)) &&
-                        (!(needs & features::edges) || fits(edge_map)) && (!(needs & features::yuv_hist) || !bins_mapped_ || fits(yuv_bin_map_)),
+                        (!(needs & features::edges) || fits(edge_map)) && (!(needs & features::yuv_hist) || fits(yuv_bin_map_)),
                     "FrameFeatures::compute_surfaces: compute_images(needs, frame) must come first");
     computed = needs;
     const std::size_t n = s.size();
     make_chunks(s);
-    if (needs & features::yuv_hist) compute_yuv(f, s, pool);
+    if (needs & features::yuv_hist) compute_yuv(s, pool);
     if (needs & features::edges) {
       chunk_counts_.resize(chunks_.size());
       parallel_for(pool, chunks_.size(), [&](std::size_t c) {
@@ -151,15 +168,10 @@ private:
   static constexpr std::uint32_t kChunkPixels = 1u << 14;
   std::vector<Chunk> chunks_;
   std::vector<std::array<std::uint32_t, 64>> chunk_counts_;  ///< what each chunk counted
-  Image<std::uint8_t> yuv_bin_map_;                          ///< detail::yuv_bin of every pixel...
-  bool bins_mapped_ = false;                                 ///< ...when compute_images() made it
+  Image<std::uint8_t> yuv_bin_map_;                          ///< detail::yuv_bin of every pixel
 
-  /// compute_images(); with map_bins false (compute()), without the YUV bin map.
-  void images(unsigned needs, const RgbdFrame& f, ThreadPool* pool, bool map_bins) {
-    if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey, pool);
-    if (needs & features::edges) canny(grey, edge_map, canny_params, canny_scratch_, pool);
-    bins_mapped_ = map_bins && (needs & features::yuv_hist);
-    if (!bins_mapped_) return;
+  /// yuv_bin_map_ of frame f.
+  void map_yuv_bins(const RgbdFrame& f, ThreadPool* pool) {
     const int W = f.width();
     yuv_bin_map_.resize_no_fill(W, f.height());
     detail::for_row_bands(pool, f.height(), [&](int v0, int v1) {
@@ -183,7 +195,7 @@ private:
         chunks_.push_back({std::uint32_t(k), q, std::min(s.map.patches[k].count, q + kChunkPixels)});
   }
 
-  void compute_yuv(const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool) {
+  void compute_yuv(const SurfaceSet& s, ThreadPool* pool) {
     chunk_counts_.resize(chunks_.size());
     parallel_for(pool, chunks_.size(), [&](std::size_t c) {
       // Integer counts in two interleaved histograms: consecutive pixels mostly share a bin,
@@ -192,12 +204,8 @@ private:
       const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
       std::array<std::uint32_t, 128> count{};
       std::size_t j = 0;
-      if (bins_mapped_) {
-        const std::uint8_t* const bin = yuv_bin_map_.data();
-        for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j ^= 64) ++count[j + std::size_t(bin[px[q]])];
-      } else {
-        for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j ^= 64) ++count[j + std::size_t(detail::yuv_bin(f.color(std::size_t(px[q]))))];
-      }
+      const std::uint8_t* const bin = yuv_bin_map_.data();
+      for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j ^= 64) ++count[j + std::size_t(bin[px[q]])];
       for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = count[b] + count[b + 64];
     });
     yuv.assign(s.size(), {});
@@ -342,7 +350,10 @@ private:
     parallel_for(pool, chunks_.size(), [&](std::size_t c) {
       const Chunk& ch = chunks_[c];
       const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
-      std::array<std::uint32_t, 64> count{};
+      // Two interleaved sets of histograms (j is 0 or 64): neighbouring samples mostly share
+      // their bins, and one counter would make each increment wait for the previous one.
+      std::array<std::uint32_t, 128> twice{};
+      std::size_t j = 0;
       auto bin = [](double mag, double sc) { return std::min(int(mag * sc), kFourierBins - 1); };
       // Every stride-th pixel of the surface: the first multiple of stride in the chunk onwards.
       for (std::uint32_t q = (ch.q0 + stride - 1) / stride * stride; q < ch.q1; q += stride) {
@@ -360,6 +371,8 @@ private:
         const double c2 = std::sqrt((s04 - s26) * (s04 - s26) + (s15 - s37) * (s15 - s37));
         const double c1 = std::sqrt((a04 + p) * (a04 + p) + (a26 + m) * (a26 + m));
         const double c3 = std::sqrt((a04 - p) * (a04 - p) + (m - a26) * (m - a26));
+        std::uint32_t* const count = twice.data() + j;
+        j ^= 64;
         ++count[std::size_t(bin(c0, scale0))];
         ++count[std::size_t(kFourierBins + bin(c1, scale))];
         ++count[std::size_t(2 * kFourierBins + bin(c2, scale))];
@@ -367,7 +380,7 @@ private:
         ++count[std::size_t(4 * kFourierBins + bin(c4, scale))];
         ++count[kFourierCoefficients * kFourierBins];  // pixels used
       }
-      chunk_counts_[c] = count;
+      for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = twice[b] + twice[b + 64];
     });
     fourier.assign(s.size(), {});
     std::vector<std::array<std::uint32_t, 64>> total(s.size(), std::array<std::uint32_t, 64>{});
