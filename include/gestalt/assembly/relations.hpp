@@ -18,6 +18,7 @@
 #include "gestalt/assembly/candidates.hpp"
 #include "gestalt/assembly/contour_grouping.hpp"
 #include "gestalt/assembly/contours.hpp"
+#include "gestalt/assembly/detail/gap_samples.hpp"
 #include "gestalt/core/rounding.hpp"
 #include "gestalt/core/thread_pool.hpp"
 #include "gestalt/structural/relation_set.hpp"
@@ -353,18 +354,24 @@ struct GapOcclusion {
       const Eigen::Vector3d A = c.contours.points[q->p].p.cast<double>(), B = c.contours.points[q->q].p.cast<double>();
       const Eigen::Vector2d pa = K.project(A), pb = K.project(B);
       const int steps = int(std::ceil((pb - pa).norm()));
-      for (int t = 1; t < steps; ++t) {
-        const double w = double(t) / steps;
-        const Eigen::Vector3d X = A + w * (B - A);
-        const Eigen::Vector2d x = K.project(X);
-        const int u = int(gestalt::detail::lround_inline(x.x())), v = int(gestalt::detail::lround_inline(x.y()));
-        if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(u, v)) continue;
-        const std::int32_t owner = L(u, v);
-        if (owner == e.a || owner == e.b) continue;
-        const double dz = X.z() - double(f.point(u, v).z());
-        front += dz > margin;
-        behind += dz < -margin;
-        n += 1;
+      const Eigen::Vector3d D = B - A;
+      // The gap's points A + (t / steps)(B − A), t = 1 … steps − 1, their pixels and depths a
+      // batch at a time (assembly/detail/gap_samples.hpp).
+      constexpr int kB = gestalt::detail::kGapBatch;
+      int us[kB], vs[kB];
+      double zs[kB];
+      for (int t0 = 1; t0 < steps; t0 += kB) {
+        gestalt::detail::gap_samples(A.data(), D.data(), steps, t0, K, us, vs, zs);
+        for (int l = 0; l < std::min(kB, steps - t0); ++l) {
+          const int u = us[l], v = vs[l];
+          if (u < 0 || v < 0 || u >= f.width() || v >= f.height() || !f.valid(u, v)) continue;
+          const std::int32_t owner = L(u, v);
+          if (owner == e.a || owner == e.b) continue;
+          const double dz = zs[l] - double(f.point(u, v).z());
+          front += dz > margin;
+          behind += dz < -margin;
+          n += 1;
+        }
       }
     }
     return n > 0 ? (front - behind) / n : 0.0;

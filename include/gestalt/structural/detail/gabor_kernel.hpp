@@ -3,14 +3,14 @@
 /// The Gabor bank's responses at one sample of the half-resolution grey image (structural/
 /// features.hpp): the six orientations of a size are the lanes of one 8-float vector per tap, so
 /// a tap is one multiply and one add of eight lanes. Where GCC can build clones and the CPU has
-/// AVX2, those are 256-bit instructions (the condition of the normals kernel's dispatch); the
+/// AVX2, those are 256-bit instructions (signal/detail/target_clones.hpp says when); the
 /// baseline splits them into two 4-float halves. Products and sums are not contracted into fused
 /// multiply-adds in either, so both give the same responses, bit for bit. A build that targets
 /// AVX2 itself (-march=native) has no clones, and its own flags decide about contraction.
 #include <cstddef>
 #include <cstring>
 
-#include "gestalt/signal/detail/normals_dispatch.hpp"
+#include "gestalt/signal/detail/target_clones.hpp"
 
 #if defined(__GNUC__)
 #pragma GCC diagnostic push
@@ -65,7 +65,7 @@ inline __attribute__((always_inline)) void gabor_responses_impl(const GaborKerne
   }
 }
 
-#if defined(GESTALT_NORMALS_DISPATCH)
+#if defined(GESTALT_TARGET_CLONES)
 /// gabor_responses_impl: AVX2 where the CPU has it, the baseline otherwise.
 __attribute__((target_clones("arch=x86-64-v3", "default"), optimize("fp-contract=off"))) inline void gabor_responses(const GaborKernelInput& in,
                                                                                                                      const int* u, const int* v,
