@@ -50,14 +50,23 @@ struct SvmModel {
   double decision_raw(const double* x) const {
     double s = 0;
     const std::size_t n = coef.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      const double* v = sv.row(Eigen::Index(i)).data();
-      double d2 = 0;
-      for (std::size_t k = 0; k < dim; ++k) {
-        const double t = v[k] - x[k];
-        d2 += t * t;
+    // The squared distances of a block of support vectors first, then their kernel terms: the
+    // distances' chains of additions overlap when no call to exp stands between them. Each
+    // value, and the order of the sum, is that of one loop over the vectors.
+    constexpr std::size_t kBlock = 64;
+    double d2[kBlock];
+    for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
+      const std::size_t m = std::min(kBlock, n - i0);
+      for (std::size_t j = 0; j < m; ++j) {
+        const double* v = sv.row(Eigen::Index(i0 + j)).data();
+        double d = 0;
+        for (std::size_t k = 0; k < dim; ++k) {
+          const double t = v[k] - x[k];
+          d += t * t;
+        }
+        d2[j] = d;
       }
-      s += coef[i] * std::exp(-gamma * d2);
+      for (std::size_t j = 0; j < m; ++j) s += coef[i0 + j] * std::exp(-gamma * d2[j]);
     }
     return s - rho;
   }
