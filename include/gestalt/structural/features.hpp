@@ -126,6 +126,7 @@ struct FrameFeatures {
   void compute_images(unsigned needs, const RgbdFrame& f, ThreadPool* pool = nullptr) {
     if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey, pool);
     if (needs & features::edges) canny(grey, edge_map, canny_params, canny_scratch_, pool);
+    if (needs & features::gabor) gabor_half_image();
     if (needs & features::yuv_hist) map_yuv_bins(f, pool);
   }
 
@@ -134,7 +135,8 @@ struct FrameFeatures {
   void compute_surfaces(unsigned needs, const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool = nullptr) {
     const auto fits = [&](const auto& im) { return im.width() == f.width() && im.height() == f.height(); };
     detail::require((!(needs & (features::edges | features::gabor | features::fourier)) || fits(grey)) &&
-                        (!(needs & features::edges) || fits(edge_map)) && (!(needs & features::yuv_hist) || fits(yuv_bin_map_)),
+                        (!(needs & features::edges) || fits(edge_map)) && (!(needs & features::yuv_hist) || fits(yuv_bin_map_)) &&
+                        (!(needs & features::gabor) || gabor_half_of_ == std::array<int, 2>{f.width(), f.height()}),
                     "FrameFeatures::compute_surfaces: compute_images(needs, frame) must come first");
     computed = needs;
     const std::size_t n = s.size();
@@ -259,26 +261,44 @@ private:
   /// the samples of an odd-sized frame's last column or row, which lie just past the half image.
   static constexpr int kGaborPad = 10;
   std::vector<float> gabor_half_;  ///< half-resolution grey, border replicated by kGaborPad
+  std::array<int, 2> gabor_half_of_{-1, -1};  ///< the grey image's size gabor_half_ was made from
   CannyScratch canny_scratch_;     ///< the edge detector's intermediate images
 
-  void compute_gabor(const SurfaceSet& s, ThreadPool* pool) {
-    static const GaborBank bank;
+  /// The half-resolution grey (2 × 2 means) of grey, with a border of kGaborPad replicated pixels
+  /// so that no Gabor tap needs a bounds test: the taps of a sample near the image border read
+  /// the nearest image value.
+  void gabor_half_image() {
     const int W = grey.width(), H = grey.height();
     const int hw = std::max(1, W / 2), hh = std::max(1, H / 2);
-    // Half-resolution grey (2 × 2 means) with a replicated border, so that no tap needs a bounds
-    // test: the taps of a sample near the image border read the nearest image value.
     const int P = kGaborPad, stride = hw + 2 * P;
     gabor_half_.resize(std::size_t(stride) * std::size_t(hh + 2 * P));
     float* const half = gabor_half_.data();
-    for (int v = 0; v < hh; ++v)
-      for (int u = 0; u < hw; ++u) {
+    for (int v = 0; v < hh; ++v) {
+      float* const out = half + std::size_t(v + P) * std::size_t(stride) + std::size_t(P);
+      int u = 0;
+      if (2 * v + 1 < H) {  // all four pixels in the image: the same sum in the same order
+        const float *const r0 = &grey(0, 2 * v), *const r1 = &grey(0, 2 * v + 1);
+        for (; 2 * u + 1 < W; ++u) {
+          float acc = 0;
+          acc += r0[2 * u];
+          acc += r0[2 * u + 1];
+          acc += r1[2 * u];
+          acc += r1[2 * u + 1];
+          out[u] = acc / 4.f;
+        }
+      }
+      for (; u < hw; ++u) {
         float acc = 0;
         int cnt = 0;
         for (int dv = 0; dv < 2; ++dv)
           for (int du = 0; du < 2; ++du)
-            if (2 * u + du < W && 2 * v + dv < H) { acc += grey(2 * u + du, 2 * v + dv); ++cnt; }
-        half[std::size_t(v + P) * std::size_t(stride) + std::size_t(u + P)] = acc / float(std::max(cnt, 1));
+            if (2 * u + du < W && 2 * v + dv < H) {
+              acc += grey(2 * u + du, 2 * v + dv);
+              ++cnt;
+            }
+        out[u] = acc / float(std::max(cnt, 1));
       }
+    }
     for (int v = 0; v < hh + 2 * P; ++v) {
       float* const row = half + std::size_t(v) * std::size_t(stride);
       if (v < P || v >= hh + P) std::copy_n(half + std::size_t(std::clamp(v, P, hh + P - 1)) * std::size_t(stride) + P, hw, row + P);
@@ -287,8 +307,16 @@ private:
         row[hw + P + u] = row[hw + P - 1];
       }
     }
+    gabor_half_of_ = {W, H};
+  }
+
+  /// Each surface's Gabor means and deviations, from gabor_half_image()'s image.
+  void compute_gabor(const SurfaceSet& s, ThreadPool* pool) {
+    static const GaborBank bank;
+    const int W = grey.width();
+    const int P = kGaborPad, stride = std::max(1, W / 2) + 2 * P;
     detail::GaborKernelInput in;
-    in.half = half;
+    in.half = gabor_half_.data();
     in.stride = std::size_t(stride);
     in.pad = P;
     for (std::size_t si = 0; si < 5; ++si) {
