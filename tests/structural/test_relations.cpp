@@ -281,47 +281,29 @@ TEST_CASE("Fourier descriptors equal the plain eight-point DFT, over chunks of l
 }
 
 TEST_CASE("The vectorised YUV bins equal yuv_bin on every colour, in RGB, BGR and BGRA layouts", "[structural][relations]") {
-  // Rows of 256 blue (or red) values for every red-green (green-blue) pair: 2^24 colours. A row of
-  // 257 pixels leaves one for the scalar tail.
+  // Rows of 257 pixels (one left for the scalar tail), `step` bytes each with red at byte ir and
+  // blue at ib, holding every blue value for each `every`-th red-green pair.
   std::array<std::uint8_t, 257 * 4> row{};
   std::array<std::uint8_t, 257> out{};
-  long wrong = 0;
-  for (int a = 0; a < 256; ++a)
-    for (int g = 0; g < 256; ++g) {
-      for (int t = 0; t < 257; ++t) {
-        row[std::size_t(3 * t)] = std::uint8_t(a);
-        row[std::size_t(3 * t + 1)] = std::uint8_t(g);
-        row[std::size_t(3 * t + 2)] = std::uint8_t(t % 256);
+  auto wrong_in = [&](int step, int ir, int ib, int every) {
+    long wrong = 0;
+    for (int a = 0; a < 256; a += every)
+      for (int g = 0; g < 256; g += every) {
+        for (int t = 0; t < 257; ++t) {
+          std::uint8_t* const p = &row[std::size_t(step * t)];
+          p[ir] = std::uint8_t(a);
+          p[1] = std::uint8_t(g);
+          p[ib] = std::uint8_t(t % 256);
+          if (step == 4) p[3] = 255;
+        }
+        detail::yuv_bin_row(row.data(), step, ir, ib, out.data(), 257);
+        for (int t = 0; t < 257; ++t) wrong += out[std::size_t(t)] != detail::yuv_bin(Rgb8{std::uint8_t(a), std::uint8_t(g), std::uint8_t(t % 256)});
       }
-      detail::yuv_bin_row(row.data(), 3, 0, 2, out.data(), 257);
-      for (int t = 0; t < 257; ++t) wrong += out[std::size_t(t)] != detail::yuv_bin(Rgb8{std::uint8_t(a), std::uint8_t(g), std::uint8_t(t % 256)});
-    }
-  CHECK(wrong == 0);
-  // Three bytes per pixel, blue first, on every 3rd red-green pair.
-  for (int a = 0; a < 256; a += 3)
-    for (int g = 0; g < 256; g += 3) {
-      for (int t = 0; t < 257; ++t) {
-        row[std::size_t(3 * t)] = std::uint8_t(t % 256);
-        row[std::size_t(3 * t + 1)] = std::uint8_t(g);
-        row[std::size_t(3 * t + 2)] = std::uint8_t(a);
-      }
-      detail::yuv_bin_row(row.data(), 3, 2, 0, out.data(), 257);
-      for (int t = 0; t < 257; ++t) wrong += out[std::size_t(t)] != detail::yuv_bin(Rgb8{std::uint8_t(a), std::uint8_t(g), std::uint8_t(t % 256)});
-    }
-  CHECK(wrong == 0);
-  // Four bytes per pixel, blue first (a BGRA view), on every 7th red-green pair.
-  for (int a = 0; a < 256; a += 7)
-    for (int g = 0; g < 256; g += 7) {
-      for (int t = 0; t < 257; ++t) {
-        row[std::size_t(4 * t)] = std::uint8_t(t % 256);
-        row[std::size_t(4 * t + 1)] = std::uint8_t(g);
-        row[std::size_t(4 * t + 2)] = std::uint8_t(a);
-        row[std::size_t(4 * t + 3)] = 255;
-      }
-      detail::yuv_bin_row(row.data(), 4, 2, 0, out.data(), 257);
-      for (int t = 0; t < 257; ++t) wrong += out[std::size_t(t)] != detail::yuv_bin(Rgb8{std::uint8_t(a), std::uint8_t(g), std::uint8_t(t % 256)});
-    }
-  CHECK(wrong == 0);
+    return wrong;
+  };
+  CHECK(wrong_in(3, 0, 2, 1) == 0);  // RGB: all 2^24 colours
+  CHECK(wrong_in(3, 2, 0, 3) == 0);  // BGR
+  CHECK(wrong_in(4, 2, 0, 7) == 0);  // BGRA (a view of four bytes per pixel)
 }
 
 TEST_CASE("features: compute_images then compute_surfaces equals compute, and refuses to run without the images", "[structural][relations]") {

@@ -57,14 +57,14 @@ struct PatchGraph {
     border_pairs.resize(total);
     // Consecutive border pairs mostly belong to one edge: its index is kept for the next pair.
     std::int32_t last_a = -1, last_b = -1;
-    std::size_t k = 0;
+    std::size_t edge = 0;
     for_each_border_pair(pm.labels, [&](std::size_t i, std::size_t j, std::int32_t a, std::int32_t b) {
       if (a != last_a || b != last_b) {
-        k = std::size_t(pm.find_adjacency(a, b) - pm.adjacency.data());
+        edge = std::size_t(pm.find_adjacency(a, b) - pm.adjacency.data());
         last_a = a;
         last_b = b;
       }
-      border_pairs[edges[k].first + fill[k]++] =
+      border_pairs[edges[edge].first + fill[edge]++] =
           a < b ? std::make_pair(std::uint32_t(i), std::uint32_t(j)) : std::make_pair(std::uint32_t(j), std::uint32_t(i));
     });
     for (std::size_t k = 0; k < edges.size(); ++k) edges[k].count = fill[k];
