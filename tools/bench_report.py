@@ -113,7 +113,7 @@ m1, m2 = ms("BM_machine_compute/1thread"), ms("BM_machine_compute/2threads")
 if m1 and m2:
     lines.append(f"\nThe machine's own two-thread speed-up in the same run: {m1 / m2:.2f}× (BM_machine_compute: the same fixed "
                  "arithmetic on one thread and split over two; on a shared host the second core can give much less than 2×). "
-                 "On two threads the clustering column includes the relations' grey image, Canny edges and YUV bins, computed "
+                 "On two threads the clustering column includes the relations' grey image, Canny edges, YUV bins and Gabor's half-resolution grey, computed "
                  "beside it.")
 
 lines.append("\n## The relation stage feature by feature\n")

@@ -56,7 +56,7 @@ struct has_pool<W, std::void_t<decltype(std::declval<W&>().pool = static_cast<Th
 struct StageTimings {
   double normals = 0;         ///< depth-adaptive normals (level 1)
   /// Normals clustering into planar patches (level 1); on more than one thread this includes
-  /// the relations' images (grey, Canny edges, YUV bins), computed beside it.
+  /// the relations' images (grey, Canny edges, YUV bins, Gabor's half-resolution grey), computed beside it.
   double clustering = 0;
   double surfaces = 0;        ///< surface models and their MDL merges (level 2)
   double relations = 0;       ///< patch graph, per-frame features and the structural relations (level 3)
@@ -156,7 +156,7 @@ public:
     auto t0 = clock::now();
     normals.compute(f, ws.normal_map, ws.normals, pool);
     auto t1 = clock::now();
-    // On more than one thread the relations' images (grey, Canny edges, YUV bins), which need no
+    // On more than one thread the relations' images (grey, Canny edges, YUV bins, Gabor's half-resolution grey), which need no
     // surfaces, are computed beside the clustering (the caller's run of two items), whose region
     // growing is serial; the clustering then runs without the pool.
     if constexpr (detail::has_pool<detail::workspace_of_t<Clusterer>>::value) ws.clusterer.pool = nullptr;
