@@ -473,13 +473,16 @@ private:
       const int o = seg_to_obj[std::size_t(ws.components[k])];
       if (o >= 0) R.objects[std::size_t(o)].surfaces.push_back(int(k));
     }
-    R.labels.resize(f.width(), f.height(), 0);
-    for (std::size_t i = 0; i < R.labels.size(); ++i) {
-      const std::int32_t k = S.map.labels[i];
-      if (k < 0) continue;
-      const int o = seg_to_obj[std::size_t(ws.components[std::size_t(k)])];
-      R.labels[i] = o >= 0 ? std::uint32_t(o + 1) : 0u;
+    // Each surface's object label (0: none), so that a pixel needs one look-up.
+    std::vector<std::uint32_t> surface_label(S.size(), 0u);
+    for (std::size_t k = 0; k < S.size(); ++k) {
+      const int o = seg_to_obj[std::size_t(ws.components[k])];
+      surface_label[k] = o >= 0 ? std::uint32_t(o + 1) : 0u;
     }
+    R.labels.resize_no_fill(f.width(), f.height());
+    const std::int32_t* const L = S.map.labels.data();
+    std::uint32_t* const out = R.labels.data();
+    for (std::size_t i = 0; i < R.labels.size(); ++i) out[i] = L[i] < 0 ? 0u : surface_label[std::size_t(L[i])];
     // Centroid and PCA-oriented bounding box per object (objects are the items on the pool).
     parallel_for(ws.pool.size() > 1 ? &ws.pool : nullptr, R.objects.size(), [&](std::size_t o) {
       ObjectHypothesis& obj = R.objects[o];
