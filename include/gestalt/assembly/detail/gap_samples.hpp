@@ -2,9 +2,9 @@
 /// \file gap_samples.hpp
 /// The pixels along a 3D gap between two contour points (assembly/relations.hpp, GapOcclusion),
 /// eight steps at a time: each step's point A + (t / steps)(B − A), its projection and its pixel
-/// rounded as std::lround rounds, as loops over the eight steps that the compiler vectorises (the
-/// x86-64-v3 clone where the CPU has AVX2). Not contracted into fused multiply-adds, and divisions
-/// are IEEE's, so every clone gives the scalar code's pixels and depths.
+/// rounded as std::lround rounds, in vectors of four doubles (one AVX2 register in the x86-64-v3
+/// clone where the CPU has AVX2, two SSE2 halves on the baseline). Not contracted into fused
+/// multiply-adds, and divisions are IEEE's, so every clone gives the scalar code's pixels and depths.
 #include <cstring>
 
 #include "gestalt/core/intrinsics.hpp"
