@@ -23,6 +23,7 @@
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/patch_map.hpp"
+#include "gestalt/signal/detail/label_rows.hpp"
 #include "gestalt/signal/patch_stats.hpp"
 
 namespace gestalt {
@@ -318,14 +319,9 @@ private:
     unknown.assign(num, 0);
     // Leftover valid pixels (no valid normal, or in a released patch): connected components.
     // Such pixels still carry a marker below −1 (kNoNormal or kLeft; -1 is a pixel without a
-    // point), so the scan skips eight labels at a time while none is below −1.
+    // point), so the scan skips to the next label below −1.
     for (std::size_t s = 0; s < n; ++s) {
-      while (s + 8 <= n) {
-        bool any = false;
-        for (std::size_t k = 0; k < 8; ++k) any |= Lp[s + k] < -1;
-        if (any) break;
-        s += 8;
-      }
+      s = detail::first_label_below(Lp, s, n, -1);
       if (s >= n) break;
       if (L[s] >= -1 || !f.valid(s)) continue;
       std::size_t head = 0, tail = 0;
@@ -403,10 +399,7 @@ private:
           const std::int32_t* const dn = cur + W;
           mb[0] = 1;
           mb[W - 1] = 1;
-          for (int u = 1; u + 1 < W; ++u) {
-            const std::int32_t a = cur[u];
-            mb[u] = std::uint8_t(((cur[u - 1] != a) & (cur[u + 1] != a)) | ((up[u] != a) & (dn[u] != a)));
-          }
+          detail::thin_marks(cur, up, dn, W, mb);
         }
         bool left_changed = false;
         for (int u = 0; u < W; ++u) {

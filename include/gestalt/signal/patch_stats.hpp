@@ -13,6 +13,7 @@
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/patch_map.hpp"
 #include "gestalt/signal/detail/eigen3.hpp"
+#include "gestalt/signal/detail/label_rows.hpp"
 
 namespace gestalt {
 
@@ -22,28 +23,24 @@ template <class Fn>
 void for_each_border_pair(const Image<std::int32_t>& labels, Fn&& fn) {
   const int W = labels.width(), H = labels.height();
   const std::int32_t* const L = labels.data();
+  std::uint8_t marks[detail::kLabelSegment];
   for (int v = 0; v < H; ++v) {
     const std::size_t row = std::size_t(v) * std::size_t(W);
     const std::int32_t* const cur = L + row;
     const std::int32_t* const below = v + 1 < H ? cur + W : nullptr;
-    for (int u = 0; u < W; ++u) {
-      // Most pixels lie inside a patch: skip eight at a time while labels agree with their right
-      // and lower neighbours.
-      if (below)
-        while (u + 9 <= W) {
-          int differ = 0;
-          for (int k = 0; k < 8; ++k) differ |= (cur[u + k] != cur[u + k + 1]) | (cur[u + k] != below[u + k]);
-          if (differ) break;
-          u += 8;
-        }
-      if (u >= W) break;
-      const std::int32_t a = cur[u];
-      const bool same_right = u + 1 >= W || cur[u + 1] == a;
-      const bool same_below = !below || below[u] == a;
-      if ((same_right && same_below) || a < 0) continue;
-      const std::size_t i = row + std::size_t(u);
-      if (!same_right && cur[u + 1] >= 0) fn(i, i + 1, a, cur[u + 1]);
-      if (!same_below && below[u] >= 0) fn(i, i + std::size_t(W), a, below[u]);
+    // Most pixels lie inside a patch: only those whose label differs from the right or lower
+    // neighbour's are looked at.
+    for (int u0 = 0; u0 < W; u0 += detail::kLabelSegment) {
+      const int n = std::min(detail::kLabelSegment, W - u0);
+      detail::label_changes(cur, below, W, u0, n, marks);
+      detail::for_each_mark(marks, n, [&](int k) {
+        const int u = u0 + k;
+        const std::int32_t a = cur[u];
+        if (a < 0) return;
+        const std::size_t i = row + std::size_t(u);
+        if (u + 1 < W && cur[u + 1] != a && cur[u + 1] >= 0) fn(i, i + 1, a, cur[u + 1]);
+        if (below && below[u] != a && below[u] >= 0) fn(i, i + std::size_t(W), a, below[u]);
+      });
     }
   }
 }
@@ -135,52 +132,81 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
   // Runs of patch pixels, (first pixel << 16) | length, in raster order, for the pixel lists.
   auto& runs = scratch.runs;
   runs.clear();
+  // One run [u, e) of row v, of label l.
+  auto add_run = [&](int v, std::size_t row, int u, int e, std::int32_t l) {
+    if (l >= 0) {
+      const std::size_t k = std::size_t(l);
+      runs.push_back((std::uint64_t(row + std::size_t(u)) << 16) | std::uint64_t(e - u));
+      double* S = &sums[kS * k];
+      if (counts[k + 1] == 0) {  // first run of the patch: its first point is the reference
+        const auto r = f.point(row + std::size_t(u));
+        S[0] = r.x();
+        S[1] = r.y();
+        S[2] = r.z();
+      }
+      const double rx = S[0], ry = S[1], rz = S[2];
+      // The sums in pairs of doubles: (x, y), (xx, xy), (xz, yz), (yy, zz), and z alone. Every
+      // sum gets the same operations in the same order as one double each would, so the
+      // result is that of plain scalar code, with about half the instructions.
+      const v2d r01 = {rx, ry};
+      v2d p01 = {0, 0}, xx_xy = {0, 0}, xz_yz = {0, 0}, yy_zz = {0, 0};
+      double pz = 0;
+      float nx = 0, ny = 0, nz = 0;
+      for (int x = u; x < e; ++x) {
+        const std::size_t i = row + std::size_t(x);
+        const float* p = f.point_ptr(x, v);
+        v2f q;
+        std::memcpy(&q, p, sizeof q);
+        const v2d d01 = __builtin_convertvector(q, v2d) - r01;  // (dx, dy)
+        const double dz = double(p[2]) - rz;
+        p01 += d01;
+        pz += dz;
+        const v2d dxx = {d01[0], d01[0]}, dzz = {dz, dz}, dyz = {d01[1], dz};
+        xx_xy += dxx * d01;
+        xz_yz += d01 * dzz;
+        yy_zz += dyz * dyz;
+        if (nvalid && nvalid[i]) {
+          nx += normals[i].x();
+          ny += normals[i].y();
+          nz += normals[i].z();
+        }
+      }
+      S[3] += p01[0];
+      S[4] += p01[1];
+      S[5] += pz;
+      S[6] += nx;
+      S[7] += ny;
+      S[8] += nz;
+      S[9] += xx_xy[0];
+      S[10] += xx_xy[1];
+      S[11] += xz_yz[0];
+      S[12] += yy_zz[0];
+      S[13] += xz_yz[1];
+      S[14] += yy_zz[1];
+      counts[k + 1] += std::uint32_t(e - u);
+      Patch& P = pm.patches[k];
+      P.u_min = std::min(P.u_min, u);
+      P.u_max = std::max(P.u_max, e - 1);
+      P.v_min = std::min(P.v_min, v);
+      P.v_max = v;
+    }
+  };
+  std::uint8_t marks[detail::kLabelSegment];
   for (int v = 0; v < H; ++v) {
     const std::size_t row = std::size_t(v) * std::size_t(W);
-    for (int u = 0; u < W;) {
-      const std::int32_t l = L[row + std::size_t(u)];
-      int e = u + 1;
-      while (e < W && L[row + std::size_t(e)] == l) ++e;
-      if (l >= 0) {
-        const std::size_t k = std::size_t(l);
-        runs.push_back((std::uint64_t(row + std::size_t(u)) << 16) | std::uint64_t(e - u));
-        double* S = &sums[kS * k];
-        if (counts[k + 1] == 0) {  // first run of the patch: its first point is the reference
-          const auto r = f.point(row + std::size_t(u));
-          S[0] = r.x(); S[1] = r.y(); S[2] = r.z();
-        }
-        const double rx = S[0], ry = S[1], rz = S[2];
-        // The sums in pairs of doubles: (x, y), (xx, xy), (xz, yz), (yy, zz), and z alone. Every
-        // sum gets the same operations in the same order as one double each would, so the
-        // result is that of plain scalar code, with about half the instructions.
-        const v2d r01 = {rx, ry};
-        v2d p01 = {0, 0}, xx_xy = {0, 0}, xz_yz = {0, 0}, yy_zz = {0, 0};
-        double pz = 0;
-        float nx = 0, ny = 0, nz = 0;
-        for (int x = u; x < e; ++x) {
-          const std::size_t i = row + std::size_t(x);
-          const float* p = f.point_ptr(x, v);
-          v2f q;
-          std::memcpy(&q, p, sizeof q);
-          const v2d d01 = __builtin_convertvector(q, v2d) - r01;  // (dx, dy)
-          const double dz = double(p[2]) - rz;
-          p01 += d01;
-          pz += dz;
-          const v2d dxx = {d01[0], d01[0]}, dzz = {dz, dz}, dyz = {d01[1], dz};
-          xx_xy += dxx * d01;
-          xz_yz += d01 * dzz;
-          yy_zz += dyz * dyz;
-          if (nvalid && nvalid[i]) { nx += normals[i].x(); ny += normals[i].y(); nz += normals[i].z(); }
-        }
-        S[3] += p01[0]; S[4] += p01[1]; S[5] += pz; S[6] += nx; S[7] += ny; S[8] += nz;
-        S[9] += xx_xy[0]; S[10] += xx_xy[1]; S[11] += xz_yz[0]; S[12] += yy_zz[0]; S[13] += xz_yz[1]; S[14] += yy_zz[1];
-        counts[k + 1] += std::uint32_t(e - u);
-        Patch& P = pm.patches[k];
-        P.u_min = std::min(P.u_min, u); P.u_max = std::max(P.u_max, e - 1);
-        P.v_min = std::min(P.v_min, v); P.v_max = v;
-      }
-      u = e;
+    const std::int32_t* const cur = L + row;
+    // A run ends where a label differs from its right neighbour, and at the row's end.
+    int start = 0;
+    for (int u0 = 0; u0 < W; u0 += detail::kLabelSegment) {
+      const int n = std::min(detail::kLabelSegment, W - u0);
+      detail::label_changes(cur, nullptr, W, u0, n, marks);
+      detail::for_each_mark(marks, n, [&](int k) {
+        const int e = u0 + k + 1;
+        add_run(v, row, start, e, cur[start]);
+        start = e;
+      });
     }
+    add_run(v, row, start, W, cur[start]);
   }
   for (std::size_t k = 0; k < num_patches; ++k) {
     Patch& P = pm.patches[k];
