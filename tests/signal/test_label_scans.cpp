@@ -1,6 +1,8 @@
 // The scans over label images (signal/detail/label_rows.hpp and the users in patch_stats.hpp)
 // against plain per-pixel scans, on random piecewise-constant label images whose widths cross the
 // kernels' segment and vector boundaries.
+#include <cstring>
+#include <limits>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -133,4 +135,50 @@ TEST_CASE("label scans: finalize_patch_map's runs give each patch's pixels, coun
       CHECK(P.v_max == v1);
     }
   }
+}
+
+TEST_CASE("run moments: the dispatched kernel equals the pairs of doubles bit for bit", "[signal][patch_stats]") {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> coord(-3.f, 3.f);
+  for (const int stride_floats : {3, 4, 8})
+    for (const int len : {1, 2, 3, 7, 64, 641}) {
+      std::vector<float> pts(std::size_t(len * stride_floats), -99.f);
+      const auto count = static_cast<std::size_t>(len);
+      std::vector<Eigen::Vector3f> normals(count);
+      std::vector<std::uint8_t> valid(count);
+      for (int x = 0; x < len; ++x) {
+        for (int c = 0; c < 3; ++c) pts[std::size_t(x * stride_floats + c)] = x % 5 == 0 ? -0.0f : coord(rng);
+        valid[std::size_t(x)] = std::uint8_t(rng() % 3 != 0);
+        normals[std::size_t(x)] = valid[std::size_t(x)] ? Eigen::Vector3f(coord(rng), coord(rng), -0.0f)
+                                                        : Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+      }
+      // A reference off the float grid: the products are then inexact, so a fused multiply-add
+      // would show.
+      const double r[3] = {0.1, 0.25 + 1e-9, -1.5 / 7};
+      for (const bool with_normals : {true, false}) {
+        detail::RunMoments a{}, b{};
+        const auto* p = reinterpret_cast<const unsigned char*>(pts.data());
+        const std::ptrdiff_t step = std::ptrdiff_t(stride_floats * sizeof(float));
+        detail::run_moments(p, step, normals.data(), with_normals ? valid.data() : nullptr, len, r, a);
+        detail::run_moments_pairs(p, step, normals.data(), with_normals ? valid.data() : nullptr, len, r, b);
+        INFO("stride " << stride_floats << " len " << len << (with_normals ? " with" : " without") << " normals");
+        CHECK(std::memcmp(a.d, b.d, sizeof a.d) == 0);
+        CHECK(std::memcmp(a.m, b.m, sizeof a.m) == 0);
+        CHECK(std::memcmp(a.n, b.n, sizeof a.n) == 0);
+        // And against plain scalar sums in the same order.
+        double d[3] = {0, 0, 0}, m[6] = {0, 0, 0, 0, 0, 0};
+        float n[3] = {0, 0, 0};
+        for (int x = 0; x < len; ++x) {
+          const float* q = pts.data() + x * stride_floats;
+          const double dx = double(q[0]) - r[0], dy = double(q[1]) - r[1], dz = double(q[2]) - r[2];
+          d[0] += dx, d[1] += dy, d[2] += dz;
+          m[0] += dx * dx, m[1] += dx * dy, m[2] += dx * dz, m[3] += dy * dy, m[4] += dy * dz, m[5] += dz * dz;
+          if (with_normals && valid[std::size_t(x)])
+            for (int c = 0; c < 3; ++c) n[c] += normals[std::size_t(x)][c];
+        }
+        CHECK(std::memcmp(a.d, d, sizeof d) == 0);
+        CHECK(std::memcmp(a.m, m, sizeof m) == 0);
+        CHECK(std::memcmp(a.n, n, sizeof n) == 0);
+      }
+    }
 }

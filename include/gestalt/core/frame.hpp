@@ -145,6 +145,8 @@ public:
   const float* point_ptr(int u, int v) const noexcept {
     return reinterpret_cast<const float*>(xyz_ + v * xyz_row_ + u * xyz_elem_);
   }
+  /// Bytes from one pixel's point to the next one's in a row.
+  std::ptrdiff_t point_stride() const noexcept { return xyz_elem_; }
   /// Colour of pixel (u, v); black for a depth-only frame.
   Rgb8 color(int u, int v) const noexcept {
     if (!rgb_) return Rgb8{};

@@ -14,6 +14,7 @@
 #include "gestalt/core/patch_map.hpp"
 #include "gestalt/signal/detail/eigen3.hpp"
 #include "gestalt/signal/detail/label_rows.hpp"
+#include "gestalt/signal/detail/run_moments.hpp"
 
 namespace gestalt {
 
@@ -104,8 +105,6 @@ struct PatchStatsScratch {
 /// closer than factor·z count as 3D neighbours (kNeighbor3dFactor, §4.7).
 inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap& pm, std::size_t num_patches,
                                const std::vector<std::uint8_t>& unknown, double neighbor_3d_factor, PatchStatsScratch& scratch) {
-  typedef double v2d __attribute__((vector_size(16)));
-  typedef float v2f __attribute__((vector_size(8)));
   const int W = f.width(), H = f.height();
   const std::size_t n = f.size();
   const bool with_normals = nm.valid.size() == n;
@@ -144,45 +143,17 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
         S[1] = r.y();
         S[2] = r.z();
       }
-      const double rx = S[0], ry = S[1], rz = S[2];
-      // The sums in pairs of doubles: (x, y), (xx, xy), (xz, yz), (yy, zz), and z alone. Every
-      // sum gets the same operations in the same order as one double each would, so the
-      // result is that of plain scalar code, with about half the instructions.
-      const v2d r01 = {rx, ry};
-      v2d p01 = {0, 0}, xx_xy = {0, 0}, xz_yz = {0, 0}, yy_zz = {0, 0};
-      double pz = 0;
-      float nx = 0, ny = 0, nz = 0;
-      for (int x = u; x < e; ++x) {
-        const std::size_t i = row + std::size_t(x);
-        const float* p = f.point_ptr(x, v);
-        v2f q;
-        std::memcpy(&q, p, sizeof q);
-        const v2d d01 = __builtin_convertvector(q, v2d) - r01;  // (dx, dy)
-        const double dz = double(p[2]) - rz;
-        p01 += d01;
-        pz += dz;
-        const v2d dxx = {d01[0], d01[0]}, dzz = {dz, dz}, dyz = {d01[1], dz};
-        xx_xy += dxx * d01;
-        xz_yz += d01 * dzz;
-        yy_zz += dyz * dyz;
-        if (nvalid && nvalid[i]) {
-          nx += normals[i].x();
-          ny += normals[i].y();
-          nz += normals[i].z();
-        }
-      }
-      S[3] += p01[0];
-      S[4] += p01[1];
-      S[5] += pz;
-      S[6] += nx;
-      S[7] += ny;
-      S[8] += nz;
-      S[9] += xx_xy[0];
-      S[10] += xx_xy[1];
-      S[11] += xz_yz[0];
-      S[12] += yy_zz[0];
-      S[13] += xz_yz[1];
-      S[14] += yy_zz[1];
+      // The run's sums about the reference point, then added to the patch's in raster order.
+      detail::RunMoments rm;
+      detail::run_moments(reinterpret_cast<const unsigned char*>(f.point_ptr(u, v)), f.point_stride(),
+                          normals ? normals + row + std::size_t(u) : nullptr, nvalid ? nvalid + row + std::size_t(u) : nullptr, e - u, S, rm);
+      S[3] += rm.d[0];
+      S[4] += rm.d[1];
+      S[5] += rm.d[2];
+      S[6] += rm.n[0];
+      S[7] += rm.n[1];
+      S[8] += rm.n[2];
+      for (int c = 0; c < 6; ++c) S[9 + c] += rm.m[c];
       counts[k + 1] += std::uint32_t(e - u);
       Patch& P = pm.patches[k];
       P.u_min = std::min(P.u_min, u);
