@@ -1,12 +1,15 @@
-// The scans over label images (signal/detail/label_rows.hpp and the users in patch_stats.hpp)
-// against plain per-pixel scans, on random piecewise-constant label images whose widths cross the
-// kernels' segment and vector boundaries.
+// The clusterer's and finalize_patch_map's vectorised scans against plain per-pixel forms: the
+// label scans (signal/detail/label_rows.hpp) on random piecewise-constant label images whose
+// widths cross the kernels' segment and vector boundaries, a run's moments
+// (signal/detail/run_moments.hpp) and the seeds' curvature bins.
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <random>
 #include <tuple>
 #include <vector>
 
+#include "gestalt/signal/normals_clustering.hpp"
 #include "gestalt/signal/patch_stats.hpp"
 #include "test_util.hpp"
 
@@ -181,4 +184,39 @@ TEST_CASE("run moments: the dispatched kernel equals the pairs of doubles bit fo
         CHECK(std::memcmp(a.n, n, sizeof n) == 0);
       }
     }
+}
+
+TEST_CASE("seed bins: the vectorised first pass equals the per-pixel rule", "[signal][clusterer]") {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> curvature(0.f, 1.f / 3.f);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  // Edges of the bins and of the range, then random values.
+  std::vector<float> c = {0.f,
+                          -0.f,
+                          -1e-7f,
+                          -2.f,
+                          nan,
+                          1.f / 3.f,
+                          0.5f,
+                          4095.f / 12288.f,
+                          std::nextafter(4095.f / 12288.f, 0.f),
+                          1.f / 12288.f,
+                          std::nextafter(1.f / 12288.f, 0.f)};
+  for (int k = 0; k < 1000; ++k) c.push_back(curvature(rng));
+  const std::size_t n = c.size();
+  std::vector<std::uint8_t> nvalid(n), fvalid(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    nvalid[i] = std::uint8_t(i % 7 != 3);
+    fvalid[i] = std::uint8_t(nvalid[i] || i % 2 == 0);
+  }
+  std::vector<std::uint16_t> bins(n);
+  std::vector<std::int32_t> labels(n);
+  detail::seed_bins_kernel(nvalid.data(), fvalid.data(), c.data(), n, bins.data(), labels.data(), -5, -4);
+  for (std::size_t i = 0; i < n; ++i) {
+    INFO("curvature " << c[i]);
+    const float x = c[i] * 12288.f;
+    const int want = !nvalid[i] ? 4096 : !(x > 0.f) ? 0 : x >= 4095.f ? 4095 : int(x);
+    REQUIRE(int(bins[i]) == want);
+    REQUIRE(labels[i] == (nvalid[i] ? -5 : fvalid[i] ? -4 : -1));
+  }
 }

@@ -24,9 +24,41 @@
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/patch_map.hpp"
 #include "gestalt/signal/detail/label_rows.hpp"
+#include "gestalt/signal/detail/target_clones.hpp"
 #include "gestalt/signal/patch_stats.hpp"
 
 namespace gestalt {
+
+namespace detail {
+/// The clusterer's first pass over n pixels: each pixel's curvature bin (of 4096 over [0, 1/3];
+/// 4096 for a pixel without a normal; curvature at or below 0, or NaN, in bin 0) and its first label
+/// (`free` with a normal, `no_normal` with a point only, −1 without a point). A plain loop the
+/// compiler vectorises.
+inline __attribute__((always_inline)) void seed_bins_impl(const std::uint8_t* nvalid, const std::uint8_t* fvalid, const float* curv, std::size_t n,
+                                                          std::uint16_t* bins, std::int32_t* labels, std::int32_t free, std::int32_t no_normal) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const float c = curv[i] * (3.0f * 4096);
+    const std::int32_t b = c >= 4095.0f ? 4095 : c > 0.0f ? std::int32_t(c) : 0;
+    bins[i] = std::uint16_t(nvalid[i] ? b : 4096);
+    labels[i] = nvalid[i] ? free : fvalid[i] ? no_normal : -1;
+  }
+}
+#if defined(GESTALT_TARGET_CLONES)
+/// seed_bins_impl with AVX-512 or AVX2 where the CPU has them (the same bins: one float product
+/// and its truncation).
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) inline void seed_bins_kernel(
+    const std::uint8_t* nvalid, const std::uint8_t* fvalid, const float* curv, std::size_t n, std::uint16_t* bins, std::int32_t* labels,
+    std::int32_t free, std::int32_t no_normal) {
+  seed_bins_impl(nvalid, fvalid, curv, n, bins, labels, free, no_normal);
+}
+#else
+/// seed_bins_impl, built for the compiler's target.
+inline void seed_bins_kernel(const std::uint8_t* nvalid, const std::uint8_t* fvalid, const float* curv, std::size_t n, std::uint16_t* bins,
+                             std::int32_t* labels, std::int32_t free, std::int32_t no_normal) {
+  seed_bins_impl(nvalid, fvalid, curv, n, bins, labels, free, no_normal);
+}
+#endif
+}  // namespace detail
 
 /// Greedy normals clustering into planar patches with depth-linear thresholds (§4.5.2).
 struct NormalsClusterer {
@@ -118,8 +150,8 @@ private:
     const std::size_t n = f.size();
     std::int32_t* const Lp = pm.labels.data();
     // Seeds by increasing curvature: counting sort on 4096 curvature bins, ties by pixel index.
-    // One pass computes the bins (kBins marks "no normal", counted in a bucket that is not used).
-    // The image is sorted as two halves at once, each with its own counters (a bin's pixels of
+    // A vectorised pass computes the bins (kBins marks "no normal", counted in a bucket that is
+    // not used) and the first labels. The image is counted and placed as two halves at once, each with its own counters (a bin's pixels of
     // the first half go before those of the second), so that runs of pixels in one bin, common
     // on smooth surfaces, make two chains of counter updates instead of one.
     constexpr std::uint32_t kBins = 4096;
@@ -129,30 +161,22 @@ private:
     std::uint16_t* const bins = sc.bins.data();
     std::uint32_t* const cnt0 = sc.bucket_start.data();
     std::uint32_t* const cnt1 = cnt0 + kStride;
-    const std::uint8_t* const nvalid = nm.valid.data();
-    const std::uint8_t* const fvalid = f.valid_mask().data();
-    const float* const curv = nm.curvature.data();
     const std::size_t half = n / 2;
-    auto bin_of = [&](std::size_t i, std::uint32_t* cnt) {
-      const std::uint32_t b = nvalid[i] ? std::min(kBins - 1, std::uint32_t(curv[i] * (3.0f * kBins))) : kBins;
-      bins[i] = std::uint16_t(b);
-      ++cnt[b];
-      Lp[i] = nvalid[i] ? kFree : fvalid[i] ? kNoNormal : -1;
-    };
+    detail::seed_bins_kernel(nm.valid.data(), f.valid_mask().data(), nm.curvature.data(), n, bins, Lp, kFree, kNoNormal);
     if (sc.pool) {
-      // The two halves on two threads: each half's counters and bins are its own.
+      // The two halves on two threads: each half's counters are its own.
       sc.pool->parallel_for(2, [&](std::size_t h) {
         if (h == 0)
-          for (std::size_t i = 0; i < half; ++i) bin_of(i, cnt0);
+          for (std::size_t i = 0; i < half; ++i) ++cnt0[bins[i]];
         else
-          for (std::size_t i = half; i < n; ++i) bin_of(i, cnt1);
+          for (std::size_t i = half; i < n; ++i) ++cnt1[bins[i]];
       });
     } else {
       for (std::size_t i = 0; i < half; ++i) {
-        bin_of(i, cnt0);
-        bin_of(half + i, cnt1);
+        ++cnt0[bins[i]];
+        ++cnt1[bins[half + i]];
       }
-      for (std::size_t i = 2 * half; i < n; ++i) bin_of(i, cnt1);
+      for (std::size_t i = 2 * half; i < n; ++i) ++cnt1[bins[i]];
     }
     // Counts to start offsets: bin b of the first half, then bin b of the second half.
     std::uint32_t run = 0;
@@ -165,19 +189,24 @@ private:
     const std::size_t nseeds = cnt0[kBins];
     sc.order.resize(n);
     std::uint32_t* const order = sc.order.data();
+    // Pixels without a normal (bin kBins) are not seeds: their places past nseeds stay unwritten.
+    auto place = [&](std::size_t i, std::uint32_t* cnt) {
+      const std::uint16_t b = bins[i];
+      if (b < kBins) order[cnt[b]++] = std::uint32_t(i);
+    };
     if (sc.pool) {
       sc.pool->parallel_for(2, [&](std::size_t h) {
         if (h == 0)
-          for (std::size_t i = 0; i < half; ++i) order[cnt0[bins[i]]++] = std::uint32_t(i);
+          for (std::size_t i = 0; i < half; ++i) place(i, cnt0);
         else
-          for (std::size_t i = half; i < n; ++i) order[cnt1[bins[i]]++] = std::uint32_t(i);
+          for (std::size_t i = half; i < n; ++i) place(i, cnt1);
       });
     } else {
       for (std::size_t i = 0; i < half; ++i) {
-        order[cnt0[bins[i]]++] = std::uint32_t(i);
-        order[cnt1[bins[half + i]]++] = std::uint32_t(half + i);
+        place(i, cnt0);
+        place(half + i, cnt1);
       }
-      for (std::size_t i = 2 * half; i < n; ++i) order[cnt1[bins[i]]++] = std::uint32_t(i);
+      for (std::size_t i = 2 * half; i < n; ++i) place(i, cnt1);
     }
     return nseeds;
   }
