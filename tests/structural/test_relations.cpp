@@ -1,4 +1,6 @@
 #include <array>
+#include <random>
+#include <vector>
 
 #include "gestalt/primitive/plane_model.hpp"
 #include "gestalt/signal/normals.hpp"
@@ -306,6 +308,27 @@ TEST_CASE("The vectorised YUV bins equal yuv_bin on every colour, in RGB, BGR an
   CHECK(wrong_in(4, 2, 0, 7) == 0);  // BGRA (a view of four bytes per pixel)
 }
 
+TEST_CASE("features: the Fourier code row equals the per-pixel bins", "[structural][relations]") {
+  std::mt19937 rng(3);
+  // Grey values on the 8-bit grid (as from colour) and off it, with long flat stretches.
+  std::uniform_int_distribution<int> level(0, 255);
+  for (int W = 1; W <= 70; W += (W < 20 ? 1 : 7)) {
+    std::vector<float> rows(std::size_t(3 * W));
+    for (std::size_t i = 0; i < rows.size(); ++i) rows[i] = i % 5 == 0 ? float(level(rng)) : i % 5 == 1 ? 255.f : float(level(rng)) * 0.299f;
+    const float *up = rows.data(), *mid = up + W, *down = mid + W;
+    std::vector<std::uint16_t> got(std::size_t(W), 1), want(std::size_t(W), 2);
+    detail::fourier_code_row(up, mid, down, W, got.data());
+    detail::fourier_code_row_impl(up, mid, down, W, want.data());
+    INFO("W " << W);
+    REQUIRE(got == want);
+    for (int u = 1; u + 1 < W; ++u) {
+      int b[detail::kFourierRingCoefficients];
+      detail::fourier_ring_bins(mid[u + 1], down[u + 1], down[u], down[u - 1], mid[u - 1], up[u - 1], up[u], up[u + 1], b);
+      for (int c = 0; c < detail::kFourierRingCoefficients; ++c) REQUIRE(((got[std::size_t(u)] >> (3 * c)) & 7) == b[c]);
+    }
+  }
+}
+
 TEST_CASE("features: compute_images then compute_surfaces equals compute, and refuses to run without the images", "[structural][relations]") {
   Fixture fx(one_box(0.4), 5);
   FrameFeatures split;
@@ -318,4 +341,15 @@ TEST_CASE("features: compute_images then compute_surfaces equals compute, and re
   CHECK(split.gabor == fx.feats.gabor);
   CHECK(split.fourier == fx.feats.fourier);
   CHECK(split.edge_map.storage() == fx.feats.edge_map.storage());
+  // Every pixel's Fourier bins, counted per surface, give the samples' histograms; a later frame
+  // without them does not count the earlier frame's.
+  FrameFeatures coded;
+  coded.compute_images(StructuralRelations::needs, fx.lf.frame, nullptr, /*fourier_codes=*/true);
+  coded.compute_surfaces(StructuralRelations::needs, fx.lf.frame, fx.ss);
+  CHECK(coded.fourier == fx.feats.fourier);
+  Fixture other(one_box(1.1), 9);
+  coded.compute_images(StructuralRelations::needs, other.lf.frame);
+  coded.compute_surfaces(StructuralRelations::needs, other.lf.frame, other.ss);
+  CHECK(coded.fourier == other.feats.fourier);
+  REQUIRE(other.feats.fourier != fx.feats.fourier);
 }

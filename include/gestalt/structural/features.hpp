@@ -14,6 +14,7 @@
 #include "gestalt/core/surface_set.hpp"
 #include "gestalt/core/thread_pool.hpp"
 #include "gestalt/signal/image_filters.hpp"
+#include "gestalt/structural/detail/fourier_ring.hpp"
 #include "gestalt/structural/detail/gabor_kernel.hpp"
 #include "gestalt/structural/patch_graph.hpp"
 
@@ -100,6 +101,7 @@ struct FrameFeatures {
   static constexpr int kGaborDim = 2 * kGaborOrientations * kGaborSizes;  ///< mean and std per filter
   static constexpr int kFourierCoefficients = 5;                          ///< Fourier coefficients histogrammed
   static constexpr int kFourierBins = 8;                                  ///< bins per coefficient histogram
+  static_assert(kFourierCoefficients == detail::kFourierRingCoefficients && kFourierBins == detail::kFourierRingBins);
 
   unsigned computed = features::none;              ///< the features:: flags compute() filled
   std::vector<std::array<float, 64>> yuv;          ///< normalised YUV 4×4×4 histogram per surface
@@ -122,12 +124,16 @@ struct FrameFeatures {
 
   /// The part of compute() that needs no surfaces: the grey image and its Canny edges, and every
   /// pixel's YUV bin, as far as the flags ask for them. The Segmenter runs it beside the
-  /// clustering on more than one thread.
-  void compute_images(unsigned needs, const RgbdFrame& f, ThreadPool* pool = nullptr) {
+  /// clustering on more than one thread. fourier_codes: also every pixel's Fourier bins, which
+  /// compute_surfaces then only counts (the same histograms); more work in all than the surfaces'
+  /// samples alone, worth it where this runs on a thread that would otherwise wait.
+  void compute_images(unsigned needs, const RgbdFrame& f, ThreadPool* pool = nullptr, bool fourier_codes = false) {
     if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey, pool);
     if (needs & features::edges) canny(grey, edge_map, canny_params, canny_scratch_, pool);
     if (needs & features::gabor) gabor_half_image();
     if (needs & features::yuv_hist) map_yuv_bins(f, pool);
+    fourier_codes_of_ = {-1, -1};
+    if ((needs & features::fourier) && fourier_codes) map_fourier_codes(pool);
   }
 
   /// The rest of compute(), after compute_images(needs, f) for the same frame. Throws
@@ -188,6 +194,24 @@ private:
         detail::yuv_bin_row(c, f.color_stride(), ir, 2 - ir, out, W);
       }
     });
+  }
+
+  /// fourier_codes_ of grey; the first and last rows have no ring.
+  void map_fourier_codes(ThreadPool* pool) {
+    const int W = grey.width(), H = grey.height();
+    fourier_codes_.resize_no_fill(W, H);
+    detail::for_row_bands(pool, H, [&](int v0, int v1) {
+      for (int v = v0; v < v1; ++v) {
+        std::uint16_t* const out = fourier_codes_.data() + std::size_t(v) * std::size_t(W);
+        if (v == 0 || v + 1 >= H) {
+          std::fill(out, out + W, detail::kNoFourierCode);
+          continue;
+        }
+        const float* const mid = grey.data() + std::size_t(v) * std::size_t(W);
+        detail::fourier_code_row(mid - W, mid, mid + W, W, out);
+      }
+    });
+    fourier_codes_of_ = {W, H};
   }
 
   void make_chunks(const SurfaceSet& s) {
@@ -262,6 +286,8 @@ private:
   static constexpr int kGaborPad = 10;
   std::vector<float> gabor_half_;  ///< half-resolution grey, border replicated by kGaborPad
   std::array<int, 2> gabor_half_of_{-1, -1};  ///< the grey image's size gabor_half_ was made from
+  Image<std::uint16_t> fourier_codes_;        ///< every pixel's Fourier bins (detail::fourier_code_row)
+  std::array<int, 2> fourier_codes_of_{-1, -1};  ///< the grey image's size fourier_codes_ was made from (−1: none this frame)
   CannyScratch canny_scratch_;     ///< the edge detector's intermediate images
 
   /// The half-resolution grey (2 × 2 means) of grey, with a border of kGaborPad replicated pixels
@@ -364,16 +390,15 @@ private:
     });
   }
 
-  // |DFT| of the 8 grey values on each pixel's 8-neighbour ring, coefficients 0..4, histogrammed
-  // per surface into 8 bins (coefficient 0 over [0, 2040], the others over [0, 255]). The DFT of
-  // eight values is written out (the twiddle factors are 0, ±1 and ±√½), which gives the
-  // coefficients of the plain sum Σ ring_t·e^(−2πi·c·t/8) up to the last bits of a double.
+  // The Fourier descriptor's bins (detail::fourier_ring_bins) of every stride-th pixel of each
+  // surface, histogrammed per surface: from the code image when compute_images made one for this
+  // frame, else computed here for the samples alone.
   void compute_fourier(const SurfaceSet& s, ThreadPool* pool) {
     const int W = grey.width(), H = grey.height();
-    constexpr double h = 0.70710678118654752440;  // √½
-    constexpr double scale0 = kFourierBins / 2040.0, scale = kFourierBins / 255.0;
     const float* const G = grey.data();
     const std::uint32_t stride = std::uint32_t(std::max(1, fourier_stride));
+    const bool coded = fourier_codes_of_ == std::array<int, 2>{W, H};
+    const std::uint16_t* const codes = fourier_codes_.data();
     chunk_counts_.resize(chunks_.size());
     parallel_for(pool, chunks_.size(), [&](std::size_t c) {
       const Chunk& ch = chunks_[c];
@@ -382,31 +407,31 @@ private:
       // their bins, and one counter would make each increment wait for the previous one.
       std::array<std::uint32_t, 128> twice{};
       std::size_t j = 0;
-      auto bin = [](double mag, double sc) { return std::min(int(mag * sc), kFourierBins - 1); };
-      // Every stride-th pixel of the surface: the first multiple of stride in the chunk onwards.
-      for (std::uint32_t q = (ch.q0 + stride - 1) / stride * stride; q < ch.q1; q += stride) {
-        const std::uint32_t i = px[q];
-        const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
-        if (u < 1 || v < 1 || u + 1 >= W || v + 1 >= H) continue;
-        const float *const up = G + (i - std::uint32_t(W)), *const mid = G + i, *const down = G + (i + std::uint32_t(W));
-        // The ring from the right neighbour, clockwise in image coordinates (v down).
-        const double r0 = mid[1], r1 = down[1], r2 = down[0], r3 = down[-1], r4 = mid[-1], r5 = up[-1], r6 = up[0], r7 = up[1];
-        const double a04 = r0 - r4, a15 = r1 - r5, a26 = r2 - r6, a37 = r3 - r7;  // odd coefficients
-        const double s04 = r0 + r4, s15 = r1 + r5, s26 = r2 + r6, s37 = r3 + r7;  // even coefficients
-        const double p = h * (a15 - a37), m = h * (a15 + a37);
-        const double c0 = (s04 + s26) + (s15 + s37);
-        const double c4 = std::abs((s04 + s26) - (s15 + s37));
-        const double c2 = std::sqrt((s04 - s26) * (s04 - s26) + (s15 - s37) * (s15 - s37));
-        const double c1 = std::sqrt((a04 + p) * (a04 + p) + (a26 + m) * (a26 + m));
-        const double c3 = std::sqrt((a04 - p) * (a04 - p) + (m - a26) * (m - a26));
-        std::uint32_t* const count = twice.data() + j;
+      auto count = [&](const int b[detail::kFourierRingCoefficients]) {
+        std::uint32_t* const cnt = twice.data() + j;
         j ^= 64;
-        ++count[std::size_t(bin(c0, scale0))];
-        ++count[std::size_t(kFourierBins + bin(c1, scale))];
-        ++count[std::size_t(2 * kFourierBins + bin(c2, scale))];
-        ++count[std::size_t(3 * kFourierBins + bin(c3, scale))];
-        ++count[std::size_t(4 * kFourierBins + bin(c4, scale))];
-        ++count[kFourierCoefficients * kFourierBins];  // pixels used
+        for (int k = 0; k < kFourierCoefficients; ++k) ++cnt[std::size_t(k * kFourierBins + b[k])];
+        ++cnt[kFourierCoefficients * kFourierBins];  // pixels used
+      };
+      // Every stride-th pixel of the surface: the first multiple of stride in the chunk onwards.
+      const std::uint32_t q0 = (ch.q0 + stride - 1) / stride * stride;
+      if (coded) {
+        for (std::uint32_t q = q0; q < ch.q1; q += stride) {
+          const std::uint16_t code = codes[px[q]];
+          if (code == detail::kNoFourierCode) continue;
+          const int b[detail::kFourierRingCoefficients] = {code & 7, (code >> 3) & 7, (code >> 6) & 7, (code >> 9) & 7, (code >> 12) & 7};
+          count(b);
+        }
+      } else {
+        for (std::uint32_t q = q0; q < ch.q1; q += stride) {
+          const std::uint32_t i = px[q];
+          const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+          if (u < 1 || v < 1 || u + 1 >= W || v + 1 >= H) continue;
+          const float *const up = G + (i - std::uint32_t(W)), *const mid = G + i, *const down = G + (i + std::uint32_t(W));
+          int b[detail::kFourierRingCoefficients];
+          detail::fourier_ring_bins(mid[1], down[1], down[0], down[-1], mid[-1], up[-1], up[0], up[1], b);
+          count(b);
+        }
       }
       for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = twice[b] + twice[b + 64];
     });
