@@ -157,7 +157,7 @@ public:
     normals.compute(f, ws.normal_map, ws.normals, pool);
     auto t1 = clock::now();
     // On more than one thread the relations' images (grey, Canny edges, YUV bins, Gabor's
-    // half-resolution grey, every pixel's Fourier bins), which need no surfaces, are computed
+    // half-resolution grey, every pixel's Fourier bins where that is cheap), which need no surfaces, are computed
     // beside the clustering (the caller's run of two items), whose region growing is serial; the
     // clustering then runs without the pool.
     if constexpr (detail::has_pool<detail::workspace_of_t<Clusterer>>::value) ws.clusterer.pool = nullptr;
@@ -166,7 +166,7 @@ public:
         if (item == 0)
           detail::run_cluster(clusterer, f, ws.normal_map, ws.patches, ws.clusterer);
         else
-          ws.features.compute_images(Relations::needs, f, nullptr, /*fourier_codes=*/true);
+          ws.features.compute_images(Relations::needs, f, nullptr, detail::fourier_codes_cheap());
       });
     } else {
       detail::run_cluster(clusterer, f, ws.normal_map, ws.patches, ws.clusterer);

@@ -118,15 +118,15 @@ struct FrameFeatures {
   /// when one is given, with the same values (surfaces and chunks of their pixels are the items;
   /// what a chunk counts is summed in chunk order).
   void compute(unsigned needs, const RgbdFrame& f, const SurfaceSet& s, ThreadPool* pool = nullptr) {
-    compute_images(needs, f, pool);
+    compute_images(needs, f, pool, detail::fourier_codes_cheap());
     compute_surfaces(needs, f, s, pool);
   }
 
   /// The part of compute() that needs no surfaces: the grey image and its Canny edges, and every
   /// pixel's YUV bin, as far as the flags ask for them. The Segmenter runs it beside the
   /// clustering on more than one thread. fourier_codes: also every pixel's Fourier bins, which
-  /// compute_surfaces then only counts (the same histograms); more work in all than the surfaces'
-  /// samples alone, worth it where this runs on a thread that would otherwise wait.
+  /// compute_surfaces then only counts (the same histograms); cheaper than the surfaces' samples
+  /// one by one where detail::fourier_codes_cheap() (compute() asks for them then).
   void compute_images(unsigned needs, const RgbdFrame& f, ThreadPool* pool = nullptr, bool fourier_codes = false) {
     if (needs & (features::edges | features::gabor | features::fourier)) grey_image(f, grey, pool);
     if (needs & features::edges) canny(grey, edge_map, canny_params, canny_scratch_, pool);

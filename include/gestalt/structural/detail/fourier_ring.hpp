@@ -107,6 +107,15 @@ __attribute__((target("arch=x86-64-v4"), optimize("fp-contract=off"))) inline vo
   }
 }
 #endif
+/// Whether fourier_code_row runs vectorised on this CPU (its AVX-512 form). Then a code image of
+/// every pixel costs less than the surfaces' samples computed one by one.
+inline bool fourier_codes_cheap() {
+#if defined(GESTALT_TARGET_CLONES)
+  return cpu_has_x86_64_v4();
+#else
+  return false;
+#endif
+}
 /// The codes of one row (see fourier_code_row_impl), by the fastest form this CPU runs.
 inline void fourier_code_row(const float* up, const float* mid, const float* down, int W, std::uint16_t* out) {
 #if defined(GESTALT_TARGET_CLONES)
