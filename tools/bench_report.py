@@ -113,12 +113,12 @@ m1, m2 = ms("BM_machine_compute/1thread"), ms("BM_machine_compute/2threads")
 if m1 and m2:
     lines.append(f"\nThe machine's own two-thread speed-up in the same run: {m1 / m2:.2f}× (BM_machine_compute: the same fixed "
                  "arithmetic on one thread and split over two; on a shared host the second core can give much less than 2×). "
-                 "On two threads the clustering column includes the relations' grey image, Canny edges, YUV bins and Gabor's half-resolution grey, computed "
-                 "beside it.")
+                 "On two threads the clustering column includes the relations' grey image, Canny edges, YUV bins, Gabor's half-resolution grey and, "
+                 "where the CPU has AVX-512, every pixel's Fourier bins, computed beside it.")
 
 lines.append("\n## The relation stage feature by feature\n")
 lines.append("`bench_features`: each piece alone on the surfaces the committed model's segmenter produces for the frame, one thread. "
-             "A feature's row includes the grey image it reads (edges, Gabor, Fourier each compute it). Relations: the functor over "
+             "A feature's row includes the grey image it reads (edges, Gabor, Fourier each compute it; Fourier its per-pixel code image where the CPU has AVX-512). Relations: the functor over "
              "the frame's 3D-neighbour edges; those not listed take under 0.01 ms.\n")
 names = ["BM_patch_graph", "BM_feature_yuv_hist", "BM_feature_edges", "BM_feature_gabor", "BM_feature_fourier"]
 rel = sorted({n.split("/", 1)[0] for n in runs if n.startswith("BM_relation_")})

@@ -31,9 +31,9 @@ namespace gestalt {
 
 namespace detail {
 /// The clusterer's first pass over n pixels: each pixel's curvature bin (of 4096 over [0, 1/3];
-/// 4096 for a pixel without a normal; curvature at or below 0, or NaN, in bin 0) and its first label
-/// (`free` with a normal, `no_normal` with a point only, −1 without a point). A plain loop the
-/// compiler vectorises.
+/// 4096 for a pixel without a normal; curvature at or below 0, or NaN, in bin 0) and its first
+/// label (`free` with a normal, `no_normal` with a point only, −1 without a point). A plain loop
+/// the compiler vectorises.
 inline __attribute__((always_inline)) void seed_bins_impl(const std::uint8_t* nvalid, const std::uint8_t* fvalid, const float* curv, std::size_t n,
                                                           std::uint16_t* bins, std::int32_t* labels, std::int32_t free, std::int32_t no_normal) {
   for (std::size_t i = 0; i < n; ++i) {
@@ -151,9 +151,10 @@ private:
     std::int32_t* const Lp = pm.labels.data();
     // Seeds by increasing curvature: counting sort on 4096 curvature bins, ties by pixel index.
     // A vectorised pass computes the bins (kBins marks "no normal", counted in a bucket that is
-    // not used) and the first labels. The image is counted and placed as two halves at once, each with its own counters (a bin's pixels of
-    // the first half go before those of the second), so that runs of pixels in one bin, common
-    // on smooth surfaces, make two chains of counter updates instead of one.
+    // not used) and the first labels. The image is counted and placed as two halves at once,
+    // each with its own counters (a bin's pixels of the first half go before those of the
+    // second), so that runs of pixels in one bin, common on smooth surfaces, make two chains of
+    // counter updates instead of one.
     constexpr std::uint32_t kBins = 4096;
     constexpr std::size_t kStride = kBins + 2;
     sc.bucket_start.assign(2 * kStride, 0);

@@ -169,9 +169,9 @@ inline void finalize_patch_map(const RgbdFrame& f, const NormalMap& nm, PatchMap
     // A run ends where a label differs from its right neighbour, and at the row's end.
     int start = 0;
     for (int u0 = 0; u0 < W; u0 += detail::kLabelSegment) {
-      const int n = std::min(detail::kLabelSegment, W - u0);
-      detail::label_changes(cur, nullptr, W, u0, n, marks);
-      detail::for_each_mark(marks, n, [&](int k) {
+      const int seg = std::min(detail::kLabelSegment, W - u0);
+      detail::label_changes(cur, nullptr, W, u0, seg, marks);
+      detail::for_each_mark(marks, seg, [&](int k) {
         const int e = u0 + k + 1;
         add_run(v, row, start, e, cur[start]);
         start = e;

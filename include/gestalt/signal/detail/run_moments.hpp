@@ -18,8 +18,12 @@
 #include "gestalt/signal/detail/target_clones.hpp"
 
 #if defined(__GNUC__)
+// 64-byte vector types are only passed between inline functions of this file, so the ABI note
+// GCC gives for them without AVX-512 does not concern users.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
+// GCC 12 flags the intrinsics' own undefined vectors (_mm512_undefined_pd) as maybe uninitialized.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
 
 namespace gestalt::detail {
