@@ -157,9 +157,9 @@ public:
     normals.compute(f, ws.normal_map, ws.normals, pool);
     auto t1 = clock::now();
     // On more than one thread the relations' images (grey, Canny edges, YUV bins, Gabor's
-    // half-resolution grey, every pixel's Fourier bins where that is cheap), which need no surfaces, are computed
-    // beside the clustering (the caller's run of two items), whose region growing is serial; the
-    // clustering then runs without the pool.
+    // half-resolution grey, every pixel's Fourier bins where that is cheap), which need no
+    // surfaces, are computed beside the clustering (the caller's run of two items), whose region
+    // growing is serial; the clustering then runs without the pool.
     if constexpr (detail::has_pool<detail::workspace_of_t<Clusterer>>::value) ws.clusterer.pool = nullptr;
     if (pool) {
       pool->parallel_for_rows(2, [&](std::size_t item) {
