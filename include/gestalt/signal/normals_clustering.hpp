@@ -23,6 +23,7 @@
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/patch_map.hpp"
+#include "gestalt/signal/detail/grow_runs.hpp"
 #include "gestalt/signal/detail/label_rows.hpp"
 #include "gestalt/signal/detail/target_clones.hpp"
 #include "gestalt/signal/patch_stats.hpp"
@@ -235,6 +236,16 @@ private:
     sizes.clear();
     std::uint64_t* const spans = sc.spans.data();
     std::int32_t next = 0;
+#if defined(GESTALT_TARGET_CLONES)
+    // The eight-pixel test (detail::grow_right_v4) needs AVX-512 and points packed as three
+    // floats a pixel, rows without gaps.
+    const bool blocks = detail::cpu_has_x86_64_v4() && f.point_stride() == std::ptrdiff_t(3 * sizeof(float)) && H > 0 && W > 0 &&
+                        f.point_ptr(0, H - 1) == f.point_ptr(0, 0) + 3 * std::ptrdiff_t(W) * (H - 1);
+    static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "normals packed as three floats");
+    const detail::GrowInput in{
+        Lp,   blocks ? f.point_ptr(0, 0) : nullptr, reinterpret_cast<const float*>(normals), cos_lut, kLut, dist_floor, dist_offset, dist_gain, kFree,
+        kLeft};
+#endif
     for (std::size_t s = 0; s < nseeds; ++s) {
       // Most seeds were taken by an earlier region; their labels are read out of raster order,
       // so fetch a few ahead.
@@ -275,6 +286,23 @@ private:
         psum += pj;
         return true;
       };
+      // Extends a run ending at column b of the row starting at pixel `row` to the right, as far
+      // as pixels are accepted: eight pixels at a time where that form runs, then one by one.
+      auto extend_right = [&](std::uint32_t row, int& b) {
+#if defined(GESTALT_TARGET_CLONES)
+        if (blocks && b + 9 <= W) {
+          detail::GrowRegion R{{nsum.x(), nsum.y(), nsum.z()}, {psum.x(), psum.y(), psum.z()}, nsq, next, queue, tail};
+          bool stopped = false;
+          b += int(detail::grow_right_v4(in, R, row + std::uint32_t(b), row + std::uint32_t(W), &stopped));
+          nsum = Eigen::Vector3f(R.n[0], R.n[1], R.n[2]);
+          psum = Eigen::Vector3f(R.p[0], R.p[1], R.p[2]);
+          nsq = R.nsq;
+          tail = R.tail;
+          if (stopped) return;
+        }
+#endif
+        while (b + 1 < W && accept(row + std::uint32_t(b + 1))) ++b;
+      };
       // A span: row v, columns [a, b], and the row it was found from (up: v + 1, down: v − 1,
       // both: a seed's run). Its columns are a run of that parent row, all of them taken by now,
       // so a run found in the span looks back at the parent row only where it sticks out of
@@ -289,7 +317,7 @@ private:
         const std::uint32_t row = std::uint32_t(v) * std::uint32_t(W);
         int a = u, b = u;
         while (a > 0 && accept(row + std::uint32_t(a - 1))) --a;
-        while (b + 1 < W && accept(row + std::uint32_t(b + 1))) ++b;
+        extend_right(row, b);
         if (v > 0) spans[st++] = span(v - 1, a, b, kUp);
         if (v + 1 < H) spans[st++] = span(v + 1, a, b, kDown);
       }
@@ -305,7 +333,7 @@ private:
           int a = x, b = x;
           if (x == lo)
             while (a > 0 && accept(row + std::uint32_t(a - 1))) --a;
-          while (b + 1 < W && accept(row + std::uint32_t(b + 1))) ++b;
+          extend_right(row, b);
           // Row above first, then row below, as for a seed; the parent row only outside [lo, hi].
           if (v > 0) {
             if (down) {
