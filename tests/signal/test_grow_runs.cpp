@@ -71,7 +71,7 @@ TEST_CASE("grow runs: eight pixels at a time take what the serial test takes", "
   for (std::size_t k = 0; k < cos_lut.size(); ++k) cos_lut[k] = float(std::cos(std::min(0.3 + 0.4 * 0.01 * double(k), 3.14159265)));
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f);
-  std::size_t runs_stopped = 0, total_taken = 0;
+  std::size_t runs_stopped = 0, total_taken = 0, on_edge = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     // A noisy plane z ≈ 1 m tilted by the trial, normals scattered about its own; labels mostly
     // free, some released or taken by another region; a few far or flipped pixels.
@@ -113,27 +113,70 @@ TEST_CASE("grow runs: eight pixels at a time take what the serial test takes", "
       float q;
       std::size_t t;
     };
-    auto accept = [&](State& S, std::uint32_t j) {
-      if (std::uint32_t(S.labels[j] - kLeft) > 1u) return false;
-      const Eigen::Vector3f pj = Eigen::Map<const Eigen::Vector3f>(&pts[3 * std::size_t(j)]);
-      const Eigen::Vector3f nj = Eigen::Map<const Eigen::Vector3f>(&nrm[3 * std::size_t(j)]);
+    auto point = [&](std::uint32_t j) { return Eigen::Vector3f(Eigen::Map<const Eigen::Vector3f>(&pts[3 * std::size_t(j)])); };
+    auto normal = [&](std::uint32_t j) { return Eigen::Vector3f(Eigen::Map<const Eigen::Vector3f>(&nrm[3 * std::size_t(j)])); };
+    auto passes = [&](const State& S, const Eigen::Vector3f& pj, const Eigen::Vector3f& nj) {
       const float z = pj.z();
       const float dn = nj.dot(S.n), c = cos_lut[std::size_t(std::min(1000, std::max(0, int(z * 100.0f + 0.5f))))], r2 = c * c * S.q;
       if (!(c >= 0 ? (dn > 0 && dn * dn > r2) : (dn > 0 || dn * dn < r2))) return false;
       const float t = float(S.t);
       const float dist = t * pj.dot(S.n) - S.p.dot(S.n);
       const float lim = std::max(dist_floor, dist_offset + dist_gain * z) * t;
-      if (dist * dist >= lim * lim * S.q) return false;
+      return !(dist * dist >= lim * lim * S.q);
+    };
+    auto accept = [&](State& S, std::uint32_t j) {
+      if (std::uint32_t(S.labels[j] - kLeft) > 1u) return false;
+      if (!passes(S, point(j), normal(j))) return false;
       S.labels[j] = 7;
       S.queue[S.t++] = j;
-      S.n += nj;
+      S.n += normal(j);
       S.q = S.n.squaredNorm();
-      S.p += pj;
+      S.p += point(j);
       return true;
+    };
+    // Pixel j moved onto the serial test's edge for region S: its normal turned away from the
+    // region's (angle), or its point moved along it (distance), by bisection to where the test's
+    // float outcome flips, then one side taken at random. Any other rounding of the sums flips
+    // some of these pixels.
+    auto place_on_edge = [&](const State& S, std::uint32_t j) {
+      const Eigen::Vector3d sh = S.n.cast<double>().normalized();
+      const Eigen::Vector3d e = sh.cross(std::abs(sh.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).normalized();
+      const bool angle = u01(rng) < 0.5f;
+      const Eigen::Vector3f p0 = point(j);
+      const double centre = -(p0.cast<double>() - S.p.cast<double>() / double(S.t)).dot(sh);
+      auto make = [&](double lambda, Eigen::Vector3f& pj, Eigen::Vector3f& nj) {
+        if (angle) {
+          pj = (p0.cast<double>() + centre * sh).cast<float>();
+          nj = (std::cos(lambda) * sh + std::sin(lambda) * e).cast<float>();
+        } else {
+          pj = (p0.cast<double>() + (centre + lambda) * sh).cast<float>();
+          nj = sh.cast<float>();
+        }
+      };
+      double lo = 0, hi = angle ? 1.5 : 0.3;
+      Eigen::Vector3f pj, nj;
+      make(lo, pj, nj);
+      if (!passes(S, pj, nj)) return;
+      make(hi, pj, nj);
+      if (passes(S, pj, nj)) return;
+      for (int it = 0; it < 80; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        make(mid, pj, nj);
+        (passes(S, pj, nj) ? lo : hi) = mid;
+      }
+      make(u01(rng) < 0.5f ? lo : hi, pj, nj);
+      for (int c = 0; c < 3; ++c) pts[3 * std::size_t(j) + std::size_t(c)] = pj[c], nrm[3 * std::size_t(j) + std::size_t(c)] = nj[c];
+      ++on_edge;
     };
     State serial{labels.data(), queue.data(), nsum, psum, nsq, tail};
     int b1 = start;
-    while (b1 + 1 < W && accept(serial, std::uint32_t(b1 + 1))) ++b1;
+    const bool edges = trial % 2 == 1;
+    while (b1 + 1 < W) {
+      const std::uint32_t j = std::uint32_t(b1 + 1);
+      if (edges && serial.labels[j] == kFree && u01(rng) < 0.3f) place_on_edge(serial, j);
+      if (!accept(serial, j)) break;
+      ++b1;
+    }
     // The eight-pixel form, then the serial test for the pixels it leaves (as the clusterer).
     const detail::GrowInput in{labels2.data(), pts.data(), nrm.data(), cos_lut.data(), 1001, dist_floor, dist_offset, dist_gain, kFree, kLeft};
     detail::GrowRegion R{{nsum.x(), nsum.y(), nsum.z()}, {psum.x(), psum.y(), psum.z()}, nsq, 7, queue2.data(), tail};
@@ -165,6 +208,7 @@ TEST_CASE("grow runs: eight pixels at a time take what the serial test takes", "
   CHECK(runs_stopped > 1000);
   CHECK(runs_stopped < 3000);
   CHECK(total_taken > 30000);
+  CHECK(on_edge > 1000);
 }
 #endif
 

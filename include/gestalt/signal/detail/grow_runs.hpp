@@ -67,6 +67,10 @@ __attribute__((target("arch=x86-64-v4"), optimize("fp-contract=off"))) inline st
   const __m256 dfloor = _mm256_set1_ps(in.dist_floor), doff = _mm256_set1_ps(in.dist_offset), dgain = _mm256_set1_ps(in.dist_gain);
   const __m256i lut_max = _mm256_set1_epi32(in.lut_size - 1), izero = _mm256_setzero_si256();
   const __m256i left = _mm256_set1_epi32(in.left_label), one = _mm256_set1_epi32(1);
+  const __m256i seven = _mm256_set1_epi32(7);
+  // The region's sums in every lane, carried from block to block in registers.
+  __m256 bx = _mm256_set1_ps(R.n[0]), by = _mm256_set1_ps(R.n[1]), bz = _mm256_set1_ps(R.n[2]);
+  __m256 cx = _mm256_set1_ps(R.p[0]), cy = _mm256_set1_ps(R.p[1]), cz = _mm256_set1_ps(R.p[2]);
   std::size_t taken = 0;
   std::uint32_t j0 = jb + 1;
   *stopped = false;
@@ -86,8 +90,7 @@ __attribute__((target("arch=x86-64-v4"), optimize("fp-contract=off"))) inline st
     const __m256 ny = _mm512_castps512_ps256(_mm512_permutex2var_ps(nlo, iy, nhi));
     const __m256 nz = _mm512_castps512_ps256(_mm512_permutex2var_ps(nlo, iz, nhi));
     // Lane k: the region's sums before pixel k, i.e. after pixels 0..k−1 were added one by one.
-    __m256 Sx = _mm256_set1_ps(R.n[0]), Sy = _mm256_set1_ps(R.n[1]), Sz = _mm256_set1_ps(R.n[2]);
-    __m256 Tx = _mm256_set1_ps(R.p[0]), Ty = _mm256_set1_ps(R.p[1]), Tz = _mm256_set1_ps(R.p[2]);
+    __m256 Sx = bx, Sy = by, Sz = bz, Tx = cx, Ty = cy, Tz = cz;
     for (int i = 0; i < 7; ++i) {
       const __mmask8 after = __mmask8(0xFEu << i);  // lanes k > i
       Sx = _mm256_mask_add_ps(Sx, after, Sx, _mm256_set1_ps(N[3 * i]));
@@ -130,14 +133,18 @@ __attribute__((target("arch=x86-64-v4"), optimize("fp-contract=off"))) inline st
       *stopped = true;
       return taken;
     }
-    // All eight taken: the sums after the eighth.
-    alignas(32) float s[6][8];
-    _mm256_store_ps(s[0], Sx), _mm256_store_ps(s[1], Sy), _mm256_store_ps(s[2], Sz);
-    _mm256_store_ps(s[3], Tx), _mm256_store_ps(s[4], Ty), _mm256_store_ps(s[5], Tz);
-    for (int k = 0; k < 3; ++k) R.n[k] = s[k][7] + N[21 + k], R.p[k] = s[3 + k][7] + P[21 + k];
-    R.nsq = grow_dot3(R.n[0], R.n[1], R.n[2], R.n[0], R.n[1], R.n[2]);
+    // All eight taken: the sums after the eighth, lane 7's plus the eighth pixel's.
+    bx = _mm256_add_ps(_mm256_permutexvar_ps(seven, Sx), _mm256_set1_ps(N[21]));
+    by = _mm256_add_ps(_mm256_permutexvar_ps(seven, Sy), _mm256_set1_ps(N[22]));
+    bz = _mm256_add_ps(_mm256_permutexvar_ps(seven, Sz), _mm256_set1_ps(N[23]));
+    cx = _mm256_add_ps(_mm256_permutexvar_ps(seven, Tx), _mm256_set1_ps(P[21]));
+    cy = _mm256_add_ps(_mm256_permutexvar_ps(seven, Ty), _mm256_set1_ps(P[22]));
+    cz = _mm256_add_ps(_mm256_permutexvar_ps(seven, Tz), _mm256_set1_ps(P[23]));
     j0 += 8;
   }
+  R.n[0] = _mm256_cvtss_f32(bx), R.n[1] = _mm256_cvtss_f32(by), R.n[2] = _mm256_cvtss_f32(bz);
+  R.p[0] = _mm256_cvtss_f32(cx), R.p[1] = _mm256_cvtss_f32(cy), R.p[2] = _mm256_cvtss_f32(cz);
+  R.nsq = grow_dot3(R.n[0], R.n[1], R.n[2], R.n[0], R.n[1], R.n[2]);
   return taken;
 }
 #endif
