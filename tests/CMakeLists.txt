@@ -95,9 +95,17 @@ if(NOT GESTALT_WITH_LIBSVM STREQUAL "OFF")
     message(FATAL_ERROR "GESTALT_WITH_LIBSVM=ON but libsvm (libsvm-dev) was not found")
   endif()
 endif()
+# The heavy tests (tagged [dataset] or [slow]: whole dataset splits, training, segmenting many
+# frames) are registered only where GESTALT_HEAVY_TESTS is ON; tools/test.sh runs them once, in
+# its main configuration, and the sanitizer build runs the rest.
+option(GESTALT_HEAVY_TESTS "Register the [dataset] and [slow] tests with ctest" ON)
+set(_gestalt_test_spec "")
+if(NOT GESTALT_HEAVY_TESTS)
+  set(_gestalt_test_spec TEST_SPEC "~[dataset]~[slow]")
+endif()
 # --warn NoTests: a test whose name ctest cannot pass back to Catch2 (a ';' splits it) fails
 # instead of passing with no test run.
-catch_discover_tests(gestalt_tests EXTRA_ARGS --warn NoTests PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+catch_discover_tests(gestalt_tests ${_gestalt_test_spec} EXTRA_ARGS --warn NoTests PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # gestalt/pcl/ against real PCL types: a test program of its own, so that PCL's headers and
 # libraries stay out of gestalt_tests (and out of the configurations that do not need them).

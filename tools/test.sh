@@ -4,10 +4,11 @@
 #      lists every header; the API reference (Doxygen, docs/Doxyfile) builds without a warning
 #   1. main build (OpenCV adapters on, warnings as errors) + the whole test suite, with the PCL,
 #      ROS and Python adapters' tests and the libsvm cross-checks
-#   2. Eigen-only build (OpenCV OFF) + its tests: the core needs nothing else; and its labels of
-#      a learn frame and a synthetic one are bit-identical to the main build's
-#   3. AddressSanitizer + UndefinedBehaviorSanitizer build + the whole test suite; then a
-#      ThreadSanitizer build of the threading tests alone
+#   2. Eigen-only build (OpenCV OFF) of the CLI: the core needs nothing else, and its labels of a
+#      learn frame and a synthetic one are bit-identical to the main build's
+#   3. AddressSanitizer + UndefinedBehaviorSanitizer build, also without OpenCV, + the test suite
+#      but for the heavy [dataset] and [slow] tests, which step 1 ran; then a ThreadSanitizer
+#      build of the threading tests alone
 #   4. install, then a consumer project built with find_package(gestalt CONFIG)
 #   5. a short libFuzzer run of every parser (when clang++ is present): PCD, SVM model, camera
 #      JSON, model folder, PointCloud2 and, with OpenCV, RGB-D image pairs
@@ -48,18 +49,13 @@ cmake --build "$B/main" -j"$jobs"
 count() { (cd "$1" && ctest -N | sed -n 's/^Total Tests: //p'); }
 total=$(count "$B/main")
 
-step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF)"
-# Tests and the CLI only: the examples and benchmarks need nothing beyond the core and are built
-# by the main configuration. A unity build (eight sources per translation unit) parses the
-# headers and instantiates the pipeline once per batch instead of once per source; the main
-# configuration batches the tests by six.
-unity=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8)
-cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/eigen.configure.log"
-cmake --build "$B/eigen" -j"$jobs"
-if grep -rq opencv "$B/eigen/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
-(cd "$B/eigen" && ctest -j"$jobs" --output-on-failure)
-total=$((total + $(count "$B/eigen")))
+step "2/5 Eigen-only build (GESTALT_WITH_OPENCV=OFF): the CLI, for the labels with and without OpenCV"
+# The CLI alone: the core's tests without OpenCV run in the sanitizer build (step 3), which is
+# configured without it too; the examples and benchmarks are built by the main configuration.
+cmake -S . -B "$B/eigen" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WITH_OPENCV=OFF -DGESTALT_BUILD_BENCHMARKS=OFF -DGESTALT_BUILD_TESTS=OFF \
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON >"$B/eigen.configure.log"
+cmake --build "$B/eigen" -j"$jobs" --target gestalt_cli
+if grep -rq opencv "$B/eigen/tools/CMakeFiles/gestalt_cli.dir/link.txt"; then echo "Eigen-only build links OpenCV"; exit 1; fi
 # The same frames give the same labels with and without OpenCV: gestalt segment's label PNG and
 # labelled PLY from both builds must be byte-identical.
 learn30=${GESTALT_DATA:-$root/../shared/data}/mOSD/learn/learn30.pcd
@@ -75,12 +71,18 @@ for input in "${inputs[@]}"; do
   echo "Eigen-only and OpenCV builds: identical labels for ${input:-the synthetic frame}"
 done
 
-step "3/5 sanitizer builds (-fsanitize=address,undefined: everything; -fsanitize=thread: the threading tests)"
+step "3/5 sanitizer builds (-fsanitize=address,undefined: the tests without OpenCV; -fsanitize=thread: the threading tests)"
 # -g1: line tables and function names are all a sanitizer report needs; full debug info (variable
-# locations) was a large share of this build's time. A unity build, as for the Eigen-only one.
+# locations) was a large share of this build's time. A unity build of the tests, eight sources per
+# translation unit (the main configuration batches them by six). Without OpenCV: the core's tests
+# pass without it (its adapters' tests run in step 1, their parser under the fuzzer in step 5).
+# The heavy tests ([dataset], [slow]) ran in step 1 and are not registered here.
+unity=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8)
 cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
-  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/asan.configure.log"
+  -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_OPENCV=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_HEAVY_TESTS=OFF \
+  -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/asan.configure.log"
 cmake --build "$B/asan" -j"$jobs"
+if grep -rq opencv "$B/asan/tests/CMakeFiles/gestalt_tests.dir/link.txt"; then echo "the sanitizer build (without OpenCV) links OpenCV"; exit 1; fi
 (cd "$B/asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$jobs" --output-on-failure)
 total=$((total + $(count "$B/asan")))
 # ThreadSanitizer needs only the threading tests (one Segmenter and one shape detector shared by
@@ -133,5 +135,5 @@ else
   echo "clang++ not found: fuzz smoke run skipped"
 fi
 
-step "all configurations passed (main, Eigen-only, address/undefined and thread sanitizers; consumer; fuzz)"
+step "all configurations passed (main, Eigen-only CLI, address/undefined and thread sanitizers; consumer; fuzz)"
 echo "tests: $total passed, 0 failed"
