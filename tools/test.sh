@@ -39,11 +39,11 @@ step "1/5 main build (Release, OpenCV AUTO, -Werror)"
 # The Python module is built for Debian's python3 (which has numpy and pytest), not for another
 # python3 that may come first on PATH.
 py=(); [ -x /usr/bin/python3 ] && py=(-DPYTHON_EXECUTABLE=/usr/bin/python3)
-# The test suite in unity batches of six sources (the other configurations: eight), so that a
+# The test suite in unity batches of twelve sources (the sanitizer build: sixteen), so that a
 # test source missing an include, hidden by the source before it in one batching, shows in the
 # other; everything else is built a source at a time.
 cmake -S . -B "$B/main" -DCMAKE_BUILD_TYPE=Release -DGESTALT_WARNINGS_AS_ERRORS=ON -DCMAKE_INSTALL_PREFIX="$B/prefix" \
-  -DGESTALT_UNITY_TESTS=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=6 "${py[@]}" >"$B/main.configure.log"
+  -DGESTALT_UNITY_TESTS=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=12 "${py[@]}" >"$B/main.configure.log"
 cmake --build "$B/main" -j"$jobs"
 (cd "$B/main" && ctest -j"$jobs" --output-on-failure)
 count() { (cd "$1" && ctest -N | sed -n 's/^Total Tests: //p'); }
@@ -73,11 +73,11 @@ done
 
 step "3/5 sanitizer builds (-fsanitize=address,undefined: the tests without OpenCV; -fsanitize=thread: the threading tests)"
 # -g1: line tables and function names are all a sanitizer report needs; full debug info (variable
-# locations) was a large share of this build's time. A unity build of the tests, eight sources per
-# translation unit (the main configuration batches them by six). Without OpenCV: the core's tests
+# locations) was a large share of this build's time. A unity build of the tests, sixteen sources per
+# translation unit (the main configuration batches them by twelve). Without OpenCV: the core's tests
 # pass without it (its adapters' tests run in step 1, their parser under the fuzzer in step 5).
 # The heavy tests ([dataset], [slow]) ran in step 1 and are not registered here.
-unity=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8)
+unity=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=16)
 cmake -S . -B "$B/asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DGESTALT_SANITIZE=ON -DGESTALT_BUILD_BENCHMARKS=OFF \
   -DGESTALT_BUILD_EXAMPLES=OFF -DGESTALT_WITH_OPENCV=OFF -DGESTALT_WITH_PYTHON=OFF -DGESTALT_WITH_PCL=OFF -DGESTALT_WITH_LIBSVM=OFF -DGESTALT_HEAVY_TESTS=OFF \
   -DGESTALT_WARNINGS_AS_ERRORS=ON "${unity[@]}" >"$B/asan.configure.log"
