@@ -48,7 +48,8 @@ struct GrowInput {
   std::int32_t free_label, left_label;  ///< the two labels that may join: left_label + 1 == free_label
 };
 
-/// |v|² in the order Eigen's fixed-size redux sums three terms: x² + (y² + z²).
+/// a·b in the order Eigen's fixed-size redux sums three terms, a_x·b_x + (a_y·b_y + a_z·b_z); with b = a,
+/// |a|² as `squaredNorm()` gives it.
 inline float grow_dot3(float ax, float ay, float az, float bx, float by, float bz) { return ax * bx + (ay * by + az * bz); }
 
 #if defined(GESTALT_TARGET_CLONES)
