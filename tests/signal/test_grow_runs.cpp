@@ -178,7 +178,7 @@ TEST_CASE("grow runs: eight pixels at a time take what the serial test takes", "
       ++b1;
     }
     // The eight-pixel form, then the serial test for the pixels it leaves (as the clusterer).
-    const detail::GrowInput in{labels2.data(), pts.data(), nrm.data(), cos_lut.data(), 1001, dist_floor, dist_offset, dist_gain, kFree, kLeft};
+    const detail::GrowInput in{labels2.data(), pts.data(), nrm.data(), cos_lut.data(), 1001, dist_floor, dist_offset, dist_gain, kLeft};
     detail::GrowRegion R{{nsum.x(), nsum.y(), nsum.z()}, {psum.x(), psum.y(), psum.z()}, nsq, 7, queue2.data(), tail};
     bool stopped = false;
     const std::size_t taken = detail::grow_right_v4(in, R, std::uint32_t(start), W, &stopped);

@@ -243,8 +243,7 @@ private:
                         f.point_ptr(0, H - 1) == f.point_ptr(0, 0) + 3 * std::ptrdiff_t(W) * (H - 1);
     static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "normals packed as three floats");
     const detail::GrowInput in{
-        Lp,   blocks ? f.point_ptr(0, 0) : nullptr, reinterpret_cast<const float*>(normals), cos_lut, kLut, dist_floor, dist_offset, dist_gain, kFree,
-        kLeft};
+        Lp, blocks ? f.point_ptr(0, 0) : nullptr, reinterpret_cast<const float*>(normals), cos_lut, kLut, dist_floor, dist_offset, dist_gain, kLeft};
 #endif
     for (std::size_t s = 0; s < nseeds; ++s) {
       // Most seeds were taken by an earlier region; their labels are read out of raster order,

@@ -1,11 +1,11 @@
 #pragma once
 /// \file grow_runs.hpp
-/// The region growing's test of one pixel against a region (NormalsClusterer, §4.5.2), and on
-/// AVX-512 (x86-64-v4) the same test for eight pixels of a row at once, for a run extended to the
-/// right. The eight-pixel form gives each pixel the region's running sums it would have after the
-/// pixels before it were taken, each sum by the same additions in the same order as the serial
-/// form, uncontracted; it takes the pixels up to the first it refuses, as the serial loop does.
-/// Both therefore take the same pixels with the same sums, bit for bit.
+/// On AVX-512 (x86-64-v4), NormalsClusterer's region growing test (§4.5.2; the serial form is its
+/// accept() in normals_clustering.hpp) for eight pixels of a row at once, for a run extended to
+/// the right. Each pixel gets the region's running sums it would have after the pixels before it
+/// were taken, each sum by the same additions in the same order as the serial form, uncontracted;
+/// the pixels up to the first refused are taken, as the serial loop does. Both therefore take the
+/// same pixels with the same sums, bit for bit.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -45,7 +45,7 @@ struct GrowInput {
   const float* cos_lut;
   int lut_size;
   float dist_floor, dist_offset, dist_gain;
-  std::int32_t free_label, left_label;  ///< the two labels that may join: left_label + 1 == free_label
+  std::int32_t left_label;  ///< the labels that may join are left_label and left_label + 1 (free)
 };
 
 /// a·b in the order Eigen's fixed-size redux sums three terms, a_x·b_x + (a_y·b_y + a_z·b_z); with b = a,
