@@ -11,6 +11,7 @@
 #include "gestalt/core/error.hpp"
 #include "gestalt/learn/dataset.hpp"
 #include "gestalt/core/random.hpp"
+#include "gestalt/learn/detail/rbf_sum.hpp"
 #include "gestalt/learn/detail/smo.hpp"
 #include "gestalt/learn/scaling.hpp"
 
@@ -46,28 +47,30 @@ struct SvmModel {
 
   std::size_t support_vectors() const { return coef.size(); }  ///< number of support vectors
 
-  /// f(x) for a dim-long feature vector (no checks: see decision()).
+  /// The support vectors and coefficients in blocks of eight for detail::rbf_blocks_sum (value
+  /// k of vector 8b + l at b·8·dim + 8k + l, then 8·blocks coefficients; padding vectors are zero
+  /// with coefficient 0). Derived from sv and coef by prepare(), which training and the model
+  /// readers call; after changing sv or coef by hand call it again (decision_raw() falls back to
+  /// a slower, equal computation while its size does not fit).
+  std::vector<double> blocks;
+
+  /// Fills `blocks` from sv and coef.
+  void prepare() { blocks = make_blocks(); }
+
+  /// f(x) for a dim-long feature vector (no checks: see decision()). Eight kernel terms side by
+  /// side (detail/rbf_sum.hpp): the same value on every CPU.
   double decision_raw(const double* x) const {
-    double s = 0;
-    const std::size_t n = coef.size();
-    // The squared distances of a block of support vectors first, then their kernel terms: the
-    // distances' chains of additions overlap when no call to exp stands between them. Each
-    // value, and the order of the sum, is that of one loop over the vectors.
-    constexpr std::size_t kBlock = 64;
-    double d2[kBlock];
-    for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
-      const std::size_t m = std::min(kBlock, n - i0);
-      for (std::size_t j = 0; j < m; ++j) {
-        const double* v = sv.row(Eigen::Index(i0 + j)).data();
-        double d = 0;
-        for (std::size_t k = 0; k < dim; ++k) {
-          const double t = v[k] - x[k];
-          d += t * t;
-        }
-        d2[j] = d;
-      }
-      for (std::size_t j = 0; j < m; ++j) s += coef[i0 + j] * std::exp(-gamma * d2[j]);
+    const std::size_t nb = (coef.size() + detail::kRbfBlock - 1) / detail::kRbfBlock;
+    std::vector<double> local;
+    const double* B = blocks.data();
+    if (blocks.size() != nb * detail::kRbfBlock * (dim + 1)) {
+      local = make_blocks();
+      B = local.data();
     }
+    double acc[detail::kRbfBlock] = {};
+    detail::rbf_blocks_sum(B, B + nb * detail::kRbfBlock * dim, nb, x, dim, -gamma, acc);
+    // The eight partial sums joined pairwise, in a fixed order.
+    const double s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
     return s - rho;
   }
   /// Decision value oriented towards label 1 (positive means "class 1").
@@ -88,6 +91,18 @@ struct SvmModel {
     const double fApB = f * prob_a + prob_b;
     const double p = fApB >= 0 ? std::exp(-fApB) / (1.0 + std::exp(-fApB)) : 1.0 / (1 + std::exp(fApB));
     return std::clamp(p, 1e-7, 1 - 1e-7);
+  }
+
+private:
+  std::vector<double> make_blocks() const {
+    const std::size_t n = coef.size(), nb = (n + detail::kRbfBlock - 1) / detail::kRbfBlock;
+    std::vector<double> out(nb * detail::kRbfBlock * (dim + 1), 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t b = i / detail::kRbfBlock, l = i % detail::kRbfBlock;
+      for (std::size_t k = 0; k < dim; ++k) out[(b * dim + k) * detail::kRbfBlock + l] = sv(Eigen::Index(i), Eigen::Index(k));
+      out[nb * detail::kRbfBlock * dim + i] = coef[i];
+    }
+    return out;
   }
 };
 
@@ -187,6 +202,7 @@ inline SvmModel train_svm_once(const FeatureMatrix& X, const std::vector<signed 
       m.coef.push_back(r.alpha[i] * y[i]);
       ++row;
     }
+  m.prepare();
   return m;
 }
 

@@ -145,6 +145,7 @@ inline SvmModel parse_svm_model(const std::string& text, const std::string& name
   m.sv = FeatureMatrix::Zero(Eigen::Index(total), Eigen::Index(dim));
   for (std::size_t i = 0; i < rows.size(); ++i)
     for (const auto& [idx, v] : rows[i]) m.sv(Eigen::Index(i), Eigen::Index(idx - 1)) = v;
+  m.prepare();
   return m;
 }
 
