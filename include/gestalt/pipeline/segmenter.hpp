@@ -23,16 +23,14 @@
 #include <type_traits>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
-
 #include "gestalt/assembly/level.hpp"
 #include "gestalt/core/error.hpp"
-#include "gestalt/core/pca.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/objects.hpp"
 #include "gestalt/core/thread_pool.hpp"
 #include "gestalt/learn/classifier.hpp"
 #include "gestalt/partition/partition.hpp"
+#include "gestalt/pipeline/object_boxes.hpp"
 #include "gestalt/pipeline/support.hpp"
 #include "gestalt/primitive/plane_model.hpp"
 #include "gestalt/signal/normals.hpp"
@@ -141,6 +139,7 @@ public:
     std::vector<double> group_pixels;           ///< ...the groups' pixels...
     std::vector<int> group_labels;              ///< ...and their partition (join_groups)
     std::vector<double> edge_probability;       ///< the structural classifier's P(same) per edge of graph.edges
+    ObjectBoxes boxes;                          ///< the objects' centroids and boxes
     /// The threads of Params::threads beyond the caller's, started at the first segment() that
     /// asks for them and kept for the next frames.
     ThreadPool pool;
@@ -484,31 +483,9 @@ private:
     const std::int32_t* const L = S.map.labels.data();
     std::uint32_t* const out = R.labels.data();
     for (std::size_t i = 0; i < R.labels.size(); ++i) out[i] = L[i] < 0 ? 0u : surface_label[std::size_t(L[i])];
-    // Centroid and PCA-oriented bounding box per object (objects are the items on the pool).
-    parallel_for(ws.pool.size() > 1 ? &ws.pool : nullptr, R.objects.size(), [&](std::size_t o) {
-      ObjectHypothesis& obj = R.objects[o];
-      const auto for_each_point = [&](auto&& fn) {
-        for (int k : obj.surfaces)
-          for (auto it = S.map.begin(std::size_t(k)); it != S.map.end(std::size_t(k)); ++it)
-            fn(Eigen::Vector3d(f.point(std::size_t(*it)).cast<double>()));
-      };
-      const detail::PointScatter ps = detail::point_scatter(for_each_point);
-      obj.pixels = ps.n;
-      const Eigen::Vector3d& c = ps.mean;
-      const auto es = ps.solve();
-      Eigen::Matrix3d axes = es.eigenvectors();
-      if (axes.determinant() < 0) axes.col(0) = -axes.col(0);
-      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = Eigen::Vector3d::Constant(-1e30);
-      for_each_point([&](const Eigen::Vector3d& p) {
-        const Eigen::Vector3d q = axes.transpose() * (p - c);
-        lo = lo.cwiseMin(q);
-        hi = hi.cwiseMax(q);
-      });
-      obj.centroid = c.cast<float>();
-      obj.box.axes = axes.cast<float>();
-      obj.box.center = (c + axes * ((lo + hi) / 2)).cast<float>();
-      obj.box.half_extents = ((hi - lo) / 2).cast<float>();
-    });
+    // Centroid and PCA-oriented bounding box per object (chunks of their points are the items
+    // on the pool).
+    ws.boxes.compute(f, S, R, ws.pool.size() > 1 ? &ws.pool : nullptr);
   }
 };
 

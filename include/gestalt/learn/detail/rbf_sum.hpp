@@ -36,12 +36,12 @@ typedef double RbfLanes __attribute__((vector_size(64)));
 typedef std::uint64_t RbfBits __attribute__((vector_size(64)));
 typedef std::int64_t RbfMask __attribute__((vector_size(64)));
 
-/// e^x lane by lane for x ≤ 0 (the RBF kernel's argument), within 2 ulp of the true value; 0
+/// e = e^x lane by lane for x ≤ 0 (the RBF kernel's argument), within 2 ulp of the true value; 0
 /// below −708, where e^x < 3.3e−308 (subnormal results are not formed). Range reduction
 /// x = k·ln2 + r with |r| ≤ ln2/2 (ln2 split in a high part with 32 trailing zero bits, so
 /// k·ln2_hi is exact) and e^r from its Taylor polynomial to degree 13 (truncation below 5e−18),
 /// then 2^k from the exponent bits.
-inline __attribute__((always_inline)) RbfLanes exp_nonpositive(const RbfLanes& x) {
+inline __attribute__((always_inline)) void exp_nonpositive(const RbfLanes& x, RbfLanes& e) {
   constexpr double log2e = 1.4426950408889634074;   // 1/ln 2
   constexpr double ln2_hi = 0x1.62e42fee00000p-1;   // ln 2, high 21 bits
   constexpr double ln2_lo = 0x1.a39ef35793c76p-33;  // ln 2 − ln2_hi
@@ -74,9 +74,7 @@ inline __attribute__((always_inline)) RbfLanes exp_nonpositive(const RbfLanes& x
   RbfMask out;
   std::memcpy(&out, &y, sizeof out);
   out &= keep;
-  RbfLanes e;
   std::memcpy(&e, &out, sizeof e);
-  return e;
 }
 
 /// Support vectors per block of rbf_blocks_sum.
@@ -101,7 +99,9 @@ inline __attribute__((always_inline)) void rbf_blocks_sum_impl(const double* sv,
     }
     RbfLanes c;
     std::memcpy(&c, coef + b * kRbfBlock, sizeof c);
-    a += c * exp_nonpositive(neg_gamma * d);
+    RbfLanes e;
+    exp_nonpositive(neg_gamma * d, e);
+    a += c * e;
   }
   std::memcpy(acc, &a, sizeof a);
 }
@@ -123,7 +123,9 @@ inline void rbf_blocks_sum(const double* sv, const double* coef, std::size_t nbl
 /// e^x of one x ≤ 0 as exp_nonpositive computes it (for tests and scalar callers).
 inline double exp_nonpositive(double x) {
   const RbfLanes v = {x, x, x, x, x, x, x, x};
-  return exp_nonpositive(v)[0];
+  RbfLanes e;
+  exp_nonpositive(v, e);
+  return e[0];
 }
 
 }  // namespace gestalt::detail
