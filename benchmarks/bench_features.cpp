@@ -67,12 +67,27 @@ template <class R>
 void bm_relation(benchmark::State& st, const LabeledFrame* lf) {
   Prepared& p = prepared(lf);
   const R r{};
-  const RelationContext ctx{lf->frame, p.ws.normal_map, p.ws.result.surfaces, p.ws.graph, p.ws.features};
+  // Without the per-edge statistics the Segmenter shares between relations: each relation's
+  // own cost (BM_border_curvature is the shared part).
+  FrameFeatures F = p.ws.features;
+  F.border_curvature.clear();
+  const RelationContext ctx{lf->frame, p.ws.normal_map, p.ws.result.surfaces, p.ws.graph, F};
   for (auto _ : st) {
     double s = 0;
     for (const auto& e : p.ws.graph.edges)
       if (e.neighbors_3d) s += r(ctx, e);
     benchmark::DoNotOptimize(s);
+  }
+}
+
+/// The border curvature statistics of every 3D-neighbour edge, which r_cu3 and r_cv3 share.
+void bm_border_curvature(benchmark::State& st, const LabeledFrame* lf) {
+  Prepared& p = prepared(lf);
+  FrameFeatures F = p.ws.features;
+  const RelationContext ctx{lf->frame, p.ws.normal_map, p.ws.result.surfaces, p.ws.graph, F};
+  for (auto _ : st) {
+    relations::detail::fill_border_curvature(ctx, F.border_curvature);
+    benchmark::DoNotOptimize(F.border_curvature.data());
   }
 }
 
@@ -110,6 +125,7 @@ int main(int argc, char** argv) {
         {"yuv_hist", features::yuv_hist}, {"edges", features::edges}, {"gabor", features::gabor}, {"fourier", features::fourier}};
     for (const auto& [name, flag] : feats)
       benchmark::RegisterBenchmark(("BM_feature_" + std::string(name) + "/" + f.name).c_str(), bm_feature, lf, flag)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("BM_border_curvature/" + f.name).c_str(), bm_border_curvature, lf)->Unit(benchmark::kMillisecond);
     add_relations(f.name, lf, static_cast<StructuralRelations*>(nullptr));
   }
   benchmark::Initialize(&argc, argv);

@@ -119,8 +119,9 @@ if m1 and m2:
 lines.append("\n## The relation stage feature by feature\n")
 lines.append("`bench_features`: each piece alone on the surfaces the committed model's segmenter produces for the frame, one thread. "
              "A feature's row includes the grey image it reads (edges, Gabor, Fourier each compute it; Fourier its per-pixel code image where the CPU has AVX-512). Relations: the functor over "
-             "the frame's 3D-neighbour edges; those not listed take under 0.01 ms.\n")
-names = ["BM_patch_graph", "BM_feature_yuv_hist", "BM_feature_edges", "BM_feature_gabor", "BM_feature_fourier"]
+             "the frame's 3D-neighbour edges, each computing what it reads (the segmenter computes r_cu3's and r_cv3's border statistics once for both: "
+             "border_curvature); those not listed take under 0.01 ms.\n")
+names = ["BM_patch_graph", "BM_feature_yuv_hist", "BM_feature_edges", "BM_feature_gabor", "BM_feature_fourier", "BM_border_curvature"]
 rel = sorted({n.split("/", 1)[0] for n in runs if n.startswith("BM_relation_")})
 rel = [r for r in rel if any((ms(f"{r}/{fr}") or 0) >= 0.01 for fr in frames)]
 cols = names + rel

@@ -353,3 +353,51 @@ TEST_CASE("features: compute_images then compute_surfaces equals compute, and re
   CHECK(coded.fourier == other.feats.fourier);
   REQUIRE(other.feats.fourier != fx.feats.fourier);
 }
+
+TEST_CASE("border curvature: r_cu3 and r_cv3 read the shared statistics where they hold their edge", "[structural][relations]") {
+  Fixture fx(one_box(0.5), 4);
+  fx.feats.border_curvature.clear();
+  const RelationContext c = fx.ctx();
+  std::vector<std::array<double, 2>> direct;
+  std::size_t edges_3d = 0;
+  for (const auto& e : fx.graph.edges) {
+    direct.push_back({relations::BorderCurvatureMean{}(c, e), relations::BorderCurvatureVariance{}(c, e)});
+    edges_3d += e.neighbors_3d;
+  }
+  REQUIRE(edges_3d > 0);
+  relations::detail::fill_border_curvature(c, fx.feats.border_curvature);
+  REQUIRE(fx.feats.border_curvature.size() == fx.graph.edges.size());
+  bool some_nonzero = false;
+  for (std::size_t k = 0; k < fx.graph.edges.size(); ++k) {
+    const auto& e = fx.graph.edges[k];
+    if (!e.neighbors_3d) {
+      CHECK(std::isnan(fx.feats.border_curvature[k][0]));
+      continue;
+    }
+    // The shared values are the direct ones bit for bit, and the relations return them.
+    CHECK(fx.feats.border_curvature[k] == direct[k]);
+    CHECK(relations::BorderCurvatureMean{}(c, e) == direct[k][0]);
+    CHECK(relations::BorderCurvatureVariance{}(c, e) == direct[k][1]);
+    some_nonzero |= direct[k][0] != 0;
+  }
+  CHECK(some_nonzero);
+  // A planted value is what the relations read for that edge: they do use the shared statistics...
+  std::size_t k3 = 0;
+  while (!fx.graph.edges[k3].neighbors_3d) ++k3;
+  fx.feats.border_curvature[k3] = {0.25, 0.5};
+  CHECK(relations::BorderCurvatureMean{}(c, fx.graph.edges[k3]) == 0.25);
+  CHECK(relations::BorderCurvatureVariance{}(c, fx.graph.edges[k3]) == 0.5);
+  // ...but not for a copy of the edge outside the graph, nor when they are of another graph
+  // (another size) or not computed (NaN): then the relations compute their own.
+  const PatchGraph::Edge copy = fx.graph.edges[k3];
+  CHECK(relations::BorderCurvatureMean{}(c, copy) == direct[k3][0]);
+  fx.feats.border_curvature.push_back({0.0, 0.0});
+  CHECK(relations::BorderCurvatureMean{}(c, fx.graph.edges[k3]) == direct[k3][0]);
+  fx.feats.border_curvature.pop_back();
+  fx.feats.border_curvature[k3][0] = std::numeric_limits<double>::quiet_NaN();
+  CHECK(relations::BorderCurvatureMean{}(c, fx.graph.edges[k3]) == direct[k3][0]);
+  // compute() starts a new frame: the shared statistics are gone.
+  fx.feats.compute(StructuralRelations::needs, fx.lf.frame, fx.ss);
+  CHECK(fx.feats.border_curvature.empty());
+  CHECK((fx.feats.computed & features::border_curvature) == 0);
+}

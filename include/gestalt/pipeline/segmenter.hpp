@@ -179,6 +179,8 @@ public:
     else
       ws.features.compute(Relations::needs, f, ws.result.surfaces);
     const RelationContext ctx{f, ws.normal_map, ws.result.surfaces, ws.graph, ws.features};
+    if constexpr ((Relations::needs & features::border_curvature) != 0)
+      relations::detail::fill_border_curvature(ctx, ws.features.border_curvature, pool);
     ws.edge_features.resize(ws.graph.edges.size());
     for_edge_blocks(pool, ws.graph.edges.size(), [&](std::size_t k) {
       if (ws.graph.edges[k].neighbors_3d) relations.evaluate(ctx, ws.graph.edges[k], ws.edge_features[k]);

@@ -22,7 +22,16 @@ namespace gestalt {
 
 namespace features {
 /// Flags of shared per-frame computations a relation may need.
-enum : unsigned { none = 0, yuv_hist = 1u, edges = 2u, gabor = 4u, fourier = 8u };
+enum : unsigned {
+  none = 0,
+  yuv_hist = 1u,
+  edges = 2u,
+  gabor = 4u,
+  fourier = 8u,
+  /// Per patch-graph edge, not per surface: FrameFeatures::border_curvature, which the Segmenter
+  /// fills after compute() (relations::detail::fill_border_curvature).
+  border_curvature = 16u
+};
 }  // namespace features
 
 namespace detail {
@@ -110,6 +119,10 @@ struct FrameFeatures {
   std::vector<float> texture;                      ///< share of edge pixels per surface, [0, 1]
   std::vector<std::array<float, kGaborDim>> gabor;  ///< [size][orientation][mean, std] per surface
   std::vector<std::array<float, kFourierCoefficients * kFourierBins>> fourier;  ///< normalised histograms per surface
+  /// Per edge of the frame's PatchGraph: mean and variance of the signed curvature angle over its
+  /// 3D border pairs, which r_cu3 and r_cv3 both read (NaN where not computed); empty until the
+  /// Segmenter fills it after compute(), which clears it.
+  std::vector<std::array<double, 2>> border_curvature;
   CannyParams canny_params;                                                     ///< the edges behind texture
   int gabor_samples = 48;   ///< pixels per surface at which Gabor responses are taken
   int fourier_stride = 2;   ///< every n-th pixel of a surface feeds its Fourier histograms
@@ -144,7 +157,8 @@ struct FrameFeatures {
                         (!(needs & features::edges) || fits(edge_map)) && (!(needs & features::yuv_hist) || fits(yuv_bin_map_)) &&
                         (!(needs & features::gabor) || gabor_half_of_ == std::array<int, 2>{f.width(), f.height()}),
                     "FrameFeatures::compute_surfaces: compute_images(needs, frame) must come first");
-    computed = needs;
+    computed = needs & ~unsigned(features::border_curvature);
+    border_curvature.clear();
     const std::size_t n = s.size();
     make_chunks(s);
     if (needs & features::yuv_hist) compute_yuv(s, pool);

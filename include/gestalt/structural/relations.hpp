@@ -7,12 +7,15 @@
 ///   double operator()(const RelationContext&, const PatchGraph::Edge&) const;
 /// Every relation is symmetric in the two surfaces. Value ranges are documented per functor.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include <Eigen/Geometry>
 
 #include "gestalt/core/constants.hpp"
+#include "gestalt/core/thread_pool.hpp"
 #include "gestalt/signal/patch_stats.hpp"
 #include "gestalt/structural/features.hpp"
 
@@ -188,6 +191,32 @@ inline bool curvature_3d(const RelationContext& c, const std::pair<std::uint32_t
   const float d = float(kNeighbor3dFactor) * std::min(a.z(), b.z());
   return (a - b).squaredNorm() < d * d && border_angle(c, p.first, p.second, angle);
 }
+/// (mean, variance) of the signed curvature angle over the 3D border pairs of e, the values of
+/// r_cu3 and r_cv3: from FrameFeatures::border_curvature where it holds them for e (one
+/// computation for both relations), else computed here, the same way.
+inline std::array<double, 2> border_curvature_statistics(const RelationContext& c, const PatchGraph::Edge& e) {
+  const auto& memo = c.features.border_curvature;
+  const PatchGraph::Edge* const first = c.graph.edges.data();
+  if (!memo.empty() && memo.size() == c.graph.edges.size() && std::less_equal<const PatchGraph::Edge*>()(first, &e) &&
+      std::less<const PatchGraph::Edge*>()(&e, first + memo.size())) {
+    const auto& m = memo[std::size_t(&e - first)];
+    if (!std::isnan(m[0])) return m;
+  }
+  const auto s = border_statistics(c, e, [&](const auto& p, double& x) { return curvature_3d(c, p, x); });
+  return {s.first, s.second};
+}
+/// Fills out (FrameFeatures::border_curvature of c's features) for the 3D-neighbour edges of
+/// c.graph, NaN for the others; on pool's threads by blocks of edges (the same values).
+inline void fill_border_curvature(const RelationContext& c, std::vector<std::array<double, 2>>& out, ThreadPool* pool = nullptr) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  out.assign(c.graph.edges.size(), {nan, nan});  // read meanwhile: each edge computes its own
+  parallel_for_blocks(pool, c.graph.edges.size(), 8, [&](std::size_t k) {
+    const PatchGraph::Edge& e = c.graph.edges[k];
+    if (!e.neighbors_3d) return;
+    const auto s = border_statistics(c, e, [&](const auto& p, double& x) { return curvature_3d(c, p, x); });
+    out[k] = {s.first, s.second};
+  });
+}
 /// Relative depth step |z_a − z_b| / min(z_a, z_b) of a border pair.
 inline bool depth_step(const RelationContext& c, const std::pair<std::uint32_t, std::uint32_t>& p, double& step) {
   const double za = c.frame.point(std::size_t(p.first)).z(), zb = c.frame.point(std::size_t(p.second)).z();
@@ -202,11 +231,9 @@ struct BorderCurvatureMean {
   /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_cu3";
   /// The shared per-frame features it reads (features:: flags), computed once per frame.
-  static constexpr unsigned needs = features::none;
+  static constexpr unsigned needs = features::border_curvature;
   /// The relation's value for the pair of surfaces e.
-  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
-    return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::curvature_3d(c, p, x); }).first;
-  }
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const { return detail::border_curvature_statistics(c, e)[0]; }
 };
 
 /// r_cv3: variance of the signed curvature angle across the 3D border (radians²). [0, π²]
@@ -214,11 +241,9 @@ struct BorderCurvatureVariance {
   /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_cv3";
   /// The shared per-frame features it reads (features:: flags), computed once per frame.
-  static constexpr unsigned needs = features::none;
+  static constexpr unsigned needs = features::border_curvature;
   /// The relation's value for the pair of surfaces e.
-  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const {
-    return detail::border_statistics(c, e, [&](const auto& p, double& x) { return detail::curvature_3d(c, p, x); }).second;
-  }
+  double operator()(const RelationContext& c, const PatchGraph::Edge& e) const { return detail::border_curvature_statistics(c, e)[1]; }
 };
 
 /// r_di2: mean relative depth step across the 2D border, |z_a − z_b| / min(z_a, z_b). [0, ∞)
