@@ -17,7 +17,7 @@
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/image.hpp"
 #include "gestalt/core/thread_pool.hpp"
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 
 // 32-byte vector-extension types are only passed between inline functions of this file, so the
 // ABI note GCC and Clang give for them without AVX does not concern users.

@@ -25,7 +25,7 @@
 #include "gestalt/core/patch_map.hpp"
 #include "gestalt/signal/detail/grow_runs.hpp"
 #include "gestalt/signal/detail/label_rows.hpp"
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 #include "gestalt/signal/patch_stats.hpp"
 
 namespace gestalt {

@@ -8,7 +8,7 @@
 #include <cstddef>
 #include <cstring>
 
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 
 // 64-byte vector-extension types are only passed between inline functions of this file, so the
 // ABI note GCC and Clang give for them without AVX-512 does not concern users.

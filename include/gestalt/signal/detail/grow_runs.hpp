@@ -15,7 +15,7 @@
 #endif
 
 #include "gestalt/signal/detail/normals_dispatch.hpp"
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 
 #if defined(__GNUC__)
 #pragma GCC diagnostic push

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 
 namespace gestalt::detail {
 

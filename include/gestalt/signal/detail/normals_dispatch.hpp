@@ -7,7 +7,7 @@
 #include <cstdint>
 
 #include "gestalt/signal/detail/normals_kernel.hpp"
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 
 // 32- and 64-byte vector-extension types are only passed between inline functions of these
 // files, so the ABI note GCC and Clang give for them without AVX does not concern users.

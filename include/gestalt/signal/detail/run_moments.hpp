@@ -15,7 +15,7 @@
 #endif
 
 #include "gestalt/signal/detail/normals_dispatch.hpp"
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 
 #if defined(__GNUC__)
 // 64-byte vector types are only passed between inline functions of this file, so the ABI note

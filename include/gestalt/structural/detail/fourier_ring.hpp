@@ -10,7 +10,7 @@
 #include <cstdint>
 
 #include "gestalt/signal/detail/normals_dispatch.hpp"
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif

@@ -3,14 +3,14 @@
 /// The Gabor bank's responses at one sample of the half-resolution grey image (structural/
 /// features.hpp): the six orientations of a size are the lanes of one 8-float vector per tap, so
 /// a tap is one multiply and one add of eight lanes. Where GCC can build clones and the CPU has
-/// AVX2, those are 256-bit instructions (signal/detail/target_clones.hpp says when); the
+/// AVX2, those are 256-bit instructions (core/target_clones.hpp says when); the
 /// baseline splits them into two 4-float halves. Products and sums are not contracted into fused
 /// multiply-adds in either, so both give the same responses, bit for bit. A build that targets
 /// AVX2 itself (-march=native) has no clones, and its own flags decide about contraction.
 #include <cstddef>
 #include <cstring>
 
-#include "gestalt/signal/detail/target_clones.hpp"
+#include "gestalt/core/target_clones.hpp"
 
 #if defined(__GNUC__)
 #pragma GCC diagnostic push
