@@ -23,7 +23,9 @@
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
 // GCC 12 flags the intrinsics' own undefined vectors (_mm512_undefined_pd) as maybe uninitialized.
+#if !defined(__clang__)  // a GCC warning Clang does not know
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #endif
 
 namespace gestalt::detail {
