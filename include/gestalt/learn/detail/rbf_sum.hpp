@@ -3,9 +3,10 @@
 /// The RBF decision sum Σ coef_i exp(−γ‖sv_i − x‖²) of SvmModel over support vectors stored in
 /// blocks of eight, feature by feature, so that eight kernel terms are computed side by side;
 /// with an exponential of its own (exp_nonpositive), written in plain IEEE operations, that
-/// vectorises with them. Every operation is rounded as written (uncontracted, no reassociation),
-/// so the sum is the same to the bit on every CPU and in every clone: the baseline, AVX2 and
-/// AVX-512 builds, scalar or vectorised.
+/// vectorises with them. In the clones every operation is rounded as written (uncontracted, no
+/// reassociation), so the sum is the same to the bit on every CPU: the baseline, AVX2 and AVX-512
+/// clones, scalar or vectorised. A build that targets AVX2 itself (-march=native) has no clones,
+/// and its own flags decide about contraction.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -38,12 +39,12 @@ typedef std::int64_t RbfMask __attribute__((vector_size(64)));
 
 /// e = e^x lane by lane for x ≤ 0 (the RBF kernel's argument), within 2 ulp of the true value; 0
 /// below −708, where e^x < 3.3e−308 (subnormal results are not formed). Range reduction
-/// x = k·ln2 + r with |r| ≤ ln2/2 (ln2 split in a high part with 32 trailing zero bits, so
-/// k·ln2_hi is exact) and e^r from its Taylor polynomial to degree 13 (truncation below 5e−18),
-/// then 2^k from the exponent bits.
+/// x = k·ln2 + r with |r| ≤ ln2/2 (ln2 split in a high part with 20 trailing zero bits, so
+/// k·ln2_hi is exact for |k| < 2^20) and e^r from its Taylor polynomial to degree 13
+/// (truncation below 5e−18), then 2^k from the exponent bits.
 inline __attribute__((always_inline)) void exp_nonpositive(const RbfLanes& x, RbfLanes& e) {
   constexpr double log2e = 1.4426950408889634074;   // 1/ln 2
-  constexpr double ln2_hi = 0x1.62e42fee00000p-1;   // ln 2, high 21 bits
+  constexpr double ln2_hi = 0x1.62e42fee00000p-1;   // ln 2, its high 33 bits
   constexpr double ln2_lo = 0x1.a39ef35793c76p-33;  // ln 2 − ln2_hi
   constexpr double round_shift = 0x1.8p52;          // adding it rounds to an integer in the low bits
   RbfLanes kd = x * log2e + round_shift;
