@@ -407,6 +407,24 @@ TEST_CASE("assembly candidates: the pruned nearest-point search keeps exactly th
   const AssemblyCandidates::Params p;
   cand.find(S, C, {}, p);
   REQUIRE(cand.pairs.size() >= 5);
+  {
+    // The three steps of find(), the pairs' nearest points found last pair first (as threads
+    // may take them): the same pairs and points.
+    AssemblyCandidates split;
+    split.find_pairs(S, C, {}, p);
+    REQUIRE(split.pairs.size() == cand.pairs.size());
+    CHECK_THROWS_AS(split.find_near(C, split.pairs.size()), InvalidArgument);
+    for (std::size_t k = split.pairs.size(); k-- > 0;) split.find_near(C, k);
+    split.join_near();
+    for (std::size_t k = 0; k < cand.pairs.size(); ++k) {
+      const AssemblyPair &x = cand.pairs[k], &y = split.pairs[k];
+      CHECK((x.a == y.a && x.b == y.b && x.touches_2d == y.touches_2d && x.first == y.first && x.count == y.count));
+      CHECK(x.min_distance == y.min_distance);
+    }
+    REQUIRE(split.near.size() == cand.near.size());
+    for (std::size_t k = 0; k < cand.near.size(); ++k)
+      CHECK((cand.near[k].p == split.near[k].p && cand.near[k].q == split.near[k].q && cand.near[k].distance == split.near[k].distance));
+  }
   std::set<std::pair<int, int>> found;
   for (const auto& e : cand.pairs) found.insert({e.a, e.b});
   std::size_t checked = 0;

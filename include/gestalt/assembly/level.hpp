@@ -47,9 +47,11 @@ inline bool parse_assembly_join(const std::string& s, AssemblyJoin& out) {
   return false;
 }
 
-/// Wall-clock milliseconds of the assembly level's parts in the last frame.
+/// Wall-clock milliseconds of the assembly level's parts in the last frame. On more than one
+/// thread the grouping runs beside the candidates' nearest contour points, so candidates and
+/// grouping together can exceed the level's wall clock.
 struct AssemblyTimings {
-  double candidates = 0;      ///< contours, their kd-trees and the candidate pairs
+  double candidates = 0;      ///< contours, their kd-trees, the candidate pairs and their nearest points
   double grouping = 0;        ///< the 2D grouping of the patch contours
   double relations = 0;       ///< the assembly relations of every candidate pair
   double classification = 0;  ///< the assembly classifier's P(same) per pair
@@ -99,6 +101,7 @@ struct AssemblyLevel {
     std::vector<RelationVector> pair_features;  ///< relation vector of every candidate pair
     std::vector<double> probability;            ///< P(same) of every candidate pair (after classify)
     AssemblyTimings timings;                    ///< the last frame's part times
+    std::vector<double> near_ms;                ///< scratch: each pair's nearest-point search time
   };
 
   /// Whether segment() runs the level (Params::enabled).
@@ -112,12 +115,29 @@ struct AssemblyLevel {
     auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
     const auto t0 = clock::now();
     ws.contours.compute(base.frame, base.normals, base.surfaces, pool);
-    ws.candidates.find(base.surfaces, ws.contours, groups, params.candidates, pool);
+    ws.candidates.find_pairs(base.surfaces, ws.contours, groups, params.candidates, pool);
     const auto t1 = clock::now();
-    // Only surfaces in some candidate pair need their contours grouped.
+    // Only surfaces in some candidate pair need their contours grouped. The grouping is one
+    // sequence of steps: on a pool it runs as one item (its own contour splitting then on that
+    // thread alone, as a pool's loops do not nest) while the other threads find the pairs'
+    // nearest points, which it does not read. Each part's time is its own work's (the nearest
+    // points' summed over their items), so on more than one thread the two overlap.
     std::vector<char> use(base.surfaces.size(), 0);
     for (const auto& e : ws.candidates.pairs) use[std::size_t(e.a)] = use[std::size_t(e.b)] = 1;
-    ws.grouping.compute(base.surfaces, ws.contours, use, params.grouping, pool);
+    const std::size_t pairs = ws.candidates.pairs.size();
+    ws.near_ms.assign(pairs, 0.0);
+    double grouping_ms = 0;
+    parallel_for(pool, pairs + 1, [&](std::size_t i) {
+      const auto s0 = clock::now();
+      if (i == 0)
+        ws.grouping.compute(base.surfaces, ws.contours, use, params.grouping, nullptr);
+      else
+        ws.candidates.find_near(ws.contours, i - 1);
+      (i == 0 ? grouping_ms : ws.near_ms[i - 1]) = ms(s0, clock::now());
+    });
+    ws.candidates.join_near();
+    double near_ms = 0;
+    for (double t : ws.near_ms) near_ms += t;
     const auto t2 = clock::now();
     ws.features.compute(base.normals, base.surfaces, pool);
     // The closures' areas are counted once, before the pairs share them; each block of pairs
@@ -133,8 +153,8 @@ struct AssemblyLevel {
       for (std::size_t k = b * block; k < std::min(n, (b + 1) * block); ++k) relations.evaluate(ctx, ws.candidates.pairs[k], ws.pair_features[k]);
     });
     const auto t3 = clock::now();
-    ws.timings.candidates = ms(t0, t1);
-    ws.timings.grouping = ms(t1, t2);
+    ws.timings.candidates = ms(t0, t1) + near_ms;
+    ws.timings.grouping = grouping_ms;
     ws.timings.relations = ms(t2, t3);
   }
 
