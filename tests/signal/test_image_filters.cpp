@@ -58,29 +58,40 @@ Image<float> test_image(int W, int H, std::uint32_t seed) {
   return g;
 }
 
+// Flat blocks in three grey levels: the magnitudes either side of a step tie, so that a
+// suppression that took "at least" for "more than" (or the other way round) loses or doubles
+// every step's edge.
+Image<float> block_image(int W, int H) {
+  Image<float> g(W, H, 0.f);
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) g(u, v) = 60.f * float((u / 5 + v / 7) % 3);
+  return g;
+}
+
 }  // namespace
 
-TEST_CASE("canny: the vectorised rows give the plain per-pixel edges", "[signal][canny]") {
-  for (const int W : {3, 4, 5, 9, 37, 64}) {
-    const Image<float> g = test_image(W, 29, std::uint32_t(W));
-    for (const double low : {0.0, 20.0, 33.3, 50.0})
-      for (const double blur : {0.0, 1.0}) {
-        CannyParams p;
-        p.low = low;
-        p.high = low * 2.1 + 10.0;
-        p.blur_sigma = blur;
-        Image<float> src = g, tmp;
-        if (blur > 0) gaussian_blur(g, src, blur, tmp);
-        Image<std::uint8_t> ours;
-        canny(g, ours, p);
-        const Image<std::uint8_t> want = reference_canny(src, p);
-        std::size_t edges = 0, differ = 0;
-        for (std::size_t i = 0; i < want.size(); ++i) edges += want[i], differ += ours[i] != want[i];
-        INFO("W " << W << " low " << low << " blur " << blur << " edges " << edges);
-        CHECK(differ == 0);
-        if (W >= 37) CHECK(edges > 20);
-      }
-  }
+TEST_CASE("canny: the vectorised rows (AVX-512, SSE2) give the plain per-pixel edges", "[signal][canny]") {
+  for (const int W : {3, 4, 5, 9, 17, 18, 19, 37, 50, 64})  // AVX-512: 16 pixels from 1 while 16 fit before W − 1
+    for (const bool blocks : {false, true}) {
+      const Image<float> g = blocks ? block_image(W, 29) : test_image(W, 29, std::uint32_t(W));
+      for (const double low : {0.0, 20.0, 33.3, 50.0})
+        for (const double blur : {0.0, 1.0}) {
+          CannyParams p;
+          p.low = low;
+          p.high = low * 2.1 + 10.0;
+          p.blur_sigma = blur;
+          Image<float> src = g, tmp;
+          if (blur > 0) gaussian_blur(g, src, blur, tmp);
+          Image<std::uint8_t> ours;
+          canny(g, ours, p);
+          const Image<std::uint8_t> want = reference_canny(src, p);
+          std::size_t edges = 0, differ = 0;
+          for (std::size_t i = 0; i < want.size(); ++i) edges += want[i], differ += ours[i] != want[i];
+          INFO("W " << W << " blocks " << blocks << " low " << low << " blur " << blur << " edges " << edges);
+          CHECK(differ == 0);
+          if (W >= 37) CHECK(edges > 20);
+        }
+    }
 }
 
 TEST_CASE("canny: a threshold between two floats is compared as the double it is", "[signal][canny]") {

@@ -12,3 +12,16 @@
     !defined(__AVX2__) && !defined(GESTALT_NO_TARGET_CLONES)
 #define GESTALT_TARGET_CLONES 1
 #endif
+
+#if defined(GESTALT_TARGET_CLONES)
+namespace gestalt::detail {
+/// Whether this CPU runs x86-64-v4 code (AVX-512 F, BW, DQ, VL, CD with AVX2 and FMA): the
+/// kernels written for it are called only then.
+inline bool cpu_has_x86_64_v4() {
+  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
+                          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx2") &&
+                          __builtin_cpu_supports("fma");
+  return has;
+}
+}  // namespace gestalt::detail
+#endif

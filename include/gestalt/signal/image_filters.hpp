@@ -24,6 +24,10 @@
 #if defined(__GNUC__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
+// GCC 12 flags the intrinsics' own undefined vectors (_mm512_undefined_ps) as maybe uninitialized.
+#if !defined(__clang__)  // a GCC warning Clang does not know
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #endif
 
 namespace gestalt {
@@ -204,13 +208,49 @@ inline std::uint8_t gradient_sector(float gx, float gy) {
   return (gx > 0) == (gy > 0) ? 3 : 1;
 }
 
+#if defined(GESTALT_TARGET_CLONES)
+/// sobel_row's pixels from 1 on, sixteen at a time with AVX-512 while sixteen fit before W − 1:
+/// the SSE2 form's operations on each lane, uncontracted (the square root is IEEE's), so the same
+/// values. Returns the first pixel it left.
+__attribute__((target("arch=x86-64-v4"), optimize("fp-contract=off"))) inline int sobel_row_v4(const float* __restrict a, const float* __restrict b,
+                                                                                               const float* __restrict c, float* __restrict m,
+                                                                                               std::uint8_t* __restrict s, int W) {
+  int u = 1;
+  const __m512 two = _mm512_set1_ps(2.f), t0 = _mm512_set1_ps(0.41421356f), t2 = _mm512_set1_ps(2.41421356f), zero = _mm512_setzero_ps();
+  for (; u + 16 <= W - 1; u += 16) {
+    const __m512 a0 = _mm512_loadu_ps(a + u - 1), a1 = _mm512_loadu_ps(a + u), a2 = _mm512_loadu_ps(a + u + 1);
+    const __m512 b0 = _mm512_loadu_ps(b + u - 1), b2 = _mm512_loadu_ps(b + u + 1);
+    const __m512 c0 = _mm512_loadu_ps(c + u - 1), c1 = _mm512_loadu_ps(c + u), c2 = _mm512_loadu_ps(c + u + 1);
+    const __m512 gx =
+        _mm512_sub_ps(_mm512_add_ps(_mm512_add_ps(a2, _mm512_mul_ps(two, b2)), c2), _mm512_add_ps(_mm512_add_ps(a0, _mm512_mul_ps(two, b0)), c0));
+    const __m512 gy =
+        _mm512_sub_ps(_mm512_add_ps(_mm512_add_ps(c0, _mm512_mul_ps(two, c1)), c2), _mm512_add_ps(_mm512_add_ps(a0, _mm512_mul_ps(two, a1)), a2));
+    _mm512_storeu_ps(m + u, _mm512_sqrt_ps(_mm512_add_ps(_mm512_mul_ps(gx, gx), _mm512_mul_ps(gy, gy))));
+    const __m512 ax = _mm512_abs_ps(gx), ay = _mm512_abs_ps(gy);
+    const __mmask16 horizontal = _mm512_cmp_ps_mask(ay, _mm512_mul_ps(ax, t0), _CMP_LE_OQ);
+    const __mmask16 vertical = _mm512_cmp_ps_mask(ay, _mm512_mul_ps(ax, t2), _CMP_GE_OQ);
+    const __mmask16 differ = _kxor_mask16(_mm512_cmp_ps_mask(gx, zero, _CMP_GT_OQ), _mm512_cmp_ps_mask(gy, zero, _CMP_GT_OQ));
+    // 3 where (gx > 0) == (gy > 0), else 1; 2 where vertical; 0 where horizontal.
+    __m128i k = _mm_mask_mov_epi8(_mm_set1_epi8(3), differ, _mm_set1_epi8(1));
+    k = _mm_mask_mov_epi8(k, vertical, _mm_set1_epi8(2));
+    k = _mm_maskz_mov_epi8(_knot_mask16(horizontal), k);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(s + u), k);
+  }
+  return u;
+}
+#endif
+
 /// L2 magnitude (m) and gradient_sector (s) of the 3×3 Sobel gradient at pixels [1, W − 1) of the
-/// row b (a above, c below), with sobel_at's terms in its order: the same values. Four pixels at a
-/// time with SSE2 where there is SSE2 (sqrtps rounds as sqrtss, the comparisons are
-/// gradient_sector's), the rest one at a time.
+/// row b (a above, c below), with sobel_at's terms in its order: the same values. Sixteen pixels
+/// at a time with AVX-512 where the CPU has it (in builds with kernel clones), four with SSE2
+/// where there is SSE2 (sqrtps rounds as sqrtss, the comparisons are gradient_sector's), the rest
+/// one at a time.
 inline void sobel_row(const float* __restrict a, const float* __restrict b, const float* __restrict c, float* __restrict m,
                       std::uint8_t* __restrict s, int W) {
   int u = 1;
+#if defined(GESTALT_TARGET_CLONES)
+  if (cpu_has_x86_64_v4()) u = sobel_row_v4(a, b, c, m, s, W);
+#endif
 #if defined(__SSE2__)
   const __m128 two = _mm_set1_ps(2.f), t0 = _mm_set1_ps(0.41421356f), t2 = _mm_set1_ps(2.41421356f), zero = _mm_setzero_ps();
   const __m128 sign = _mm_set1_ps(-0.f);
@@ -254,13 +294,48 @@ inline float float_at_most(double x) {
   return f;
 }
 
+#if defined(GESTALT_TARGET_CLONES)
+/// suppress_row's pixels from 1 on, sixteen at a time with AVX-512 while sixteen fit before
+/// W − 1: each lane's two neighbours across the edge by masked loads, then the SSE2 form's
+/// comparisons. Returns the first pixel it left.
+__attribute__((target("arch=x86-64-v4"))) inline int suppress_row_v4(const float* __restrict above, const float* __restrict row,
+                                                                     const float* __restrict below, const std::uint8_t* __restrict s,
+                                                                     std::uint8_t* __restrict c, int W, float low, float high) {
+  int u = 1;
+  const __m512 lo = _mm512_set1_ps(low), hi = _mm512_set1_ps(high);
+  const __m128i one = _mm_set1_epi8(1);
+  for (; u + 16 <= W - 1; u += 16) {
+    const __m128i k = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s + u));
+    const __mmask16 k0 = _mm_cmpeq_epi8_mask(k, _mm_setzero_si128()), k1 = _mm_cmpeq_epi8_mask(k, one), k2 = _mm_cmpeq_epi8_mask(k, _mm_set1_epi8(2));
+    const __m512 m = _mm512_loadu_ps(row + u);
+    // Sector 3 (and above) first, then the others over it.
+    __m512 a = _mm512_loadu_ps(above + u - 1), b = _mm512_loadu_ps(below + u + 1);
+    a = _mm512_mask_loadu_ps(a, k0, row + u - 1);
+    b = _mm512_mask_loadu_ps(b, k0, row + u + 1);
+    a = _mm512_mask_loadu_ps(a, k2, above + u);
+    b = _mm512_mask_loadu_ps(b, k2, below + u);
+    a = _mm512_mask_loadu_ps(a, k1, below + u - 1);
+    b = _mm512_mask_loadu_ps(b, k1, above + u + 1);
+    const __mmask16 keep =
+        _kand_mask16(_kand_mask16(_mm512_cmp_ps_mask(m, lo, _CMP_GT_OQ), _mm512_cmp_ps_mask(m, a, _CMP_GT_OQ)), _mm512_cmp_ps_mask(m, b, _CMP_GE_OQ));
+    const __mmask16 strong = _kand_mask16(keep, _mm512_cmp_ps_mask(m, hi, _CMP_GT_OQ));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(c + u), _mm_add_epi8(_mm_maskz_mov_epi8(keep, one), _mm_maskz_mov_epi8(strong, one)));
+  }
+  return u;
+}
+#endif
+
 /// Non-maximum suppression of the row (above, below its neighbours) at pixels [1, W − 1): c is 2
 /// where the magnitude is a maximum along its sector s and above high, 1 where it is one and
-/// above only low, 0 elsewhere. Four pixels at a time without branches with SSE2 where there is
-/// SSE2, the rest one at a time.
+/// above only low, 0 elsewhere. Sixteen pixels at a time with AVX-512 where the CPU has it (in
+/// builds with kernel clones), four without branches with SSE2 where there is SSE2, the rest one
+/// at a time.
 inline void suppress_row(const float* __restrict above, const float* __restrict row, const float* __restrict below, const std::uint8_t* __restrict s,
                          std::uint8_t* __restrict c, int W, float low, float high) {
   int u = 1;
+#if defined(GESTALT_TARGET_CLONES)
+  if (cpu_has_x86_64_v4()) u = suppress_row_v4(above, row, below, s, c, W, low, high);
+#endif
 #if defined(__SSE2__)
   const __m128 lo = _mm_set1_ps(low), hi = _mm_set1_ps(high);
   const __m128i i0 = _mm_setzero_si128(), i1 = _mm_set1_epi32(1), i2 = _mm_set1_epi32(2), one = i1;

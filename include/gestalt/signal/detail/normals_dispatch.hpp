@@ -32,12 +32,6 @@ __attribute__((target_clones("arch=x86-64-v3", "default"), optimize("fp-contract
     const NormalsKernel<8>::Input& in, NormalMap& out, int v0, int v1) {
   NormalsKernel<8>::rows(in, out, v0, v1);
 }
-inline bool cpu_has_x86_64_v4() {
-  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
-                          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx2") &&
-                          __builtin_cpu_supports("fma");
-  return has;
-}
 __attribute__((target("arch=x86-64-v4"))) inline void normals_fill_v4(const float* src0, std::ptrdiff_t src_row, const std::uint8_t* valid,
                                                                       float* dst, std::size_t PW, int W, int H, float kappa) {
   normals_fill_rows(src0, src_row, valid, dst, PW, W, H, kappa);
