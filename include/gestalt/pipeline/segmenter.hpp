@@ -412,7 +412,7 @@ private:
     // Supports (pipeline/support.hpp): the segments of the support plane and of any further
     // support. Flatness is judged on each surface's least-squares plane, whatever model the
     // surface model chose (a table seen by a Kinect is often a slightly bent B-spline under MDL).
-    const SupportChoice support = choose_support(f, S, support_rule());
+    const SupportChoice support = choose_support(f, S, support_rule(), ws.pool.size() > 1 ? &ws.pool : nullptr);
     R.has_support = support.found();
     R.support_plane = R.has_support ? support.planes.front() : Eigen::Vector4f::Zero();
     R.support_planes = support.planes;

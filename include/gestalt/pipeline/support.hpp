@@ -21,6 +21,7 @@
 #include "gestalt/core/constants.hpp"
 #include "gestalt/core/frame.hpp"
 #include "gestalt/core/surface_set.hpp"
+#include "gestalt/core/thread_pool.hpp"
 
 namespace gestalt {
 
@@ -61,8 +62,10 @@ inline double surface_area(const RgbdFrame& f, const SurfaceSet& S, std::size_t 
   return a;
 }
 
-/// Picks the supports of a frame's surfaces by `r` (see the file comment).
-inline SupportChoice choose_support(const RgbdFrame& f, const SurfaceSet& S, const SupportRule& r) {
+/// Picks the supports of a frame's surfaces by `r` (see the file comment). With a pool, the
+/// areas of the surfaces that could be further supports are summed on its threads, each
+/// surface's as without one: the same choice.
+inline SupportChoice choose_support(const RgbdFrame& f, const SurfaceSet& S, const SupportRule& r, ThreadPool* pool = nullptr) {
   SupportChoice out;
   const auto& P = S.map.patches;
   std::size_t valid = 0;
@@ -86,14 +89,21 @@ inline SupportChoice choose_support(const RgbdFrame& f, const SurfaceSet& S, con
   out.surfaces.push_back(best);
   out.planes.push_back(plane);
   if (!(r.min_area > 0)) return out;
+  // Flat surfaces parallel to the support plane and off it, in order; then their areas.
+  std::vector<int> candidates;
   for (std::size_t k = 0; k < S.size(); ++k) {
     if (int(k) == best) continue;
     const Eigen::Vector4f& q = S.surfaces[k].plane;
     if (double(std::abs(q.head<3>().dot(plane.head<3>()))) < std::cos(r.parallel_angle)) continue;
     if (double(std::abs(plane.head<3>().dot(P[k].centroid) + plane.w())) <= r.min_distance) continue;
-    if (!flat(k) || surface_area(f, S, k) < r.min_area) continue;
-    out.surfaces.push_back(int(k));
-    out.planes.push_back(q);
+    if (flat(k)) candidates.push_back(int(k));
+  }
+  std::vector<double> area(candidates.size());
+  parallel_for(pool, candidates.size(), [&](std::size_t c) { area[c] = surface_area(f, S, std::size_t(candidates[c])); });
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    if (area[c] < r.min_area) continue;
+    out.surfaces.push_back(candidates[c]);
+    out.planes.push_back(S.surfaces[std::size_t(candidates[c])].plane);
   }
   return out;
 }
