@@ -82,6 +82,16 @@ TEST_CASE("label scans: the row kernels equal plain loops", "[signal][patch_stat
           INFO("W " << W << " row " << v << " segment " << u0 << (b ? " with" : " without") << " the row below");
           REQUIRE(got == want);
         }
+        // Contour pixels: a label >= 0 with a 4-neighbour of another label or outside the image.
+        const std::int32_t* above = v > 0 ? cur - W : nullptr;
+        detail::contour_marks(cur, above, below, W, u0, n, marks);
+        for (int k = 0; k < n; ++k) {
+          const int u = u0 + k, a = cur[u];
+          const bool edge = u == 0 || u + 1 == W || !above || !below;
+          const bool want = a >= 0 && (edge || cur[u - 1] != a || cur[u + 1] != a || above[u] != a || below[u] != a);
+          INFO("W " << W << " row " << v << " pixel " << u);
+          REQUIRE(marks[k] == (want ? 1 : 0));
+        }
       }
       if (v > 0 && v + 1 < H && W >= 3) {
         std::vector<std::uint8_t> thin(std::size_t(W), 7);

@@ -19,6 +19,7 @@
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/core/surface_set.hpp"
 #include "gestalt/core/thread_pool.hpp"
+#include "gestalt/signal/detail/label_rows.hpp"
 
 namespace gestalt {
 
@@ -41,19 +42,46 @@ struct SurfaceContours {
   const Point* end(std::size_t k) const { return points.data() + first[k + 1]; }  ///< past surface k's last contour point
   std::size_t count(std::size_t k) const { return first[k + 1] - first[k]; }      ///< surface k's contour points
 
-  /// The contours of every surface of S (labels: S.map.labels). With a pool, the surfaces are
-  /// traced on its threads and joined in their order: the same points.
+  /// The contours of every surface of S (labels: S.map.labels), each in the raster order of its
+  /// pixels. One scan of the label image marks the contour pixels of all surfaces; with a pool,
+  /// its bands of rows and the points are made on its threads: the same points.
   void compute(const RgbdFrame& f, const NormalMap& nm, const SurfaceSet& S, ThreadPool* pool = nullptr) {
     const std::size_t n = S.size();
-    if (parts_.size() < n) parts_.resize(n);
-    parallel_for(pool, n, [&](std::size_t k) { trace(f, nm, S, k, parts_[k]); });
+    const auto& L = S.map.labels;
+    const int W = L.width(), H = L.height();
+    constexpr int kBandRows = 16;
+    const std::size_t nb = std::size_t((H + kBandRows - 1) / kBandRows);
+    if (bands_.size() < nb) bands_.resize(nb);
+    // Each band's contour pixels, in raster order.
+    parallel_for_rows(pool, nb, [&](std::size_t b) {
+      auto& out = bands_[b];
+      out.clear();
+      std::uint8_t marks[detail::kLabelSegment];
+      for (int v = int(b) * kBandRows; v < std::min(H, int(b + 1) * kBandRows); ++v) {
+        const std::int32_t* const cur = L.data() + std::size_t(v) * std::size_t(W);
+        const std::int32_t* const up = v > 0 ? cur - W : nullptr;
+        const std::int32_t* const down = v + 1 < H ? cur + W : nullptr;
+        for (int u0 = 0; u0 < W; u0 += detail::kLabelSegment) {
+          const int len = std::min(detail::kLabelSegment, W - u0);
+          detail::contour_marks(cur, up, down, W, u0, len, marks);
+          detail::for_each_mark(marks, len, [&](int k) {
+            if (std::size_t(cur[u0 + k]) < n) out.push_back({std::uint32_t(v * W + u0 + k), 0});
+          });
+        }
+      }
+    });
+    // Surface k's points at [first[k], first[k + 1]), in raster order: each pixel's place.
     first.assign(n + 1, 0);
-    points.clear();
-    for (std::size_t k = 0; k < n; ++k) {
-      first[k] = std::uint32_t(points.size());
-      points.insert(points.end(), parts_[k].begin(), parts_[k].end());
-    }
-    first[n] = std::uint32_t(points.size());
+    for (std::size_t b = 0; b < nb; ++b)
+      for (const auto& c : bands_[b]) ++first[std::size_t(L[c.pixel]) + 1];
+    for (std::size_t k = 0; k < n; ++k) first[k + 1] += first[k];
+    next_.assign(first.begin(), first.end() - 1);
+    for (std::size_t b = 0; b < nb; ++b)
+      for (auto& c : bands_[b]) c.at = next_[std::size_t(L[c.pixel])]++;
+    points.resize(first[n]);
+    parallel_for_rows(pool, nb, [&](std::size_t b) {
+      for (const auto& c : bands_[b]) points[c.at] = make_point(f, nm, L, c.pixel);
+    });
     trees.clear();
     trees.resize(n);
   }
@@ -104,44 +132,26 @@ struct SurfaceContours {
   }
 
 private:
-  /// Surface k's contour points, in the order of its pixels.
-  static void trace(const RgbdFrame& f, const NormalMap& nm, const SurfaceSet& S, std::size_t k, std::vector<Point>& out) {
-    const auto& L = S.map.labels;
+  /// The contour point at pixel i (a pixel of a surface with a 4-neighbour outside it): its 3D
+  /// point, normal, and the direction out of the surface (the mean of the directions to the
+  /// 8-neighbours outside it).
+  static Point make_point(const RgbdFrame& f, const NormalMap& nm, const Image<std::int32_t>& L, std::uint32_t i) {
     const int W = L.width(), H = L.height();
     static const int du[8] = {1, 0, -1, 0, 1, -1, -1, 1}, dv[8] = {0, 1, 0, -1, 1, 1, -1, -1};
-    out.clear();
-    const std::int32_t* const l = L.data();
-    const auto label = std::int32_t(k);
-    std::uint32_t row0 = 0, row1 = 0;  // the pixels [row0, row1) of row v: a surface's pixels come row by row
-    int v = 0;
-    for (auto it = S.map.begin(k); it != S.map.end(k); ++it) {
-      const std::uint32_t i = *it;
-      if (i < row0 || i >= row1) {
-        v = int(i / std::uint32_t(W));
-        row0 = std::uint32_t(v) * std::uint32_t(W);
-        row1 = row0 + std::uint32_t(W);
-      }
-      const int u = int(i - row0);
-      // Away from the image border the four neighbours need no bounds checks.
-      if (u > 0 && v > 0 && u < W - 1 && v < H - 1 && l[i - 1] == label && l[i + 1] == label && l[i - std::uint32_t(W)] == label &&
-          l[i + std::uint32_t(W)] == label)
-        continue;  // not on the contour
-      const auto inside = [&](int d) {
-        const int x = u + du[d], y = v + dv[d];
-        return x >= 0 && y >= 0 && x < W && y < H && L(x, y) == label;
-      };
-      if (inside(0) && inside(1) && inside(2) && inside(3)) continue;  // not on the contour
-      Eigen::Vector2f o = Eigen::Vector2f::Zero();
-      for (int d = 0; d < 8; ++d)
-        if (!inside(d)) o += Eigen::Vector2f(float(du[d]), float(dv[d]));
-      Point q;
-      q.pixel = i;
-      q.p = f.point(i);
-      if (i < nm.valid.size() && nm.valid[i]) q.normal = nm.normals[i];
-      const float len = o.norm();
-      q.out = len > 0 ? Eigen::Vector2f(o / len) : Eigen::Vector2f::Zero();
-      out.push_back(q);
+    const int u = int(i % std::uint32_t(W)), v = int(i / std::uint32_t(W));
+    const std::int32_t label = L[i];
+    Eigen::Vector2f o = Eigen::Vector2f::Zero();
+    for (int d = 0; d < 8; ++d) {
+      const int x = u + du[d], y = v + dv[d];
+      if (!(x >= 0 && y >= 0 && x < W && y < H && L(x, y) == label)) o += Eigen::Vector2f(float(du[d]), float(dv[d]));
     }
+    Point q;
+    q.pixel = i;
+    q.p = f.point(i);
+    if (i < nm.valid.size() && nm.valid[i]) q.normal = nm.normals[i];
+    const float len = o.norm();
+    q.out = len > 0 ? Eigen::Vector2f(o / len) : Eigen::Vector2f::Zero();
+    return q;
   }
 
   /// nanoflann result set of one nearest neighbour strictly nearer than a bound.
@@ -164,7 +174,13 @@ private:
     std::unique_ptr<Tree> tree;
   };
   mutable std::vector<std::unique_ptr<TreeData>> trees;
-  std::vector<std::vector<Point>> parts_;  // by surface, joined into points
+  /// A contour pixel of one band of rows and its place in points.
+  struct BandPixel {
+    std::uint32_t pixel;
+    std::uint32_t at;
+  };
+  std::vector<std::vector<BandPixel>> bands_;  // by band of rows
+  std::vector<std::uint32_t> next_;            // by surface: the next place of its points
 };
 
 }  // namespace gestalt

@@ -70,6 +70,41 @@ inline void thin_marks(const std::int32_t* cur, const std::int32_t* up, const st
 }
 #endif
 
+/// out[k] = 1 where pixel u0 + k (k < n) of the row `cur` (W labels) has a label >= 0 and a
+/// 4-neighbour of another label or outside the image (rows `up` and `down` null at the image's
+/// top and bottom); else 0. The contour pixels of every label at once.
+inline __attribute__((always_inline)) void contour_marks_impl(const std::int32_t* cur, const std::int32_t* up, const std::int32_t* down, int W,
+                                                              int u0, int n, std::uint8_t* out) {
+  if (!up || !down) {
+    for (int k = 0; k < n; ++k) out[k] = std::uint8_t(cur[u0 + k] >= 0);
+    return;
+  }
+  // The row's first and last pixels have a neighbour outside; the others are tested in a loop
+  // without branches.
+  const int kb = u0 == 0 ? 1 : 0, ke = u0 + n == W ? n - 1 : n;
+  if (kb == 1 && n > 0) out[0] = std::uint8_t(cur[0] >= 0);
+  if (ke == n - 1 && ke >= kb) out[n - 1] = std::uint8_t(cur[W - 1] >= 0);
+  for (int k = kb; k < ke; ++k) {
+    const int u = u0 + k;
+    const std::int32_t a = cur[u];
+    out[k] = std::uint8_t((a >= 0) & ((cur[u - 1] != a) | (cur[u + 1] != a) | (up[u] != a) | (down[u] != a)));
+  }
+}
+#if defined(GESTALT_TARGET_CLONES)
+/// contour_marks_impl with AVX-512 or AVX2 where the CPU has them (the same marks).
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) inline void contour_marks(const std::int32_t* cur,
+                                                                                                        const std::int32_t* up,
+                                                                                                        const std::int32_t* down, int W, int u0,
+                                                                                                        int n, std::uint8_t* out) {
+  contour_marks_impl(cur, up, down, W, u0, n, out);
+}
+#else
+/// contour_marks_impl, built for the compiler's target.
+inline void contour_marks(const std::int32_t* cur, const std::int32_t* up, const std::int32_t* down, int W, int u0, int n, std::uint8_t* out) {
+  contour_marks_impl(cur, up, down, W, u0, n, out);
+}
+#endif
+
 /// The first i in [s, n) with labels[i] < t, or n: a scan that skips sixteen labels at a time.
 inline __attribute__((always_inline)) std::size_t first_label_below_impl(const std::int32_t* labels, std::size_t s, std::size_t n, std::int32_t t) {
   for (; s + 16 <= n; s += 16) {
