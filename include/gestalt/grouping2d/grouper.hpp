@@ -22,6 +22,7 @@
 #include <tuple>
 #include <type_traits>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -535,7 +536,16 @@ private:
   std::vector<int> end_rep_;                      // by 2 * line + end: the group of ends at one point (a line and its T-split halves)
   std::vector<std::vector<int>> end_members_;     // by representative: the line ends of its group
   std::vector<std::vector<int>> ellipse_junctions_;
-  std::set<std::tuple<int, int, int, int, int>> junction_keys_;
+  /// Hash of a junction's key (kind, a, ea, b, eb) for junction_keys_.
+  struct JunctionKeyHash {
+    std::size_t operator()(const std::tuple<int, int, int, int, int>& k) const {
+      std::uint64_t h = 0;
+      for (const int x : {std::get<0>(k), std::get<1>(k), std::get<2>(k), std::get<3>(k), std::get<4>(k)})
+        h = (h ^ std::uint64_t(std::uint32_t(x))) * 0x100000001b3ull;
+      return std::size_t(h ^ (h >> 29));
+    }
+  };
+  std::unordered_set<std::tuple<int, int, int, int, int>, JunctionKeyHash> junction_keys_;  // every junction tried (known())
   std::vector<Closure> closures_;
   std::set<std::vector<int>> closure_keys_, ellipse_keys_;
   std::vector<Rectangle> rects_;
