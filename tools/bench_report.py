@@ -135,7 +135,9 @@ for fr in frames:
 
 lines.append("\n## Frame to objects (structural + assembly level, the committed model) vs PCL supervoxels + LCCP\n")
 lines.append("Stage columns: the segmenter's own per-stage wall clock, mean over the benchmark's iterations; assembly: the whole level "
-             "(its candidates, contour grouping, relations and SVM, then broken down, and its extra partitions).\n")
+             "(its candidates, contour grouping, relations and SVM, then broken down, and its extra partitions). On two threads the "
+             "contour grouping runs beside the candidates' nearest contour points: those two columns are each part's own work (the "
+             "nearest points summed over the pairs), so together they can exceed the level's wall clock.\n")
 lines.append("| frame | threads | gestalt total ms | normals | clustering | relations | SVM | partition | assembly | candidates | contour grouping | "
              "assembly relations | assembly SVM | PCL LCCP ms | gestalt / LCCP |")
 lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
