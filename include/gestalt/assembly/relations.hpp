@@ -395,7 +395,9 @@ inline const EvidenceMemo::ClosureArea& closure_area(const AssemblyContext& c, i
     lo_v = std::min(lo_v, p.y()), hi_v = std::max(hi_v, p.y());
   }
   const auto& L = c.base.surfaces.map.labels;
-  std::vector<std::int32_t> owners;
+  // Samples per label + 1 (0: no surface); a label image holds −1 and the surfaces' indices.
+  const std::size_t ns = c.base.surfaces.size();
+  std::vector<std::uint32_t> owners(ns + 1, 0);
   // Per sampled row, the sides' crossings as point_in_polygon computes them (the same
   // expression, which does not depend on u), sorted: a sample is inside where an odd number of
   // crossings lie to its right, as point_in_polygon counts.
@@ -415,16 +417,13 @@ inline const EvidenceMemo::ClosureArea& closure_area(const AssemblyContext& c, i
       while (left < xs.size() && !(double(u) < xs[left])) ++left;
       if ((xs.size() - left) % 2 == 0) continue;
       A.inside += 1;
-      owners.push_back(L(u, v));
+      const std::int32_t l = L(u, v);
+      gestalt::detail::require(l >= -1 && l < std::int32_t(ns), "closure_area: a label outside the frame's surfaces");
+      ++owners[std::size_t(l + 1)];
     }
   }
-  std::sort(owners.begin(), owners.end());
-  for (std::size_t i = 0; i < owners.size();) {
-    std::size_t j = i;
-    while (j < owners.size() && owners[j] == owners[i]) ++j;
-    A.surfaces.emplace_back(owners[i], std::uint32_t(j - i));
-    i = j;
-  }
+  for (std::size_t k = 0; k <= ns; ++k)
+    if (owners[k] > 0) A.surfaces.emplace_back(std::int32_t(k) - 1, owners[k]);
   return A;
 }
 /// Counts, into c.evidence, the areas of every closure that joins a candidate pair, each on one
