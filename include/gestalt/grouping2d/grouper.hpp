@@ -340,7 +340,7 @@ private:
 
   /// Signed turning angle of going out of line x at end ex and into line y at end ey.
   double turning_angle(int x, int ex, int y, int ey) const {
-    const Vec2 o = lines_[std::size_t(x)].outward(ex), i = -lines_[std::size_t(y)].outward(ey);
+    const Vec2 o = outward_[std::size_t(2 * x + ex)], i = -outward_[std::size_t(2 * y + ey)];
     return std::atan2(detail::cross2(o, i), o.dot(i));
   }
 
@@ -521,6 +521,7 @@ private:
   std::vector<Line> lines_;
   std::vector<Line> extra_lines_;  // given lines, added to those of the edges in from_edges()
   std::vector<int> parent_;  // virtual (T-split) lines point at the line they split
+  std::vector<Vec2> outward_;  // by 2 * line + end: lines_[line].outward(end), for the closures' search
   std::vector<Arc> arcs_;
   gestalt::detail::DisjointSets arc_sets_{0, {}};  ///< convex arc groups (arcs joined by arc junctions)
   std::vector<Ellipse> ellipses_;

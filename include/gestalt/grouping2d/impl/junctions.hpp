@@ -160,6 +160,7 @@ inline auto AnytimeGrouper::add_virtual_line(const Line& l, int parent) -> int {
       end_members_[std::size_t(n)] = {n};
   }
   lines_.push_back(l);
+  outward_.insert(outward_.end(), {l.outward(0), l.outward(1)});
   parent_.push_back(parent);
   line_junctions_.emplace_back();
   line_junctions_.emplace_back();

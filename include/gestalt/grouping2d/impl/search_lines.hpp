@@ -160,6 +160,8 @@ inline auto AnytimeGrouper::init() -> void {
   head_.resize(W_, H_, -1);
   rng_.seed(params.seed);
   parent_.assign(lines_.size(), -1);
+  outward_.clear();
+  for (const Line& l : lines_) outward_.insert(outward_.end(), {l.outward(0), l.outward(1)});
   line_junctions_.assign(lines_.size() * 2, {});
   end_rep_.resize(lines_.size() * 2);
   end_members_.assign(lines_.size() * 2, {});
