@@ -414,7 +414,10 @@ TEST_CASE("assembly candidates: the pruned nearest-point search keeps exactly th
     split.find_pairs(S, C, {}, p);
     REQUIRE(split.pairs.size() == cand.pairs.size());
     CHECK_THROWS_AS(split.find_near(C, split.pairs.size()), InvalidArgument);
-    for (std::size_t k = split.pairs.size(); k-- > 0;) split.find_near(C, k);
+    for (std::size_t k = split.pairs.size(); k-- > 1;) split.find_near(C, k);
+    CHECK_THROWS_AS(split.join_near(), InvalidArgument);  // pair 0 not searched yet
+    split.find_near(C, 0);
+    CHECK_THROWS_AS(split.find_near(C, 0), InvalidArgument);  // once per pair
     split.join_near();
     for (std::size_t k = 0; k < cand.pairs.size(); ++k) {
       const AssemblyPair &x = cand.pairs[k], &y = split.pairs[k];

@@ -77,9 +77,10 @@ struct AssemblyCandidates {
   /// find() in three steps, so that other work can run beside the second (the assembly level
   /// groups the contours of the pairs' surfaces meanwhile). find_pairs() sets pairs (a, b and
   /// touches_2d; their nearest points, count and min_distance are not known yet); find_near(C,
-  /// k) finds pair k's nearest points, and may run for different pairs at once on different
-  /// threads; join_near() then sets near and each pair's first, count and min_distance. The
-  /// kd-trees of C are all built by find_pairs().
+  /// k) finds pair k's nearest points, once for each pair, and may run for different pairs at
+  /// once on different threads; join_near() then sets near and each pair's first, count and
+  /// min_distance. The kd-trees of C are all built by find_pairs(). Calling a step out of this
+  /// order throws InvalidArgument.
   void find_pairs(const SurfaceSet& S, const SurfaceContours& C, const std::vector<int>& groups, const Params& p, ThreadPool* pool = nullptr) {
     detail::require(p.max_distance > 0 && std::isfinite(p.max_distance), "AssemblyCandidates::Params::max_distance must be finite and > 0");
     detail::require(p.near_share > 0 && p.near_share <= 1, "AssemblyCandidates::Params::near_share must be in (0, 1]");
@@ -140,6 +141,7 @@ struct AssemblyCandidates {
         refs_.push_back({std::uint32_t(a), parts_[a].saved_at[k]});
       }
     if (near_.size() < pairs.size()) near_.resize(pairs.size());
+    for (std::size_t k = 0; k < pairs.size(); ++k) near_[k].done = false;
   }
 
   /// Pair k's nearest points (after find_pairs(); k < pairs.size()).
@@ -148,6 +150,8 @@ struct AssemblyCandidates {
     const AssemblyPair& e = pairs[k];
     const auto a = std::size_t(e.a), b = std::size_t(e.b);
     PairNear& out = near_[k];
+    detail::require(!out.done, "AssemblyCandidates::find_near: pair already searched (once per pair after find_pairs)");
+    out.done = true;
     out.near.clear();
     // a's points as within() left them ordered, so that ties at the share's edge go as they
     // would have in one pass.
@@ -162,6 +166,7 @@ struct AssemblyCandidates {
   void join_near() {
     near.clear();
     for (std::size_t k = 0; k < pairs.size(); ++k) {
+      detail::require(near_[k].done, "AssemblyCandidates::join_near: call find_near for every pair first");
       AssemblyPair& e = pairs[k];
       e.first = std::uint32_t(near.size());
       e.count = std::uint32_t(near_[k].near.size());
@@ -189,6 +194,7 @@ private:
     std::vector<NearPoint> tmp;  // distances squared until the share is chosen
     std::vector<Bound> by_box;   // the other direction's bounds
     float min_distance = 0;
+    bool done = false;  // searched since the last find_pairs()
   };
 
   /// How many of a's n contour points the nearest share keeps.
