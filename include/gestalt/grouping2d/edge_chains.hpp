@@ -4,6 +4,7 @@
 /// the input of the Rosin & West segmentation into lines and arcs.
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include <Eigen/Core>
@@ -77,12 +78,25 @@ inline std::vector<EdgeChain> link_edge_chains(const Image<std::uint8_t>& edges,
     c.closed = c.points.size() > 4 && std::abs(d.x()) <= 1 && std::abs(d.y()) <= 1;
     chains.push_back(std::move(c));
   };
+  // The first pixel at or after u of row v still left (W if none): edge images are mostly
+  // empty, so eight pixels at a time are skipped while all are zero. Tracing only takes pixels,
+  // so a stretch found empty stays empty.
+  auto next_left = [&](int u, int v) {
+    const std::uint8_t* const row = &left(0, v);
+    for (; u + 8 <= W; u += 8) {
+      std::uint64_t w;
+      std::memcpy(&w, row + u, sizeof w);
+      if (w != 0) break;
+    }
+    for (; u < W; ++u)
+      if (row[u]) return u;
+    return W;
+  };
   for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u)
-      if (left(u, v) && neighbours(u, v) == 1) emit(u, v);
+    for (int u = next_left(0, v); u < W; u = next_left(u + 1, v))
+      if (neighbours(u, v) == 1) emit(u, v);
   for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u)
-      if (left(u, v)) emit(u, v);
+    for (int u = next_left(0, v); u < W; u = next_left(u + 1, v)) emit(u, v);
   return chains;
 }
 
