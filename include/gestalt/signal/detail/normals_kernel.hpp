@@ -11,6 +11,10 @@
 #include "gestalt/core/normal_map.hpp"
 #include "gestalt/signal/detail/eigen3.hpp"
 
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
 // 32- and 64-byte vector-extension types are only passed between inline functions of these
 // files, so the ABI note GCC and Clang give for them without AVX does not concern users.
 #if defined(__GNUC__)
@@ -68,6 +72,52 @@ struct NormalsKernel {
 #else
     (void)v;
 #endif
+  }
+  /// The largest of the M floats at p (M a power of two), halves compared until one is left.
+  template <int M>
+  static inline __attribute__((always_inline)) float max_lane(const float* p) {
+    if constexpr (M <= 2) {
+      return M == 1 || p[0] > p[1] ? p[0] : p[1];
+    } else {
+      typedef float half __attribute__((vector_size(2 * M)));
+      half a, b;
+      std::memcpy(&a, p, sizeof a);
+      std::memcpy(&b, p + M / 2, sizeof b);
+      const half m = a > b ? a : b;
+      alignas(2 * M) float t[M / 2];
+      std::memcpy(t, &m, sizeof t);
+      return max_lane<M / 2>(t);
+    }
+  }
+  /// The smallest of the M floats at p (M a power of two).
+  template <int M>
+  static inline __attribute__((always_inline)) float min_lane(const float* p) {
+    if constexpr (M <= 2) {
+      return M == 1 || p[0] < p[1] ? p[0] : p[1];
+    } else {
+      typedef float half __attribute__((vector_size(2 * M)));
+      half a, b;
+      std::memcpy(&a, p, sizeof a);
+      std::memcpy(&b, p + M / 2, sizeof b);
+      const half m = a < b ? a : b;
+      alignas(2 * M) float t[M / 2];
+      std::memcpy(t, &m, sizeof t);
+      return min_lane<M / 2>(t);
+    }
+  }
+  /// Lane-wise square roots of non-negative x (correctly rounded, as std::sqrt): four lanes per
+  /// SSE instruction on x86-64, which every x86-64 target has; a loop of std::sqrt elsewhere.
+  static inline __attribute__((always_inline)) vf sqrt_lanes(const vf& x) {
+    alignas(4 * N) float t[N];
+    std::memcpy(t, &x, sizeof t);
+#if defined(__SSE__)
+    for (int k = 0; k < N; k += 4) _mm_store_ps(t + k, _mm_sqrt_ps(_mm_load_ps(t + k)));
+#else
+    for (int k = 0; k < N; ++k) t[k] = std::sqrt(t[k]);
+#endif
+    vf r;
+    std::memcpy(&r, t, sizeof r);
+    return r;
   }
   static inline __attribute__((always_inline)) vf zero() {
     vf z;
@@ -189,15 +239,18 @@ struct NormalsKernel {
         std::memcpy(&kk, in.K2 + crow + std::size_t(u0), sizeof kk);
         vf kr = zv + in.base_radius;
         for (int k = 0; k < in.nsteps; ++k) kr = kz >= in.steps[k] ? kr + 1.0f : kr;
+        // opaque: kr stays a plain vector between the selects, which GCC 12 otherwise lowers to
+        // a comparison per lane (see above). Only a row's last block has lanes past the row.
+        opaque(kr);
         kr = kk >= 0.0f ? kr : zv;
-        kr = lane < float(W - u0) ? kr : zv;
+        opaque(kr);
+        if (W - u0 < N) kr = lane < float(W - u0) ? kr : zv;
         std::memcpy(B.krf, &kr, sizeof kr);
-        float Rf = 0, Rminf = 1e9f;
-        for (int k = 0; k < N; ++k) {
-          Rf = std::max(Rf, B.krf[k]);
-          Rminf = B.krf[k] > 0 ? std::min(Rminf, B.krf[k]) : Rminf;
-        }
-        const int R = int(Rf), Rmin = int(Rminf);
+        const int R = int(max_lane<N>(B.krf));
+        const vf kpos = kr > 0.0f ? kr : zv + 1e9f;
+        alignas(4 * N) float kposf[N];
+        std::memcpy(kposf, &kpos, sizeof kposf);
+        const int Rmin = int(min_lane<N>(kposf));
         if (R == 0) {
           for (int u = u0; u < std::min(W, u0 + N); ++u) mark_invalid(out, std::size_t(v) * std::size_t(W) + std::size_t(u));
           continue;
@@ -332,11 +385,7 @@ struct NormalsKernel {
       ok = dm > 1e-10f ? ok : zv;
       opaque(ok);
       const vf len = ok > 0.5f ? dm : one;
-      alignas(4 * N) float sqf[N];
-      std::memcpy(sqf, &len, sizeof sqf);
-      for (int k = 0; k < N; ++k) sqf[k] = std::sqrt(sqf[k]);
-      vf sq;
-      std::memcpy(&sq, sqf, sizeof sq);
+      const vf sq = sqrt_lanes(len);
       const vf isq = one / sq;
       nx *= isq;
       ny *= isq;
