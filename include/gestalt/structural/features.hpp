@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "gestalt/core/frame.hpp"
@@ -74,11 +75,17 @@ inline __attribute__((always_inline)) void yuv_bin_row_impl(const std::uint8_t* 
   } else {
     for (int u = 0; u < W; ++u) out[u] = one(c[step * u + ir], c[step * u + 1], c[step * u + ib]);
   }
-  for (int u = 0; u < W; ++u)
-    if (out[u] == kOnEdge) {
+  // Bins are below 64, so eight bytes without a high bit hold no pixel on an edge.
+  for (int u = 0; u < W; ++u) {
+    for (std::uint64_t w; u + 8 <= W; u += 8) {
+      std::memcpy(&w, out + u, sizeof w);
+      if (w & 0x8080808080808080ull) break;
+    }
+    if (u < W && out[u] == kOnEdge) {
       const std::uint8_t* const q = c + step * u;
       out[u] = std::uint8_t(yuv_bin(Rgb8{q[ir], q[1], q[ib]}));
     }
+  }
 }
 #if defined(GESTALT_TARGET_CLONES)
 /// yuv_bin_row_impl with AVX-512 or AVX2 where the CPU has them. The float values are exact in
