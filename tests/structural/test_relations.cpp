@@ -1,4 +1,5 @@
 #include <array>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -230,6 +231,59 @@ TEST_CASE("Gabor descriptors equal the plain convolution, at the image border an
       }
     CHECK(largest > 10);  // the stripes respond strongly: the comparison is not between zeros
   }
+}
+
+TEST_CASE("The AVX-512 Gabor kernel gives the responses of the other clones bit for bit, for 1 to 16 samples", "[structural][relations]") {
+#if defined(GESTALT_TARGET_CLONES)
+  if (!detail::cpu_has_x86_64_v4()) {
+    WARN("no AVX-512 on this CPU: gabor_responses_v4 is not used here");
+    return;
+  }
+  // Random weights (zero in lanes 6 and 7, as the bank's) and a random padded image.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> weight(-0.05f, 0.05f), grey(0.0f, 255.0f);
+  const int radii[5] = {4, 5, 6, 7, 9}, pad = 10, hw = 40, hh = 30, stride = hw + 2 * pad;
+  std::vector<float> half(std::size_t(stride * (hh + 2 * pad)));
+  for (float& x : half) x = grey(rng);
+  std::array<std::vector<detail::gabor_v8f>, 5> w;
+  std::array<std::vector<float>, 5> w2;
+  detail::GaborKernelInput in;
+  in.half = half.data();
+  in.stride = std::size_t(stride);
+  in.pad = pad;
+  for (int si = 0; si < 5; ++si) {
+    const int side = 2 * radii[si] + 1;
+    for (int t = 0; t < side * side; ++t) {
+      detail::gabor_v8f v{};
+      for (int o = 0; o < 6; ++o) v[o] = weight(rng);
+      w[std::size_t(si)].push_back(v);
+      for (int o = 0; o < 8; ++o) w2[std::size_t(si)].insert(w2[std::size_t(si)].end(), {v[o], v[o]});
+    }
+    in.w[si] = w[std::size_t(si)].data();
+    in.w2[si] = w2[std::size_t(si)].data();
+    in.r[si] = radii[si];
+  }
+  // Samples everywhere, the image's corners included (their windows reach into the padding).
+  std::uniform_int_distribution<int> pu(0, hw - 1), pv(0, hh - 1);
+  long differ = 0;
+  for (int n = 1; n <= detail::kGaborBatch; ++n)
+    for (int rep = 0; rep < 4; ++rep) {
+      int u[detail::kGaborBatch], v[detail::kGaborBatch];
+      for (int s = 0; s < n; ++s) {
+        u[s] = rep == 0 && s == 0 ? 0 : rep == 0 && s == 1 ? hw - 1 : pu(rng);
+        v[s] = rep == 0 && s == 0 ? 0 : rep == 0 && s == 1 ? hh - 1 : pv(rng);
+      }
+      float a[detail::kGaborBatch][5][8], b[detail::kGaborBatch][5][8];
+      detail::gabor_responses_v3(in, u, v, n, a);
+      detail::gabor_responses_v4(in, u, v, n, b);
+      for (int s = 0; s < n; ++s)
+        for (int si = 0; si < 5; ++si)
+          for (int o = 0; o < 8; ++o) differ += std::memcmp(&a[s][si][o], &b[s][si][o], sizeof(float)) != 0;
+    }
+  CHECK(differ == 0);
+#else
+  WARN("no target clones in this build: gabor_responses_v4 is not compiled");
+#endif
 }
 
 TEST_CASE("Fourier descriptors equal the plain eight-point DFT, over chunks of large surfaces", "[structural][relations]") {

@@ -274,6 +274,7 @@ private:
   // responses are one 8-float multiply-add per tap (detail/gabor_kernel.hpp).
   struct GaborBank {
     std::array<std::vector<detail::gabor_v8f>, 5> w;  ///< [size]: one vector per tap, taps row by row
+    std::array<std::vector<float>, 5> w2;             ///< [size]: each tap's eight weights each twice (detail::gabor_responses_v4)
     std::array<int, 5> r;
     GaborBank() {
       const int sizes[5] = {9, 11, 13, 15, 19};
@@ -299,6 +300,10 @@ private:
           for (auto& v : ker) l1 += std::abs(v -= float(mean));
           for (std::size_t t = 0; t < ker.size(); ++t) W[t][o] = float(ker[t] / l1);
         }
+        auto& W2 = w2[std::size_t(si)];
+        W2.resize(16 * W.size());
+        for (std::size_t t = 0; t < W.size(); ++t)
+          for (int o = 0; o < 8; ++o) W2[16 * t + std::size_t(2 * o)] = W2[16 * t + std::size_t(2 * o + 1)] = W[t][o];
       }
     }
   };
@@ -368,6 +373,7 @@ private:
     in.pad = P;
     for (std::size_t si = 0; si < 5; ++si) {
       in.w[si] = bank.w[si].data();
+      in.w2[si] = bank.w2[si].data();
       in.r[si] = bank.r[si];
     }
     gabor.assign(s.size(), {});
@@ -377,8 +383,8 @@ private:
       const std::uint32_t step = std::max<std::uint32_t>(1, cnt / std::uint32_t(gabor_samples));
       std::array<double, kGaborDim / 2> sum{}, sq{};
       int m = 0;
-      // Samples in batches of kGaborBatch (the last batch filled up with its first sample, whose
-      // repeats are not counted); each sample's responses are summed in sample order.
+      // Samples in batches of up to kGaborBatch; each sample's responses are summed in sample
+      // order.
       int us[detail::kGaborBatch], vs[detail::kGaborBatch];
       float resp[detail::kGaborBatch][5][8];
       for (std::uint32_t q0 = 0; q0 < cnt; q0 += step * detail::kGaborBatch) {
@@ -388,11 +394,7 @@ private:
           us[got] = int(i % std::uint32_t(W)) / 2;
           vs[got] = int(i / std::uint32_t(W)) / 2;
         }
-        for (int b = got; b < detail::kGaborBatch; ++b) {
-          us[b] = us[0];
-          vs[b] = vs[0];
-        }
-        detail::gabor_responses(in, us, vs, resp);
+        detail::gabor_responses(in, us, vs, got, resp);
         for (int b = 0; b < got; ++b) {
           for (int si = 0; si < 5; ++si)
             for (int o = 0; o < 6; ++o) {
