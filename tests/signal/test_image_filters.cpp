@@ -141,7 +141,8 @@ TEST_CASE("grey_image: every colour layout gives the luma of each pixel", "[sign
 }
 
 TEST_CASE("gaussian_blur: the vectorised passes give the clamped convolution", "[signal][blur]") {
-  for (const int W : {1, 2, 7, 8, 9, 23, 64})
+  // Widths around the blocks of eight and (with AVX-512) sixteen pixels.
+  for (const int W : {1, 2, 7, 8, 9, 16, 23, 31, 48, 64})
     for (const double sigma : {0.5, 1.0, 2.5}) {
       const Image<float> g = test_image(W, 11, std::uint32_t(W + 100));
       Image<float> out, tmp;

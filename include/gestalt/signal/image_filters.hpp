@@ -58,10 +58,33 @@ inline __attribute__((always_inline)) void weighted_rows_impl(const float* const
 #if defined(GESTALT_TARGET_CLONES)
 /// weighted_rows_impl with AVX2 where the CPU has it. Products and sums are not contracted into
 /// fused multiply-adds, so every clone gives the baseline's values, bit for bit.
-__attribute__((target_clones("arch=x86-64-v3", "default"), optimize("fp-contract=off"))) inline void weighted_rows(const float* const* p,
-                                                                                                                   const float* k, int n, float* out,
-                                                                                                                   int u0, int u1) {
+__attribute__((target_clones("arch=x86-64-v3", "default"), optimize("fp-contract=off"))) inline void weighted_rows_v3(const float* const* p,
+                                                                                                                      const float* k, int n,
+                                                                                                                      float* out, int u0, int u1) {
   weighted_rows_impl(p, k, n, out, u0, u1);
+}
+typedef float filter_v16f __attribute__((vector_size(64)));
+/// The pixels of [u0, u1) that make whole blocks of sixteen with AVX-512, each sum as in
+/// weighted_rows_impl (from 0, i ascending, product then sum); returns where it stopped.
+__attribute__((target("arch=x86-64-v4"), optimize("fp-contract=off"))) inline int weighted_rows_v4(const float* const* p, const float* k, int n,
+                                                                                                   float* out, int u0, int u1) {
+  int u = u0;
+  for (; u + 16 <= u1; u += 16) {
+    filter_v16f acc{};
+    for (int i = 0; i < n; ++i) {
+      filter_v16f x;
+      std::memcpy(&x, p[i] + u, sizeof x);
+      acc += k[i] * x;
+    }
+    std::memcpy(out + u, &acc, sizeof acc);
+  }
+  return u;
+}
+/// out[u] = Σ_i k[i] · p[i][u] for u in [u0, u1) (weighted_rows_impl): sixteen pixels at a time
+/// where the CPU has AVX-512, the rest by the clones of weighted_rows_v3; the same values.
+inline void weighted_rows(const float* const* p, const float* k, int n, float* out, int u0, int u1) {
+  if (cpu_has_x86_64_v4()) u0 = weighted_rows_v4(p, k, n, out, u0, u1);
+  if (u0 < u1) weighted_rows_v3(p, k, n, out, u0, u1);
 }
 #else
 /// weighted_rows_impl, built for the compiler's target.
@@ -195,6 +218,7 @@ struct CannyScratch {
   Image<std::uint8_t> sector, cls;
   std::vector<std::size_t> stack;
   std::vector<std::vector<std::size_t>> band_stacks;
+  std::vector<std::size_t> band_counts;
   ///@}
 };
 
@@ -383,6 +407,13 @@ inline void suppress_row(const float* __restrict above, const float* __restrict 
   }
 }
 
+/// v[n++] = i, with v's size as its capacity: it grows (doubling) only past the longest use so
+/// far, and nothing is cleared between uses.
+inline void push_index(std::vector<std::size_t>& v, std::size_t& n, std::size_t i) {
+  if (n == v.size()) v.resize(std::max<std::size_t>(256, 2 * n));
+  v[n++] = i;
+}
+
 /// Canny's non-maximum suppression along the gradient sectors (sector: one per pixel), then
 /// hysteresis from strong pixels over 8-connected weak ones. out must be W × H and zero; mag's
 /// one-pixel border zero. The suppression runs by bands of rows on pool's threads when one is
@@ -398,42 +429,44 @@ inline void canny_suppress(const Image<float>& mag, const Image<std::uint8_t>& s
   const int band_rows = pool ? kFilterBandRows : std::max(H, 1);
   const std::size_t bands = std::size_t((H + band_rows - 1) / band_rows);
   if (sc.band_stacks.size() < bands) sc.band_stacks.resize(bands);
+  sc.band_counts.assign(bands, 0);
   parallel_for_rows(pool, bands, [&](std::size_t band) {
     std::vector<std::size_t>& strong = sc.band_stacks[band];
-    strong.clear();
+    std::size_t count = 0;
     const int v0 = std::max(1, int(band) * band_rows), v1 = std::min(H - 1, (int(band) + 1) * band_rows);
     for (int v = v0; v < v1; ++v) {
       std::uint8_t* const c = &cls(0, v);
       suppress_row(&mag(0, v - 1), &mag(0, v), &mag(0, v + 1), &sector(0, v), c, W, low, high);
-      // Strong pixels are few: look at eight classes at a time (bit 1 is set only in 2).
+      // Strong pixels, eight classes at a time (bit 1 is set only in 2), in column order.
+      const std::size_t row = cls.index(0, v);
       for (int u = 1; u < W - 1; u += 8) {
         std::uint64_t w = 0;
         std::memcpy(&w, c + u, std::size_t(std::min(8, W - 1 - u)));
-        if (!(w & 0x0202020202020202ull)) continue;
-        for (int k = u; k < std::min(u + 8, W - 1); ++k)
-          if (c[k] == 2) strong.push_back(cls.index(k, v));
+        for (std::uint64_t m = w & 0x0202020202020202ull; m; m &= m - 1)
+          push_index(strong, count, row + std::size_t(u) + std::size_t(__builtin_ctzll(m) / 8));
       }
     }
+    sc.band_counts[band] = count;
   });
   // Hysteresis, marking a pixel when it is stacked. Every stacked pixel is interior (the border's
   // class is 0), so its eight neighbours are in the image.
   std::vector<std::size_t>& stack = sc.stack;
-  stack.clear();
+  std::size_t top = 0;
   const std::ptrdiff_t w = W;
   const std::ptrdiff_t around[8] = {-w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1};
   for (std::size_t b = 0; b < bands; ++b)
-    for (const std::size_t i : sc.band_stacks[b]) {
+    for (std::size_t s = 0; s < sc.band_counts[b]; ++s) {
+      const std::size_t i = sc.band_stacks[b][s];
       if (out[i]) continue;
       out[i] = 1;
-      stack.push_back(i);
-      while (!stack.empty()) {
-        const std::size_t j = stack.back();
-        stack.pop_back();
+      push_index(stack, top, i);
+      while (top > 0) {
+        const std::size_t j = stack[--top];
         for (const std::ptrdiff_t d : around) {
           const std::size_t n = std::size_t(std::ptrdiff_t(j) + d);
           if (cls[n] && !out[n]) {
             out[n] = 1;
-            stack.push_back(n);
+            push_index(stack, top, n);
           }
         }
       }
