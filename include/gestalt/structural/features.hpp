@@ -245,15 +245,15 @@ private:
   void compute_yuv(const SurfaceSet& s, ThreadPool* pool) {
     chunk_counts_.resize(chunks_.size());
     parallel_for(pool, chunks_.size(), [&](std::size_t c) {
-      // Integer counts in two interleaved histograms: consecutive pixels mostly share a bin,
+      // Integer counts in four interleaved histograms: consecutive pixels mostly share a bin,
       // and one counter would make each increment wait for the previous one.
       const Chunk& ch = chunks_[c];
       const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
-      std::array<std::uint32_t, 128> count{};
+      std::array<std::uint32_t, 256> count{};
       std::size_t j = 0;
       const std::uint8_t* const bin = yuv_bin_map_.data();
-      for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j ^= 64) ++count[j + std::size_t(bin[px[q]])];
-      for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = count[b] + count[b + 64];
+      for (std::uint32_t q = ch.q0; q < ch.q1; ++q, j = (j + 64) & 255) ++count[j + std::size_t(bin[px[q]])];
+      for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = count[b] + count[b + 64] + count[b + 128] + count[b + 192];
     });
     yuv.assign(s.size(), {});
     std::vector<std::array<std::uint32_t, 64>> total(s.size(), std::array<std::uint32_t, 64>{});
