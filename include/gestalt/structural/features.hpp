@@ -426,13 +426,14 @@ private:
     parallel_for(pool, chunks_.size(), [&](std::size_t c) {
       const Chunk& ch = chunks_[c];
       const std::uint32_t* const px = s.map.pixels.data() + s.map.patches[ch.surface].first;
-      // Two interleaved sets of histograms (j is 0 or 64): neighbouring samples mostly share
-      // their bins, and one counter would make each increment wait for the previous one.
-      std::array<std::uint32_t, 128> twice{};
+      // Four interleaved sets of histograms (j is 0, 64, 128 or 192): neighbouring samples
+      // mostly share their bins, and one counter would make each increment wait for the previous
+      // one.
+      std::array<std::uint32_t, 256> sets{};
       std::size_t j = 0;
       auto count = [&](const int b[detail::kFourierRingCoefficients]) {
-        std::uint32_t* const cnt = twice.data() + j;
-        j ^= 64;
+        std::uint32_t* const cnt = sets.data() + j;
+        j = (j + 64) & 255;
         for (int k = 0; k < kFourierCoefficients; ++k) ++cnt[std::size_t(k * kFourierBins + b[k])];
         ++cnt[kFourierCoefficients * kFourierBins];  // pixels used
       };
@@ -456,7 +457,7 @@ private:
           count(b);
         }
       }
-      for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = twice[b] + twice[b + 64];
+      for (std::size_t b = 0; b < 64; ++b) chunk_counts_[c][b] = sets[b] + sets[b + 64] + sets[b + 128] + sets[b + 192];
     });
     fourier.assign(s.size(), {});
     std::vector<std::array<std::uint32_t, 64>> total(s.size(), std::array<std::uint32_t, 64>{});
