@@ -86,7 +86,8 @@ public:
   }
 
 private:
-  /// How long a worker that finished an item watches for the next loop before it sleeps.
+  /// How long a worker that finished an item watches for the next loop before it sleeps, and
+  /// the caller that finished its items for the workers to finish theirs.
   static constexpr int kSpinMicroseconds = 200;
   /// The items [front, back) of one thread's run, packed into one word (front in the high half)
   /// so that the owner taking the front and a helper taking the back never take the same item.
@@ -100,7 +101,7 @@ private:
     bool by_runs = false;  ///< parallel_for_rows: items from State::runs
     std::atomic<std::size_t> next{0};
     std::atomic<bool> failed{false};
-    int active = 0;  ///< workers inside run(), under State::m
+    std::atomic<int> active{0};  ///< workers inside run(); changed under State::m
     std::exception_ptr error;
   };
   struct State {
@@ -206,8 +207,12 @@ private:
     }
     s.wake.notify_all();
     s.run(job, 0);
+    // Workers still inside the loop mostly finish within microseconds: watch for that before
+    // sleeping, since being woken costs more (a worker entering late finds no item left).
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicroseconds);
+    while (job.active.load(std::memory_order_acquire) != 0 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
     std::unique_lock<std::mutex> lock(s.m);
-    s.done.wait(lock, [&] { return job.active == 0; });
+    s.done.wait(lock, [&] { return job.active.load(std::memory_order_relaxed) == 0; });
     s.job = nullptr;
     if (job.error) std::rethrow_exception(job.error);
   }
