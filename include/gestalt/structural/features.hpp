@@ -310,6 +310,7 @@ private:
   /// Border of the half-resolution image: the largest half-size kernel radius (9), plus one for
   /// the samples of an odd-sized frame's last column or row, which lie just past the half image.
   static constexpr int kGaborPad = 10;
+  static_assert(kGaborPad >= detail::kGaborMaxRadius + 1, "every sample's window of the largest kernel lies in the padded image");
   std::vector<float> gabor_half_;  ///< half-resolution grey, border replicated by kGaborPad
   std::array<int, 2> gabor_half_of_{-1, -1};  ///< the grey image's size gabor_half_ was made from
   Image<std::uint16_t> fourier_codes_;        ///< every pixel's Fourier bins (detail::fourier_code_row)
