@@ -73,36 +73,21 @@ struct NormalsKernel {
     (void)v;
 #endif
   }
-  /// The largest of the M floats at p (M a power of two), halves compared until one is left.
-  template <int M>
-  static inline __attribute__((always_inline)) float max_lane(const float* p) {
+  /// The largest (kLargest) or smallest of the M floats at p (M a power of two), halves compared
+  /// until one is left.
+  template <int M, bool kLargest>
+  static inline __attribute__((always_inline)) float extreme_lane(const float* p) {
     if constexpr (M <= 2) {
-      return M == 1 || p[0] > p[1] ? p[0] : p[1];
+      return M == 1 || (kLargest ? p[0] > p[1] : p[0] < p[1]) ? p[0] : p[1];
     } else {
       typedef float half __attribute__((vector_size(2 * M)));
       half a, b;
       std::memcpy(&a, p, sizeof a);
       std::memcpy(&b, p + M / 2, sizeof b);
-      const half m = a > b ? a : b;
+      const half m = kLargest ? (a > b ? a : b) : (a < b ? a : b);
       alignas(2 * M) float t[M / 2];
       std::memcpy(t, &m, sizeof t);
-      return max_lane<M / 2>(t);
-    }
-  }
-  /// The smallest of the M floats at p (M a power of two).
-  template <int M>
-  static inline __attribute__((always_inline)) float min_lane(const float* p) {
-    if constexpr (M <= 2) {
-      return M == 1 || p[0] < p[1] ? p[0] : p[1];
-    } else {
-      typedef float half __attribute__((vector_size(2 * M)));
-      half a, b;
-      std::memcpy(&a, p, sizeof a);
-      std::memcpy(&b, p + M / 2, sizeof b);
-      const half m = a < b ? a : b;
-      alignas(2 * M) float t[M / 2];
-      std::memcpy(t, &m, sizeof t);
-      return min_lane<M / 2>(t);
+      return extreme_lane<M / 2, kLargest>(t);
     }
   }
   /// Lane-wise square roots of non-negative x (correctly rounded, as std::sqrt): four lanes per
@@ -246,11 +231,11 @@ struct NormalsKernel {
         opaque(kr);
         if (W - u0 < N) kr = lane < float(W - u0) ? kr : zv;
         std::memcpy(B.krf, &kr, sizeof kr);
-        const int R = int(max_lane<N>(B.krf));
+        const int R = int(extreme_lane<N, true>(B.krf));
         const vf kpos = kr > 0.0f ? kr : zv + 1e9f;
         alignas(4 * N) float kposf[N];
         std::memcpy(kposf, &kpos, sizeof kposf);
-        const int Rmin = int(min_lane<N>(kposf));
+        const int Rmin = int(extreme_lane<N, false>(kposf));
         if (R == 0) {
           for (int u = u0; u < std::min(W, u0 + N); ++u) mark_invalid(out, std::size_t(v) * std::size_t(W) + std::size_t(u));
           continue;
