@@ -390,10 +390,20 @@ std::vector<float> brute_nearest(const SurfaceContours& C, std::size_t a, std::s
   }
   return d;
 }
+
+/// The squared distance the candidates compute, ((dx² + dy²) + dz²), uncontracted.
+float exact_d2(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  const Eigen::Vector3f d = a - b;
+  volatile float x2 = d.x() * d.x(), y2 = d.y() * d.y(), z2 = d.z() * d.z();
+  volatile float s = x2 + y2;
+  return s + z2;
+}
 }  // namespace
 
-TEST_CASE("assembly candidates: the pruned nearest-point search keeps exactly the brute force's nearest share, in contour order",
-          "[assembly][dataset]") {
+TEST_CASE(
+    "assembly candidates: the nearest-point search keeps exactly the brute force's nearest share, in contour order, each with the first nearest "
+    "point",
+    "[assembly][dataset]") {
   const auto path = test::data_file("mOSD/learn/learn30.pcd");
   if (!path) return;
   const LabeledFrame lf = read_pcd_frame(*path);
@@ -448,7 +458,23 @@ TEST_CASE("assembly candidates: the pruned nearest-point search keeps exactly th
       // Split the pair's near points into a's (then b's), each in contour order; their distances
       // are the brute force's nearest share.
       std::vector<const AssemblyCandidates::NearPoint*> own[2];
-      for (auto q = cand.begin(e); q != cand.end(e); ++q) own[q->p >= C.first[b] && q->p < C.first[b + 1]].push_back(q);
+      for (auto q = cand.begin(e); q != cand.end(e); ++q) {
+        const bool of_b = q->p >= C.first[b] && q->p < C.first[b + 1];
+        own[of_b].push_back(q);
+        // Its nearest on the other surface: the first in contour order at the smallest distance.
+        const std::size_t other = of_b ? a : b;
+        float m = std::numeric_limits<float>::infinity();
+        std::uint32_t first = 0;
+        for (std::uint32_t j = C.first[other]; j < C.first[other + 1]; ++j) {
+          const float d2 = exact_d2(C.points[q->p].p, C.points[j].p);
+          if (d2 < m) {
+            m = d2;
+            first = j;
+          }
+        }
+        CHECK(q->q == first);
+        CHECK(q->distance == std::sqrt(m));
+      }
       for (int side = 0; side < 2; ++side) {
         std::vector<float> all = side == 0 ? ab : ba;
         const std::size_t keep = std::max<std::size_t>(1, std::size_t(std::ceil(p.near_share * double(all.size()))));

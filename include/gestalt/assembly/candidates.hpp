@@ -10,12 +10,14 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <tuple>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "gestalt/assembly/contours.hpp"
+#include "gestalt/assembly/detail/contour_distances.hpp"
 #include "gestalt/core/error.hpp"
 #include "gestalt/core/surface_set.hpp"
 #include "gestalt/core/thread_pool.hpp"
@@ -79,7 +81,7 @@ struct AssemblyCandidates {
   /// touches_2d; their nearest points, count and min_distance are not known yet); find_near(C,
   /// k) finds pair k's nearest points, once for each pair, and may run for different pairs at
   /// once on different threads; join_near() then sets near and each pair's first, count and
-  /// min_distance. The kd-trees of C are all built by find_pairs(). Calling a step out of this
+  /// min_distance. Calling a step out of this
   /// order throws InvalidArgument.
   void find_pairs(const SurfaceSet& S, const SurfaceContours& C, const std::vector<int>& groups, const Params& p, ThreadPool* pool = nullptr) {
     detail::require(p.max_distance > 0 && std::isfinite(p.max_distance), "AssemblyCandidates::Params::max_distance must be finite and > 0");
@@ -87,13 +89,15 @@ struct AssemblyCandidates {
     detail::require(groups.empty() || groups.size() == S.size(), "AssemblyCandidates::find: groups must be empty or one per surface");
     pairs.clear();
     near.clear();
-    refs_.clear();
     share_ = p.near_share;
     const std::size_t n = S.size();
-    // 3D boxes of the contours: their distance bounds the contours' from below.
+    // 3D boxes of the contours: their distance bounds the contours' from below. The used
+    // surfaces' points with their coordinates apart, for the distances in vector blocks.
     lo_.assign(n, Eigen::Vector3f::Constant(1e30f));
     hi_.assign(n, Eigen::Vector3f::Constant(-1e30f));
     use_.assign(n, 0);
+    columns_.clear();
+    column_of_.assign(n, 0);
     for (std::size_t k = 0; k < n; ++k) {
       if (S.map.patches[k].count < p.min_pixels || C.count(k) == 0) continue;
       use_[k] = 1;
@@ -101,20 +105,16 @@ struct AssemblyCandidates {
         lo_[k] = lo_[k].cwiseMin(q->p);
         hi_[k] = hi_[k].cwiseMax(q->p);
       }
+      const SurfaceContours::Point* pts = C.begin(k);
+      column_of_[k] = columns_.add(C.count(k), [&](std::size_t i) -> const Eigen::Vector3f& { return pts[i].p; });
     }
     const float dmax = float(p.max_distance);
-    // The kd-trees are built on first use, which is not thread-safe: all of them first.
-    parallel_for(pool, n, [&](std::size_t k) {
-      if (use_[k]) C.tree(k);
-    });
     // The pairs (a, b > a) of each a on their own, then joined in the order of a: the same
     // pairs on any number of threads.
     if (parts_.size() < n) parts_.resize(n);
     parallel_for(pool, n, [&](std::size_t a) {
       Part& out = parts_[a];
       out.pairs.clear();
-      out.saved.clear();
-      out.saved_at.clear();
       if (!use_[a]) return;
       for (std::size_t b = a + 1; b < n; ++b) {
         if (!use_[b]) continue;
@@ -123,43 +123,36 @@ struct AssemblyCandidates {
         if (adj && adj->neighbors_3d()) continue;
         const Eigen::Vector3f gap = (lo_[b] - hi_[a]).cwiseMax(lo_[a] - hi_[b]).cwiseMax(0.f);
         if (gap.norm() > dmax) continue;
-        // The smallest distance between the contours is the same seen from either one: a pair
-        // too far apart is known from a's side.
-        if (!within(C, a, b, dmax, out.by_box)) continue;
+        if (!within(a, b, dmax, out)) continue;
         AssemblyPair e;
         e.a = std::int32_t(a);
         e.b = std::int32_t(b);
         e.touches_2d = adj != nullptr;
         out.pairs.push_back(e);
-        out.saved_at.push_back(std::uint32_t(out.saved.size()));
-        out.saved.insert(out.saved.end(), out.by_box.begin(), out.by_box.end());
       }
     });
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t k = 0; k < parts_[a].pairs.size(); ++k) {
-        pairs.push_back(parts_[a].pairs[k]);
-        refs_.push_back({std::uint32_t(a), parts_[a].saved_at[k]});
-      }
+    for (std::size_t a = 0; a < n; ++a) pairs.insert(pairs.end(), parts_[a].pairs.begin(), parts_[a].pairs.end());
     if (near_.size() < pairs.size()) near_.resize(pairs.size());
     for (std::size_t k = 0; k < pairs.size(); ++k) near_[k].done = false;
   }
 
   /// Pair k's nearest points (after find_pairs(); k < pairs.size()).
   void find_near(const SurfaceContours& C, std::size_t k) {
-    detail::require(k < pairs.size() && k < refs_.size(), "AssemblyCandidates::find_near: no such pair (call find_pairs first)");
+    detail::require(k < pairs.size(), "AssemblyCandidates::find_near: no such pair (call find_pairs first)");
     const AssemblyPair& e = pairs[k];
     const auto a = std::size_t(e.a), b = std::size_t(e.b);
     PairNear& out = near_[k];
     detail::require(!out.done, "AssemblyCandidates::find_near: pair already searched (once per pair after find_pairs)");
     out.done = true;
     out.near.clear();
-    // a's points as within() left them ordered, so that ties at the share's edge go as they
-    // would have in one pass.
-    auto* box_a = parts_[refs_[k].first].saved.data() + refs_[k].second;
-    out.min_distance = nearest_share(C, b, box_a, C.count(a), out);
-    out.by_box.resize(C.count(b));
-    box_bounds(C, b, a, out.by_box.data());
-    nearest_share(C, a, out.by_box.data(), C.count(b), out);
+    const detail::ContourColumns A = columns_.columns(column_of_[a]), B = columns_.columns(column_of_[b]);
+    // Every distance between the two contours once: the smallest per point of a (to b) and per
+    // point of b (to a).
+    out.row_min.resize(A.n);
+    out.col_min.assign(B.padded, std::numeric_limits<float>::infinity());
+    detail::contour_minima(A, 0, A.n, B, out.row_min.data(), out.col_min.data());
+    out.min_distance = nearest_share(A, B, C.first[a], C.first[b], out.row_min.data(), out.col_min.data(), out);
+    nearest_share(B, A, C.first[b], C.first[a], out.col_min.data(), out.row_min.data(), out);
   }
 
   /// Joins the nearest points of every pair into near, in the order of pairs.
@@ -180,120 +173,101 @@ struct AssemblyCandidates {
   const std::vector<char>& used() const { return use_; }
 
 private:
-  using Bound = std::pair<float, std::uint32_t>;  // (squared box distance to the other surface's contour box, point)
-  /// One surface's pairs and, for each, its points' bounds as within() left them.
+  /// One surface's pairs and the scratch of within().
   struct Part {
     std::vector<AssemblyPair> pairs;
-    std::vector<Bound> saved;             // the pairs' bounds, one run of the surface's contour each
-    std::vector<std::uint32_t> saved_at;  // by pair: where its run starts in saved
-    std::vector<Bound> by_box;            // scratch of within()
+    detail::ContourColumnStore near_points;  // the two surfaces' points near the other's box
+    std::vector<std::uint32_t> kept;         // the points near the other's box, by index
+    std::vector<float> row_min, col_min;
   };
   /// One pair's nearest points and the scratch of their search.
   struct PairNear {
     std::vector<NearPoint> near;
-    std::vector<NearPoint> tmp;  // distances squared until the share is chosen
-    std::vector<Bound> by_box;   // the other direction's bounds
+    std::vector<float> row_min, col_min;  // the smallest squared distance per point of a, of b
+    std::vector<float> order;             // scratch of nearest_share()
+    std::vector<std::uint32_t> near_q;    // scratch of nearest_share(): the other's points it searches
+    detail::ContourColumnStore sub;       // their coordinates
     float min_distance = 0;
     bool done = false;  // searched since the last find_pairs()
   };
 
   /// How many of a's n contour points the nearest share keeps.
   std::size_t keep_of(std::size_t n) const { return std::max<std::size_t>(1, std::size_t(std::ceil(share_ * double(n)))); }
-  /// The bound of every contour point of a: its squared distance to b's contour box.
-  void box_bounds(const SurfaceContours& C, std::size_t a, std::size_t b, Bound* out) const {
-    const std::uint32_t f = C.first[a], n = C.first[a + 1] - f;
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const Eigen::Vector3f& x = C.points[f + i].p;
-      out[i] = {(lo_[b] - x).cwiseMax(x - hi_[b]).cwiseMax(0.f).squaredNorm(), f + i};
-    }
-  }
-
-  /// Whether some contour point of a lies within `reject` of b's contour, which a few bounded
-  /// queries tell; by_box gets a's bounds, in the order the visit left them. A little beyond
-  /// `reject` ends the visit; a point found there, outside `reject`, decides on the exact
-  /// smallest distance.
-  bool within(const SurfaceContours& C, std::size_t a, std::size_t b, float reject, std::vector<Bound>& by_box) const {
-    const std::size_t n = C.count(a);
-    by_box.resize(n);
-    box_bounds(C, a, b, by_box.data());
+  /// Whether some contour point of a lies within `reject` of b's contour. Only points nearer
+  /// than `reject` (with a little slack) to the other's box can be, so only those are compared,
+  /// a few rows at a time until one is within.
+  bool within(std::size_t a, std::size_t b, float reject, Part& s) const {
     const float r2 = reject * reject * 1.001f;
-    float found = -1;
-    visit_by_bound(by_box.data(), n, 2 * keep_of(n) + 16, r2, [&](std::uint32_t i) {
-      const auto q = C.nearest_within(b, C.points[i].p, r2);
-      if (q.first >= 0) found = q.second;
-      return q.first >= 0 ? 0.f : r2;
-    });
-    if (found < 0) return false;
-    if (std::sqrt(found) <= reject) return true;
-    for (std::uint32_t i = C.first[a]; i < C.first[a + 1]; ++i) {
-      const auto q = C.nearest_within(b, C.points[i].p, found);
-      if (q.first >= 0) found = q.second;
+    s.near_points.clear();
+    for (const auto& [self, other] : {std::pair{a, b}, std::pair{b, a}}) {
+      const detail::ContourColumns P = columns_.columns(column_of_[self]);
+      s.kept.resize(P.padded);
+      const std::size_t kept = detail::contour_near_box(P, lo_[other].data(), hi_[other].data(), r2, s.kept.data());
+      if (kept == 0) return false;
+      s.near_points.add(kept, [&](std::size_t i) {
+        const std::uint32_t at = s.kept[i];
+        return Eigen::Vector3f(P.x[at], P.y[at], P.z[at]);
+      });
     }
-    return std::sqrt(found) <= reject;
+    const detail::ContourColumns A = s.near_points.columns(0), B = s.near_points.columns(1);
+    s.row_min.resize(A.n);
+    s.col_min.assign(B.padded, std::numeric_limits<float>::infinity());
+    constexpr std::size_t kRows = 16;
+    for (std::size_t i = 0; i < A.n; i += kRows) {
+      const std::size_t e = std::min(A.n, i + kRows);
+      detail::contour_minima(A, i, e, B, s.row_min.data(), s.col_min.data());
+      for (std::size_t r = i; r < e; ++r)
+        if (std::sqrt(s.row_min[r]) <= reject) return true;
+    }
+    return false;
   }
 
-  /// Appends the nearest share of one surface's n contour points to b's contour to out.near, in
-  /// their contour's order, and returns the smallest distance (infinity for an empty contour).
-  /// by_box: their bounds to b (box_bounds), in any order. Exact, without a query for most points: they are
-  /// visited by their distance to b's box (a lower bound of their distance to b's contour), in
-  /// rounds of the nearest by that bound; each query is bounded by the farthest point kept so
-  /// far, and the visit stops when no point left has a bound nearer than that. Of points at the
-  /// same distance at the share's edge, the first visited is kept.
-  float nearest_share(const SurfaceContours& C, std::size_t b, Bound* by_box, std::size_t n, PairNear& out) const {
-    constexpr float inf = std::numeric_limits<float>::infinity();
-    if (n == 0 || C.count(b) == 0) return inf;
-    const std::size_t keep = keep_of(n);
-    // A max-heap (by squared distance) of the nearest points found so far.
-    const auto farther = [](const NearPoint& x, const NearPoint& y) { return x.distance < y.distance; };
-    out.tmp.clear();
-    visit_by_bound(by_box, n, 2 * keep + 16, inf, [&](std::uint32_t i) {
-      const bool full = out.tmp.size() == keep;
-      const auto [j, d2] = C.nearest_within(b, C.points[i].p, full ? out.tmp.front().distance : inf);
-      if (j >= 0) {
-        if (full) {
-          std::pop_heap(out.tmp.begin(), out.tmp.end(), farther);
-          out.tmp.back() = {i, std::uint32_t(j), d2};
-        } else {
-          out.tmp.push_back({i, std::uint32_t(j), d2});
-        }
-        std::push_heap(out.tmp.begin(), out.tmp.end(), farther);
-      }
-      return out.tmp.size() == keep ? out.tmp.front().distance : inf;
-    });
-    std::sort(out.tmp.begin(), out.tmp.end(), [](const NearPoint& x, const NearPoint& y) { return x.p < y.p; });
-    float best = inf;
-    for (auto& q : out.tmp) {
-      q.distance = std::sqrt(q.distance);
-      best = std::min(best, q.distance);
+  /// Appends the nearest share of the points of P (their first index in SurfaceContours::points
+  /// p_first) to the points of Q (q_first) to out.near, in P's order, and returns the smallest
+  /// distance. d2p[i]: the smallest squared distance of point i of P to Q; d2q[j] that of point j
+  /// of Q to P. Of points at the same distance at the share's edge, the first in P's order is
+  /// kept; each kept point's nearest in Q is the first in Q's order at that distance.
+  float nearest_share(const detail::ContourColumns& P, const detail::ContourColumns& Q, std::uint32_t p_first, std::uint32_t q_first,
+                      const float* d2p, const float* d2q, PairNear& out) const {
+    const std::size_t n = P.n, keep = keep_of(n);
+    out.order.assign(d2p, d2p + n);
+    std::nth_element(out.order.begin(), out.order.begin() + std::ptrdiff_t(keep - 1), out.order.end());
+    const float edge = out.order[keep - 1];
+    std::size_t at_edge = keep;  // how many points at the edge's distance are kept
+    for (std::size_t i = 0; i < n; ++i) at_edge -= d2p[i] < edge;
+    // A kept point's nearest q in Q is at most `edge` from P, so its own smallest distance to P
+    // is too: only those points of Q are searched, in Q's order.
+    out.near_q.resize(Q.n);
+    std::size_t m = 0;
+    for (std::size_t j = 0; j < Q.n; ++j) {
+      out.near_q[m] = std::uint32_t(j);
+      m += d2q[j] <= edge;
     }
-    out.near.insert(out.near.end(), out.tmp.begin(), out.tmp.end());
+    out.sub.clear();
+    out.sub.add(m, [&](std::size_t t) { return Eigen::Vector3f(Q.x[out.near_q[t]], Q.y[out.near_q[t]], Q.z[out.near_q[t]]); });
+    const detail::ContourColumns Qn = out.sub.columns(0);
+    float best = std::numeric_limits<float>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!(d2p[i] < edge || (d2p[i] == edge && at_edge > 0))) continue;
+      if (!(d2p[i] < edge)) --at_edge;
+      const std::size_t t = detail::contour_first_at(P.x[i], P.y[i], P.z[i], Qn, d2p[i]);
+      std::size_t j = t < Qn.n ? out.near_q[t] : 0;
+      float d = d2p[i];
+      if (t == Qn.n) std::tie(j, d) = detail::contour_nearest(P.x[i], P.y[i], P.z[i], Q);
+      const float dist = std::sqrt(d);
+      out.near.push_back({p_first + std::uint32_t(i), q_first + std::uint32_t(j), dist});
+      best = std::min(best, dist);
+    }
     return best;
-  }
-
-  /// Calls fn(point) for the points of by_box[0, n) (bound, point) whose bound is below the
-  /// cut, the cut being `cut` at first and then what fn returns. Points are taken in rounds of
-  /// the lowest bounds not yet visited (the first `first` of them, then twice as many each
-  /// round), each round in no particular order; the visit stops when the lowest bound left is
-  /// no lower than the cut. Nothing past a round needs ordering, and a large contour mostly
-  /// ends within the first.
-  template <class Fn>
-  static void visit_by_bound(Bound* by_box, std::size_t n, std::size_t first, float cut, Fn&& fn) {
-    for (std::size_t s = 0, step = first; s < n; s += step, step *= 2) {
-      const std::size_t e = std::min(n, s + step);
-      // After nth_element, every bound past e − 1 is at least the one at e − 1.
-      if (e < n) std::nth_element(by_box + s, by_box + (e - 1), by_box + n);
-      for (std::size_t k = s; k < e; ++k)
-        if (by_box[k].first < cut) cut = fn(by_box[k].second);
-      if (e == n || !(by_box[e - 1].first < cut)) return;
-    }
   }
 
   double share_ = 0.2;  // Params::near_share of the last find_pairs()
   std::vector<Eigen::Vector3f> lo_, hi_;
   std::vector<char> use_;
-  std::vector<Part> parts_;                                    // by surface
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> refs_;  // by pair: (its a's Part, where its bounds start in saved)
-  std::vector<PairNear> near_;                                 // by pair
+  detail::ContourColumnStore columns_;  // the used surfaces' contour points
+  std::vector<std::size_t> column_of_;  // by surface: its set in columns_
+  std::vector<Part> parts_;             // by surface
+  std::vector<PairNear> near_;          // by pair
 };
 
 }  // namespace gestalt
