@@ -3,8 +3,8 @@
 /// The contours of a frame's surfaces, for the assembly level: every surface pixel with a
 /// 4-neighbour outside the surface, with its 3D point, the surface normal there and the
 /// outward contour direction in the image; and a nanoflann kd-tree over the 3D contour points of
-/// every surface that asks for one, so that the nearest contour points of two surfaces are found
-/// in O(n log m).
+/// every surface that asks for one, so that a relation finds the contour point of a surface
+/// nearest to any point in O(log m).
 #include <cmath>
 #include <cstdint>
 #include <limits>

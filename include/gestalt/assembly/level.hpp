@@ -51,7 +51,7 @@ inline bool parse_assembly_join(const std::string& s, AssemblyJoin& out) {
 /// thread the grouping runs beside the candidates' nearest contour points, so candidates and
 /// grouping together can exceed the level's wall clock.
 struct AssemblyTimings {
-  double candidates = 0;      ///< contours, their kd-trees, the candidate pairs and their nearest points
+  double candidates = 0;      ///< contours, the candidate pairs and their nearest points
   double grouping = 0;        ///< the 2D grouping of the patch contours
   double relations = 0;       ///< the assembly relations of every candidate pair
   double classification = 0;  ///< the assembly classifier's P(same) per pair

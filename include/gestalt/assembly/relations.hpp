@@ -95,12 +95,12 @@ struct EvidenceMemo {
 }  // namespace assembly_relations::detail
 
 /// Everything an assembly relation may read for one frame: what the structural relations see,
-/// the contours with their kd-trees, the candidate pairs' nearest contour points and the one
+/// the contours (with kd-trees on request), the candidate pairs' nearest contour points and the one
 /// contour grouping of the frame.
 struct AssemblyContext {
   /// The structural relations' view of the frame (surfaces, normals, colour features).
   const RelationContext& base;
-  /// Each surface's contour points and their kd-trees.
+  /// Each surface's contour points (and a kd-tree over them on request).
   const SurfaceContours& contours;
   /// The candidate pairs with their nearest contour points.
   const AssemblyCandidates& candidates;
@@ -154,7 +154,7 @@ struct Similarity {
   }
 };
 
-/// r_md: smallest 3D distance between the two contours (kd-trees over contour points). [0, max_distance], metres
+/// r_md: smallest 3D distance between the two contours. [0, max_distance], metres
 struct MinDistance {
   /// The relation's name: its column in feature files and in a model's manifest.
   static constexpr const char* name = "r_md";
