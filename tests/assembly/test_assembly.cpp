@@ -440,7 +440,7 @@ TEST_CASE(
   }
   std::set<std::pair<int, int>> found;
   for (const auto& e : cand.pairs) found.insert({e.a, e.b});
-  std::size_t checked = 0;
+  std::size_t checked = 0, large = 0, small = 0;
   for (std::size_t a = 0; a < S.size() && checked < 40; ++a)
     for (std::size_t b = a + 1; b < S.size() && checked < 40; ++b) {
       if (!cand.used()[a] || !cand.used()[b]) continue;
@@ -454,6 +454,8 @@ TEST_CASE(
       if (!candidate) continue;
       const AssemblyPair& e =
           *std::find_if(cand.pairs.begin(), cand.pairs.end(), [&](const AssemblyPair& x) { return x.a == int(a) && x.b == int(b); });
+      // AssemblyCandidates::kPruneFrom: pairs with this many distances are pruned first.
+      (C.count(a) * C.count(b) >= 100000 ? large : small) += 1;
       CHECK(e.min_distance == Approx(min_d).epsilon(1e-6));
       // Split the pair's near points into a's (then b's), each in contour order; their distances
       // are the brute force's nearest share.
@@ -490,6 +492,8 @@ TEST_CASE(
       }
     }
   CHECK(checked >= 5);
+  CHECK(large >= 1);  // both ways of finding the distances are checked
+  CHECK(small >= 1);
 }
 
 TEST_CASE("assembly relations: the shared collinearity and closure evidence belongs to the pair being evaluated", "[assembly][dataset]") {

@@ -8,8 +8,10 @@
 /// two surfaces that face each other.
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <numeric>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -146,13 +148,37 @@ struct AssemblyCandidates {
     out.done = true;
     out.near.clear();
     const detail::ContourColumns A = columns_.columns(column_of_[a]), B = columns_.columns(column_of_[b]);
-    // Every distance between the two contours once: the smallest per point of a (to b) and per
-    // point of b (to a).
-    out.row_min.resize(A.n);
-    out.col_min.assign(B.padded, std::numeric_limits<float>::infinity());
-    detail::contour_minima(A, 0, A.n, B, out.row_min.data(), out.col_min.data());
-    out.min_distance = nearest_share(A, B, C.first[a], C.first[b], out.row_min.data(), out.col_min.data(), out);
-    nearest_share(B, A, C.first[b], C.first[a], out.col_min.data(), out.row_min.data(), out);
+    const std::size_t keep_a = keep_of(A.n), keep_b = keep_of(B.n);
+    // Only points whose distance to the other's box is at most u can be kept or be a kept
+    // point's nearest, u bounding both shares' edges from above (edge_bound); the distances
+    // between those points, once, give the smallest per point of either (to the other) exactly
+    // where it matters: a kept point's nearest lies within u of it, so among them. Finding u
+    // costs about (|A| + |B|) · 32 distances, which only pays for large pairs.
+    detail::ContourColumns An = A, Bn = B;
+    out.index_a.resize(A.padded);
+    out.index_b.resize(B.padded);
+    if (A.n * B.n >= kPruneFrom) {
+      const float u = std::max(edge_bound(A, B, keep_a, out), edge_bound(B, A, keep_b, out));
+      const float u2 = std::nextafter(u, std::numeric_limits<float>::infinity());  // bounds ≤ u, as near_box keeps those < its bound
+      out.index_a.resize(detail::contour_near_box(A, lo_[b].data(), hi_[b].data(), u2, out.index_a.data()));
+      out.index_b.resize(detail::contour_near_box(B, lo_[a].data(), hi_[a].data(), u2, out.index_b.data()));
+      out.pruned.clear();
+      for (const auto* P : {&A, &B}) {
+        const auto& index = P == &A ? out.index_a : out.index_b;
+        out.pruned.add(index.size(), [&](std::size_t i) { return Eigen::Vector3f(P->x[index[i]], P->y[index[i]], P->z[index[i]]); });
+      }
+      An = out.pruned.columns(0);
+      Bn = out.pruned.columns(1);
+    } else {
+      std::iota(out.index_a.begin(), out.index_a.end(), 0u);
+      std::iota(out.index_b.begin(), out.index_b.end(), 0u);
+    }
+    out.row_min.resize(An.n);
+    out.col_min.assign(Bn.padded, std::numeric_limits<float>::infinity());
+    detail::contour_minima(An, 0, An.n, Bn, out.row_min.data(), out.col_min.data());
+    out.min_distance = nearest_share({An, out.index_a.data(), C.first[a], out.row_min.data()},
+                                     {Bn, out.index_b.data(), C.first[b], out.col_min.data()}, keep_a, out);
+    nearest_share({Bn, out.index_b.data(), C.first[b], out.col_min.data()}, {An, out.index_a.data(), C.first[a], out.row_min.data()}, keep_b, out);
   }
 
   /// Joins the nearest points of every pair into near, in the order of pairs.
@@ -183,14 +209,21 @@ private:
   /// One pair's nearest points and the scratch of their search.
   struct PairNear {
     std::vector<NearPoint> near;
-    std::vector<float> row_min, col_min;  // the smallest squared distance per point of a, of b
+    std::vector<std::uint32_t> index_a, index_b;  // the points of a and of b that can matter
+    detail::ContourColumnStore pruned;            // their coordinates (sets 0 and 1)
+    std::vector<float> row_min, col_min;          // the smallest squared distance per point of those of a, of b
     std::vector<float> order;             // scratch of nearest_share()
     std::vector<std::uint32_t> near_q;    // scratch of nearest_share(): the other's points it searches
     detail::ContourColumnStore sub;       // their coordinates
+    detail::ContourColumnStore sample;    // scratch of edge_bound()
+    std::vector<float> sample_min;
     float min_distance = 0;
     bool done = false;  // searched since the last find_pairs()
   };
 
+  /// Pairs of contours with at least this many distances between them are pruned first
+  /// (find_near).
+  static constexpr std::size_t kPruneFrom = 100000;
   /// How many of a's n contour points the nearest share keeps.
   std::size_t keep_of(std::size_t n) const { return std::max<std::size_t>(1, std::size_t(std::ceil(share_ * double(n)))); }
   /// Whether some contour point of a lies within `reject` of b's contour. Only points nearer
@@ -222,40 +255,65 @@ private:
     return false;
   }
 
-  /// Appends the nearest share of the points of P (their first index in SurfaceContours::points
-  /// p_first) to the points of Q (q_first) to out.near, in P's order, and returns the smallest
-  /// distance. d2p[i]: the smallest squared distance of point i of P to Q; d2q[j] that of point j
-  /// of Q to P. Of points at the same distance at the share's edge, the first in P's order is
-  /// kept; each kept point's nearest in Q is the first in Q's order at that distance.
-  float nearest_share(const detail::ContourColumns& P, const detail::ContourColumns& Q, std::uint32_t p_first, std::uint32_t q_first,
-                      const float* d2p, const float* d2q, PairNear& out) const {
-    const std::size_t n = P.n, keep = keep_of(n);
-    out.order.assign(d2p, d2p + n);
+  /// Points of one surface of a pair that can matter to it (find_near): their columns, their
+  /// indices in the surface's contour, where the surface's points start in
+  /// SurfaceContours::points, and each one's smallest squared distance to the other side's.
+  struct Side {
+    detail::ContourColumns c;
+    const std::uint32_t* index;
+    std::uint32_t first;
+    const float* d2;
+  };
+
+  /// An upper bound of the keep-th smallest squared distance of P's points to Q: the keep-th
+  /// smallest of their squared distances to an even sample of Q's points.
+  float edge_bound(const detail::ContourColumns& P, const detail::ContourColumns& Q, std::size_t keep, PairNear& out) const {
+    constexpr std::size_t kSample = 2 * detail::kContourLanes;
+    const std::size_t step = (Q.n + kSample - 1) / kSample;
+    out.sample.clear();
+    out.sample.add((Q.n + step - 1) / step, [&](std::size_t i) { return Eigen::Vector3f(Q.x[i * step], Q.y[i * step], Q.z[i * step]); });
+    const detail::ContourColumns S = out.sample.columns(0);
+    out.order.resize(P.n);
+    out.sample_min.assign(S.padded, std::numeric_limits<float>::infinity());
+    detail::contour_minima(P, 0, P.n, S, out.order.data(), out.sample_min.data());
+    std::nth_element(out.order.begin(), out.order.begin() + std::ptrdiff_t(keep - 1), out.order.end());
+    return out.order[keep - 1];
+  }
+
+  /// Appends the nearest share, `keep` points, of P's surface to Q's to out.near, in contour
+  /// order, and returns the smallest distance. P and Q hold every point that can be kept or be a
+  /// kept point's nearest. Of points at the same distance at the share's edge, the first in
+  /// contour order is kept; each kept point's nearest is the first in contour order at that
+  /// distance.
+  float nearest_share(const Side& P, const Side& Q, std::size_t keep, PairNear& out) const {
+    const std::size_t n = P.c.n;
+    out.order.assign(P.d2, P.d2 + n);
     std::nth_element(out.order.begin(), out.order.begin() + std::ptrdiff_t(keep - 1), out.order.end());
     const float edge = out.order[keep - 1];
     std::size_t at_edge = keep;  // how many points at the edge's distance are kept
-    for (std::size_t i = 0; i < n; ++i) at_edge -= d2p[i] < edge;
-    // A kept point's nearest q in Q is at most `edge` from P, so its own smallest distance to P
-    // is too: only those points of Q are searched, in Q's order.
-    out.near_q.resize(Q.n);
+    for (std::size_t i = 0; i < n; ++i) at_edge -= P.d2[i] < edge;
+    // A kept point's nearest q is at most `edge` from P, so its own smallest distance to P is
+    // too: only those points of Q are searched, in contour order.
+    out.near_q.resize(Q.c.n);
     std::size_t m = 0;
-    for (std::size_t j = 0; j < Q.n; ++j) {
+    for (std::size_t j = 0; j < Q.c.n; ++j) {
       out.near_q[m] = std::uint32_t(j);
-      m += d2q[j] <= edge;
+      m += Q.d2[j] <= edge;
     }
     out.sub.clear();
-    out.sub.add(m, [&](std::size_t t) { return Eigen::Vector3f(Q.x[out.near_q[t]], Q.y[out.near_q[t]], Q.z[out.near_q[t]]); });
+    out.sub.add(m, [&](std::size_t t) { return Eigen::Vector3f(Q.c.x[out.near_q[t]], Q.c.y[out.near_q[t]], Q.c.z[out.near_q[t]]); });
     const detail::ContourColumns Qn = out.sub.columns(0);
     float best = std::numeric_limits<float>::infinity();
     for (std::size_t i = 0; i < n; ++i) {
-      if (!(d2p[i] < edge || (d2p[i] == edge && at_edge > 0))) continue;
-      if (!(d2p[i] < edge)) --at_edge;
-      const std::size_t t = detail::contour_first_at(P.x[i], P.y[i], P.z[i], Qn, d2p[i]);
+      if (!(P.d2[i] < edge || (P.d2[i] == edge && at_edge > 0))) continue;
+      if (!(P.d2[i] < edge)) --at_edge;
+      const float x = P.c.x[i], y = P.c.y[i], z = P.c.z[i];
+      const std::size_t t = detail::contour_first_at(x, y, z, Qn, P.d2[i]);
       std::size_t j = t < Qn.n ? out.near_q[t] : 0;
-      float d = d2p[i];
-      if (t == Qn.n) std::tie(j, d) = detail::contour_nearest(P.x[i], P.y[i], P.z[i], Q);
+      float d = P.d2[i];
+      if (t == Qn.n) std::tie(j, d) = detail::contour_nearest(x, y, z, Q.c);
       const float dist = std::sqrt(d);
-      out.near.push_back({p_first + std::uint32_t(i), q_first + std::uint32_t(j), dist});
+      out.near.push_back({P.first + P.index[i], Q.first + Q.index[j], dist});
       best = std::min(best, dist);
     }
     return best;
