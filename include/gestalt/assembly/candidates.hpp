@@ -5,7 +5,9 @@
 /// with contours within max_distance in 3D; at run time only pairs of two different structural
 /// groups (joining surfaces already in one group decides nothing). Per pair, the nearest
 /// share of each contour to the other is kept: the contour relations look at the parts of the
-/// two surfaces that face each other.
+/// two surfaces that face each other. They come from the distances between the two contours,
+/// sixteen at a time (detail/contour_distances.hpp): exact, and at a few hundred points per
+/// contour cheaper than a kd-tree's queries.
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -83,8 +85,7 @@ struct AssemblyCandidates {
   /// touches_2d; their nearest points, count and min_distance are not known yet); find_near(C,
   /// k) finds pair k's nearest points, once for each pair, and may run for different pairs at
   /// once on different threads; join_near() then sets near and each pair's first, count and
-  /// min_distance. Calling a step out of this
-  /// order throws InvalidArgument.
+  /// min_distance. Calling a step out of this order throws InvalidArgument.
   void find_pairs(const SurfaceSet& S, const SurfaceContours& C, const std::vector<int>& groups, const Params& p, ThreadPool* pool = nullptr) {
     detail::require(p.max_distance > 0 && std::isfinite(p.max_distance), "AssemblyCandidates::Params::max_distance must be finite and > 0");
     detail::require(p.near_share > 0 && p.near_share <= 1, "AssemblyCandidates::Params::near_share must be in (0, 1]");
@@ -212,10 +213,10 @@ private:
     std::vector<std::uint32_t> index_a, index_b;  // the points of a and of b that can matter
     detail::ContourColumnStore pruned;            // their coordinates (sets 0 and 1)
     std::vector<float> row_min, col_min;          // the smallest squared distance per point of those of a, of b
-    std::vector<float> order;             // scratch of nearest_share()
-    std::vector<std::uint32_t> near_q;    // scratch of nearest_share(): the other's points it searches
-    detail::ContourColumnStore sub;       // their coordinates
-    detail::ContourColumnStore sample;    // scratch of edge_bound()
+    std::vector<float> order;                     // scratch of nearest_share()
+    std::vector<std::uint32_t> near_q;            // scratch of nearest_share(): the other's points it searches
+    detail::ContourColumnStore sub;               // their coordinates
+    detail::ContourColumnStore sample;            // scratch of edge_bound()
     std::vector<float> sample_min;
     float min_distance = 0;
     bool done = false;  // searched since the last find_pairs()
