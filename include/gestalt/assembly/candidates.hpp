@@ -164,10 +164,8 @@ struct AssemblyCandidates {
       out.index_a.resize(detail::contour_near_box(A, lo_[b].data(), hi_[b].data(), u2, out.index_a.data()));
       out.index_b.resize(detail::contour_near_box(B, lo_[a].data(), hi_[a].data(), u2, out.index_b.data()));
       out.pruned.clear();
-      for (const auto* P : {&A, &B}) {
-        const auto& index = P == &A ? out.index_a : out.index_b;
-        out.pruned.add(index.size(), [&](std::size_t i) { return Eigen::Vector3f(P->x[index[i]], P->y[index[i]], P->z[index[i]]); });
-      }
+      out.pruned.add_points(A, out.index_a.data(), out.index_a.size());
+      out.pruned.add_points(B, out.index_b.data(), out.index_b.size());
       An = out.pruned.columns(0);
       Bn = out.pruned.columns(1);
     } else {
@@ -238,10 +236,7 @@ private:
       s.kept.resize(P.padded);
       const std::size_t kept = detail::contour_near_box(P, lo_[other].data(), hi_[other].data(), r2, s.kept.data());
       if (kept == 0) return false;
-      s.near_points.add(kept, [&](std::size_t i) {
-        const std::uint32_t at = s.kept[i];
-        return Eigen::Vector3f(P.x[at], P.y[at], P.z[at]);
-      });
+      s.near_points.add_points(P, s.kept.data(), kept);
     }
     const detail::ContourColumns A = s.near_points.columns(0), B = s.near_points.columns(1);
     s.row_min.resize(A.n);
@@ -302,7 +297,7 @@ private:
       m += Q.d2[j] <= edge;
     }
     out.sub.clear();
-    out.sub.add(m, [&](std::size_t t) { return Eigen::Vector3f(Q.c.x[out.near_q[t]], Q.c.y[out.near_q[t]], Q.c.z[out.near_q[t]]); });
+    out.sub.add_points(Q.c, out.near_q.data(), m);
     const detail::ContourColumns Qn = out.sub.columns(0);
     float best = std::numeric_limits<float>::infinity();
     for (std::size_t i = 0; i < n; ++i) {

@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "gestalt/core/target_clones.hpp"
 
 // 64-byte vector-extension types are only passed between inline functions of this file, so the
@@ -83,6 +85,10 @@ struct ContourColumnStore {
     begin.push_back(at);
     count.push_back(n);
     return begin.size() - 1;
+  }
+  /// Appends the points index[0, n) of p as a set; returns its index.
+  std::size_t add_points(const ContourColumns& p, const std::uint32_t* index, std::size_t n) {
+    return add(n, [&](std::size_t i) { return Eigen::Vector3f(p.x[index[i]], p.y[index[i]], p.z[index[i]]); });
   }
   /// Set k's columns (valid until the next add()).
   ContourColumns columns(std::size_t k) const {
